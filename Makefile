@@ -1,0 +1,57 @@
+# Two commands for users: `make demo` and `make test`. Both set up what is missing first.
+PYTHON ?= python3.11
+VENV   := .venv
+PY     := $(VENV)/bin/python
+PIP_VERSION := 26.3
+
+DEPS_STAMP := $(VENV)/.hopper-deps
+MSGS_STAMP := $(VENV)/.hopper-msgs
+MSG_BUILD  := build/hopper_interfaces_msgs
+MSG_SRCS   := $(wildcard hopper_interfaces_msgs/msg/*.msg) \
+              hopper_interfaces_msgs/CMakeLists.txt hopper_interfaces_msgs/package.xml
+
+# The ament/rosidl build runs against the venv as its prefix (see README "Setup").
+# _ROS_WHEELS_BOOTSTRAP_COMPLETE stops the wheels' re-exec so cmake sees our environment.
+ROS_BUILD_ENV := AMENT_PREFIX_PATH=$(CURDIR)/$(VENV) _ROS_WHEELS_BOOTSTRAP_COMPLETE=1 \
+                 LD_LIBRARY_PATH=$(CURDIR)/$(VENV)/lib
+
+DEMO_ARGS ?=
+TEST_ARGS ?=
+
+.PHONY: setup demo test lint clean distclean
+
+setup: $(MSGS_STAMP)
+
+$(DEPS_STAMP): requirements.lock pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip==$(PIP_VERSION)
+	$(PY) -m pip install -q -r requirements.lock
+	@# Our own packages are used in place (like an editable install), through a .pth file.
+	$(PY) -c "import sysconfig, pathlib; pathlib.Path(sysconfig.get_paths()['purelib'], 'hopper.pth').write_text('$(CURDIR)\\n')"
+	@touch $@
+
+$(MSGS_STAMP): $(DEPS_STAMP) $(MSG_SRCS)
+	$(ROS_BUILD_ENV) cmake -S hopper_interfaces_msgs -B $(MSG_BUILD) -Wno-dev \
+	  -DCMAKE_PREFIX_PATH=$(CURDIR)/$(VENV) -DCMAKE_INSTALL_PREFIX=$(CURDIR)/$(VENV) \
+	  -DPython3_EXECUTABLE=$(CURDIR)/$(PY) -DBUILD_TESTING=OFF > $(VENV)/hopper-msgs-build.log \
+	  || { cat $(VENV)/hopper-msgs-build.log; exit 1; }
+	$(ROS_BUILD_ENV) cmake --build $(MSG_BUILD) -j2 --target install >> $(VENV)/hopper-msgs-build.log \
+	  || { cat $(VENV)/hopper-msgs-build.log; exit 1; }
+	$(PY) -c "import hopper_interfaces_msgs.msg"
+	@touch $@
+
+demo: setup
+	$(PY) run_demo.py $(DEMO_ARGS)
+
+test: setup
+	$(PY) -m pytest $(TEST_ARGS)
+
+lint: setup
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+clean:
+	rm -rf build .pytest_cache .ruff_cache
+
+distclean: clean
+	rm -rf $(VENV)

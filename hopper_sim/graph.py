@@ -1,0 +1,189 @@
+"""Start and stop a ROS 2 node graph as separate processes (no rclpy import).
+
+Used by ``run_demo.py``, the campaign runner and the tests, so that every graph:
+- runs on its own ``ROS_DOMAIN_ID``, leased through a lock file so that graphs started
+  by different processes at once never share one;
+- limits discovery to this host (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``);
+- stops every child by pid: SIGINT first (rclpy shuts down cleanly and files are
+  closed), then SIGTERM, then SIGKILL after a deadline.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+# Fast DDS on Linux supports domain ids 0..232; with several participants per host the
+# port arithmetic stays valid up to 101. 0 is left to the user's own default graph.
+DOMAIN_ID_RANGE = range(1, 101)
+DOMAIN_LOCK_DIR = Path(os.environ.get("HOPPER_DOMAIN_LOCK_DIR", "/tmp/hopper-domain-locks"))
+
+
+class DomainLease:
+    """An exclusive ROS_DOMAIN_ID for this process, held until ``release()``."""
+
+    def __init__(self, domain_id: int | None = None):
+        DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        candidates = [domain_id] if domain_id is not None else self._order()
+        for cand in candidates:
+            fd = os.open(DOMAIN_LOCK_DIR / f"{cand}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                continue
+            self.domain_id = cand
+            self._fd = fd
+            return
+        raise RuntimeError(f"no free ROS_DOMAIN_ID in {DOMAIN_ID_RANGE} (or {domain_id} is taken)")
+
+    @staticmethod
+    def _order() -> list[int]:
+        # Start at a pid-dependent place so concurrent allocators rarely collide on the lock.
+        ids = list(DOMAIN_ID_RANGE)
+        k = os.getpid() % len(ids)
+        return ids[k:] + ids[:k]
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+def ros_env(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
+    """Environment for a node of the graph on ``domain_id``, discovery limited to localhost."""
+    env = dict(os.environ if base is None else base)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_STATIC_PEERS", None)
+    env["PYTHONUNBUFFERED"] = "1"
+    # Line-buffered node logs so a failing node's last words reach its log file.
+    env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "1")
+    return env
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    argv: list[str]
+    log_path: Path
+    popen: subprocess.Popen = field(repr=False)
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def returncode(self) -> int | None:
+        return self.popen.poll()
+
+    def log_tail(self, lines: int = 20) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace")
+        except OSError:
+            return ""
+        return "\n".join(text.splitlines()[-lines:])
+
+
+class Graph:
+    """A set of node processes sharing one leased ROS domain."""
+
+    def __init__(self, log_dir: Path, domain_id: int | None = None, env: dict | None = None):
+        self.lease = DomainLease(domain_id)
+        self.domain_id = self.lease.domain_id
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.env = ros_env(self.domain_id, env)
+        self.nodes: list[NodeProcess] = []
+
+    # -- starting -----------------------------------------------------------------
+    def start(self, name: str, argv: list[str], cwd: Path | None = None) -> NodeProcess:
+        log_path = self.log_dir / f"{name}.log"
+        log = open(log_path, "ab")
+        try:
+            popen = subprocess.Popen(
+                argv,
+                env=self.env,
+                cwd=cwd,
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                # Own process group: a Ctrl-C at the terminal reaches only run_demo, which
+                # then stops the children in order and by pid.
+                start_new_session=True,
+            )
+        finally:
+            log.close()
+        node = NodeProcess(name, list(argv), log_path, popen)
+        self.nodes.append(node)
+        return node
+
+    def start_module(self, name: str, module: str, args: Iterable[str] = ()) -> NodeProcess:
+        """Start ``python -m module args...`` with this interpreter."""
+        return self.start(name, [sys.executable, "-m", module, *args])
+
+    # -- watching -----------------------------------------------------------------
+    def failed(self) -> list[NodeProcess]:
+        """Nodes that exited with a non-zero code."""
+        return [n for n in self.nodes if n.returncode() not in (None, 0)]
+
+    def exited(self) -> list[NodeProcess]:
+        return [n for n in self.nodes if n.returncode() is not None]
+
+    def alive(self) -> list[NodeProcess]:
+        return [n for n in self.nodes if n.returncode() is None]
+
+    # -- stopping -----------------------------------------------------------------
+    def stop_node(self, node: NodeProcess, timeout_s: float = 5.0) -> int:
+        return _stop_processes([node], timeout_s)[node.name]
+
+    def stop(self, timeout_s: float = 5.0, order: list[str] | None = None) -> dict[str, int]:
+        """Stop all nodes (those named in ``order`` first, in that order); return exit codes."""
+        codes: dict[str, int] = {}
+        first = [n for name in (order or []) for n in self.nodes if n.name == name]
+        rest = [n for n in self.nodes if n not in first]
+        for group in [[n] for n in first] + [rest]:
+            codes.update(_stop_processes(group, timeout_s))
+        self.lease.release()
+        return codes
+
+    def __enter__(self) -> Graph:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def _stop_processes(nodes: list[NodeProcess], timeout_s: float) -> dict[str, int]:
+    """SIGINT, then SIGTERM, then SIGKILL, each with a share of the deadline; by pid only."""
+    for sig, share in ((signal.SIGINT, 0.7), (signal.SIGTERM, 0.2), (signal.SIGKILL, None)):
+        live = [n for n in nodes if n.popen.poll() is None]
+        if not live:
+            break
+        for n in live:
+            try:
+                os.kill(n.pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + (timeout_s * share if share else 5.0)
+        wait_until(lambda: all(n.popen.poll() is not None for n in live), deadline)
+    for n in nodes:
+        if n.popen.poll() is None:
+            n.popen.wait(5.0)
+    return {n.name: n.popen.returncode for n in nodes}
+
+
+def wait_until(predicate: Callable[[], bool], deadline: float, poll_s: float = 0.02) -> bool:
+    """Poll ``predicate`` until it holds or ``deadline`` (time.monotonic) passes."""
+    while True:
+        if predicate():
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(poll_s)

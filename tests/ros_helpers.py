@@ -1,0 +1,66 @@
+"""rclpy in the test process: one context per test, on the test graph's domain."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+# Reliable + transient local: a late subscriber still gets the last 100 messages.
+LATCHED = QoSProfile(
+    depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
+class TestParticipant:
+    """A node in its own rclpy context, spun on a background thread."""
+
+    __test__ = False  # not a pytest test class
+
+    def __init__(self, domain_id: int, name: str = "test_participant"):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._lock = threading.Lock()
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        while not self._stop and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def collect(self, msg_type, topic: str, qos: QoSProfile | int = 100, raw: bool = False):
+        """Subscribe and append every message to the returned list."""
+        received: list = []
+
+        def cb(msg):
+            with self._lock:
+                received.append(msg)
+
+        self.node.create_subscription(msg_type, topic, cb, qos, raw=raw)
+        return received
+
+    def publisher(self, msg_type, topic: str, qos: QoSProfile | int | None = None):
+        qos = qos or QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        return self.node.create_publisher(msg_type, topic, qos)
+
+    def wait_matched(self, pub, count: int = 1, timeout_s: float = 20.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        while pub.get_subscription_count() < count:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no subscriber matched {pub.topic_name} within {timeout_s} s")
+            time.sleep(0.02)
+
+    def close(self):
+        self._stop = True
+        self._thread.join(timeout=2.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
