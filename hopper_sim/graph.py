@@ -172,7 +172,7 @@ def _stop_processes(nodes: list[NodeProcess], timeout_s: float) -> dict[str, int
             except ProcessLookupError:
                 pass
         deadline = time.monotonic() + (timeout_s * share if share else 5.0)
-        wait_until(lambda: all(n.popen.poll() is not None for n in live), deadline)
+        wait_until(lambda group=live: all(n.popen.poll() is not None for n in group), deadline)
     for n in nodes:
         if n.popen.poll() is None:
             n.popen.wait(5.0)

@@ -40,10 +40,17 @@ class Instability:
 
 
 class HopperPhysics:
-    def __init__(self, params: RobotParams, physics_dt_s: float, instability_check_every: int = 8):
+    def __init__(
+        self,
+        params: RobotParams,
+        physics_dt_s: float,
+        instability_check_every: int = 8,
+        fixed_foot: bool = False,
+    ):
         self.params = params
         self.dt = float(physics_dt_s)
         self.check_every = int(instability_check_every)
+        self.fixed_foot = fixed_foot  # tests and modal analysis: foot welded to the world
         self.urdf_text = urdf(params)
         self.cid = pb.connect(pb.DIRECT)
         self._build()
@@ -62,7 +69,11 @@ class HopperPhysics:
             path = f.name
         try:
             self.body = pb.loadURDF(
-                path, [0, 0, 0], [0, 0, 0, 1], flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                path,
+                [0, 0, 0],
+                [0, 0, 0, 1],
+                useFixedBase=self.fixed_foot,
+                flags=pb.URDF_USE_INERTIA_FROM_FILE,
                 physicsClientId=c,
             )
         finally:
@@ -81,13 +92,20 @@ class HopperPhysics:
         self.rotor_idx = names["rotor_joint"]
         self.tip_link = names["link:motor"]
         for link in [-1, *range(pb.getNumJoints(self.body, physicsClientId=c))]:
-            pb.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0,
-                              jointDamping=0.0, physicsClientId=c)
+            pb.changeDynamics(
+                self.body,
+                link,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                jointDamping=0.0,
+                physicsClientId=c,
+            )
         # Velocity motors off on the spring joints: their torque is ours alone. (PyBullet's
         # PD_CONTROL would compute the same spring in C++, but it made stepSimulation ~6x
         # slower here: measured 90+ us against 14 us per step.)
-        pb.setJointMotorControlArray(self.body, self.spring_idx, pb.VELOCITY_CONTROL,
-                                     forces=[0.0] * 8, physicsClientId=c)
+        pb.setJointMotorControlArray(
+            self.body, self.spring_idx, pb.VELOCITY_CONTROL, forces=[0.0] * 8, physicsClientId=c
+        )
         pb.setCollisionFilterPair(self.body, self.plane, -1, -1, 0, physicsClientId=c)
         # Contact points relative to the base's centre of mass (PyBullet's base frame).
         dyn = pb.getDynamicsInfo(self.body, -1, physicsClientId=c)
@@ -109,9 +127,14 @@ class HopperPhysics:
     def set_rotor_omega(self, omega_rad_s: float) -> None:
         """Impose the rotor angular velocity (the paper's omega), within the motor torque."""
         self.omega_cmd = float(omega_rad_s)
-        pb.setJointMotorControl2(self.body, self.rotor_idx, pb.VELOCITY_CONTROL,
-                                 targetVelocity=self.omega_cmd,
-                                 force=self.params.rotor_max_torque_n_m, physicsClientId=self.cid)
+        pb.setJointMotorControl2(
+            self.body,
+            self.rotor_idx,
+            pb.VELOCITY_CONTROL,
+            targetVelocity=self.omega_cmd,
+            force=self.params.rotor_max_torque_n_m,
+            physicsClientId=self.cid,
+        )
 
     @property
     def time_s(self) -> float:
@@ -139,8 +162,13 @@ class HopperPhysics:
                 rz = r20 * gx + r21 * gy + r22 * gz
                 z = pz + rz
                 f = contact.force(
-                    i, px + rx, py + ry, z,
-                    vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx,
+                    i,
+                    px + rx,
+                    py + ry,
+                    z,
+                    vx + wy * rz - wz * ry,
+                    vy + wz * rx - wx * rz,
+                    vz + wx * ry - wy * rx,
                 )
                 if f[2] != 0.0 or f[0] != 0.0 or f[1] != 0.0:
                     apply_force(body, -1, f, (px + rx, py + ry, z), world, physicsClientId=c)
@@ -149,7 +177,7 @@ class HopperPhysics:
             motor_array(body, spring_idx, torque_ctl, forces=taus, physicsClientId=c)
             stepsim(physicsClientId=c)
             self.step_count += 1
-            if self.step_count % self.check_every == 0:
+            if not self.fixed_foot and self.step_count % self.check_every == 0:
                 self._check_instability()
         return self.instability is None
 
@@ -172,8 +200,13 @@ class HopperPhysics:
 
     def tip_state(self) -> tuple[np.ndarray, np.ndarray]:
         """World position and velocity of the beam tip (the motor link's frame origin)."""
-        st = pb.getLinkState(self.body, self.tip_link, computeLinkVelocity=1,
-                             computeForwardKinematics=1, physicsClientId=self.cid)
+        st = pb.getLinkState(
+            self.body,
+            self.tip_link,
+            computeLinkVelocity=1,
+            computeForwardKinematics=1,
+            physicsClientId=self.cid,
+        )
         com, frame = np.array(st[0]), np.array(st[4])
         v, w = np.array(st[6]), np.array(st[7])
         return frame, v + np.cross(w, frame - com)
@@ -192,14 +225,17 @@ class HopperPhysics:
         bpos, born = pb.multiplyTransforms(pos, orn, *inv)
         out = [("foot", bpos, born)]
         n = pb.getNumJoints(self.body, physicsClientId=self.cid)
-        states = pb.getLinkStates(self.body, list(range(n)), computeForwardKinematics=1,
-                                  physicsClientId=self.cid)
+        states = pb.getLinkStates(
+            self.body, list(range(n)), computeForwardKinematics=1, physicsClientId=self.cid
+        )
         for i, st in enumerate(states):
             out.append((self.link_names[i], st[4], st[5]))
         return out
 
     def joint_positions(self) -> list[float]:
-        return [s[0] for s in pb.getJointStates(self.body, self.spring_idx, physicsClientId=self.cid)]
+        return [
+            s[0] for s in pb.getJointStates(self.body, self.spring_idx, physicsClientId=self.cid)
+        ]
 
     def contact_normal_forces(self) -> list[float]:
         """Normal force on G1..G4 now (recomputed without changing the contact state)."""
@@ -217,4 +253,6 @@ class HopperPhysics:
 
     def total_mass_kg(self) -> float:
         n = pb.getNumJoints(self.body, physicsClientId=self.cid)
-        return sum(pb.getDynamicsInfo(self.body, i, physicsClientId=self.cid)[0] for i in range(-1, n))
+        return sum(
+            pb.getDynamicsInfo(self.body, i, physicsClientId=self.cid)[0] for i in range(-1, n)
+        )

@@ -168,9 +168,7 @@ def urdf(p: RobotParams) -> str:
     ]
     boxes = foot_boxes(p)
     m, com, inertia = composite_inertia(boxes)
-    foot = "".join(
-        _both(b.center, f'<box size="{_v(b.size)}"/>', material="foot") for b in boxes
-    )
+    foot = "".join(_both(b.center, f'<box size="{_v(b.size)}"/>', material="foot") for b in boxes)
     parts.append(f'<link name="foot">{_inertial(m, com, inertia)}{foot}</link>')
 
     lengths = segment_lengths_m(p)

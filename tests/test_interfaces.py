@@ -8,12 +8,19 @@ import sys
 from pathlib import Path
 
 from conftest import REPO, wait_for
-
-import hopper_interfaces_msgs.msg as hm
 from ros_helpers import LATCHED
 
-TYPES = ["TipState", "GoalDistance", "RotorCommand", "RotorState", "AsmState", "TrialStatus",
-         "TrialMetrics"]
+import hopper_interfaces_msgs.msg as hm
+
+TYPES = [
+    "TipState",
+    "GoalDistance",
+    "RotorCommand",
+    "RotorState",
+    "AsmState",
+    "TrialStatus",
+    "TrialMetrics",
+]
 
 
 def fill(msg, rng: random.Random):
@@ -51,7 +58,9 @@ def test_definitions_installed_in_venv_share():
 
 def test_every_field_documented_with_unit_or_meaning():
     for name in TYPES:
-        for line in (REPO / "hopper_interfaces_msgs" / "msg" / f"{name}.msg").read_text().splitlines():
+        for line in (
+            (REPO / "hopper_interfaces_msgs" / "msg" / f"{name}.msg").read_text().splitlines()
+        ):
             code = line.split("#")[0].strip()
             if code and "=" not in code:
                 assert "#" in line, f"{name}: field without a comment: {line!r}"

@@ -7,8 +7,15 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 import hopper_interfaces_msgs.msg as hm
 
-TYPES = ["TipState", "GoalDistance", "RotorCommand", "RotorState", "AsmState", "TrialStatus",
-         "TrialMetrics"]
+TYPES = [
+    "TipState",
+    "GoalDistance",
+    "RotorCommand",
+    "RotorState",
+    "AsmState",
+    "TrialStatus",
+    "TrialMetrics",
+]
 
 
 def main():

@@ -1,0 +1,151 @@
+"""Attractor selection mechanism (paper Eqs. 1, 12-14), no rclpy.
+
+    d omega/dt = -dU/domega(omega) * A(t) + eps(t)
+
+Noise models:
+- ``held`` (default): eps is a new N(0, sigma^2) sample each control period dt_c, held
+  over it; the drift is integrated over the period with adaptive explicit midpoint
+  steps (h * A * |U''| <= 0.25), stable where explicit Euler at dt_c is not
+  (dt_c * U''(a_i) * A ~ 16 for the paper's values). The ASM then sees a coloured noise of
+  correlation time dt_c: per period omega moves by about sigma * dt_c from the noise.
+- ``white``: Euler-Maruyama for white noise of intensity sigma: the drift is integrated as
+  above and sigma * sqrt(dt_c) * N(0, 1) is added at the end of the period; omega jumps
+  by sigma * sqrt(dt_c) per period, sqrt(1/dt_c) ~ 4.5x more than ``held``: the wells
+  are left far more often (README "ASM noise").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from hopper_asm.activity import KOverD, Progress
+from hopper_asm.potential import Potential
+
+STIFF_RELAX = 60.0  # stiffness * remaining time above which omega has relaxed
+MAX_MOVE_RAD_S = 0.5  # largest change of omega in one substep
+MAX_SUBSTEPS = 200_000  # guard; the integrator needs ~30 per period at the paper's values
+
+
+class InvalidReading(ValueError):
+    """The distance reading cannot be used (NaN, infinite or negative)."""
+
+
+@dataclass(frozen=True)
+class AsmConfig:
+    sigma: float = 150.0  # std of eps (Sec. 4.2 uses 50, 100, 150, 200)
+    k: float = 1.0  # Eq. 14
+    attractors_rad_s: tuple[float, ...] = (27.5, 42.5)  # Eq. 13
+    initial: str = "first"  # first | second | random | <attractor index>
+    noise_model: str = "held"  # held | white
+    activity: str = "k_over_d"  # k_over_d | progress
+    d_floor_m: float = 1e-3  # the paper's guard against d = 0
+    dt_s: float = 0.05  # control period (Sec. 4.1)
+    progress_v_ref_m_s: float = 0.01
+    progress_tau_s: float = 2.0
+    progress_a_min: float = 0.05
+
+
+@dataclass
+class AsmStep:
+    omega_rad_s: float
+    activity: float
+    noise: float
+    drift: float
+    basin: int
+
+
+def make_rng(seed: int | np.random.Generator | None) -> np.random.Generator:
+    return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+
+
+class Asm:
+    def __init__(self, cfg: AsmConfig, rng: int | np.random.Generator | None = 0):
+        if cfg.sigma < 0 or not math.isfinite(cfg.sigma):
+            raise ValueError(f"sigma must be finite and >= 0, got {cfg.sigma}")
+        self.cfg = cfg
+        self.potential = Potential(list(cfg.attractors_rad_s))
+        self.rng = make_rng(rng)
+        a = self.potential.attractors
+        if cfg.initial == "first":
+            self.omega = float(a[0])
+        elif cfg.initial == "second":
+            if len(a) < 2:
+                raise ValueError("initial 'second' needs two attractors")
+            self.omega = float(a[1])
+        elif cfg.initial == "random":
+            self.omega = float(a[self.rng.integers(len(a))])
+        else:
+            raise ValueError(f"initial must be first, second or random, got {cfg.initial!r}")
+        if cfg.noise_model not in ("held", "white"):
+            raise ValueError(f"noise_model must be held or white, got {cfg.noise_model!r}")
+        if cfg.activity == "k_over_d":
+            self.activity = KOverD(cfg.k, cfg.d_floor_m)
+        elif cfg.activity == "progress":
+            self.activity = Progress(
+                cfg.k, cfg.progress_v_ref_m_s, cfg.progress_tau_s, cfg.progress_a_min
+            )
+        else:
+            raise ValueError(f"activity must be k_over_d or progress, got {cfg.activity!r}")
+
+    def step(self, d_m: float, dt_s: float | None = None) -> AsmStep:
+        """One control period with distance reading ``d_m``; returns the new omega."""
+        if not isinstance(d_m, (int, float)) or not math.isfinite(d_m) or d_m < 0:
+            raise InvalidReading(f"goal distance {d_m!r} m is not a finite number >= 0")
+        dt = self.cfg.dt_s if dt_s is None else float(dt_s)
+        if not (math.isfinite(dt) and dt > 0):
+            raise InvalidReading(f"time step {dt_s!r} s is not a finite number > 0")
+        a = self.activity(float(d_m), dt)
+        drift0 = -self.potential.gradient(self.omega) * a
+        sigma = self.cfg.sigma
+        if self.cfg.noise_model == "held":
+            eps = float(self.rng.normal(0.0, sigma)) if sigma > 0 else 0.0
+            w = self._integrate(self.omega, a, eps, dt)
+        else:
+            xi = float(self.rng.normal()) if sigma > 0 else 0.0
+            eps = sigma * xi / math.sqrt(dt)  # equivalent mean rate over the period
+            w = self._integrate(self.omega, a, 0.0, dt) + sigma * math.sqrt(dt) * xi
+        self.omega = w
+        return AsmStep(w, a, eps, drift0, self.potential.basin(w))
+
+    def _integrate(self, w: float, a: float, eps: float, dt: float) -> float:
+        """Integrate dw/dt = -U'(w) a + eps over dt (adaptive explicit midpoint)."""
+        grad, curv = self.potential.gradient, self.potential.curvature
+        t = 0.0
+        for _ in range(MAX_SUBSTEPS):
+            if t >= dt:
+                return w
+            stiffness = a * abs(curv(w)) + 1e-12
+            if stiffness * (dt - t) > STIFF_RELAX:
+                # So stiff that the rest of the period relaxes omega onto the rest point
+                # ahead of it (a 1-D flow is monotone and never passes a zero of its rate),
+                # to within exp(-STIFF_RELAX): solve for that zero instead of stepping.
+                return self._rest_point(w, a, eps)
+            # Step bounded by the local stiffness and by how far omega may move in it, so
+            # that a large held noise cannot carry it past an inflection in one step.
+            rate = abs(-grad(w) * a + eps) + 1e-12
+            h = min(dt - t, 0.25 / stiffness, MAX_MOVE_RAD_S / rate)
+            mid = w + 0.5 * h * (-grad(w) * a + eps)
+            w = w + h * (-grad(mid) * a + eps)
+            t += h
+        raise RuntimeError("ASM integrator did not finish the period")  # pragma: no cover
+
+    def _rest_point(self, w: float, a: float, eps: float) -> float:
+        """The first zero of -U'(x) a + eps from ``w`` in the direction the flow moves."""
+
+        def rate(x: float) -> float:
+            return -self.potential.gradient(x) * a + eps
+
+        r0 = rate(w)
+        if r0 == 0.0:
+            return w
+        step = math.copysign(1.0, r0)
+        lo = w
+        hi = w + step
+        while rate(hi) * r0 > 0:
+            lo, hi = hi, hi + step
+            step *= 2.0
+        return float(brentq(rate, min(lo, hi), max(lo, hi), xtol=1e-12))

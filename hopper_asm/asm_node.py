@@ -1,0 +1,71 @@
+"""ASM controller node: GoalDistance in, RotorCommand and AsmState out (Eqs. 12-14)."""
+
+from __future__ import annotations
+
+import sys
+
+from hopper_asm.asm import Asm, AsmConfig, InvalidReading
+from hopper_asm.asm_params import ASM_SPECS
+from hopper_asm.controller_node import ControllerNode, run
+from hopper_interfaces_msgs.msg import AsmState
+from hopper_sim import topics
+from hopper_sim.node_params import ParameterExit
+
+
+def asm_config(p: dict) -> AsmConfig:
+    return AsmConfig(
+        sigma=p["sigma"],
+        k=p["k"],
+        attractors_rad_s=tuple(p["attractors_rad_s"]),
+        initial=p["initial"],
+        noise_model=p["noise_model"],
+        activity=p["activity"],
+        d_floor_m=p["d_floor_m"],
+        dt_s=p["control_dt_s"],
+        progress_v_ref_m_s=p["progress_v_ref_m_s"],
+        progress_tau_s=p["progress_tau_s"],
+        progress_a_min=p["progress_a_min"],
+    )
+
+
+class AsmNode(ControllerNode):
+    name = "hopper_asm"
+    specs = ASM_SPECS
+
+    def setup(self) -> None:
+        try:
+            self.asm = Asm(asm_config(self.p), rng=self.p["seed"])
+        except ValueError as e:
+            self.log.fatal(str(e))
+            print(f"hopper_asm: {e}", file=sys.stderr, flush=True)
+            raise ParameterExit(2) from None
+        self.pub_state = self.node.create_publisher(AsmState, topics.ASM_STATE, topics.STREAM)
+        self.attractors = [float(a) for a in self.asm.potential.attractors]
+
+    def decide(self, reading, dt_s):
+        try:
+            st = self.asm.step(reading.distance_m, dt_s)
+        except InvalidReading as e:
+            self.log.warning(f"ignored reading: {e}", throttle_duration_sec=1.0)
+            return None
+        msg = AsmState(
+            distance_m=float(reading.distance_m),
+            activity=st.activity,
+            omega_rad_s=st.omega_rad_s,
+            noise_rad_s2=st.noise,
+            drift_rad_s2=st.drift,
+            sigma=self.p["sigma"],
+            nearest_attractor=st.basin,
+            attractors_rad_s=self.attractors,
+        )
+        msg.header.stamp, msg.header.frame_id = reading.header.stamp, "motor"
+        self.pub_state.publish(msg)
+        return min(max(st.omega_rad_s, self.p["command_min_rad_s"]), self.p["command_max_rad_s"])
+
+
+def main() -> int:
+    return run(AsmNode)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

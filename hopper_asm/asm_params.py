@@ -1,0 +1,22 @@
+"""Parameter specifications of the controller nodes (values: config/*.yaml)."""
+
+from hopper_sim.param_spec import Spec
+
+ASM_SPECS = [
+    Spec("sigma", float, 0.0, 1e4, unit="rad/s^2"),
+    Spec("k", float, 1e-9, 1e6, unit="m"),
+    Spec("attractors_rad_s", list, -1e3, 1e3, length=(1, 16), unit="rad/s"),
+    Spec("initial", str, choices=("first", "second", "random")),
+    Spec("noise_model", str, choices=("held", "white")),
+    Spec("activity", str, choices=("k_over_d", "progress")),
+    Spec("d_floor_m", float, 1e-9, 10.0, unit="m"),
+    Spec("control_dt_s", float, 1e-4, 10.0, unit="s"),
+    Spec("seed", int, 0, 2**63 - 1),
+    Spec("progress_v_ref_m_s", float, 1e-6, 10.0, unit="m/s"),
+    Spec("progress_tau_s", float, 1e-3, 1e3, unit="s"),
+    Spec("progress_a_min", float, 0.0, 1e3),
+    Spec("command_min_rad_s", float, -1e3, 1e3, unit="rad/s"),
+    Spec("command_max_rad_s", float, -1e3, 1e3, unit="rad/s"),
+]
+
+CONSTANT_SPECS = [Spec("omega_rad_s", float, -1e3, 1e3, unit="rad/s")]

@@ -1,0 +1,17 @@
+# Parameters of the ASM controller node (hopper_asm/asm_node.py); one source of truth.
+hopper_asm:
+  ros__parameters:
+    sigma: 150.0                  # Sec. 4.2: std of eps(t); the paper's best of 50/100/150/200
+    k: 1.0                        # Eq. 14: A = k / d
+    attractors_rad_s: [27.5, 42.5]  # Eq. 13: U = (w - 27.5)^2 (w - 42.5)^2
+    initial: "first"              # Sec. 4.2: "omega(t) starts from the bottom of the first attractor"
+    noise_model: "held"           # held (eps sampled each control period) | white (README)
+    activity: "k_over_d"          # k_over_d (Eq. 14) | progress (README)
+    d_floor_m: 0.001              # Sec. 4.1: small constant guarding A against d = 0
+    control_dt_s: 0.05            # Sec. 4.1: sample time; used for the first step only
+    seed: 0                       # noise seed (run_demo derives it from sigma and trial)
+    progress_v_ref_m_s: 0.01      # activity 'progress': approach speed giving A = k
+    progress_tau_s: 2.0           # activity 'progress': low-pass of the approach speed
+    progress_a_min: 0.05          # activity 'progress': floor of A / k
+    command_min_rad_s: 0.0        # commands sent are clipped to what the motor accepts
+    command_max_rad_s: 100.0

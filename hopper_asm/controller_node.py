@@ -1,0 +1,83 @@
+"""Common ROS plumbing of the controllers: answer each GoalDistance reading with a
+RotorCommand carrying the reading's stamp (what the lockstep simulator waits for).
+
+A reading already answered (the simulator re-sends while it waits) gets the same
+command again; a reading older than the last one answered is ignored.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
+from hopper_sim import topics
+from hopper_sim.node_params import ParameterExit, node_parameters
+from hopper_sim.param_spec import Spec
+
+
+def stamp_ns(t) -> int:
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
+class ControllerNode:
+    """Subclasses set ``name``/``specs`` and implement ``decide(reading, dt) -> omega``."""
+
+    name = "controller"
+    specs: list[Spec] = []
+
+    def __init__(self):
+        self.node = Node(self.name, automatically_declare_parameters_from_overrides=True)
+        self.log = self.node.get_logger()
+        self.p = node_parameters(self.node, self.specs)
+        self.setup()
+        self.pub_cmd = self.node.create_publisher(
+            RotorCommand, topics.ROTOR_COMMAND, topics.CONTROL
+        )
+        self.sub = self.node.create_subscription(
+            GoalDistance, topics.GOAL_DISTANCE, self._on_reading, topics.CONTROL
+        )
+        self.last_ns: int | None = None
+        self.last_cmd: RotorCommand | None = None
+
+    def setup(self) -> None:
+        pass
+
+    def decide(self, reading: GoalDistance, dt_s: float | None) -> float:
+        raise NotImplementedError
+
+    def _on_reading(self, msg: GoalDistance) -> None:
+        ns = stamp_ns(msg.header.stamp)
+        if self.last_ns is not None and ns <= self.last_ns:
+            if ns == self.last_ns and self.last_cmd is not None:
+                self.pub_cmd.publish(self.last_cmd)  # the simulator asks again
+            return
+        dt = None if self.last_ns is None else (ns - self.last_ns) * 1e-9
+        omega = self.decide(msg, dt)
+        if omega is None:
+            return
+        cmd = RotorCommand(omega_rad_s=float(omega))
+        cmd.header.stamp, cmd.header.frame_id = msg.header.stamp, "motor"
+        self.last_ns, self.last_cmd = ns, cmd
+        self.pub_cmd.publish(cmd)
+
+
+def run(node_cls) -> int:
+    rclpy.init(args=sys.argv)
+    ctl = None
+    code = 0
+    try:
+        ctl = node_cls()
+        rclpy.spin(ctl.node)
+    except ParameterExit as e:
+        code = e.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    finally:
+        if ctl is not None:
+            ctl.node.destroy_node()
+        rclpy.try_shutdown()
+    return code

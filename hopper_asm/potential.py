@@ -1,0 +1,59 @@
+"""The ASM potential with N attractors (paper Eq. 13 generalised):
+U(omega) = prod_i (omega - a_i)^2, minima (attractors) at a_i, maxima between them."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.polynomial import polynomial as P
+
+
+class Potential:
+    def __init__(self, attractors_rad_s: list[float]):
+        a = sorted(float(x) for x in attractors_rad_s)
+        if not a:
+            raise ValueError("at least one attractor is needed")
+        if len(set(a)) != len(a):
+            raise ValueError(f"attractors must be distinct: {a}")
+        self.attractors = np.array(a)
+        root_poly = P.polyfromroots(a)  # prod (w - a_i)
+        self.u = P.polymul(root_poly, root_poly)
+        self.du = P.polyder(self.u)
+        self.d2u = P.polyder(self.du)
+        # Basin boundaries: the maxima of U between neighbouring attractors (roots of U'
+        # that are not attractors), sorted.
+        crit = np.sort(np.real(P.polyroots(self.du)))
+        self.boundaries = np.array(
+            [next(c for c in crit if lo < c < hi) for lo, hi in zip(a[:-1], a[1:], strict=True)]
+        )
+
+    def value(self, w: float) -> float:
+        return float(P.polyval(w, self.u))
+
+    def gradient(self, w: float) -> float:
+        """dU/domega; Horner in plain floats (called in the integrator's inner loop)."""
+        acc = 0.0
+        for c in self._du_desc:
+            acc = acc * w + c
+        return acc
+
+    def curvature(self, w: float) -> float:
+        acc = 0.0
+        for c in self._d2u_desc:
+            acc = acc * w + c
+        return acc
+
+    def basin(self, w: float) -> int:
+        """Index of the attractor whose basin holds ``w``."""
+        return int(np.searchsorted(self.boundaries, w))
+
+    @property
+    def _du_desc(self):
+        if not hasattr(self, "_du_desc_cache"):
+            self._du_desc_cache = [float(c) for c in self.du[::-1]]
+        return self._du_desc_cache
+
+    @property
+    def _d2u_desc(self):
+        if not hasattr(self, "_d2u_desc_cache"):
+            self._d2u_desc_cache = [float(c) for c in self.d2u[::-1]]
+        return self._d2u_desc_cache

@@ -1,0 +1,19 @@
+# Parameters of the simulator node (hopper_sim/sim_node.py); one source of truth.
+hopper_sim:
+  ros__parameters:
+    model_file: ""              # robot YAML; "" = hopper_sim/config/robot.yaml (Tables 1-2)
+    goal_x_m: 1.0               # Sec. 4.1: goal at (x = 1, y = 1)
+    goal_y_m: 1.0
+    duration_s: 250.0           # Sec. 4.1: simulation time 250 s
+    control_dt_s: 0.05          # Sec. 4.1: Simmechanics' average sample time ~0.05 s
+    physics_dt_s: 0.0005        # stable for k_z = 1e5 N/m with this foot (README "Physics step")
+    tip_rate_hz: 200.0          # tip-state rate, enough for the Fig. 4 FFT up to 600 rad/s
+    marker_rate_hz: 25.0        # body markers for viewers (sim time)
+    settle_s: 2.0               # settling under gravity before t = 0, rotor off
+    mode: "lockstep"            # lockstep | realtime
+    real_time_factor: 1.0       # realtime mode: sim seconds per wall second
+    omega_min_rad_s: 0.0        # commands outside [min, max] are rejected (counted, logged)
+    omega_max_rad_s: 100.0      # about 2x the paper's unstable range (> 50 rad/s)
+    command_timeout_s: 0.5      # realtime mode: watchdog, rotor stops without fresh commands
+    wait_for_subscriptions: ""  # "node@topic,node@*": start once these subscriptions exist
+    startup_timeout_s: 60.0     # give up when the graph is not complete by then

@@ -1,0 +1,373 @@
+"""Simulator node: the curved beam hopper in PyBullet behind ROS 2 topics.
+
+Thin adapter over ``hopper_sim.simulator``. Publishes /clock, the pose, tip and rotor
+state, the goal distance (the robot's only sensor), trial status, the URDF and markers;
+takes RotorCommand. Lockstep mode (default) waits for the command answering each reading;
+realtime mode runs against the wall clock and holds the latest valid command.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import pybullet as pb
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, PoseStamped, Vector3
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from visualization_msgs.msg import Marker, MarkerArray
+
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
+from hopper_sim import topics
+from hopper_sim.command_filter import CommandFilter
+from hopper_sim.node_params import ParameterExit, node_parameters
+from hopper_sim.param_spec import ParameterError
+from hopper_sim.robot_description import contact_points_foot_frame
+from hopper_sim.robot_params import load_robot_params
+from hopper_sim.sim_params import SIM_SPECS
+from hopper_sim.simulator import (
+    PHASE_FINISHED,
+    PHASE_RUNNING,
+    PHASE_UNSTABLE,
+    HopperSimulator,
+    SimConfig,
+)
+
+PHASE_CODE = {
+    PHASE_RUNNING: TrialStatus.PHASE_RUNNING,
+    PHASE_UNSTABLE: TrialStatus.PHASE_UNSTABLE,
+    PHASE_FINISHED: TrialStatus.PHASE_FINISHED,
+}
+_IGNORED_TOPICS = {"/rosout", "/parameter_events"}
+
+
+def stamp(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_ns(t: Time) -> int:
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
+class SimNode:
+    def __init__(self):
+        self.node = Node("hopper_sim", automatically_declare_parameters_from_overrides=True)
+        self.log = self.node.get_logger()
+        p = self.p = node_parameters(self.node, SIM_SPECS)
+        if p["omega_min_rad_s"] > p["omega_max_rad_s"]:
+            self._fatal("parameter 'omega_min_rad_s' must not exceed 'omega_max_rad_s'")
+        try:
+            robot = load_robot_params(p["model_file"] or None)
+            cfg = SimConfig(
+                physics_dt_s=p["physics_dt_s"],
+                control_dt_s=p["control_dt_s"],
+                duration_s=p["duration_s"],
+                goal_x_m=p["goal_x_m"],
+                goal_y_m=p["goal_y_m"],
+                tip_rate_hz=p["tip_rate_hz"],
+                settle_s=p["settle_s"],
+                omega_max_rad_s=max(abs(p["omega_min_rad_s"]), abs(p["omega_max_rad_s"])),
+            )
+            cfg.steps_per_control()
+            cfg.steps_per_tip_sample()
+        except ParameterError as e:
+            self._fatal(str(e))
+        self.robot = robot
+        self.sim = HopperSimulator(robot, cfg)
+        self.filter = CommandFilter(
+            p["omega_min_rad_s"], p["omega_max_rad_s"], log=self.log.warning
+        )
+        self.marker_every = (
+            max(1, round(p["tip_rate_hz"] / p["marker_rate_hz"])) if p["marker_rate_hz"] else 0
+        )
+        n = self.node
+        self.pub_clock = n.create_publisher(Clock, topics.CLOCK, topics.STREAM)
+        self.pub_pose = n.create_publisher(PoseStamped, topics.POSE, topics.STREAM)
+        self.pub_tip = n.create_publisher(TipState, topics.TIP_STATE, topics.STREAM)
+        self.pub_rotor = n.create_publisher(RotorState, topics.ROTOR_STATE, topics.STREAM)
+        self.pub_goal = n.create_publisher(GoalDistance, topics.GOAL_DISTANCE, topics.CONTROL)
+        self.pub_status = n.create_publisher(TrialStatus, topics.TRIAL_STATUS, topics.CONTROL)
+        self.pub_markers = n.create_publisher(MarkerArray, topics.MARKERS, topics.STREAM)
+        self.pub_urdf = n.create_publisher(String, topics.ROBOT_DESCRIPTION, topics.LATCHED)
+        self.sub_cmd = n.create_subscription(
+            RotorCommand, topics.ROTOR_COMMAND, self._on_command, topics.CONTROL
+        )
+        self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(n)
+        self.pending: RotorCommand | None = None  # lockstep: command for the current step
+        self.latest_omega = 0.0  # realtime: last valid command
+        self.last_cmd_wall = None
+        self.timed_out = False
+        self.newest_cmd_ns = 0
+        self._last_goal: GoalDistance | None = None
+        self._sample_count = 0
+
+    def _fatal(self, msg: str):
+        self.log.fatal(msg)
+        print(f"hopper_sim: {msg}", file=sys.stderr, flush=True)
+        raise ParameterExit(2)
+
+    # ------------------------------------------------------------------ commands
+    def _on_command(self, msg: RotorCommand) -> None:
+        current = self.sim.stamp_ns()
+        got = stamp_ns(msg.header.stamp)
+        if self.p["mode"] == "lockstep":
+            if got != current:  # an answer to another step: never applied
+                self.filter.accept(msg.omega_rad_s, min(got, current - 1), current)
+                return
+            if self.filter.accept(msg.omega_rad_s, got, current):
+                self.pending = msg
+        else:
+            # realtime: a command older than the newest one applied is stale
+            if self.filter.accept(msg.omega_rad_s, got, self.newest_cmd_ns):
+                self.newest_cmd_ns = got
+                self.latest_omega = msg.omega_rad_s
+                self.last_cmd_wall = time.monotonic()
+
+    # ------------------------------------------------------------------ publishing
+    def _publish_reading(self, r) -> None:
+        st = stamp(r.stamp_ns)
+        self.pub_clock.publish(Clock(clock=st))
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = st, "world"
+        pose.pose.position = Point(x=float(r.j_xyz[0]), y=float(r.j_xyz[1]), z=float(r.j_xyz[2]))
+        pose.pose.orientation.z = math.sin(r.heading_rad / 2)
+        pose.pose.orientation.w = math.cos(r.heading_rad / 2)
+        self.pub_pose.publish(pose)
+        angle, omega = self.sim.physics.rotor_state()
+        rs = RotorState(
+            omega_rad_s=float(omega),
+            angle_rad=float(angle),
+            commanded_omega_rad_s=self.sim.omega_rad_s,
+        )
+        rs.header.stamp, rs.header.frame_id = st, "motor"
+        self.pub_rotor.publish(rs)
+        self._publish_status(self.sim.phase, self.sim.reason)
+        g = GoalDistance(
+            distance_m=float(r.distance_m),
+            goal=Point(x=self.p["goal_x_m"], y=self.p["goal_y_m"], z=0.0),
+        )
+        g.header.stamp, g.header.frame_id = st, "world"
+        self._last_goal = g
+        self.pub_goal.publish(g)
+
+    def _publish_status(self, phase: str, reason: str, code: int | None = None) -> None:
+        s = TrialStatus(
+            phase=PHASE_CODE.get(phase, TrialStatus.PHASE_FAILED) if code is None else code,
+            sim_time_s=self.sim.time_s(),
+            reason=reason,
+            commands_applied=self.filter.applied,
+            rejected_non_finite=self.filter.rejected["non_finite"],
+            rejected_out_of_range=self.filter.rejected["out_of_range"],
+            rejected_stale=self.filter.rejected["stale"],
+        )
+        s.header.stamp, s.header.frame_id = stamp(self.sim.stamp_ns()), "world"
+        self.pub_status.publish(s)
+
+    def _publish_samples(self, samples) -> None:
+        for s in samples:
+            self._sample_count += 1
+            st = stamp(s.stamp_ns)
+            m = TipState()
+            m.header.stamp, m.header.frame_id = st, "world"
+            m.position = Point(
+                x=float(s.position[0]), y=float(s.position[1]), z=float(s.position[2])
+            )
+            m.velocity = Vector3(
+                x=float(s.velocity[0]), y=float(s.velocity[1]), z=float(s.velocity[2])
+            )
+            m.acceleration = Vector3(
+                x=float(s.acceleration[0]), y=float(s.acceleration[1]), z=float(s.acceleration[2])
+            )
+            self.pub_tip.publish(m)
+            self.pub_clock.publish(Clock(clock=st))
+            if self.marker_every and self._sample_count % self.marker_every == 0:
+                self.pub_markers.publish(self._markers(st))
+
+    def _markers(self, st: Time) -> MarkerArray:
+        poses = self.sim.physics.link_poses()
+        foot_pos, foot_orn = poses[0][1], poses[0][2]
+        g = [
+            pb.multiplyTransforms(foot_pos, foot_orn, tuple(p), (0, 0, 0, 1))[0]
+            for p in contact_points_foot_frame(self.robot)
+        ]
+        beam = [pose[1] for pose in poses if pose[0].startswith("seg")]
+        motor = next(pose for pose in poses if pose[0] == "motor")
+        tip = motor[1]
+        motor_body = pb.multiplyTransforms(
+            motor[1], motor[2], (self.robot.l_o_m, 0, 0), (0, 0, 0, 1)
+        )[0]
+        rotor = next(pose for pose in poses if pose[0] == "rotor")
+        rotor_mass = pb.multiplyTransforms(
+            rotor[1], rotor[2], (self.robot.l_r_m, 0, 0), (0, 0, 0, 1)
+        )[0]
+
+        def marker(mid, mtype, points, scale, rgba):
+            m = Marker(id=mid, type=mtype, action=Marker.ADD, ns="hopper")
+            m.header.stamp, m.header.frame_id = st, "world"
+            m.pose.orientation.w = 1.0
+            m.scale = Vector3(x=scale, y=scale, z=scale)
+            m.color.r, m.color.g, m.color.b, m.color.a = rgba
+            m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points]
+            return m
+
+        arr = MarkerArray()
+        arr.markers = [
+            marker(
+                0,
+                Marker.LINE_LIST,
+                [
+                    g[0],
+                    g[1],
+                    g[2],
+                    g[3],
+                    [(g[0][i] + g[1][i]) / 2 for i in range(3)],
+                    [(g[2][i] + g[3][i]) / 2 for i in range(3)],
+                ],
+                0.02,
+                (0.35, 0.35, 0.4, 1.0),
+            ),
+            marker(1, Marker.LINE_STRIP, [*beam, tip, motor_body], 0.012, (0.8, 0.8, 0.85, 1.0)),
+            marker(2, Marker.SPHERE_LIST, [motor_body], 0.03, (0.15, 0.15, 0.15, 1.0)),
+            marker(3, Marker.SPHERE_LIST, [rotor_mass], 0.016, (0.85, 0.2, 0.1, 1.0)),
+        ]
+        return arr
+
+    # ------------------------------------------------------------------ start-up
+    def _graph_ready(self) -> tuple[bool, str]:
+        n = self.node
+        if self.p["mode"] == "lockstep" and n.count_publishers(topics.ROTOR_COMMAND) < 1:
+            return False, "a controller publishing " + topics.ROTOR_COMMAND
+        for want in filter(None, (w.strip() for w in self.p["wait_for_subscriptions"].split(","))):
+            node_name, _, topic = want.partition("@")
+            if topic in ("", "*"):
+                wanted = [
+                    t
+                    for t, _ in n.get_topic_names_and_types()
+                    if t not in _IGNORED_TOPICS and n.get_publishers_info_by_topic(t)
+                ]
+            else:
+                wanted = [topic]
+            for t in wanted:
+                if node_name not in {i.node_name for i in n.get_subscriptions_info_by_topic(t)}:
+                    return False, f"subscription of '{node_name}' to {t}"
+        return True, ""
+
+    def wait_for_graph(self) -> None:
+        deadline = time.monotonic() + self.p["startup_timeout_s"]
+        last_log = 0.0
+        while True:
+            ok, what = self._graph_ready()
+            if ok:
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError(
+                    f"graph incomplete after {self.p['startup_timeout_s']} s: no {what}"
+                )
+            if time.monotonic() - last_log > 2.0:
+                self.log.info(f"waiting for {what}")
+                last_log = time.monotonic()
+            self.executor.spin_once(timeout_sec=0.05)
+
+    # ------------------------------------------------------------------ main loops
+    def run(self) -> int:
+        self.wait_for_graph()
+        self.log.info(f"starting trial: mode {self.p['mode']}, {self.p['duration_s']:g} s")
+        if self.p["mode"] == "lockstep":
+            self._run_lockstep()
+        else:
+            self._run_realtime()
+        self._finish()
+        return 0
+
+    def _run_lockstep(self) -> None:
+        while rclpy.ok():
+            r = self.sim.reading()
+            self._publish_reading(r)
+            if self.sim.phase != PHASE_RUNNING:
+                return
+            waited_since = time.monotonic()
+            last_note = waited_since
+            while self.pending is None:
+                self.executor.spin_once(timeout_sec=0.5)
+                now = time.monotonic()
+                if self.pending is None and now - last_note >= 1.0:
+                    last_note = now
+                    self.log.warning(
+                        f"lockstep: waiting {now - waited_since:.0f} s for the command of step "
+                        f"{r.step} (t = {r.time_s:.2f} s); re-sending the reading"
+                    )
+                    self.pub_goal.publish(self._last_goal)
+                    self._publish_status("", "waiting for command", TrialStatus.PHASE_WAITING)
+                if not rclpy.ok():
+                    return
+            omega, self.pending = self.pending.omega_rad_s, None
+            self._publish_samples(self.sim.advance(omega))
+
+    def _run_realtime(self) -> None:
+        rtf = self.p["real_time_factor"]
+        wall0 = time.monotonic()
+        timeout = self.p["command_timeout_s"]
+        self.last_cmd_wall = wall0
+        while rclpy.ok():
+            r = self.sim.reading()
+            self._publish_reading(r)
+            if self.sim.phase != PHASE_RUNNING:
+                return
+            target = wall0 + (r.time_s + self.p["control_dt_s"]) / rtf
+            while True:
+                remaining = target - time.monotonic()
+                if remaining <= 0:
+                    break
+                self.executor.spin_once(timeout_sec=min(remaining, 0.01))
+            stale = time.monotonic() - self.last_cmd_wall > timeout
+            if stale and not self.timed_out:
+                self.log.warning(f"no rotor command for {timeout:g} s: rotor stopped")
+                self._publish_status("", "command_timeout", TrialStatus.PHASE_COMMAND_TIMEOUT)
+            elif self.timed_out and not stale:
+                self.log.info("fresh rotor commands: resuming")
+            self.timed_out = stale
+            self._publish_samples(self.sim.advance(0.0 if stale else self.latest_omega))
+
+    def _finish(self) -> None:
+        self._publish_status(self.sim.phase, self.sim.reason)
+        self.log.info(f"trial over: {self.sim.phase}: {self.sim.reason}")
+        for pub in (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock):
+            pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
+
+    def close(self) -> None:
+        self.sim.close()
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def main(argv=None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    code = 0
+    try:
+        node = SimNode()
+        code = node.run()
+    except ParameterExit as e:
+        code = e.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except TimeoutError as e:
+        print(f"hopper_sim: {e}", file=sys.stderr, flush=True)
+        code = 3
+    finally:
+        if node is not None:
+            node.close()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,129 @@
+"""Run one trial as a node graph: one process per node, on its own ROS domain (no rclpy
+import here: the graph is watched from outside through the processes and their logs).
+
+Each node gets a parameter file written into the run directory: its package YAML with
+this run's overrides merged in, so the run directory documents exactly what ran.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
+from hopper_sim.graph import Graph
+from hopper_sim.param_spec import ParameterError, load_ros_params_yaml, validate
+from hopper_sim.sim_params import SIM_SPECS
+
+REPO_CONFIG = {
+    "sim": (
+        "hopper_sim.sim_node",
+        "hopper_sim",
+        Path(__file__).with_name("config") / "sim_node.yaml",
+        SIM_SPECS,
+    ),
+    "asm": (
+        "hopper_asm.asm_node",
+        "hopper_asm",
+        Path(__file__).parents[1] / "hopper_asm" / "config" / "asm_node.yaml",
+        ASM_SPECS,
+    ),
+    "constant": (
+        "hopper_asm.constant_node",
+        "hopper_constant",
+        Path(__file__).parents[1] / "hopper_asm" / "config" / "constant_node.yaml",
+        CONSTANT_SPECS,
+    ),
+}
+
+
+@dataclass
+class TrialSpec:
+    run_dir: Path
+    controller: str = "asm"  # asm | constant | none
+    overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
+    start_timeout_s: float = 120.0
+
+
+def node_params(role: str, overrides: dict | None = None) -> dict:
+    """The validated parameters a node of ``role`` would run with."""
+    _module, node_name, yaml_path, specs = REPO_CONFIG[role]
+    values = load_ros_params_yaml(yaml_path, node_name)
+    values.update(overrides or {})
+    return validate(values, specs, node_name)
+
+
+def write_params(role: str, run_dir: Path, overrides: dict | None) -> Path:
+    _module, node_name, _yaml, _specs = REPO_CONFIG[role]
+    values = node_params(role, overrides)
+    path = run_dir / "params" / f"{node_name}.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(
+        yaml.safe_dump({node_name: {"ros__parameters": copy.deepcopy(values)}}, sort_keys=False)
+    )
+    return path
+
+
+class TrialGraph:
+    """Start, watch and stop the graph of one trial."""
+
+    def __init__(self, spec: TrialSpec, domain_id: int | None = None):
+        self.spec = spec
+        spec.run_dir.mkdir(parents=True, exist_ok=True)
+        # Validate everything before any process starts: a bad value is one clear line.
+        roles = ["sim"] + ([spec.controller] if spec.controller != "none" else [])
+        self.param_files = {r: write_params(r, spec.run_dir, spec.overrides.get(r)) for r in roles}
+        self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id)
+
+    @property
+    def domain_id(self) -> int:
+        return self.graph.domain_id
+
+    def start(self) -> None:
+        if self.spec.controller != "none":
+            self._start(self.spec.controller, use_sim_time=True)
+        self._start("sim", use_sim_time=False)
+
+    def _start(self, role: str, use_sim_time: bool) -> None:
+        module = REPO_CONFIG[role][0]
+        args = [
+            "--ros-args",
+            "--params-file",
+            str(self.param_files[role]),
+            "-p",
+            f"use_sim_time:={'true' if use_sim_time else 'false'}",
+        ]
+        self.graph.start_module(role, module, args)
+
+    def wait(self, poll: Callable[[], None] | None = None, poll_s: float = 0.2) -> str:
+        """Until the simulator ends or a node fails: 'finished' or 'failed:<node>'."""
+        sim = next(n for n in self.graph.nodes if n.name == "sim")
+        while True:
+            failed = self.graph.failed()
+            if failed:
+                return "failed:" + failed[0].name
+            others_exited = [n for n in self.graph.exited() if n.name != "sim"]
+            if sim.returncode() == 0:
+                return "finished"
+            if others_exited:
+                return "failed:" + others_exited[0].name
+            if poll:
+                poll()
+            time.sleep(poll_s)
+
+    def stop(self) -> dict[str, int]:
+        return self.graph.stop(order=["sim"])
+
+
+def check_overrides(overrides: dict[str, dict]) -> None:
+    """Raise ParameterError naming the first bad override of any node."""
+    for role, values in overrides.items():
+        node_params(role, values)
+
+
+__all__ = ["TrialSpec", "TrialGraph", "node_params", "check_overrides", "ParameterError"]

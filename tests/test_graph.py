@@ -1,0 +1,150 @@
+"""Integration: the real node graph over Fast DDS, nodes as separate processes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from conftest import REPO, wait_for
+from geometry_msgs.msg import PoseStamped
+
+from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
+from hopper_sim import topics
+from hopper_sim.trial_runner import write_params
+
+DURATION_S = 2.0
+
+
+def stamp_ns(t):
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
+def start(graph, role, tmp_path, overrides, use_sim_time):
+    module = {
+        "sim": "hopper_sim.sim_node",
+        "asm": "hopper_asm.asm_node",
+        "constant": "hopper_asm.constant_node",
+    }[role]
+    params = write_params(role, tmp_path, overrides)
+    return graph.start_module(
+        role,
+        module,
+        [
+            "--ros-args",
+            "--params-file",
+            str(params),
+            "-p",
+            f"use_sim_time:={str(use_sim_time).lower()}",
+        ],
+    )
+
+
+def collect_all(ros):
+    return {
+        "pose": ros.collect(PoseStamped, topics.POSE, topics.STREAM),
+        "tip": ros.collect(TipState, topics.TIP_STATE, topics.STREAM),
+        "goal": ros.collect(GoalDistance, topics.GOAL_DISTANCE, topics.CONTROL),
+        "cmd": ros.collect(RotorCommand, topics.ROTOR_COMMAND, topics.CONTROL),
+        "asm": ros.collect(AsmState, topics.ASM_STATE, topics.STREAM),
+        "status": ros.collect(TrialStatus, topics.TRIAL_STATUS, topics.CONTROL),
+    }
+
+
+def sim_overrides():
+    # The test participant must be subscribed before the first step.
+    return {
+        "duration_s": DURATION_S,
+        "wait_for_subscriptions": ",".join(
+            f"test_participant@{t}" for t in (topics.TIP_STATE, topics.POSE)
+        ),
+    }
+
+
+def wait_finished(got, graph):
+    wait_for(
+        lambda: any(s.phase == TrialStatus.PHASE_FINISHED for s in got["status"]) or graph.failed(),
+        120,
+        "the trial to finish",
+    )
+    assert not graph.failed(), [n.log_tail() for n in graph.failed()]
+
+
+def test_lockstep_sim_and_asm(graph, ros, tmp_path):
+    got = collect_all(ros)
+    start(graph, "asm", tmp_path, {"sigma": 150.0, "seed": 4}, True)
+    sim = start(graph, "sim", tmp_path, sim_overrides(), False)
+    wait_finished(got, graph)
+    wait_for(lambda: sim.returncode() is not None, 30, "the simulator to exit")
+    assert sim.returncode() == 0
+    steps = round(DURATION_S / 0.05)
+    goal_stamps = sorted({stamp_ns(g.header.stamp) for g in got["goal"]})
+    assert len(goal_stamps) == steps + 1  # readings at t_0 .. t_N
+    assert goal_stamps == [k * 50_000_000 for k in range(steps + 1)]
+    # every reading the simulator acted on was answered, stamped with that reading's
+    # time (the final reading may be answered too, after the trial ended)
+    cmd_stamps = sorted({stamp_ns(c.header.stamp) for c in got["cmd"]})
+    assert cmd_stamps[:steps] == goal_stamps[:-1] and set(cmd_stamps) <= set(goal_stamps)
+    assert sorted(stamp_ns(a.header.stamp) for a in got["asm"]) == cmd_stamps
+    assert abs(got["goal"][0].distance_m - 2**0.5) < 0.01
+    assert len(got["tip"]) >= 0.95 * DURATION_S * 200
+    assert len(got["pose"]) >= steps
+    first = got["asm"][0]
+    assert list(first.attractors_rad_s) == [27.5, 42.5] and first.sigma == 150.0
+    assert abs(first.activity - 1 / first.distance_m) < 1e-9
+
+
+def test_constant_controller_swaps_in(graph, ros, tmp_path):
+    got = collect_all(ros)
+    start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
+    start(graph, "sim", tmp_path, sim_overrides(), False)
+    wait_finished(got, graph)
+    assert {c.omega_rad_s for c in got["cmd"]} == {33.0}
+    assert not got["asm"]
+
+
+def test_bad_parameter_stops_node_naming_it(graph, tmp_path):
+    params = tmp_path / "bad.yaml"
+    params.write_text("hopper_asm:\n  ros__parameters:\n    sigma: -1.0\n")
+    out = subprocess.run(
+        [sys.executable, "-m", "hopper_asm.asm_node", "--ros-args", "--params-file", str(params)],
+        env=graph.env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=REPO,
+    )
+    assert out.returncode == 2
+    assert "parameter 'sigma'" in out.stderr and "[0, 10000]" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_run_demo_short_trial_exits_zero(tmp_path):
+    run = tmp_path / "run"
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "run_demo.py"),
+            "--duration",
+            "1",
+            "--bag",
+            str(run),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "finished" in out.stdout and "readings 21" in out.stdout
+    assert (run / "params" / "hopper_sim.yaml").exists()
+
+
+def test_run_demo_bad_parameter_is_one_line(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(REPO / "run_demo.py"), "--sigma", "-5", "--bag", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0 and "parameter 'sigma'" in out.stderr

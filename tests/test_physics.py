@@ -1,0 +1,94 @@
+"""Physics core (no ROS): weight on the contacts, drift at rest, the springs, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from hopper_sim.contact import GroundContact
+from hopper_sim.physics import GRAVITY_M_S2, HopperPhysics
+from hopper_sim.robot_params import load_robot_params
+from hopper_sim.simulator import HopperSimulator, SimConfig
+
+DT = 1.0 / 2000.0
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_robot_params()
+
+
+def test_contact_model_equations(params):
+    c = GroundContact(params.ground, 1)
+    assert c.force(0, 0.1, 0.2, 0.001, 1.0, 1.0, -1.0) == (0.0, 0.0, 0.0)  # airborne: Eq. 5
+    fx, fy, fz = c.force(0, 0.1, 0.2, -1e-4, 0.0, 0.0, 0.0)  # touchdown at (0.1, 0.2)
+    assert (fx, fy) == (0.0, 0.0) and fz == pytest.approx(1e5 * 1e-4)  # Eq. 6
+    fx, fy, fz = c.force(0, 0.13, 0.18, -1e-4, 0.5, -0.5, 2.0)
+    assert fx == pytest.approx(-10 * 0.03 - 10 * 0.5)  # Eq. 2, anchored spring + damper
+    assert fy == pytest.approx(-10 * -0.02 - 10 * -0.5)  # Eq. 3
+    assert fz == pytest.approx(max(0.0, 10.0 - 20.0))  # Eq. 7: never pulls
+    c.force(0, 0.5, 0.5, 0.01, 0, 0, 0)  # lift off, then a new touchdown re-anchors
+    fx, fy, _ = c.force(0, 0.6, 0.6, -1e-5, 0.0, 0.0, 0.0)
+    assert (fx, fy) == (0.0, 0.0)
+
+
+def test_at_rest_contacts_carry_the_weight_and_foot_stays(params):
+    sim = HopperPhysics(params, DT)
+    try:
+        assert sim.step(int(2.0 / DT))  # settle
+        j0, _ = sim.connection_point()
+        forces = []
+        for _ in range(int(10.0 / DT) // 20):
+            assert sim.step(20)
+            forces.append(sum(sim.contact_normal_forces()))
+        j1, _ = sim.connection_point()
+        weight = sim.total_mass_kg() * GRAVITY_M_S2
+        assert np.mean(forces[-200:]) == pytest.approx(weight, rel=0.02)
+        assert np.hypot(*(j1 - j0)[:2]) < 1e-3
+    finally:
+        sim.close()
+
+
+def test_spring_static_deflection_matches_torque_over_k(params):
+    """Foot welded: at rest each joint's spring torque -k q balances gravity's torque
+    on it (inverse dynamics at zero velocity), i.e. q = tau / k."""
+    sim = HopperPhysics(params.replace(joint_damping_n_m_s_per_rad=0.05), DT, fixed_foot=True)
+    try:
+        assert sim.step(int(15.0 / DT))
+        q = sim.joint_positions()
+        n = pb.getNumJoints(sim.body, physicsClientId=sim.cid)
+        movable = [
+            j
+            for j in range(n)
+            if pb.getJointInfo(sim.body, j, physicsClientId=sim.cid)[2] != pb.JOINT_FIXED
+        ]
+        qs = [pb.getJointState(sim.body, j, physicsClientId=sim.cid)[0] for j in movable]
+        tau_g = pb.calculateInverseDynamics(
+            sim.body, qs, [0.0] * len(qs), [0.0] * len(qs), physicsClientId=sim.cid
+        )
+        for i, (k, qi) in enumerate(zip(sim.spring_k, q, strict=True)):
+            expected = tau_g[movable.index(sim.spring_idx[i])] / k
+            if abs(expected) > 1e-3:  # the pitch joints carry the weight
+                assert -qi == pytest.approx(expected, rel=0.05), sim.springs[i].name
+    finally:
+        sim.close()
+
+
+def test_same_parameters_same_trajectory(params):
+    def run():
+        s = HopperSimulator(params, SimConfig(physics_dt_s=DT, duration_s=2.0, settle_s=0.5))
+        out = []
+        for k in range(40):
+            out += [t.position.copy() for t in s.advance(30.0 + (k % 7))]
+        s.close()
+        return np.array(out)
+
+    assert np.array_equal(run(), run())
+
+
+def test_control_period_must_be_whole_multiple(params):
+    from hopper_sim.param_spec import ParameterError
+
+    with pytest.raises(ParameterError, match="control_dt_s"):
+        HopperSimulator(params, SimConfig(physics_dt_s=0.0003, control_dt_s=0.05))
