@@ -8,19 +8,10 @@ import sys
 from pathlib import Path
 
 from conftest import REPO, wait_for
+from helpers.msg_echo import TYPES
 from ros_helpers import LATCHED
 
 import hopper_interfaces_msgs.msg as hm
-
-TYPES = [
-    "TipState",
-    "GoalDistance",
-    "RotorCommand",
-    "RotorState",
-    "AsmState",
-    "TrialStatus",
-    "TrialMetrics",
-]
 
 
 def fill(msg, rng: random.Random):
