@@ -55,7 +55,7 @@ def sim_overrides():
     return {
         "duration_s": DURATION_S,
         "wait_for_subscriptions": ",".join(
-            f"test_participant@{t}" for t in (topics.TIP_STATE, topics.POSE)
+            f"test_participant@{t}" for t in (topics.TIP_STATE, topics.POSE, topics.ASM_STATE)
         ),
     }
 
@@ -72,6 +72,8 @@ def wait_finished(got, graph):
 def test_lockstep_sim_and_asm(graph, ros, tmp_path):
     got = collect_all(ros)
     start(graph, "asm", tmp_path, {"sigma": 150.0, "seed": 4}, True)
+    # AsmState is volatile: be matched with the ASM's publisher before the first step.
+    wait_for(lambda: ros.node.count_publishers(topics.ASM_STATE) >= 1, 30, "the ASM's publisher")
     sim = start(graph, "sim", tmp_path, sim_overrides(), False)
     wait_finished(got, graph)
     wait_for(lambda: sim.returncode() is not None, 30, "the simulator to exit")
