@@ -9,7 +9,7 @@ from hopper_asm.asm_params import ASM_SPECS
 from hopper_asm.controller_node import ControllerNode, run
 from hopper_interfaces_msgs.msg import AsmState
 from hopper_sim import topics
-from hopper_sim.node_params import ParameterExit
+from hopper_sim.node_params import fail_parameter
 
 
 def asm_config(p: dict) -> AsmConfig:
@@ -36,9 +36,7 @@ class AsmNode(ControllerNode):
         try:
             self.asm = Asm(asm_config(self.p), rng=self.p["seed"])
         except ValueError as e:
-            self.log.fatal(str(e))
-            print(f"hopper_asm: {e}", file=sys.stderr, flush=True)
-            raise ParameterExit(2) from None
+            fail_parameter(self.node, str(e))
         self.pub_state = self.node.create_publisher(AsmState, topics.ASM_STATE, topics.STREAM)
         self.attractors = [float(a) for a in self.asm.potential.attractors]
 

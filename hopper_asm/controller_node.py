@@ -17,10 +17,7 @@ from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim import topics
 from hopper_sim.node_params import ParameterExit, node_parameters
 from hopper_sim.param_spec import Spec
-
-
-def stamp_ns(t) -> int:
-    return t.sec * 1_000_000_000 + t.nanosec
+from hopper_sim.ros_time import stamp_ns
 
 
 class ControllerNode:

@@ -19,6 +19,9 @@ class Potential:
         self.u = P.polymul(root_poly, root_poly)
         self.du = P.polyder(self.u)
         self.d2u = P.polyder(self.du)
+        # Highest power first, as plain floats, for Horner in the integrator's inner loop.
+        self._du_desc = [float(c) for c in self.du[::-1]]
+        self._d2u_desc = [float(c) for c in self.d2u[::-1]]
         # Basin boundaries: the maxima of U between neighbouring attractors (roots of U'
         # that are not attractors), sorted.
         crit = np.sort(np.real(P.polyroots(self.du)))
@@ -45,15 +48,3 @@ class Potential:
     def basin(self, w: float) -> int:
         """Index of the attractor whose basin holds ``w``."""
         return int(np.searchsorted(self.boundaries, w))
-
-    @property
-    def _du_desc(self):
-        if not hasattr(self, "_du_desc_cache"):
-            self._du_desc_cache = [float(c) for c in self.du[::-1]]
-        return self._du_desc_cache
-
-    @property
-    def _d2u_desc(self):
-        if not hasattr(self, "_d2u_desc_cache"):
-            self._d2u_desc_cache = [float(c) for c in self.d2u[::-1]]
-        return self._d2u_desc_cache

@@ -36,7 +36,8 @@ INTERVAL_S = 1.0
 def run_constant(
     params: RobotParams, omega: float, duration_s: float = 10.0, physics_dt_s: float = 1 / 2000
 ) -> dict:
-    sim = HopperSimulator(params, SimConfig(physics_dt_s=physics_dt_s, duration_s=duration_s))
+    cfg = SimConfig(physics_dt_s=physics_dt_s, duration_s=duration_s)
+    sim = HopperSimulator(params, cfg)
     try:
         xy, heading, times, tips = [], [], [], []
         while True:
@@ -57,7 +58,7 @@ def run_constant(
         marks = np.arange(WINDOW_S[0], WINDOW_S[1] + 1e-9, INTERVAL_S)
         idx = [int(np.argmin(np.abs(times - t))) for t in marks]
         st = motion_stats(xy[idx], heading[idx])
-        dt_tip = 1.0 / 200.0
+        dt_tip = 1.0 / cfg.tip_rate_hz
         tip = np.array(tips)
         start = int(WINDOW_S[0] / dt_tip)
         amps, _ = dominant_amplitudes(tip[start:], dt_tip)

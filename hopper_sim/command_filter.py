@@ -1,7 +1,8 @@
 """Validation of rotor commands before they reach the motor (no rclpy).
 
 A command is applied only if omega is finite, within [omega_min, omega_max] and its stamp
-is not older than the current control step. Each rejection is counted by kind (published
+lies in the window the caller allows (lockstep: exactly the current step; real time: not
+older than the newest command applied). Each rejection is counted by kind (published
 in TrialStatus) and reported through ``log`` at most once per ``log_period_s`` per kind.
 """
 
@@ -26,7 +27,7 @@ class CommandFilter:
         self.rejected = {"non_finite": 0, "out_of_range": 0, "stale": 0}
         self._last_log = {k: -math.inf for k in self.rejected}
 
-    def accept(self, omega: float, stamp_ns: int, current_ns: int) -> bool:
+    def accept(self, omega: float, stamp_ns: int, min_ns: int, max_ns: int | None = None) -> bool:
         """True if the command may be applied; counts and logs it otherwise."""
         if not isinstance(omega, (int, float)) or not math.isfinite(omega):
             return self._reject("non_finite", f"omega={omega!r} is not finite")
@@ -34,8 +35,9 @@ class CommandFilter:
             return self._reject(
                 "out_of_range", f"omega={omega:g} rad/s outside [{self.lo:g}, {self.hi:g}]"
             )
-        if stamp_ns < current_ns:
-            return self._reject("stale", f"stamp {stamp_ns} ns older than step {current_ns} ns")
+        if stamp_ns < min_ns or (max_ns is not None and stamp_ns > max_ns):
+            window = f"[{min_ns}, {max_ns if max_ns is not None else 'inf'}]"
+            return self._reject("stale", f"stamp {stamp_ns} ns outside {window} ns")
         self.applied += 1
         return True
 

@@ -2,28 +2,25 @@
 
 from __future__ import annotations
 
-import threading
 import time
-
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorState, TrialStatus
 from hopper_sim import topics
+from hopper_sim.participant import Participant
+from hopper_sim.ros_time import stamp_ns
 
 
-class TrialMonitor:
+class TrialMonitor(Participant):
     def __init__(self, domain_id: int):
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node("hopper_demo_monitor", context=self.context)
         self.sim_time_s = 0.0
         self.distance_m = float("nan")
         self.omega_rad_s = float("nan")
         self.min_distance_m = float("inf")
         self.sum_distance, self.readings = 0.0, 0
         self.status: TrialStatus | None = None
+        self._seen: set[int] = set()
+        self.wall0 = time.monotonic()
+        super().__init__(domain_id, "hopper_demo_monitor")
         self.node.create_subscription(
             GoalDistance, topics.GOAL_DISTANCE, self._on_goal, topics.CONTROL
         )
@@ -31,24 +28,13 @@ class TrialMonitor:
         self.node.create_subscription(
             TrialStatus, topics.TRIAL_STATUS, self._on_status, topics.CONTROL
         )
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = False
-        self._seen: set[int] = set()
-        self.wall0 = time.monotonic()
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self):
-        while not self._stop and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.1)
 
     def _on_goal(self, m: GoalDistance):
-        ns = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        ns = stamp_ns(m.header.stamp)
         if ns in self._seen:  # re-sent while the simulator waited
             return
         self._seen.add(ns)
-        if not self._seen or self.readings == 0:
+        if self.readings == 0:
             self.wall0 = time.monotonic()  # RTF counts from the first reading
         self.sim_time_s = ns * 1e-9
         self.distance_m = m.distance_m
@@ -69,10 +55,3 @@ class TrialMonitor:
             f"t = {self.sim_time_s:7.2f} s  d = {self.distance_m:5.3f} m  "
             f"omega = {self.omega_rad_s:6.2f} rad/s  RTF {rtf:4.1f}"
         )
-
-    def close(self):
-        self._stop = True
-        self.thread.join(timeout=2.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)

@@ -18,6 +18,13 @@ class ParameterExit(SystemExit):
     pass
 
 
+def fail_parameter(node, message: str):
+    """End the node at start: a FATAL log line, the same line on stderr, exit code 2."""
+    node.get_logger().fatal(message)
+    print(f"{node.get_name()}: {message}", file=sys.stderr, flush=True)
+    raise ParameterExit(EXIT_BAD_PARAMETER)
+
+
 def node_parameters(node, specs: list[Spec]) -> dict:
     """All parameters given to ``node`` (declared from overrides), validated."""
     raw = {}
@@ -31,6 +38,4 @@ def node_parameters(node, specs: list[Spec]) -> dict:
     try:
         return validate(raw, specs, node.get_name())
     except ParameterError as e:
-        node.get_logger().fatal(str(e))
-        print(f"{node.get_name()}: {e}", file=sys.stderr, flush=True)
-        raise ParameterExit(EXIT_BAD_PARAMETER) from None
+        fail_parameter(node, str(e))

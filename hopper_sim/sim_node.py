@@ -14,7 +14,6 @@ import time
 
 import pybullet as pb
 import rclpy
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped, Vector3
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -26,10 +25,11 @@ from visualization_msgs.msg import Marker, MarkerArray
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
 from hopper_sim import topics
 from hopper_sim.command_filter import CommandFilter
-from hopper_sim.node_params import ParameterExit, node_parameters
+from hopper_sim.node_params import ParameterExit, fail_parameter, node_parameters
 from hopper_sim.param_spec import ParameterError
 from hopper_sim.robot_description import contact_points_foot_frame
 from hopper_sim.robot_params import load_robot_params
+from hopper_sim.ros_time import stamp_ns, to_stamp
 from hopper_sim.sim_params import SIM_SPECS
 from hopper_sim.simulator import (
     PHASE_FINISHED,
@@ -47,21 +47,15 @@ PHASE_CODE = {
 _IGNORED_TOPICS = {"/rosout", "/parameter_events"}
 
 
-def stamp(ns: int) -> Time:
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def stamp_ns(t: Time) -> int:
-    return t.sec * 1_000_000_000 + t.nanosec
-
-
 class SimNode:
     def __init__(self):
         self.node = Node("hopper_sim", automatically_declare_parameters_from_overrides=True)
         self.log = self.node.get_logger()
         p = self.p = node_parameters(self.node, SIM_SPECS)
         if p["omega_min_rad_s"] > p["omega_max_rad_s"]:
-            self._fatal("parameter 'omega_min_rad_s' must not exceed 'omega_max_rad_s'")
+            fail_parameter(
+                self.node, "parameter 'omega_min_rad_s' must not exceed 'omega_max_rad_s'"
+            )
         try:
             robot = load_robot_params(p["model_file"] or None)
             cfg = SimConfig(
@@ -77,7 +71,7 @@ class SimNode:
             cfg.steps_per_control()
             cfg.steps_per_tip_sample()
         except ParameterError as e:
-            self._fatal(str(e))
+            fail_parameter(self.node, str(e))
         self.robot = robot
         self.sim = HopperSimulator(robot, cfg)
         self.filter = CommandFilter(
@@ -109,31 +103,23 @@ class SimNode:
         self._last_goal: GoalDistance | None = None
         self._sample_count = 0
 
-    def _fatal(self, msg: str):
-        self.log.fatal(msg)
-        print(f"hopper_sim: {msg}", file=sys.stderr, flush=True)
-        raise ParameterExit(2)
-
     # ------------------------------------------------------------------ commands
     def _on_command(self, msg: RotorCommand) -> None:
-        current = self.sim.stamp_ns()
         got = stamp_ns(msg.header.stamp)
         if self.p["mode"] == "lockstep":
-            if got != current:  # an answer to another step: never applied
-                self.filter.accept(msg.omega_rad_s, min(got, current - 1), current)
-                return
-            if self.filter.accept(msg.omega_rad_s, got, current):
+            # only the answer to the current reading is ever applied
+            current = self.sim.stamp_ns()
+            if self.filter.accept(msg.omega_rad_s, got, current, current):
                 self.pending = msg
-        else:
-            # realtime: a command older than the newest one applied is stale
-            if self.filter.accept(msg.omega_rad_s, got, self.newest_cmd_ns):
-                self.newest_cmd_ns = got
-                self.latest_omega = msg.omega_rad_s
-                self.last_cmd_wall = time.monotonic()
+        elif self.filter.accept(msg.omega_rad_s, got, self.newest_cmd_ns):
+            # real time: a command older than the newest one applied is stale
+            self.newest_cmd_ns = got
+            self.latest_omega = msg.omega_rad_s
+            self.last_cmd_wall = time.monotonic()
 
     # ------------------------------------------------------------------ publishing
     def _publish_reading(self, r) -> None:
-        st = stamp(r.stamp_ns)
+        st = to_stamp(r.stamp_ns)
         self.pub_clock.publish(Clock(clock=st))
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = st, "world"
@@ -168,13 +154,13 @@ class SimNode:
             rejected_out_of_range=self.filter.rejected["out_of_range"],
             rejected_stale=self.filter.rejected["stale"],
         )
-        s.header.stamp, s.header.frame_id = stamp(self.sim.stamp_ns()), "world"
+        s.header.stamp, s.header.frame_id = to_stamp(self.sim.stamp_ns()), "world"
         self.pub_status.publish(s)
 
     def _publish_samples(self, samples) -> None:
         for s in samples:
             self._sample_count += 1
-            st = stamp(s.stamp_ns)
+            st = to_stamp(s.stamp_ns)
             m = TipState()
             m.header.stamp, m.header.frame_id = st, "world"
             m.position = Point(
@@ -191,7 +177,7 @@ class SimNode:
             if self.marker_every and self._sample_count % self.marker_every == 0:
                 self.pub_markers.publish(self._markers(st))
 
-    def _markers(self, st: Time) -> MarkerArray:
+    def _markers(self, st) -> MarkerArray:
         poses = self.sim.physics.link_poses()
         foot_pos, foot_orn = poses[0][1], poses[0][2]
         g = [

@@ -17,7 +17,7 @@ import yaml
 
 from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
 from hopper_sim.graph import Graph
-from hopper_sim.param_spec import ParameterError, load_ros_params_yaml, validate
+from hopper_sim.param_spec import load_ros_params_yaml, validate
 from hopper_sim.sim_params import SIM_SPECS
 
 REPO_CONFIG = {
@@ -118,12 +118,3 @@ class TrialGraph:
 
     def stop(self) -> dict[str, int]:
         return self.graph.stop(order=["sim"])
-
-
-def check_overrides(overrides: dict[str, dict]) -> None:
-    """Raise ParameterError naming the first bad override of any node."""
-    for role, values in overrides.items():
-        node_params(role, values)
-
-
-__all__ = ["TrialSpec", "TrialGraph", "node_params", "check_overrides", "ParameterError"]

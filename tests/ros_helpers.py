@@ -5,10 +5,9 @@ from __future__ import annotations
 import threading
 import time
 
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from hopper_sim.participant import Participant
 
 # Reliable + transient local: a late subscriber still gets the last 100 messages.
 LATCHED = QoSProfile(
@@ -16,25 +15,14 @@ LATCHED = QoSProfile(
 )
 
 
-class TestParticipant:
-    """A node in its own rclpy context, spun on a background thread."""
+class TestParticipant(Participant):
+    """The test's own node, spun on a background thread, with collecting helpers."""
 
     __test__ = False  # not a pytest test class
 
     def __init__(self, domain_id: int, name: str = "test_participant"):
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
         self._lock = threading.Lock()
-        self._stop = False
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        while not self._stop and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
+        super().__init__(domain_id, name)
 
     def collect(self, msg_type, topic: str, qos: QoSProfile | int = 100, raw: bool = False):
         """Subscribe and append every message to the returned list."""
@@ -57,10 +45,3 @@ class TestParticipant:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"no subscriber matched {pub.topic_name} within {timeout_s} s")
             time.sleep(0.02)
-
-    def close(self):
-        self._stop = True
-        self._thread.join(timeout=2.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)

@@ -10,13 +10,10 @@ from geometry_msgs.msg import PoseStamped
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
 from hopper_sim import topics
+from hopper_sim.ros_time import stamp_ns
 from hopper_sim.trial_runner import write_params
 
 DURATION_S = 2.0
-
-
-def stamp_ns(t):
-    return t.sec * 1_000_000_000 + t.nanosec
 
 
 def start(graph, role, tmp_path, overrides, use_sim_time):
