@@ -56,6 +56,9 @@ def overrides_from(args) -> dict[str, dict]:
         o["constant"]["omega_rad_s"] = args.omega
     # The demo's progress monitor must see the trial from its first reading.
     o["sim"].setdefault("wait_for_subscriptions", "hopper_demo_monitor@/hopper/goal_distance")
+    if args.controller == "none":
+        # An outside controller may take a person a while to start.
+        o["sim"].setdefault("startup_timeout_s", 3600.0)
     if args.realtime:
         o["sim"]["mode"] = "realtime"
     if args.rtf is not None:
@@ -88,6 +91,14 @@ def main(argv=None) -> int:
 
     monitor = TrialMonitor(trial.domain_id)
     print(f"hopper: run directory {run_dir} (ROS_DOMAIN_ID={trial.domain_id})", flush=True)
+    if args.controller == "none":
+        print(
+            f"hopper: no controller started; the simulator waits for a publisher of "
+            f"/hopper/rotor_command on ROS_DOMAIN_ID={trial.domain_id}, e.g.\n"
+            f"  ROS_DOMAIN_ID={trial.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+            f"{sys.executable} {REPO / 'hopper_asm' / 'examples' / 'outside_controller.py'}",
+            flush=True,
+        )
     last = [0.0]
 
     def poll():

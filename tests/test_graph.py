@@ -101,6 +101,60 @@ def test_constant_controller_swaps_in(graph, ros, tmp_path):
     assert not got["asm"]
 
 
+def test_outside_controller_example_drives_the_simulator(graph, ros, tmp_path):
+    got = collect_all(ros)
+    example = REPO / "hopper_asm" / "examples" / "outside_controller.py"
+    graph.start("outside", [sys.executable, str(example)])
+    start(graph, "sim", tmp_path, sim_overrides(), False)
+    wait_finished(got, graph)
+    commands = {stamp_ns(c.header.stamp): c.omega_rad_s for c in got["cmd"]}
+    assert set(commands.values()) <= {27.5, 42.5}
+    assert set(stamp_ns(g.header.stamp) for g in got["goal"]) >= set(commands)
+    assert len(commands) >= round(DURATION_S / 0.05)
+
+
+def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
+    """Readings with known distances from the test process: the node's commands and
+    AsmState equal the core ASM's with the same seed, step by step."""
+    import numpy as np
+
+    from hopper_asm.asm import Asm, AsmConfig
+    from hopper_interfaces_msgs.msg import GoalDistance as GD
+    from hopper_sim.ros_time import to_stamp
+
+    cmds = ros.collect(RotorCommand, topics.ROTOR_COMMAND, topics.CONTROL)
+    states = ros.collect(AsmState, topics.ASM_STATE, topics.STREAM)
+    start(graph, "asm", tmp_path, {"sigma": 200.0, "seed": 9}, True)
+    pub = ros.publisher(GD, topics.GOAL_DISTANCE, topics.CONTROL)
+    ros.wait_matched(pub)
+    wait_for(lambda: ros.node.count_publishers(topics.ASM_STATE) >= 1, 30, "ASM state publisher")
+    distances = np.linspace(1.4, 0.6, 60)
+    for k, d in enumerate(distances):
+        m = GD(distance_m=float(d))
+        m.header.stamp = to_stamp(k * 50_000_000)
+        pub.publish(m)
+        wait_for(lambda k=k: len(cmds) > k, 20, f"the command for reading {k}")
+    bad = GD(distance_m=float("nan"))
+    bad.header.stamp = to_stamp(60 * 50_000_000)
+    pub.publish(bad)  # an invalid reading is not answered ...
+    after = GD(distance_m=0.6)
+    after.header.stamp = to_stamp(61 * 50_000_000)
+    pub.publish(after)  # ... and the next valid one still is
+    wait_for(lambda: len(cmds) >= 61, 20, "the command after the invalid reading")
+    wait_for(lambda: len(states) >= 61, 20, "61 AsmState messages")
+    core = Asm(AsmConfig(sigma=200.0), rng=9)
+    expected = [core.step(float(d), 0.05) for d in distances]
+    assert [c.omega_rad_s for c in cmds[:60]] == [
+        min(max(e.omega_rad_s, 0.0), 100.0) for e in expected
+    ]
+    assert [s.omega_rad_s for s in states[:60]] == [e.omega_rad_s for e in expected]
+    assert [s.noise_rad_s2 for s in states[:60]] == [e.noise for e in expected]
+    assert [s.nearest_attractor for s in states[:60]] == [e.basin for e in expected]
+    assert [stamp_ns(c.header.stamp) for c in cmds[:60]] == [k * 50_000_000 for k in range(60)]
+    assert stamp_ns(cmds[60].header.stamp) == 61 * 50_000_000  # no answer to the NaN
+    assert len(cmds) == 61 and graph.alive()
+
+
 def test_bad_parameter_stops_node_naming_it(graph, tmp_path):
     params = tmp_path / "bad.yaml"
     params.write_text("hopper_asm:\n  ros__parameters:\n    sigma: -1.0\n")

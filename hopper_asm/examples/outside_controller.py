@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""A controller written against the topic contract only (README "Topic contract"), as
+someone would for their own hardware-style experiment: it imports nothing of hopper but
+the message package.
+
+Rule (a run-and-tumble, no ASM): keep the current rotor frequency while the goal distance
+shrinks, switch to the other one when it grows.
+
+    ROS_DOMAIN_ID=<id printed by run_demo.py --controller none> \
+        .venv/bin/python hopper_asm/examples/outside_controller.py
+"""
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
+
+# The contract's control QoS: reliable, transient local, depth 100.
+CONTROL_QOS = QoSProfile(
+    depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+FREQUENCIES_RAD_S = (27.5, 42.5)  # the paper's two behavioural primitives (Sec. 3.2)
+
+
+def main() -> int:
+    rclpy.init(args=sys.argv)
+    node = rclpy.create_node("outside_controller")
+    pub = node.create_publisher(RotorCommand, "/hopper/rotor_command", CONTROL_QOS)
+    state = {"choice": 0, "last_d": None, "answered": {}}
+
+    def on_reading(msg: GoalDistance) -> None:
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if key not in state["answered"]:  # a re-sent reading gets the same answer
+            if state["last_d"] is not None and msg.distance_m > state["last_d"]:
+                state["choice"] = 1 - state["choice"]
+            state["last_d"] = msg.distance_m
+            state["answered"] = {key: FREQUENCIES_RAD_S[state["choice"]]}
+        cmd = RotorCommand(omega_rad_s=state["answered"][key])
+        cmd.header.stamp = msg.header.stamp  # the contract: answer with the reading's stamp
+        cmd.header.frame_id = "motor"
+        pub.publish(cmd)
+
+    node.create_subscription(GoalDistance, "/hopper/goal_distance", on_reading, CONTROL_QOS)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
