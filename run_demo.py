@@ -37,12 +37,14 @@ def parse_args(argv=None) -> argparse.Namespace:
 def overrides_from(args) -> dict[str, dict]:
     import yaml
 
-    o: dict[str, dict] = {"sim": {}, "asm": {}, "constant": {}}
+    o: dict[str, dict] = {"sim": {}, "asm": {}, "constant": {}, "recorder": {}}
     if args.params:
         extra = yaml.safe_load(args.params.read_text()) or {}
         for role, values in extra.items():
             if role not in o or not isinstance(values, dict):
-                raise ParameterError(f"{args.params}: top-level keys must be sim, asm, constant")
+                raise ParameterError(
+                    f"{args.params}: top-level keys must be sim, asm, constant, recorder"
+                )
             o[role].update(values)
     if args.sigma is not None:
         o["asm"]["sigma"] = args.sigma
@@ -66,6 +68,25 @@ def overrides_from(args) -> dict[str, dict]:
     return o
 
 
+def summarize_bag(run_dir: Path) -> None:
+    """The trial's numbers from its bag (the offline analysis), and its figure beside it."""
+    from hopper_sim.analysis import fig_trial, load_trial, summary_row
+
+    trial = load_trial(run_dir)
+    r = summary_row(trial)
+    unstable = f"yes at {r['unstable_time_s']:.2f} s" if r["unstable"] else "no"
+    print(f"  bag {run_dir}: {trial.report.describe()}")
+    print(
+        f"  readings {trial.metrics.readings}, mean distance {r['mean_distance_m']:.3f} m, "
+        f"min distance {r['min_distance_m']:.3f} m, final distance "
+        f"{r['final_distance_m']:.3f} m, attractor switches {r['switches']}, "
+        f"unstable {unstable}"
+    )
+    fig = run_dir / "trajectory.png"
+    fig_trial(trial, fig)
+    print(f"  figure {fig}")
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     from hopper_sim.trial_runner import TrialGraph, TrialSpec
@@ -73,7 +94,10 @@ def main(argv=None) -> int:
     run_dir = args.bag or REPO / "bags" / datetime.now().strftime("trial_%Y%m%d_%H%M%S")
     try:
         spec = TrialSpec(
-            run_dir=run_dir, controller=args.controller, overrides=overrides_from(args)
+            run_dir=run_dir,
+            controller=args.controller,
+            record=not args.no_record,
+            overrides=overrides_from(args),
         )
         trial = TrialGraph(spec)
     except (ParameterError, OSError) as e:
@@ -127,12 +151,15 @@ def main(argv=None) -> int:
         )
         return 1
     st = monitor.status
-    mean = monitor.sum_distance / monitor.readings if monitor.readings else float("nan")
     print(f"hopper: {outcome}: {st.reason if st else ''}")
-    print(
-        f"  readings {monitor.readings}, mean distance {mean:.3f} m, "
-        f"min distance {monitor.min_distance_m:.3f} m, final distance {monitor.distance_m:.3f} m"
-    )
+    m = monitor.metrics
+    if spec.record:
+        summarize_bag(run_dir)
+    else:
+        print(
+            f"  readings {m.readings}, mean distance {m.mean_distance_m:.3f} m, "
+            f"min distance {m.min_distance_m:.3f} m, final distance {m.distance_m:.3f} m"
+        )
     print(f"  logs and parameters in {run_dir}; exit codes {codes}")
     return 0 if outcome in ("finished", "interrupted") else 1
 

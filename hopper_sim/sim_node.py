@@ -135,7 +135,6 @@ class SimNode:
         )
         rs.header.stamp, rs.header.frame_id = st, "motor"
         self.pub_rotor.publish(rs)
-        self._publish_status(self.sim.phase, self.sim.reason)
         g = GoalDistance(
             distance_m=float(r.distance_m),
             goal=Point(x=self.p["goal_x_m"], y=self.p["goal_y_m"], z=0.0),
@@ -143,6 +142,7 @@ class SimNode:
         g.header.stamp, g.header.frame_id = st, "world"
         self._last_goal = g
         self.pub_goal.publish(g)
+        self._publish_status(self.sim.phase, self.sim.reason)
 
     def _publish_status(self, phase: str, reason: str, code: int | None = None) -> None:
         s = TrialStatus(

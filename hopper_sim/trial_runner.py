@@ -18,6 +18,7 @@ import yaml
 from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
 from hopper_sim.graph import Graph
 from hopper_sim.param_spec import load_ros_params_yaml, validate
+from hopper_sim.recorder_params import RECORDER_SPECS
 from hopper_sim.sim_params import SIM_SPECS
 
 REPO_CONFIG = {
@@ -39,13 +40,22 @@ REPO_CONFIG = {
         Path(__file__).parents[1] / "hopper_asm" / "config" / "constant_node.yaml",
         CONSTANT_SPECS,
     ),
+    "recorder": (
+        "hopper_sim.recorder_node",
+        "hopper_recorder",
+        Path(__file__).with_name("config") / "recorder_node.yaml",
+        RECORDER_SPECS,
+    ),
 }
+RECORDER_NODE = "hopper_recorder"
 
 
 @dataclass
 class TrialSpec:
     run_dir: Path
     controller: str = "asm"  # asm | constant | none
+    record: bool = True  # the bag is written into run_dir itself (run_dir/<name>_0.mcap)
+    labels: dict[str, str] = field(default_factory=dict)  # e.g. trial index, into the bag
     overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
     start_timeout_s: float = 120.0
 
@@ -69,15 +79,39 @@ def write_params(role: str, run_dir: Path, overrides: dict | None) -> Path:
     return path
 
 
+def trial_custom_data(spec: TrialSpec, overrides: dict[str, dict]) -> str:
+    """What the offline analysis needs to know of the trial, from the bag alone."""
+    items = {"controller": spec.controller, **spec.labels}
+    if spec.controller in ("asm", "constant"):
+        p = node_params(spec.controller, overrides.get(spec.controller))
+        keys = ("sigma", "seed", "k") if spec.controller == "asm" else ("omega_rad_s",)
+        items.update({k: p[k] for k in keys})
+        if spec.controller == "asm":
+            items["attractors_rad_s"] = ";".join(f"{a:g}" for a in p["attractors_rad_s"])
+    return ",".join(f"{k}={v}" for k, v in items.items())
+
+
 class TrialGraph:
     """Start, watch and stop the graph of one trial."""
 
     def __init__(self, spec: TrialSpec, domain_id: int | None = None):
         self.spec = spec
         spec.run_dir.mkdir(parents=True, exist_ok=True)
+        overrides = {role: dict(v) for role, v in spec.overrides.items()}
+        self.roles = (["recorder"] if spec.record else []) + (
+            [spec.controller] if spec.controller != "none" else []
+        )
+        if spec.record:
+            rec = overrides.setdefault("recorder", {})
+            rec["bag_path"] = str(spec.run_dir)
+            rec.setdefault("custom_data", trial_custom_data(spec, overrides))
+            sim = overrides.setdefault("sim", {})
+            # The simulator starts once the recorder subscribes to every topic in the graph.
+            waits = [w for w in sim.get("wait_for_subscriptions", "").split(",") if w]
+            sim["wait_for_subscriptions"] = ",".join([*waits, f"{RECORDER_NODE}@*"])
+        self.roles.append("sim")
         # Validate everything before any process starts: a bad value is one clear line.
-        roles = ["sim"] + ([spec.controller] if spec.controller != "none" else [])
-        self.param_files = {r: write_params(r, spec.run_dir, spec.overrides.get(r)) for r in roles}
+        self.param_files = {r: write_params(r, spec.run_dir, overrides.get(r)) for r in self.roles}
         self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id)
 
     @property
@@ -85,9 +119,9 @@ class TrialGraph:
         return self.graph.domain_id
 
     def start(self) -> None:
-        if self.spec.controller != "none":
-            self._start(self.spec.controller, use_sim_time=True)
-        self._start("sim", use_sim_time=False)
+        """Recorder first, then the controller, the simulator (the clock) last."""
+        for role in self.roles:
+            self._start(role, use_sim_time=role != "sim")
 
     def _start(self, role: str, use_sim_time: bool) -> None:
         module = REPO_CONFIG[role][0]
@@ -117,4 +151,5 @@ class TrialGraph:
             time.sleep(poll_s)
 
     def stop(self) -> dict[str, int]:
-        return self.graph.stop(order=["sim"])
+        """Simulator first, recorder last, so that it records everything sent."""
+        return self.graph.stop(order=["sim", *[r for r in self.roles if r != "recorder"]])

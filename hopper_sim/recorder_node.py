@@ -1,0 +1,174 @@
+"""Recorder and live analysis node: records the graph's topics into a rosbag2 MCAP bag
+(serialized payloads as they arrive) and publishes the running trial metrics.
+
+Thin adapter over ``bag_writer`` (the file format) and ``trial_metrics`` (the metrics,
+shared with the offline analysis). Topics are discovered from the graph as they appear;
+each is subscribed raw with a QoS compatible with all its publishers. Chunks are flushed
+every ``flush_period_s`` of wall time; SIGINT/SIGTERM finish the bag and metadata.yaml.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
+from hopper_sim import topics
+from hopper_sim.bag_writer import BagWriter, TopicInfo
+from hopper_sim.node_params import ParameterExit, fail_parameter, node_parameters
+from hopper_sim.recorder_params import RECORDER_SPECS
+from hopper_sim.ros_time import stamp_ns, to_stamp
+from hopper_sim.ros_types import message_class, qos_from_dicts, qos_to_dict
+from hopper_sim.trial_metrics import TrialMetrics as Metrics
+
+_NEVER = {"/rosout", "/parameter_events"}
+
+
+class RecorderNode:
+    def __init__(self):
+        self.node = Node("hopper_recorder", automatically_declare_parameters_from_overrides=True)
+        self.log = self.node.get_logger()
+        p = self.p = node_parameters(self.node, RECORDER_SPECS)
+        try:
+            self.include = re.compile(p["topics_regex"])
+            self.exclude = re.compile(p["exclude_regex"]) if p["exclude_regex"] else None
+        except re.error as e:
+            fail_parameter(self.node, f"parameter 'topics_regex'/'exclude_regex': bad regex: {e}")
+        self.listed = {t.strip() for t in p["topics"].split(",") if t.strip()}
+        custom = {}
+        for item in filter(None, (i.strip() for i in p["custom_data"].split(","))):
+            key, sep, value = item.partition("=")
+            if not sep or not key:
+                fail_parameter(self.node, f"parameter 'custom_data': '{item}' is not key=value")
+            custom[key.strip()] = value.strip()
+        try:
+            self.writer = BagWriter(
+                p["bag_path"],
+                compression=p["compression"],
+                max_file_bytes=p["max_bag_size_bytes"],
+                max_file_duration_ns=round(p["max_bag_duration_s"] * 1e9),
+                custom_data=custom,
+            )
+        except (FileExistsError, OSError) as e:
+            fail_parameter(self.node, f"parameter 'bag_path' = {p['bag_path']!r}: {e}")
+        self.metrics = Metrics()
+        self.pub_metrics = (
+            self.node.create_publisher(TrialMetrics, topics.TRIAL_METRICS, topics.STREAM)
+            if p["publish_metrics"]
+            else None
+        )
+        self.subs = {}
+        self.received = 0
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.node.create_timer(p["discovery_period_s"], self.discover, clock=wall)
+        self.node.create_timer(p["flush_period_s"], self.writer.flush, clock=wall)
+        self.discover()
+
+    # ------------------------------------------------------------------ topics
+    def wanted(self, topic: str) -> bool:
+        if topic in _NEVER or (self.exclude and self.exclude.search(topic)):
+            return False
+        if self.listed:
+            return topic in self.listed
+        return bool(self.include.search(topic))
+
+    def discover(self) -> None:
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self.subs or not self.wanted(topic):
+                continue
+            pubs = self.node.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue
+            offered = [qos_to_dict(i.qos_profile) for i in pubs]
+            info = TopicInfo(topic, types[0], offered, str(pubs[0].topic_type_hash))
+            try:
+                self.writer.add_topic(info)
+                cls = message_class(types[0])
+            except (LookupError, ImportError, AttributeError) as e:
+                self.log.warning(f"not recording {topic} ({types[0]}): {e}")
+                self.subs[topic] = None
+                continue
+            self.subs[topic] = self.node.create_subscription(
+                cls,
+                topic,
+                lambda data, t=topic: self.on_message(t, data),
+                qos_from_dicts(offered),
+                raw=True,
+            )
+            self.log.info(f"recording {topic} [{types[0]}]")
+
+    # ------------------------------------------------------------------ messages
+    def on_message(self, topic: str, data: bytes) -> None:
+        if len(data) % 4:
+            # Only our own /hopper/trial_metrics arrives like this (intra-process, unpadded):
+            # between processes Fast DDS pads every payload with zeros to a multiple of 4.
+            # Store the wire form, so a replay recorded again gives the same bytes.
+            data = bytes(data) + b"\0" * (-len(data) % 4)
+        self.writer.write(topic, data, self.node.get_clock().now().nanoseconds)
+        self.received += 1
+        if topic == topics.GOAL_DISTANCE:
+            m = deserialize_message(data, GoalDistance)
+            if self.metrics.on_distance(stamp_ns(m.header.stamp), m.distance_m):
+                self.publish_metrics(m.header.stamp)
+        elif topic == topics.ASM_STATE:
+            m = deserialize_message(data, AsmState)
+            self.metrics.on_basin(stamp_ns(m.header.stamp), m.nearest_attractor)
+        elif topic == topics.TRIAL_STATUS:
+            m = deserialize_message(data, TrialStatus)
+            was = self.metrics.ended
+            self.metrics.on_status(m.phase, stamp_ns(m.header.stamp))
+            if self.metrics.ended and not was:
+                self.publish_metrics(to_stamp(self.metrics.end_ns))
+
+    def publish_metrics(self, stamp) -> None:
+        if self.pub_metrics is None:
+            return
+        m = self.metrics
+        msg = TrialMetrics(
+            distance_m=m.distance_m,
+            mean_distance_m=m.mean_distance_m,
+            min_distance_m=m.min_distance_m,
+            readings=m.readings,
+            switches=m.switches,
+            unstable=m.unstable,
+        )
+        msg.header.stamp, msg.header.frame_id = stamp, "world"
+        self.pub_metrics.publish(msg)
+
+    def close(self) -> None:
+        path = self.writer.close()
+        # after a signal the context is gone and the ROS logger with it
+        print(
+            f"hopper_recorder: bag closed: {path} ({sum(self.writer.counts.values())} messages)",
+            file=sys.stderr,
+            flush=True,
+        )
+        self.node.destroy_node()
+
+
+def main() -> int:
+    rclpy.init(args=sys.argv)
+    rec = None
+    code = 0
+    try:
+        rec = RecorderNode()
+        rclpy.spin(rec.node)
+    except ParameterExit as e:
+        code = e.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    finally:
+        if rec is not None:
+            rec.close()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
