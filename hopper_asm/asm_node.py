@@ -8,7 +8,7 @@ from hopper_asm.asm import Asm, AsmConfig, InvalidReading
 from hopper_asm.asm_params import ASM_SPECS
 from hopper_asm.controller_node import ControllerNode, run
 from hopper_interfaces_msgs.msg import AsmState
-from hopper_sim import topics
+from hopper_sim import qos, topics
 from hopper_sim.node_params import fail_parameter
 
 
@@ -37,7 +37,7 @@ class AsmNode(ControllerNode):
             self.asm = Asm(asm_config(self.p), rng=self.p["seed"])
         except ValueError as e:
             fail_parameter(self.node, str(e))
-        self.pub_state = self.node.create_publisher(AsmState, topics.ASM_STATE, topics.STREAM)
+        self.pub_state = self.node.create_publisher(AsmState, topics.ASM_STATE, qos.STREAM)
         self.attractors = [float(a) for a in self.asm.potential.attractors]
 
     def decide(self, reading, dt_s):

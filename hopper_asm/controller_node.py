@@ -14,7 +14,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
-from hopper_sim import topics
+from hopper_sim import qos, topics
 from hopper_sim.node_params import ParameterExit, node_parameters
 from hopper_sim.param_spec import Spec
 from hopper_sim.ros_time import stamp_ns
@@ -31,11 +31,9 @@ class ControllerNode:
         self.log = self.node.get_logger()
         self.p = node_parameters(self.node, self.specs)
         self.setup()
-        self.pub_cmd = self.node.create_publisher(
-            RotorCommand, topics.ROTOR_COMMAND, topics.CONTROL
-        )
+        self.pub_cmd = self.node.create_publisher(RotorCommand, topics.ROTOR_COMMAND, qos.CONTROL)
         self.sub = self.node.create_subscription(
-            GoalDistance, topics.GOAL_DISTANCE, self._on_reading, topics.CONTROL
+            GoalDistance, topics.GOAL_DISTANCE, self._on_reading, qos.CONTROL
         )
         self.last_ns: int | None = None
         self.last_cmd: RotorCommand | None = None

@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorState, TrialStatus
-from hopper_sim import topics
+from hopper_sim import qos, topics
 from hopper_sim.participant import Participant
 from hopper_sim.ros_time import stamp_ns
 from hopper_sim.trial_metrics import TrialMetrics
@@ -24,11 +24,11 @@ class TrialMonitor(Participant):
         self.wall0 = time.monotonic()
         super().__init__(domain_id, "hopper_demo_monitor")
         self.node.create_subscription(
-            GoalDistance, topics.GOAL_DISTANCE, self._on_goal, topics.CONTROL
+            GoalDistance, topics.GOAL_DISTANCE, self._on_goal, qos.CONTROL
         )
-        self.node.create_subscription(RotorState, topics.ROTOR_STATE, self._on_rotor, topics.STREAM)
+        self.node.create_subscription(RotorState, topics.ROTOR_STATE, self._on_rotor, qos.STREAM)
         self.node.create_subscription(
-            TrialStatus, topics.TRIAL_STATUS, self._on_status, topics.CONTROL
+            TrialStatus, topics.TRIAL_STATUS, self._on_status, qos.CONTROL
         )
 
     def _on_goal(self, m: GoalDistance):

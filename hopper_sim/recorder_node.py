@@ -19,15 +19,13 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
-from hopper_sim import topics
+from hopper_sim import qos, topics
 from hopper_sim.bag_writer import BagWriter, TopicInfo
 from hopper_sim.node_params import ParameterExit, fail_parameter, node_parameters
-from hopper_sim.recorder_params import RECORDER_SPECS
+from hopper_sim.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.ros_time import stamp_ns, to_stamp
 from hopper_sim.ros_types import message_class, qos_from_dicts, qos_to_dict
 from hopper_sim.trial_metrics import TrialMetrics as Metrics
-
-_NEVER = {"/rosout", "/parameter_events"}
 
 
 class RecorderNode:
@@ -36,11 +34,9 @@ class RecorderNode:
         self.log = self.node.get_logger()
         p = self.p = node_parameters(self.node, RECORDER_SPECS)
         try:
-            self.include = re.compile(p["topics_regex"])
-            self.exclude = re.compile(p["exclude_regex"]) if p["exclude_regex"] else None
+            self.wanted = TopicFilter.from_params(p)
         except re.error as e:
             fail_parameter(self.node, f"parameter 'topics_regex'/'exclude_regex': bad regex: {e}")
-        self.listed = {t.strip() for t in p["topics"].split(",") if t.strip()}
         custom = {}
         for item in filter(None, (i.strip() for i in p["custom_data"].split(","))):
             key, sep, value = item.partition("=")
@@ -59,7 +55,7 @@ class RecorderNode:
             fail_parameter(self.node, f"parameter 'bag_path' = {p['bag_path']!r}: {e}")
         self.metrics = Metrics()
         self.pub_metrics = (
-            self.node.create_publisher(TrialMetrics, topics.TRIAL_METRICS, topics.STREAM)
+            self.node.create_publisher(TrialMetrics, topics.TRIAL_METRICS, qos.STREAM)
             if p["publish_metrics"]
             else None
         )
@@ -71,13 +67,6 @@ class RecorderNode:
         self.discover()
 
     # ------------------------------------------------------------------ topics
-    def wanted(self, topic: str) -> bool:
-        if topic in _NEVER or (self.exclude and self.exclude.search(topic)):
-            return False
-        if self.listed:
-            return topic in self.listed
-        return bool(self.include.search(topic))
-
     def discover(self) -> None:
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self.subs or not self.wanted(topic):

@@ -1,6 +1,10 @@
 """Parameter specifications of the recorder node (values: config/recorder_node.yaml)."""
 
+import re
+
 from hopper_sim.param_spec import Spec
+
+NEVER_RECORDED = {"/rosout", "/parameter_events"}
 
 RECORDER_SPECS = [
     Spec("bag_path", str),
@@ -15,3 +19,28 @@ RECORDER_SPECS = [
     Spec("publish_metrics", bool),
     Spec("custom_data", str),
 ]
+
+
+class TopicFilter:
+    """Which topics the recorder takes: ``topics`` (a list) if given, else ``topics_regex``;
+    never those matching ``exclude_regex`` (as ros2 bag record --topics/--regex/--exclude)."""
+
+    def __init__(self, topics: str, topics_regex: str, exclude_regex: str):
+        self.listed = {t.strip() for t in topics.split(",") if t.strip()}
+        self.include = re.compile(topics_regex)  # re.error for a bad pattern
+        self.exclude = re.compile(exclude_regex) if exclude_regex else None
+
+    @classmethod
+    def from_params(cls, p: dict) -> "TopicFilter":
+        return cls(p["topics"], p["topics_regex"], p["exclude_regex"])
+
+    @property
+    def takes_everything(self) -> bool:
+        return not self.listed and not self.exclude and self.include.pattern in (".*", "")
+
+    def __call__(self, topic: str) -> bool:
+        if topic in NEVER_RECORDED or (self.exclude and self.exclude.search(topic)):
+            return False
+        if self.listed:
+            return topic in self.listed
+        return bool(self.include.search(topic))

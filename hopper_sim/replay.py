@@ -84,12 +84,12 @@ def main(argv=None) -> int:
         for m in msgs:
             t = m.topic
             if t.name not in pubs:
-                qos = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
+                offered = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
                 pubs[t.name] = node.create_publisher(
-                    message_class(t.type), t.name, qos_from_dicts(qos or [])
+                    message_class(t.type), t.name, qos_from_dicts(offered or [])
                 )
         clock_pub = (
-            node.create_publisher(Clock, hopper_topics.CLOCK, hopper_topics.STREAM)
+            node.create_publisher(Clock, hopper_topics.CLOCK, qos.STREAM)
             if args.clock is not None
             else None
         )

@@ -23,7 +23,7 @@ from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
-from hopper_sim import topics
+from hopper_sim import qos, topics
 from hopper_sim.command_filter import CommandFilter
 from hopper_sim.node_params import ParameterExit, fail_parameter, node_parameters
 from hopper_sim.param_spec import ParameterError
@@ -81,16 +81,16 @@ class SimNode:
             max(1, round(p["tip_rate_hz"] / p["marker_rate_hz"])) if p["marker_rate_hz"] else 0
         )
         n = self.node
-        self.pub_clock = n.create_publisher(Clock, topics.CLOCK, topics.STREAM)
-        self.pub_pose = n.create_publisher(PoseStamped, topics.POSE, topics.STREAM)
-        self.pub_tip = n.create_publisher(TipState, topics.TIP_STATE, topics.STREAM)
-        self.pub_rotor = n.create_publisher(RotorState, topics.ROTOR_STATE, topics.STREAM)
-        self.pub_goal = n.create_publisher(GoalDistance, topics.GOAL_DISTANCE, topics.CONTROL)
-        self.pub_status = n.create_publisher(TrialStatus, topics.TRIAL_STATUS, topics.CONTROL)
-        self.pub_markers = n.create_publisher(MarkerArray, topics.MARKERS, topics.STREAM)
-        self.pub_urdf = n.create_publisher(String, topics.ROBOT_DESCRIPTION, topics.LATCHED)
+        self.pub_clock = n.create_publisher(Clock, topics.CLOCK, qos.STREAM)
+        self.pub_pose = n.create_publisher(PoseStamped, topics.POSE, qos.STREAM)
+        self.pub_tip = n.create_publisher(TipState, topics.TIP_STATE, qos.STREAM)
+        self.pub_rotor = n.create_publisher(RotorState, topics.ROTOR_STATE, qos.STREAM)
+        self.pub_goal = n.create_publisher(GoalDistance, topics.GOAL_DISTANCE, qos.CONTROL)
+        self.pub_status = n.create_publisher(TrialStatus, topics.TRIAL_STATUS, qos.CONTROL)
+        self.pub_markers = n.create_publisher(MarkerArray, topics.MARKERS, qos.STREAM)
+        self.pub_urdf = n.create_publisher(String, topics.ROBOT_DESCRIPTION, qos.LATCHED)
         self.sub_cmd = n.create_subscription(
-            RotorCommand, topics.ROTOR_COMMAND, self._on_command, topics.CONTROL
+            RotorCommand, topics.ROTOR_COMMAND, self._on_command, qos.CONTROL
         )
         self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
         self.executor = SingleThreadedExecutor()

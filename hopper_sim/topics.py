@@ -1,14 +1,5 @@
-"""The graph's topic contract: names and QoS, in one place (see README "Topic contract").
-
-Imports only rclpy.qos value types; used by every node, the recorder and the tests.
-"""
-
-from rclpy.qos import (
-    DurabilityPolicy,
-    HistoryPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-)
+"""The graph's topic names, in one place (see README "Topic contract"); their QoS is in
+``hopper_sim.qos``. No rclpy import: the graph runner uses these too."""
 
 CLOCK = "/clock"
 POSE = "/hopper/pose"  # geometry_msgs/PoseStamped: J (beam-foot point), foot heading
@@ -23,20 +14,16 @@ ASM_STATE = "/hopper/asm_state"  # hopper_interfaces_msgs/AsmState, once per con
 TRIAL_METRICS = "/hopper/trial_metrics"  # hopper_interfaces_msgs/TrialMetrics, recorder
 MARKERS = "/hopper/markers"  # visualization_msgs/MarkerArray, ~25 Hz sim time
 ROBOT_DESCRIPTION = "/robot_description"  # std_msgs/String (URDF), transient local
-
-# Data streams: reliable, keep a deep history so a slow recorder drops nothing.
-STREAM = QoSProfile(
-    depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE
-)
-# The control loop (readings and commands): reliable and transient local, so a message
-# sent before the peer matched still arrives (lockstep must never lose a step).
-CONTROL = QoSProfile(
-    depth=100,
-    history=HistoryPolicy.KEEP_LAST,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
-# Latched: the last value for late joiners (robot description).
-LATCHED = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+GRAPH_TOPICS = (
+    CLOCK,
+    POSE,
+    TIP_STATE,
+    ROTOR_STATE,
+    GOAL_DISTANCE,
+    TRIAL_STATUS,
+    ROTOR_COMMAND,
+    ASM_STATE,
+    TRIAL_METRICS,
+    MARKERS,
+    ROBOT_DESCRIPTION,
 )

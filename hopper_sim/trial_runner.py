@@ -16,9 +16,10 @@ from pathlib import Path
 import yaml
 
 from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
+from hopper_sim import topics
 from hopper_sim.graph import Graph
 from hopper_sim.param_spec import load_ros_params_yaml, validate
-from hopper_sim.recorder_params import RECORDER_SPECS
+from hopper_sim.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.sim_params import SIM_SPECS
 
 REPO_CONFIG = {
@@ -108,7 +109,12 @@ class TrialGraph:
             sim = overrides.setdefault("sim", {})
             # The simulator starts once the recorder subscribes to every topic in the graph.
             waits = [w for w in sim.get("wait_for_subscriptions", "").split(",") if w]
-            sim["wait_for_subscriptions"] = ",".join([*waits, f"{RECORDER_NODE}@*"])
+            wanted = TopicFilter.from_params(node_params("recorder", rec))
+            if wanted.takes_everything:
+                waits.append(f"{RECORDER_NODE}@*")
+            else:  # only the graph's topics the recorder will take
+                waits += [f"{RECORDER_NODE}@{t}" for t in topics.GRAPH_TOPICS if wanted(t)]
+            sim["wait_for_subscriptions"] = ",".join(waits)
         self.roles.append("sim")
         # Validate everything before any process starts: a bad value is one clear line.
         self.param_files = {r: write_params(r, spec.run_dir, overrides.get(r)) for r in self.roles}

@@ -9,7 +9,7 @@ from conftest import REPO, wait_for
 from geometry_msgs.msg import PoseStamped
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
-from hopper_sim import topics
+from hopper_sim import qos, topics
 from hopper_sim.ros_time import stamp_ns
 from hopper_sim.trial_runner import write_params
 
@@ -38,12 +38,12 @@ def start(graph, role, tmp_path, overrides, use_sim_time):
 
 def collect_all(ros):
     return {
-        "pose": ros.collect(PoseStamped, topics.POSE, topics.STREAM),
-        "tip": ros.collect(TipState, topics.TIP_STATE, topics.STREAM),
-        "goal": ros.collect(GoalDistance, topics.GOAL_DISTANCE, topics.CONTROL),
-        "cmd": ros.collect(RotorCommand, topics.ROTOR_COMMAND, topics.CONTROL),
-        "asm": ros.collect(AsmState, topics.ASM_STATE, topics.STREAM),
-        "status": ros.collect(TrialStatus, topics.TRIAL_STATUS, topics.CONTROL),
+        "pose": ros.collect(PoseStamped, topics.POSE, qos.STREAM),
+        "tip": ros.collect(TipState, topics.TIP_STATE, qos.STREAM),
+        "goal": ros.collect(GoalDistance, topics.GOAL_DISTANCE, qos.CONTROL),
+        "cmd": ros.collect(RotorCommand, topics.ROTOR_COMMAND, qos.CONTROL),
+        "asm": ros.collect(AsmState, topics.ASM_STATE, qos.STREAM),
+        "status": ros.collect(TrialStatus, topics.TRIAL_STATUS, qos.CONTROL),
     }
 
 
@@ -122,10 +122,10 @@ def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
     from hopper_interfaces_msgs.msg import GoalDistance as GD
     from hopper_sim.ros_time import to_stamp
 
-    cmds = ros.collect(RotorCommand, topics.ROTOR_COMMAND, topics.CONTROL)
-    states = ros.collect(AsmState, topics.ASM_STATE, topics.STREAM)
+    cmds = ros.collect(RotorCommand, topics.ROTOR_COMMAND, qos.CONTROL)
+    states = ros.collect(AsmState, topics.ASM_STATE, qos.STREAM)
     start(graph, "asm", tmp_path, {"sigma": 200.0, "seed": 9}, True)
-    pub = ros.publisher(GD, topics.GOAL_DISTANCE, topics.CONTROL)
+    pub = ros.publisher(GD, topics.GOAL_DISTANCE, qos.CONTROL)
     ros.wait_matched(pub)
     wait_for(lambda: ros.node.count_publishers(topics.ASM_STATE) >= 1, 30, "ASM state publisher")
     distances = np.linspace(1.4, 0.6, 60)

@@ -15,7 +15,7 @@ from conftest import wait_for
 from mcap.reader import make_reader
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState
-from hopper_sim import topics
+from hopper_sim import qos, topics
 from hopper_sim.analysis import load_trial, summary_row
 from hopper_sim.bag import recover
 from hopper_sim.bag_reader import ReadReport, read_bag
@@ -155,7 +155,7 @@ def test_replay_into_a_second_recorder_is_identical(recorded, graph, tmp_path):
 
 def test_replay_into_a_live_controller_reproduces_its_commands(recorded, graph, ros, tmp_path):
     params = write_params("asm", tmp_path, {"sigma": 200.0, "seed": 5})
-    cmds = ros.collect(RotorCommand, topics.ROTOR_COMMAND, topics.CONTROL)
+    cmds = ros.collect(RotorCommand, topics.ROTOR_COMMAND, qos.CONTROL)
     graph.start_module(
         "asm",
         "hopper_asm.asm_node",
@@ -209,9 +209,9 @@ def test_sigkill_leaves_every_message_older_than_the_flush_interval(tmp_path):
     part = TestParticipant(trial.domain_id)
     try:
         got = {
-            topics.TIP_STATE: part.collect(TipState, topics.TIP_STATE, topics.STREAM, raw=True),
+            topics.TIP_STATE: part.collect(TipState, topics.TIP_STATE, qos.STREAM, raw=True),
             topics.GOAL_DISTANCE: part.collect(
-                GoalDistance, topics.GOAL_DISTANCE, topics.CONTROL, raw=True
+                GoalDistance, topics.GOAL_DISTANCE, qos.CONTROL, raw=True
             ),
         }
         trial.start()
@@ -241,3 +241,64 @@ def test_sigkill_leaves_every_message_older_than_the_flush_interval(tmp_path):
     assert recovered.report.complete and recovered.metrics.readings >= len(
         seen[topics.GOAL_DISTANCE]
     )
+
+
+def test_recorder_options_exclude_no_compression_and_split(tmp_path):
+    run_dir = tmp_path / "split"
+    spec = TrialSpec(
+        run_dir=run_dir,
+        overrides={
+            "sim": {"duration_s": 3.0},
+            "recorder": {
+                "exclude_regex": "^/hopper/(tip_state|markers)$",
+                "compression": "none",
+                "max_bag_duration_s": 1.0,
+            },
+        },
+    )
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        assert trial.wait() == "finished"
+    finally:
+        trial.stop()
+    files = sorted(run_dir.glob("*.mcap"))
+    assert len(files) >= 3  # 3 s of sim time split every 1 s
+    meta = yaml.safe_load((run_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["relative_file_paths"] == [f"split_{i}.mcap" for i in range(len(files))]
+    recorded = payloads_by_topic(run_dir)
+    assert topics.TIP_STATE not in recorded and topics.MARKERS not in recorded
+    assert len(recorded[topics.GOAL_DISTANCE]) == 61
+    with open(files[0], "rb") as f:
+        chunk = next(c for c in make_reader(f).get_summary().chunk_indexes)
+        assert chunk.compression == ""
+    from rosbags.rosbag2 import Reader
+
+    with Reader(run_dir) as r:
+        assert r.message_count == sum(len(v) for v in recorded.values())
+
+
+def test_replay_start_offset_and_loop(recorded, graph, ros):
+    got = ros.collect(GoalDistance, topics.GOAL_DISTANCE, qos.CONTROL)
+    replay = graph.start_module(
+        "replay",
+        "hopper_sim.replay",
+        [
+            str(recorded),
+            "--topics",
+            topics.GOAL_DISTANCE,
+            "--start-offset",
+            "2.0",
+            "--rate",
+            "10",
+            "--loop",
+            "--wait-for",
+            topics.GOAL_DISTANCE,
+        ],
+    )
+    per_pass = round((DURATION_S - 2.0) / 0.05) + 1  # readings at t = 2.0 .. 3.0 s
+    wait_for(lambda: len(got) >= 2 * per_pass + 1, 60, "two passes of the replay")
+    assert graph.stop_node(replay) == 0
+    first = [stamp_ns(m.header.stamp) for m in got[:per_pass]]
+    assert first == [round(2e9) + k * 50_000_000 for k in range(per_pass)]
+    assert stamp_ns(got[per_pass].header.stamp) == first[0]  # the loop starts over
