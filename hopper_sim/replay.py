@@ -22,6 +22,7 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rosgraph_msgs.msg import Clock
 
+from hopper_sim import qos
 from hopper_sim import topics as hopper_topics
 from hopper_sim.bag_reader import BagError, ReadReport, read_bag
 from hopper_sim.ros_time import to_stamp
