@@ -1,10 +1,17 @@
 #!/usr/bin/env python3
 """Run the hopper node graph: by default one trial of the paper's setting (goal (1, 1),
-sigma = 150, 250 s sim time, lockstep, ASM controller), one process per node."""
+sigma = 150, 250 s sim time, lockstep, ASM controller), one process per node.
+
+Experiments (each run its own recorded graph on its own ROS domain):
+  --experiment characterize --omegas 0:60:2.5 --duration 10 --out DIR    (Sec. 3.2, Figs. 4-6)
+  --experiment noise-sweep --sigmas 50,100,150,200 --trials 20 --duration 250 --out DIR
+                                                                       (Sec. 4, Figs. 8-10)
+add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -31,7 +38,21 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--no-record", action="store_true", help="start no recorder")
     ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
-    return ap.parse_args(argv)
+    ap.add_argument(
+        "--experiment", choices=("trial", "characterize", "noise-sweep"), default="trial"
+    )
+    ap.add_argument("--omegas", default="0:60:2.5", help="characterize: a:b:step or a,b,...")
+    ap.add_argument("--sigmas", default="50,100,150,200", help="noise-sweep: comma list")
+    ap.add_argument("--trials", type=int, default=20, help="noise-sweep: trials per sigma")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="graphs at a time")
+    ap.add_argument("--dask-scheduler", metavar="ADDRESS", help="run trials on a Dask cluster")
+    ap.add_argument("--out", type=Path, help="experiment output directory")
+    args = ap.parse_args(argv)
+    if args.experiment != "trial" and args.out is None:
+        ap.error(f"--experiment {args.experiment} needs --out DIR")
+    if args.jobs < 1 or args.trials < 1:
+        ap.error("--jobs and --trials must be >= 1")
+    return args
 
 
 def overrides_from(args) -> dict[str, dict]:
@@ -56,8 +77,6 @@ def overrides_from(args) -> dict[str, dict]:
         o["sim"]["goal_x_m"], o["sim"]["goal_y_m"] = args.goal
     if args.omega is not None:
         o["constant"]["omega_rad_s"] = args.omega
-    # The demo's progress monitor must see the trial from its first reading.
-    o["sim"].setdefault("wait_for_subscriptions", "hopper_demo_monitor@/hopper/goal_distance")
     if args.controller == "none":
         # An outside controller may take a person a while to start.
         o["sim"].setdefault("startup_timeout_s", 3600.0)
@@ -87,8 +106,62 @@ def summarize_bag(run_dir: Path) -> None:
     print(f"  figure {fig}")
 
 
+def run_experiment(args) -> int:
+    """A campaign of recorded graphs, then its analysis from the bags."""
+    from tqdm import tqdm
+
+    from hopper_sim import analysis, campaign
+    from hopper_sim.characterize import parse_omegas
+    from hopper_sim.trial_runner import check_jobs
+
+    extra = overrides_from(args)
+    duration = args.duration if args.duration is not None else 250.0
+    if args.experiment == "characterize":
+        jobs = campaign.characterize_jobs(parse_omegas(args.omegas), duration, extra)
+    else:
+        sigmas = [float(x) for x in args.sigmas.split(",")]
+        jobs = campaign.noise_sweep_jobs(sigmas, args.trials, duration, extra)
+    try:
+        check_jobs(jobs)
+    except ParameterError as e:
+        print(f"run_demo: {e}", file=sys.stderr)
+        return 2
+    bar = tqdm(total=len(jobs), desc=args.experiment, unit="run", disable=args.quiet)
+    failed = []
+    t0 = time.monotonic()
+
+    def on_done(outcome):
+        if outcome["status"] != "finished":
+            failed.append(outcome)
+            tqdm.write(f"run_demo: {outcome['name']}: {outcome['status']}", file=sys.stderr)
+        bar.update(1)
+
+    try:
+        campaign.run_campaign(jobs, args.out, args.jobs, args.dask_scheduler, on_done)
+    except KeyboardInterrupt:
+        print("run_demo: interrupted; complete runs are kept, rerun to resume", file=sys.stderr)
+        return 130
+    finally:
+        bar.close()
+    wall = time.monotonic() - t0
+    if args.experiment == "characterize":
+        analysis.analyse_characterization(args.out, args.out)
+        print(f"hopper: {args.out / 'characterization.csv'} and Figs. 4-6 ({wall:.0f} s)")
+    else:
+        rows = analysis.analyse(args.out, args.out)
+        print(f"hopper: {len(rows)} trials, {args.out / 'summary.csv'}, Figs. 8-10 ({wall:.0f} s)")
+    if failed:
+        print(
+            f"run_demo: {len(failed)} run(s) failed: {[f['name'] for f in failed]}", file=sys.stderr
+        )
+        return 1
+    return 0
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
+    if args.experiment != "trial":
+        return run_experiment(args)
     from hopper_sim.trial_runner import TrialGraph, TrialSpec
 
     run_dir = args.bag or REPO / "bags" / datetime.now().strftime("trial_%Y%m%d_%H%M%S")
@@ -98,6 +171,10 @@ def main(argv=None) -> int:
             controller=args.controller,
             record=not args.no_record,
             overrides=overrides_from(args),
+        )
+        # The demo's progress monitor must see the trial from its first reading.
+        spec.overrides["sim"].setdefault(
+            "wait_for_subscriptions", "hopper_demo_monitor@/hopper/goal_distance"
         )
         trial = TrialGraph(spec)
     except (ParameterError, OSError) as e:

@@ -60,6 +60,8 @@ class Trial:
     heading: list = field(default_factory=list)
     t_cmd: list = field(default_factory=list)
     cmd: list = field(default_factory=list)
+    t_tip: list = field(default_factory=list)  # only with load_trial(..., tip=True)
+    tip: list = field(default_factory=list)
 
     def number(self, key: str, default=math.nan) -> float:
         try:
@@ -76,8 +78,9 @@ def _stamp_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
-def load_trial(bag: str | Path) -> Trial:
-    """Read one trial's bag; a damaged bag gives a partial trial (report says so)."""
+def load_trial(bag: str | Path, tip: bool = False) -> Trial:
+    """Read one trial's bag; a damaged bag gives a partial trial (report says so).
+    ``tip`` also decodes the 200 Hz tip states (for the characterization FFT)."""
     report = ReadReport()
     factory = DecoderFactory()
     decoders: dict[str, object] = {}
@@ -87,7 +90,7 @@ def load_trial(bag: str | Path) -> Trial:
         topics.TRIAL_STATUS,
         topics.POSE,
         topics.ROTOR_COMMAND,
-    }
+    } | ({topics.TIP_STATE} if tip else set())
     trial = Trial(Path(bag), report, {})
     for m in read_bag(bag, report):
         name = m.topic.name
@@ -137,6 +140,9 @@ def _feed(trial: Trial, name: str, msg) -> None:
     elif name == topics.ROTOR_COMMAND:
         trial.t_cmd.append(t)
         trial.cmd.append(msg.omega_rad_s)
+    elif name == topics.TIP_STATE:
+        trial.t_tip.append(t)
+        trial.tip.append((msg.position.x, msg.position.y, msg.position.z))
 
 
 def summary_row(trial: Trial) -> dict:
@@ -269,6 +275,95 @@ def fig_density(trials: list[Trial], path: Path) -> None:
     plt.close(fig)
 
 
+# ---------------------------------------------------------------------- characterization
+BANDS_RAD_S = (20.0, 35.0, 50.0)  # Sec. 3.2 / Fig. 4: the red lines between behaviours
+FIG5_OMEGAS = (10.0, 27.5, 42.5)  # Fig. 5's examples
+
+
+def characterization_rows(trials: list[Trial]) -> list[dict]:
+    from hopper_sim.characterize import characterization_row
+
+    rows = []
+    for t in sorted(trials, key=lambda t: t.number("omega_rad_s")):
+        row = characterization_row(
+            t.number("omega_rad_s"), t.t_pose, t.xy, t.heading, t.t_tip, t.tip, t.metrics.unstable
+        )
+        row["trajectory"] = np.array(t.xy)
+        rows.append(row)
+    return rows
+
+
+def fig_characterization(rows: list[dict], out: Path) -> None:
+    """Figs. 4-6: tip amplitudes, example trajectories, D_m / theta_m / phi_m vs omega."""
+    plt = _plt()
+    w = np.array([r["omega_rad_s"] for r in rows])
+
+    def bands(ax):
+        for b in BANDS_RAD_S:
+            ax.axvline(b, color="r", lw=0.8)
+
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for key, lab in (("amp_x_m", "x"), ("amp_y_m", "y"), ("amp_z_m", "z")):
+        ax.plot(w, [1e3 * r[key] for r in rows], marker="o", ms=3, label=lab)
+    bands(ax)
+    ax.set(xlabel="omega (rad/s)", ylabel="dominant amplitude of the tip (mm)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "fig4_tip_amplitudes.png", dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(5.5, 5))
+    for target in FIG5_OMEGAS:
+        r = min(rows, key=lambda r: abs(r["omega_rad_s"] - target))
+        xy = r["trajectory"]
+        if len(xy):
+            ax.plot(xy[:, 0], xy[:, 1], label=f"omega = {r['omega_rad_s']:g} rad/s")
+    ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", title="10 s trajectories")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "fig5_trajectories.png", dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, (m, sd, lab, scale) in zip(
+        axes,
+        (
+            ("D_m_m", "sigma_D_m", "D_m (mm per 1 s)", 1e3),
+            ("theta_m_rad", "sigma_theta_rad", "theta_m (rad)", 1.0),
+            ("phi_m_rad", "sigma_phi_rad", "phi_m (rad)", 1.0),
+        ),
+        strict=True,
+    ):
+        ax.errorbar(
+            w,
+            [scale * r[m] for r in rows],
+            yerr=[scale * r[sd] for r in rows],
+            marker="o",
+            ms=3,
+            capsize=2,
+        )
+        bands(ax)
+        ax.set(xlabel="omega (rad/s)", ylabel=lab)
+    fig.tight_layout()
+    fig.savefig(out / "fig6_motion.png", dpi=120)
+    plt.close(fig)
+
+
+def analyse_characterization(path: Path, out: Path, figures: bool = True) -> list[dict]:
+    from hopper_sim.characterize import write_csv
+
+    trials = [load_trial(b, tip=True) for b in find_bags(path)]
+    trials = [t for t in trials if t.custom.get("controller") == "constant"]
+    if not trials:
+        raise BagError(f"{path}: no constant-omega runs found")
+    rows = characterization_rows(trials)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(rows, out / "characterization.csv")
+    if figures:
+        fig_characterization(rows, out)
+    return rows
+
+
 # ---------------------------------------------------------------------------- entry
 def find_bags(path: Path) -> list[Path]:
     """A bag directory, a bare .mcap, or a directory whose subdirectories are bags."""
@@ -307,8 +402,17 @@ def main(argv=None) -> int:
     ap.add_argument("bag", type=Path, help="a bag directory or .mcap, or a directory of bags")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument(
+        "--characterization",
+        action="store_true",
+        help="constant-omega runs: characterization.csv and Figs. 4-6",
+    )
     args = ap.parse_args(argv)
     try:
+        if args.characterization:
+            analyse_characterization(args.bag, args.out, not args.no_figures)
+            print(f"wrote {args.out / 'characterization.csv'}")
+            return 0
         rows = analyse(args.bag, args.out, not args.no_figures)
     except BagError as e:
         print(f"hopper_sim.analysis: {e}", file=sys.stderr)

@@ -33,13 +33,44 @@ WINDOW_S = (5.0, 10.0)  # Sec. 3.2: t_0 = 5 s, t_5 = 10 s
 INTERVAL_S = 1.0
 
 
+def characterization_row(omega: float, times, xy, heading, tip_times, tips, unstable: bool) -> dict:
+    """One row of characterization.csv from a constant-omega run's samples: poses
+    (times, xy, heading) at the control rate and tip positions (tip_times, tips). The
+    physics-core sweep and the analysis of recorded runs both use this."""
+    row = dict.fromkeys(COLUMNS, math.nan)
+    row.update(omega_rad_s=float(omega), unstable=int(unstable))
+    times, tip_times = np.asarray(times), np.asarray(tip_times)
+    if unstable or len(times) == 0 or times[-1] < WINDOW_S[1] - 1e-6:
+        return row
+    xy, heading = np.asarray(xy), np.unwrap(np.asarray(heading))
+    marks = np.arange(WINDOW_S[0], WINDOW_S[1] + 1e-9, INTERVAL_S)
+    st = motion_stats(
+        xy[[int(np.argmin(np.abs(times - t))) for t in marks]],
+        heading[[int(np.argmin(np.abs(times - t))) for t in marks]],
+    )
+    window = (tip_times > WINDOW_S[0] + 1e-9) & (tip_times <= WINDOW_S[1] + 1e-9)
+    amps, _ = dominant_amplitudes(np.asarray(tips)[window], float(np.median(np.diff(tip_times))))
+    row.update(
+        amp_x_m=amps[0],
+        amp_y_m=amps[1],
+        amp_z_m=amps[2],
+        D_m_m=st.D_m,
+        sigma_D_m=st.sigma_D,
+        theta_m_rad=st.theta_m,
+        sigma_theta_rad=st.sigma_theta,
+        phi_m_rad=st.phi_m,
+        sigma_phi_rad=st.sigma_phi,
+    )
+    return row
+
+
 def run_constant(
     params: RobotParams, omega: float, duration_s: float = 10.0, physics_dt_s: float = 1 / 2000
 ) -> dict:
-    cfg = SimConfig(physics_dt_s=physics_dt_s, duration_s=duration_s)
-    sim = HopperSimulator(params, cfg)
+    """A constant-omega run on the physics core alone (no graph)."""
+    sim = HopperSimulator(params, SimConfig(physics_dt_s=physics_dt_s, duration_s=duration_s))
     try:
-        xy, heading, times, tips = [], [], [], []
+        xy, heading, times, tip_t, tips = [], [], [], [], []
         while True:
             r = sim.reading()
             xy.append(r.j_xyz[:2].copy())
@@ -47,33 +78,14 @@ def run_constant(
             times.append(r.time_s)
             if sim.phase != "running":
                 break
-            tips += [s.position for s in sim.advance(omega)]
+            for s in sim.advance(omega):
+                tip_t.append(s.time_s)
+                tips.append(s.position)
         unstable = sim.phase == PHASE_UNSTABLE
     finally:
         sim.close()
-    times, xy, heading = np.array(times), np.array(xy), np.unwrap(np.array(heading))
-    row = dict.fromkeys(COLUMNS, math.nan)
-    row.update(omega_rad_s=omega, unstable=int(unstable))
-    if not unstable:
-        marks = np.arange(WINDOW_S[0], WINDOW_S[1] + 1e-9, INTERVAL_S)
-        idx = [int(np.argmin(np.abs(times - t))) for t in marks]
-        st = motion_stats(xy[idx], heading[idx])
-        dt_tip = 1.0 / cfg.tip_rate_hz
-        tip = np.array(tips)
-        start = int(WINDOW_S[0] / dt_tip)
-        amps, _ = dominant_amplitudes(tip[start:], dt_tip)
-        row.update(
-            amp_x_m=amps[0],
-            amp_y_m=amps[1],
-            amp_z_m=amps[2],
-            D_m_m=st.D_m,
-            sigma_D_m=st.sigma_D,
-            theta_m_rad=st.theta_m,
-            sigma_theta_rad=st.sigma_theta,
-            phi_m_rad=st.phi_m,
-            sigma_phi_rad=st.sigma_phi,
-        )
-    row["trajectory"] = xy
+    row = characterization_row(omega, times, xy, heading, tip_t, tips, unstable)
+    row["trajectory"] = np.array(xy)
     return row
 
 
@@ -110,7 +122,10 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     rows = sweep(load_robot_params(args.model), parse_omegas(args.omegas), args.duration, args.jobs)
     write_csv(rows, args.out / "characterization.csv")
-    print(f"wrote {args.out / 'characterization.csv'}")
+    from hopper_sim.analysis import fig_characterization
+
+    fig_characterization(rows, args.out)
+    print(f"wrote {args.out / 'characterization.csv'} and Figs. 4-6")
     return 0
 
 

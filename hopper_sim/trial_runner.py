@@ -159,3 +159,11 @@ class TrialGraph:
     def stop(self) -> dict[str, int]:
         """Simulator first, recorder last, so that it records everything sent."""
         return self.graph.stop(order=["sim", *[r for r in self.roles if r != "recorder"]])
+
+
+def check_jobs(jobs) -> None:
+    """Validate every job's parameters before anything starts (ParameterError)."""
+    for job in jobs:
+        for role, values in job.overrides.items():
+            if role in REPO_CONFIG and (values or role in ("sim", job.controller)):
+                node_params(role, values)

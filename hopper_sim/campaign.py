@@ -1,0 +1,154 @@
+"""Many trials, each its own node graph on its own ROS domain (no rclpy import).
+
+Trials run ``jobs`` at a time on this machine (threads that each watch one graph of
+processes), or on a Dask distributed cluster (``scheduler=ADDRESS``): each worker runs its
+trial's graph locally into a temporary directory and returns the run directory's files,
+which are written here. A trial whose run directory holds ``outcome.yaml`` with status
+finished is complete and is not run again (resumable).
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from collections.abc import Callable, Iterable
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from hopper_sim.trial_runner import TrialGraph, TrialSpec
+
+OUTCOME_FILE = "outcome.yaml"
+
+
+def trial_seed(sigma: float, trial: int) -> int:
+    """The ASM seed of trial ``trial`` at noise ``sigma``: any trial can be rerun alone."""
+    return int(np.random.SeedSequence([round(sigma * 1000), int(trial)]).generate_state(1)[0])
+
+
+@dataclass
+class Job:
+    name: str  # run directory name, unique in the campaign
+    controller: str = "asm"
+    overrides: dict[str, dict] = field(default_factory=dict)
+    labels: dict[str, str] = field(default_factory=dict)
+
+
+def is_complete(run_dir: Path) -> bool:
+    try:
+        return yaml.safe_load((run_dir / OUTCOME_FILE).read_text())["status"] == "finished"
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return False
+
+
+def run_job(job: Job, run_dir: Path) -> dict:
+    """Run one trial's graph to its end into ``run_dir``; never raises for a failed node."""
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # an incomplete earlier attempt
+    spec = TrialSpec(
+        run_dir=run_dir, controller=job.controller, overrides=job.overrides, labels=job.labels
+    )
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        status = trial.wait()
+    finally:
+        codes = trial.stop()
+    outcome = {"name": job.name, "status": status, "exit_codes": codes, "labels": job.labels}
+    if status.startswith("failed:"):
+        node = next(n for n in trial.graph.nodes if n.name == status.split(":", 1)[1])
+        outcome["log_tail"] = node.log_tail(10)
+    (run_dir / OUTCOME_FILE).write_text(yaml.safe_dump(outcome, sort_keys=False))
+    return outcome
+
+
+def _run_remote(job: Job) -> dict:
+    """On a Dask worker: run locally, return the run directory's files as bytes."""
+    with tempfile.TemporaryDirectory(prefix="hopper-trial-") as tmp:
+        run_dir = Path(tmp) / job.name
+        outcome = run_job(job, run_dir)
+        files = {
+            str(p.relative_to(run_dir)): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()
+        }
+    return {"outcome": outcome, "files": files}
+
+
+def run_campaign(
+    jobs: Iterable[Job],
+    out: Path,
+    n_jobs: int = 2,
+    scheduler: str | None = None,
+    on_done: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """Run the incomplete ``jobs`` into ``out/<job.name>``; return every job's outcome."""
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = list(jobs)
+    todo = [j for j in jobs if not is_complete(out / j.name)]
+    done = [
+        yaml.safe_load((out / j.name / OUTCOME_FILE).read_text()) for j in jobs if j not in todo
+    ]
+    for o in done:
+        if on_done:
+            on_done(o | {"skipped": True})
+    if scheduler:
+        done += _run_dask(todo, out, scheduler, on_done)
+    else:
+        with ThreadPoolExecutor(max_workers=max(1, n_jobs)) as pool:
+            futures = [pool.submit(run_job, j, out / j.name) for j in todo]
+            for f in as_completed(futures):
+                o = f.result()
+                done.append(o)
+                if on_done:
+                    on_done(o)
+    return done
+
+
+def _run_dask(jobs: list[Job], out: Path, scheduler: str, on_done) -> list[dict]:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    results = []
+    with Client(scheduler) as client:
+        futures = client.map(_run_remote, jobs, key=[f"hopper-{j.name}" for j in jobs], pure=False)
+        for fut in dask_completed(futures):
+            res = fut.result()
+            run_dir = out / res["outcome"]["name"]
+            if run_dir.exists():
+                shutil.rmtree(run_dir)
+            for rel, data in res["files"].items():
+                path = run_dir / rel
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(data)
+            results.append(res["outcome"])
+            if on_done:
+                on_done(res["outcome"])
+    return results
+
+
+def noise_sweep_jobs(
+    sigmas: Iterable[float], trials: int, duration_s: float, extra: dict[str, dict] | None = None
+) -> list[Job]:
+    jobs = []
+    for sigma in sigmas:
+        for k in range(trials):
+            seed = trial_seed(sigma, k)
+            overrides = {role: dict(v) for role, v in (extra or {}).items()}
+            overrides.setdefault("asm", {}).update(sigma=float(sigma), seed=seed)
+            overrides.setdefault("sim", {}).update(duration_s=float(duration_s))
+            jobs.append(Job(f"sigma{sigma:g}_trial{k:02d}", "asm", overrides, {"trial": str(k)}))
+    return jobs
+
+
+def characterize_jobs(
+    omegas: Iterable[float], duration_s: float, extra: dict[str, dict] | None = None
+) -> list[Job]:
+    jobs = []
+    for w in omegas:
+        overrides = {role: dict(v) for role, v in (extra or {}).items()}
+        overrides.setdefault("constant", {}).update(omega_rad_s=float(w))
+        overrides.setdefault("sim", {}).update(duration_s=float(duration_s))
+        jobs.append(Job(f"omega{w:06.2f}", "constant", overrides, {}))
+    return jobs

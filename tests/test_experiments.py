@@ -1,0 +1,171 @@
+"""run_demo.py as a user runs it: one trial, a noise sweep (threads and Dask), the
+characterization, and Ctrl-C."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import REPO, wait_for
+
+from hopper_sim.analysis import load_trial
+from hopper_sim.campaign import OUTCOME_FILE, trial_seed
+
+DEMO = [sys.executable, str(REPO / "run_demo.py")]
+
+
+def run_demo(*args, timeout=600):
+    return subprocess.run([*DEMO, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def read_csv(path: Path) -> list[dict]:
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_short_trial_end_to_end(tmp_path):
+    run = tmp_path / "trial"
+    out = run_demo("--duration", "20", "--sigma", "150", "--seed", "3", "--bag", str(run))
+    assert out.returncode == 0, out.stderr
+    assert "readings 401" in out.stdout and "t = " in out.stdout  # summary and progress
+    assert (run / "trajectory.png").stat().st_size > 10_000
+    trial = load_trial(run)
+    assert trial.report.complete and trial.metrics.readings == 401
+    assert trial.custom["seed"] == "3" and trial.custom["sigma"] == "150.0"
+    assert len(trial.omega) >= 400 and trial.xy
+
+
+def test_noise_sweep_two_by_two_jobs_2_and_resume(tmp_path):
+    out_dir = tmp_path / "sweep"
+    args = (
+        "--experiment",
+        "noise-sweep",
+        "--sigmas",
+        "50,200",
+        "--trials",
+        "2",
+        "--duration",
+        "3",
+        "--jobs",
+        "2",
+        "--out",
+        str(out_dir),
+        "--quiet",
+    )
+    out = run_demo(*args)
+    assert out.returncode == 0, out.stderr
+    rows = read_csv(out_dir / "summary.csv")
+    assert len(rows) == 4
+    for r in rows:
+        assert int(r["seed"]) == trial_seed(float(r["sigma"]), int(r["trial"]))
+        assert float(r["duration_s"]) == 3.0 and r["unstable"] in ("0", "1")
+    for fig in ("fig9_noise.png", "fig10_density.png"):
+        assert (out_dir / fig).stat().st_size > 10_000
+    stamps = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
+    assert len(stamps) == 4
+    again = run_demo(*args)  # resumable: complete trials are not run again
+    assert again.returncode == 0, again.stderr
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+
+
+def test_noise_sweep_on_a_dask_local_cluster(tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        out = run_demo(
+            "--experiment",
+            "noise-sweep",
+            "--sigmas",
+            "100",
+            "--trials",
+            "2",
+            "--duration",
+            "2",
+            "--dask-scheduler",
+            cluster.scheduler_address,
+            "--out",
+            str(tmp_path / "dask"),
+            "--quiet",
+        )
+    assert out.returncode == 0, out.stderr
+    rows = read_csv(tmp_path / "dask" / "summary.csv")
+    assert sorted(r["trial"] for r in rows) == ["0", "1"]
+    for r in rows:
+        assert float(r["duration_s"]) == 2.0 and "partial" not in r["bag"]
+
+
+def test_characterize_through_the_graph(tmp_path):
+    out = run_demo(
+        "--experiment",
+        "characterize",
+        "--omegas",
+        "10,45",
+        "--duration",
+        "10",
+        "--out",
+        str(tmp_path / "char"),
+        "--quiet",
+    )
+    assert out.returncode == 0, out.stderr
+    rows = read_csv(tmp_path / "char" / "characterization.csv")
+    assert [float(r["omega_rad_s"]) for r in rows] == [10.0, 45.0]
+    for r in rows:
+        assert r["unstable"] == "1" or float(r["amp_z_m"]) > 0
+    for fig in ("fig4_tip_amplitudes.png", "fig5_trajectories.png", "fig6_motion.png"):
+        assert (tmp_path / "char" / fig).exists()
+
+
+def children(pid: int) -> set[int]:
+    try:
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    except OSError:
+        return set()
+    return {int(x) for x in text.split()}
+
+
+def alive(pid: int) -> bool:
+    """Running, i.e. present and not a zombie (state is the field after the name)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
+    run = tmp_path / "stopped"
+    demo = subprocess.Popen(
+        [*DEMO, "--duration", "250", "--bag", str(run)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        wait_for(lambda: len(children(demo.pid)) == 3, 60, "the three node processes")
+        kids = children(demo.pid)
+        wait_for(
+            lambda: (
+                (run / "logs" / "sim.log").exists()
+                and "starting trial" in (run / "logs" / "sim.log").read_text()
+            ),
+            60,
+            "the trial to start",
+        )
+        demo.send_signal(sig)
+        out, err = demo.communicate(timeout=20)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+            demo.wait()
+    assert demo.returncode == 0, err
+    assert not [k for k in kids if alive(k)]
+    trial = load_trial(run)
+    assert trial.report.complete and trial.metrics.readings > 0
