@@ -146,32 +146,43 @@ class HopperPhysics:
         c, body, contact, g_rel = self.cid, self.body, self.contact, self.g_rel
         getpos, getvel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
         matrix, apply_force = pb.getMatrixFromQuaternion, pb.applyExternalForce
+        apply_torque = pb.applyExternalTorque
         joint_states, motor_array = pb.getJointStates, pb.setJointMotorControlArray
         spring_idx, spring_k, damp = self.spring_idx, self.spring_k, self.damping
         world, torque_ctl, stepsim = pb.WORLD_FRAME, pb.TORQUE_CONTROL, pb.stepSimulation
         for _ in range(n):
             if self.instability is not None:
                 return False
-            (px, py, pz), orn = getpos(body, physicsClientId=c)
+            pos, orn = getpos(body, physicsClientId=c)
+            px, py, pz = pos
             (vx, vy, vz), (wx, wy, wz) = getvel(body, physicsClientId=c)
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = matrix(orn)
+            # The four contact forces as one wrench at the centre of mass: two calls
+            # instead of four (checked: one step from the same state is bit-identical).
+            fx = fy = fz = tx = ty = tz = 0.0
             for i in range(4):
                 gx, gy, gz = g_rel[i]
                 rx = r00 * gx + r01 * gy + r02 * gz
                 ry = r10 * gx + r11 * gy + r12 * gz
                 rz = r20 * gx + r21 * gy + r22 * gz
-                z = pz + rz
-                f = contact.force(
+                ax, ay, az = contact.force(
                     i,
                     px + rx,
                     py + ry,
-                    z,
+                    pz + rz,
                     vx + wy * rz - wz * ry,
                     vy + wz * rx - wx * rz,
                     vz + wx * ry - wy * rx,
                 )
-                if f[2] != 0.0 or f[0] != 0.0 or f[1] != 0.0:
-                    apply_force(body, -1, f, (px + rx, py + ry, z), world, physicsClientId=c)
+                fx += ax
+                fy += ay
+                fz += az
+                tx += ry * az - rz * ay
+                ty += rz * ax - rx * az
+                tz += rx * ay - ry * ax
+            if fx or fy or fz:
+                apply_force(body, -1, (fx, fy, fz), pos, world, physicsClientId=c)
+                apply_torque(body, -1, (tx, ty, tz), world, physicsClientId=c)
             states = joint_states(body, spring_idx, physicsClientId=c)
             taus = [-k * s[0] - damp * s[1] for k, s in zip(spring_k, states, strict=True)]
             motor_array(body, spring_idx, torque_ctl, forces=taus, physicsClientId=c)

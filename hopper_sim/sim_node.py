@@ -102,6 +102,8 @@ class SimNode:
         self.newest_cmd_ns = 0
         self._last_goal: GoalDistance | None = None
         self._sample_count = 0
+        # Where the wall time goes (reported at the end; the benchmark reads it).
+        self.wall = {"physics": 0.0, "publish": 0.0, "wait": 0.0}
 
     # ------------------------------------------------------------------ commands
     def _on_command(self, msg: RotorCommand) -> None:
@@ -173,7 +175,6 @@ class SimNode:
                 x=float(s.acceleration[0]), y=float(s.acceleration[1]), z=float(s.acceleration[2])
             )
             self.pub_tip.publish(m)
-            self.pub_clock.publish(Clock(clock=st))
             if self.marker_every and self._sample_count % self.marker_every == 0:
                 self.pub_markers.publish(self._markers(st))
 
@@ -274,9 +275,13 @@ class SimNode:
         return 0
 
     def _run_lockstep(self) -> None:
+        clock = time.perf_counter
         while rclpy.ok():
+            t0 = clock()
             r = self.sim.reading()
             self._publish_reading(r)
+            t1 = clock()
+            self.wall["publish"] += t1 - t0
             if self.sim.phase != PHASE_RUNNING:
                 return
             waited_since = time.monotonic()
@@ -294,8 +299,14 @@ class SimNode:
                     self._publish_status("", "waiting for command", TrialStatus.PHASE_WAITING)
                 if not rclpy.ok():
                     return
+            t2 = clock()
             omega, self.pending = self.pending.omega_rad_s, None
-            self._publish_samples(self.sim.advance(omega))
+            samples = self.sim.advance(omega)
+            t3 = clock()
+            self._publish_samples(samples)
+            self.wall["wait"] += t2 - t1
+            self.wall["physics"] += t3 - t2
+            self.wall["publish"] += clock() - t3
 
     def _run_realtime(self) -> None:
         rtf = self.p["real_time_factor"]
@@ -325,6 +336,11 @@ class SimNode:
     def _finish(self) -> None:
         self._publish_status(self.sim.phase, self.sim.reason)
         self.log.info(f"trial over: {self.sim.phase}: {self.sim.reason}")
+        w = self.wall
+        self.log.info(
+            f"wall time: physics {w['physics']:.2f} s, publishing {w['publish']:.2f} s, "
+            f"waiting for commands {w['wait']:.2f} s (sim time {self.sim.time_s():.2f} s)"
+        )
         for pub in (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock):
             pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
 

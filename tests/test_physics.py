@@ -92,3 +92,52 @@ def test_control_period_must_be_whole_multiple(params):
 
     with pytest.raises(ParameterError, match="control_dt_s"):
         HopperSimulator(params, SimConfig(physics_dt_s=0.0003, control_dt_s=0.05))
+
+
+def test_contact_wrench_equals_the_four_point_forces(params):
+    """One step applying the contacts as a wrench at the centre of mass gives the same
+    state as applying each contact force at its point (the straightforward reading)."""
+    import copy
+
+    sim = HopperPhysics(params, DT)
+    try:
+        sim.set_rotor_omega(42.5)
+        assert sim.step(3000)
+        saved = pb.saveState(physicsClientId=sim.cid)
+        contact_state = copy.deepcopy(sim.contact.__dict__)
+
+        def state():
+            pos, orn = pb.getBasePositionAndOrientation(sim.body, physicsClientId=sim.cid)
+            lin, ang = pb.getBaseVelocity(sim.body, physicsClientId=sim.cid)
+            return np.array(pos + orn + lin + ang + tuple(sim.joint_positions()))
+
+        sim.step(1)
+        wrench = state()
+        pb.restoreState(saved, physicsClientId=sim.cid)
+        sim.contact.__dict__.update(copy.deepcopy(contact_state))
+        c = sim.cid
+        (px, py, pz), orn = pb.getBasePositionAndOrientation(sim.body, physicsClientId=c)
+        lin, ang = pb.getBaseVelocity(sim.body, physicsClientId=c)
+        rot = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        for i, g in enumerate(sim.g_rel):
+            r = rot @ np.array(g)
+            v = np.array(lin) + np.cross(ang, r)
+            f = sim.contact.force(i, px + r[0], py + r[1], pz + r[2], *v)
+            pb.applyExternalForce(
+                sim.body,
+                -1,
+                f,
+                tuple(np.array((px, py, pz)) + r),
+                pb.WORLD_FRAME,
+                physicsClientId=c,
+            )
+        states = pb.getJointStates(sim.body, sim.spring_idx, physicsClientId=c)
+        taus = [-k * s[0] - sim.damping * s[1] for k, s in zip(sim.spring_k, states, strict=True)]
+        pb.setJointMotorControlArray(
+            sim.body, sim.spring_idx, pb.TORQUE_CONTROL, forces=taus, physicsClientId=c
+        )
+        pb.stepSimulation(physicsClientId=c)
+        assert any(contact_state["in_contact"])
+        assert np.allclose(state(), wrench, rtol=0, atol=1e-12)
+    finally:
+        sim.close()
