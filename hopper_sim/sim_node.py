@@ -12,6 +12,7 @@ import math
 import sys
 import time
 
+import numpy as np
 import pybullet as pb
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped, Vector3
@@ -104,6 +105,7 @@ class SimNode:
         self._sample_count = 0
         # Where the wall time goes (reported at the end; the benchmark reads it).
         self.wall = {"physics": 0.0, "publish": 0.0, "wait": 0.0}
+        self.round_trips_s: list[float] = []  # lockstep: reading out -> command in, per step
 
     # ------------------------------------------------------------------ commands
     def _on_command(self, msg: RotorCommand) -> None:
@@ -305,6 +307,7 @@ class SimNode:
             t3 = clock()
             self._publish_samples(samples)
             self.wall["wait"] += t2 - t1
+            self.round_trips_s.append(t2 - t1)
             self.wall["physics"] += t3 - t2
             self.wall["publish"] += clock() - t3
 
@@ -341,6 +344,9 @@ class SimNode:
             f"wall time: physics {w['physics']:.2f} s, publishing {w['publish']:.2f} s, "
             f"waiting for commands {w['wait']:.2f} s (sim time {self.sim.time_s():.2f} s)"
         )
+        if self.round_trips_s:
+            rt = np.percentile(self.round_trips_s, [50, 99]) * 1e3
+            self.log.info(f"control round trip: median {rt[0]:.3f} ms, p99 {rt[1]:.3f} ms")
         for pub in (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock):
             pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
 
