@@ -136,6 +136,10 @@ def run_experiment(args) -> int:
             tqdm.write(f"run_demo: {outcome['name']}: {outcome['status']}", file=sys.stderr)
         bar.update(1)
 
+    def on_signal(signum, _frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_signal)  # SIGTERM stops the campaign like Ctrl-C
     try:
         campaign.run_campaign(jobs, args.out, args.jobs, args.dask_scheduler, on_done)
     except KeyboardInterrupt:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import threading
 from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -22,6 +23,10 @@ import yaml
 from hopper_sim.trial_runner import TrialGraph, TrialSpec
 
 OUTCOME_FILE = "outcome.yaml"
+
+
+class Stopped(Exception):
+    """The campaign was asked to stop (Ctrl-C / SIGTERM): running graphs are stopped."""
 
 
 def trial_seed(sigma: float, trial: int) -> int:
@@ -44,17 +49,23 @@ def is_complete(run_dir: Path) -> bool:
         return False
 
 
-def run_job(job: Job, run_dir: Path) -> dict:
-    """Run one trial's graph to its end into ``run_dir``; never raises for a failed node."""
+def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dict:
+    """Run one trial's graph to its end into ``run_dir``; never raises for a failed node.
+    Setting ``stop`` ends the graph early (raises ``Stopped``; no outcome is written)."""
     if run_dir.exists():
         shutil.rmtree(run_dir)  # an incomplete earlier attempt
     spec = TrialSpec(
         run_dir=run_dir, controller=job.controller, overrides=job.overrides, labels=job.labels
     )
     trial = TrialGraph(spec)
+
+    def poll():
+        if stop is not None and stop.is_set():
+            raise Stopped(job.name)
+
     try:
         trial.start()
-        status = trial.wait()
+        status = trial.wait(poll)
     finally:
         codes = trial.stop()
     outcome = {"name": job.name, "status": status, "exit_codes": codes, "labels": job.labels}
@@ -95,14 +106,22 @@ def run_campaign(
             on_done(o | {"skipped": True})
     if scheduler:
         done += _run_dask(todo, out, scheduler, on_done)
-    else:
-        with ThreadPoolExecutor(max_workers=max(1, n_jobs)) as pool:
-            futures = [pool.submit(run_job, j, out / j.name) for j in todo]
-            for f in as_completed(futures):
-                o = f.result()
-                done.append(o)
-                if on_done:
-                    on_done(o)
+        return done
+    stop = threading.Event()
+    pool = ThreadPoolExecutor(max_workers=max(1, n_jobs))
+    try:
+        futures = [pool.submit(run_job, j, out / j.name, stop) for j in todo]
+        for f in as_completed(futures):
+            o = f.result()
+            done.append(o)
+            if on_done:
+                on_done(o)
+    except BaseException:
+        # Ctrl-C or SIGTERM in the caller: stop the running graphs, drop the queued ones.
+        stop.set()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return done
 
 
@@ -131,9 +150,10 @@ def _run_dask(jobs: list[Job], out: Path, scheduler: str, on_done) -> list[dict]
 def noise_sweep_jobs(
     sigmas: Iterable[float], trials: int, duration_s: float, extra: dict[str, dict] | None = None
 ) -> list[Job]:
+    # Trial-major order: a campaign stopped halfway has every sigma equally far along.
     jobs = []
-    for sigma in sigmas:
-        for k in range(trials):
+    for k in range(trials):
+        for sigma in sigmas:
             seed = trial_seed(sigma, k)
             overrides = {role: dict(v) for role, v in (extra or {}).items()}
             overrides.setdefault("asm", {}).update(sigma=float(sigma), seed=seed)

@@ -122,11 +122,14 @@ def test_characterize_through_the_graph(tmp_path):
 
 
 def children(pid: int) -> set[int]:
-    try:
-        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
-    except OSError:
-        return set()
-    return {int(x) for x in text.split()}
+    """Child processes of ``pid``, started from any of its threads."""
+    out = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out |= {int(x) for x in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return out
 
 
 def alive(pid: int) -> bool:
@@ -168,3 +171,51 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
     assert not [k for k in kids if alive(k)]
     trial = load_trial(run)
     assert trial.report.complete and trial.metrics.readings > 0
+
+
+def descendants(pid: int) -> set[int]:
+    out, todo = set(), [pid]
+    while todo:
+        for c in children(todo.pop()):
+            if c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
+def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
+    out_dir = tmp_path / "stopped"
+    demo = subprocess.Popen(
+        [
+            *DEMO,
+            "--experiment",
+            "noise-sweep",
+            "--sigmas",
+            "100",
+            "--trials",
+            "4",
+            "--duration",
+            "250",
+            "--jobs",
+            "2",
+            "--out",
+            str(out_dir),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        wait_for(lambda: len(descendants(demo.pid)) >= 6, 90, "two graphs of three nodes")
+        kids = descendants(demo.pid)
+        demo.send_signal(signal.SIGINT)
+        _out, err = demo.communicate(timeout=30)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+            demo.wait()
+    assert demo.returncode == 130, err
+    assert "rerun to resume" in err
+    assert not [k for k in kids if alive(k)]
+    assert not list(out_dir.glob(f"*/{OUTCOME_FILE}"))  # nothing marked complete
