@@ -20,6 +20,7 @@ from hopper_sim import topics
 from hopper_sim.graph import Graph
 from hopper_sim.param_spec import load_ros_params_yaml, validate
 from hopper_sim.recorder_params import RECORDER_SPECS, TopicFilter
+from hopper_sim.robot_params import load_robot_params
 from hopper_sim.sim_params import SIM_SPECS
 
 REPO_CONFIG = {
@@ -117,6 +118,7 @@ class TrialGraph:
             sim["wait_for_subscriptions"] = ",".join(waits)
         self.roles.append("sim")
         # Validate everything before any process starts: a bad value is one clear line.
+        load_robot_params(node_params("sim", overrides.get("sim"))["model_file"] or None)
         self.param_files = {r: write_params(r, spec.run_dir, overrides.get(r)) for r in self.roles}
         self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id)
 

@@ -1,0 +1,184 @@
+"""Faults on the real graph: command watchdog, a node killed mid-run, isolation of two
+graphs (issue 8, items 1, 3, 6)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from conftest import REPO, wait_for
+
+from hopper_interfaces_msgs.msg import RotorCommand, RotorState, TrialStatus
+from hopper_sim import qos, topics
+from hopper_sim.analysis import load_trial
+from hopper_sim.bag import recover
+from hopper_sim.bag_reader import read_bag
+from hopper_sim.trial_runner import TrialGraph, TrialSpec
+
+TIMEOUT_S = 0.5
+PERIOD_S = 0.05
+DELIVERY_MARGIN_S = 0.15
+
+
+def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
+    """Real-time mode: SIGSTOP of the controller -> rotor 0 within timeout + one period
+    and PHASE_COMMAND_TIMEOUT; SIGCONT -> commands resume; SIGKILL -> stopped again."""
+    from test_graph import start
+
+    rotor = ros.collect(RotorState, topics.ROTOR_STATE, qos.STREAM)
+    status = ros.collect(TrialStatus, topics.TRIAL_STATUS, qos.CONTROL)
+    ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
+    start(
+        graph,
+        "sim",
+        tmp_path,
+        {
+            "mode": "realtime",
+            "duration_s": 60.0,
+            "command_timeout_s": TIMEOUT_S,
+            "wait_for_subscriptions": f"test_participant@{topics.ROTOR_STATE}",
+        },
+        False,
+    )
+    wait_for(lambda: any(r.commanded_omega_rad_s == 33.0 for r in rotor), 60, "the rotor at 33")
+
+    def stopped_after(n_before):
+        zeros = [r for r in rotor[n_before:] if r.commanded_omega_rad_s == 0.0]
+        return zeros[0] if zeros else None
+
+    for how in ("SIGSTOP", "SIGKILL"):
+        n = len(rotor)
+        t_kill = time.monotonic()
+        os.kill(ctl.pid, getattr(signal, how))
+        wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
+        # The watchdog runs on the wall clock: the last command reached the simulator
+        # before the signal, so the stop is due within timeout + one period of it; the
+        # margin covers delivery to this process and the 20 ms polling.
+        delay_s = time.monotonic() - t_kill
+        assert delay_s <= TIMEOUT_S + PERIOD_S + DELIVERY_MARGIN_S, (how, delay_s)
+        wait_for(
+            lambda: any(s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status),
+            5,
+            "PHASE_COMMAND_TIMEOUT",
+        )
+        if how == "SIGSTOP":
+            n = len(rotor)
+            os.kill(ctl.pid, signal.SIGCONT)
+            wait_for(
+                lambda n=n: any(r.commanded_omega_rad_s == 33.0 for r in rotor[n:]),
+                10,
+                "commands to resume",
+            )
+
+
+@pytest.mark.parametrize("victim", ["sim", "asm", "recorder"])
+def test_a_killed_node_ends_the_trial_not_the_data(tmp_path, victim):
+    from test_experiments import DEMO, children
+
+    run = tmp_path / "run"
+    demo = subprocess.Popen(
+        [*DEMO, "--duration", "250", "--bag", str(run)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        wait_for(
+            lambda: (
+                (run / "logs" / "sim.log").exists()
+                and "starting trial" in (run / "logs" / "sim.log").read_text()
+            ),
+            90,
+            "the trial to start",
+        )
+        wait_for(lambda: len(children(demo.pid)) == 3, 10, "three nodes")
+        module = {"sim": "sim_node", "asm": "asm_node", "recorder": "recorder_node"}[victim]
+        pid = next(c for c in children(demo.pid) if module in open(f"/proc/{c}/cmdline").read())
+        kids = children(demo.pid)
+        bag = run / "run_0.mcap"
+        wait_for(lambda: bag.exists() and bag.stat().st_size > 20_000, 60, "a flushed chunk")
+        os.kill(pid, signal.SIGKILL)
+        _out, err = demo.communicate(timeout=30)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+            demo.wait()
+    assert demo.returncode == 1
+    assert f"node '{victim}' failed" in err and "Traceback" not in err
+    assert not [
+        k
+        for k in kids
+        if os.path.exists(f"/proc/{k}")
+        and open(f"/proc/{k}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"
+    ]
+    if victim == "recorder":
+        recover(run, tmp_path / "recovered")
+        run = tmp_path / "recovered"
+    trial = load_trial(run)
+    assert trial.report.complete and trial.metrics.readings > 0
+
+
+def test_two_graphs_at_once_see_nothing_of_each_other(tmp_path):
+    trials = [
+        TrialGraph(
+            TrialSpec(
+                run_dir=tmp_path / f"g{w}",
+                controller="constant",
+                overrides={"sim": {"duration_s": 3.0}, "constant": {"omega_rad_s": w}},
+            )
+        )
+        for w in (21.0, 44.0)
+    ]
+    assert trials[0].domain_id != trials[1].domain_id
+    try:
+        for t in trials:
+            t.start()
+        assert [t.wait() for t in trials] == ["finished", "finished"]
+    finally:
+        for t in trials:
+            t.stop()
+    from rclpy.serialization import deserialize_message
+
+    for t, w in zip(trials, (21.0, 44.0), strict=True):
+        omegas = {
+            deserialize_message(m.data, RotorCommand).omega_rad_s
+            for m in read_bag(t.spec.run_dir)
+            if m.topic.name == topics.ROTOR_COMMAND
+        }
+        assert omegas == {w}
+        goal = [m for m in read_bag(t.spec.run_dir) if m.topic.name == topics.GOAL_DISTANCE]
+        assert len(goal) == 61  # one graph's readings, not two
+
+
+def test_run_demo_reports_a_bad_model_file_in_one_line(tmp_path):
+    bad = tmp_path / "robot.yaml"
+    bad.write_text(
+        (REPO / "hopper_sim" / "config" / "robot.yaml")
+        .read_text()
+        .replace("l_o_m: 0.160", "l_o_m: -1.0")
+    )
+    params = tmp_path / "p.yaml"
+    params.write_text(f"sim:\n  model_file: {bad}\n")
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "run_demo.py"),
+            "--params",
+            str(params),
+            "--bag",
+            str(tmp_path / "r"),
+            "--duration",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0, out.stderr
+    assert "parameter 'l_o_m'" in out.stderr and "Traceback" not in out.stderr
+    assert not (tmp_path / "r" / "logs").exists()  # nothing was started
