@@ -7,15 +7,13 @@ command again; a reading older than the last one answered is ignored.
 
 from __future__ import annotations
 
-import sys
-
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim import qos, topics
-from hopper_sim.node_params import ParameterExit, node_parameters
+from hopper_sim.node_main import run_node
+from hopper_sim.node_params import node_parameters
 from hopper_sim.param_spec import Spec
 from hopper_sim.ros_time import stamp_ns
 
@@ -61,18 +59,6 @@ class ControllerNode:
 
 
 def run(node_cls) -> int:
-    rclpy.init(args=sys.argv)
-    ctl = None
-    code = 0
-    try:
-        ctl = node_cls()
-        rclpy.spin(ctl.node)
-    except ParameterExit as e:
-        code = e.code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
-    finally:
-        if ctl is not None:
-            ctl.node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(
+        node_cls.name, node_cls, lambda c: rclpy.spin(c.node), lambda c: c.node.destroy_node()
+    )

@@ -14,14 +14,14 @@ import sys
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim import qos, topics
 from hopper_sim.bag_writer import BagWriter, TopicInfo
-from hopper_sim.node_params import ParameterExit, fail_parameter, node_parameters
+from hopper_sim.node_main import run_node
+from hopper_sim.node_params import fail_parameter, node_parameters
 from hopper_sim.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.ros_time import stamp_ns, to_stamp
 from hopper_sim.ros_types import message_class, qos_from_dicts, qos_to_dict
@@ -142,21 +142,9 @@ class RecorderNode:
 
 
 def main() -> int:
-    rclpy.init(args=sys.argv)
-    rec = None
-    code = 0
-    try:
-        rec = RecorderNode()
-        rclpy.spin(rec.node)
-    except ParameterExit as e:
-        code = e.code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
-    finally:
-        if rec is not None:
-            rec.close()
-        rclpy.try_shutdown()
-    return code
+    return run_node(
+        "hopper_recorder", RecorderNode, lambda r: rclpy.spin(r.node), RecorderNode.close
+    )
 
 
 if __name__ == "__main__":

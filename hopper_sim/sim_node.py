@@ -17,7 +17,7 @@ import pybullet as pb
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped, Vector3
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -26,7 +26,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
 from hopper_sim import qos, topics
 from hopper_sim.command_filter import CommandFilter
-from hopper_sim.node_params import ParameterExit, fail_parameter, node_parameters
+from hopper_sim.node_main import run_node
+from hopper_sim.node_params import fail_parameter, node_parameters
 from hopper_sim.param_spec import ParameterError
 from hopper_sim.robot_description import contact_points_foot_frame
 from hopper_sim.robot_params import load_robot_params
@@ -356,25 +357,8 @@ class SimNode:
         self.node.destroy_node()
 
 
-def main(argv=None) -> int:
-    rclpy.init(args=argv if argv is not None else sys.argv)
-    node = None
-    code = 0
-    try:
-        node = SimNode()
-        code = node.run()
-    except ParameterExit as e:
-        code = e.code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
-    except TimeoutError as e:
-        print(f"hopper_sim: {e}", file=sys.stderr, flush=True)
-        code = 3
-    finally:
-        if node is not None:
-            node.close()
-        rclpy.try_shutdown()
-    return code
+def main() -> int:
+    return run_node("hopper_sim", SimNode, SimNode.run, SimNode.close)
 
 
 if __name__ == "__main__":

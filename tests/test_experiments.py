@@ -6,16 +6,14 @@ from __future__ import annotations
 import csv
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from conftest import REPO, wait_for
+from conftest import wait_for
+from process_helpers import DEMO, alive, children, descendants, finish, start_demo_trial
 
 from hopper_sim.analysis import load_trial
 from hopper_sim.campaign import OUTCOME_FILE, trial_seed
-
-DEMO = [sys.executable, str(REPO / "run_demo.py")]
 
 
 def run_demo(*args, timeout=600):
@@ -121,66 +119,17 @@ def test_characterize_through_the_graph(tmp_path):
         assert (tmp_path / "char" / fig).exists()
 
 
-def children(pid: int) -> set[int]:
-    """Child processes of ``pid``, started from any of its threads."""
-    out = set()
-    for task in Path(f"/proc/{pid}/task").glob("*"):
-        try:
-            out |= {int(x) for x in (task / "children").read_text().split()}
-        except OSError:
-            pass
-    return out
-
-
-def alive(pid: int) -> bool:
-    """Running, i.e. present and not a zombie (state is the field after the name)."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
-
-
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
     run = tmp_path / "stopped"
-    demo = subprocess.Popen(
-        [*DEMO, "--duration", "250", "--bag", str(run)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        wait_for(lambda: len(children(demo.pid)) == 3, 60, "the three node processes")
-        kids = children(demo.pid)
-        wait_for(
-            lambda: (
-                (run / "logs" / "sim.log").exists()
-                and "starting trial" in (run / "logs" / "sim.log").read_text()
-            ),
-            60,
-            "the trial to start",
-        )
-        demo.send_signal(sig)
-        out, err = demo.communicate(timeout=20)
-    finally:
-        if demo.poll() is None:
-            demo.kill()
-            demo.wait()
+    demo = start_demo_trial(run)
+    kids = children(demo.pid)
+    demo.send_signal(sig)
+    _out, err = finish(demo, 20)
     assert demo.returncode == 0, err
     assert not [k for k in kids if alive(k)]
     trial = load_trial(run)
     assert trial.report.complete and trial.metrics.readings > 0
-
-
-def descendants(pid: int) -> set[int]:
-    out, todo = set(), [pid]
-    while todo:
-        for c in children(todo.pop()):
-            if c not in out:
-                out.add(c)
-                todo.append(c)
-    return out
 
 
 def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):

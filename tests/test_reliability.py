@@ -8,9 +8,11 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from conftest import REPO, wait_for
+from process_helpers import alive, children, finish, start_demo_trial
 
 from hopper_interfaces_msgs.msg import RotorCommand, RotorState, TrialStatus
 from hopper_sim import qos, topics
@@ -77,44 +79,18 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
 
 @pytest.mark.parametrize("victim", ["sim", "asm", "recorder"])
 def test_a_killed_node_ends_the_trial_not_the_data(tmp_path, victim):
-    from test_experiments import DEMO, children
-
     run = tmp_path / "run"
-    demo = subprocess.Popen(
-        [*DEMO, "--duration", "250", "--bag", str(run)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        wait_for(
-            lambda: (
-                (run / "logs" / "sim.log").exists()
-                and "starting trial" in (run / "logs" / "sim.log").read_text()
-            ),
-            90,
-            "the trial to start",
-        )
-        wait_for(lambda: len(children(demo.pid)) == 3, 10, "three nodes")
-        module = {"sim": "sim_node", "asm": "asm_node", "recorder": "recorder_node"}[victim]
-        pid = next(c for c in children(demo.pid) if module in open(f"/proc/{c}/cmdline").read())
-        kids = children(demo.pid)
-        bag = run / "run_0.mcap"
-        wait_for(lambda: bag.exists() and bag.stat().st_size > 20_000, 60, "a flushed chunk")
-        os.kill(pid, signal.SIGKILL)
-        _out, err = demo.communicate(timeout=30)
-    finally:
-        if demo.poll() is None:
-            demo.kill()
-            demo.wait()
+    demo = start_demo_trial(run)
+    module = {"sim": "sim_node", "asm": "asm_node", "recorder": "recorder_node"}[victim]
+    kids = children(demo.pid)
+    pid = next(c for c in kids if module in Path(f"/proc/{c}/cmdline").read_text())
+    bag = run / "run_0.mcap"
+    wait_for(lambda: bag.exists() and bag.stat().st_size > 20_000, 60, "a flushed chunk")
+    os.kill(pid, signal.SIGKILL)
+    _out, err = finish(demo)
     assert demo.returncode == 1
     assert f"node '{victim}' failed" in err and "Traceback" not in err
-    assert not [
-        k
-        for k in kids
-        if os.path.exists(f"/proc/{k}")
-        and open(f"/proc/{k}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"
-    ]
+    assert not [k for k in kids if alive(k)]
     if victim == "recorder":
         recover(run, tmp_path / "recovered")
         run = tmp_path / "recovered"

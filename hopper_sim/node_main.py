@@ -1,0 +1,39 @@
+"""The ``main()`` every node shares: init, build, run, and always close and shut down.
+
+A bad parameter (``ParameterExit``) gives its exit code; Ctrl-C and SIGTERM (rclpy turns
+both into ``ExternalShutdownException``) give 0 after a clean close; an incomplete graph
+at start (``TimeoutError``) gives 3 with one line on stderr.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+from hopper_sim.node_params import ParameterExit
+
+EXIT_GRAPH_INCOMPLETE = 3
+
+
+def run_node(name: str, make: Callable, run: Callable, close: Callable) -> int:
+    rclpy.init(args=sys.argv)
+    obj = None
+    code = 0
+    try:
+        obj = make()
+        code = run(obj) or 0
+    except ParameterExit as e:
+        code = e.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except TimeoutError as e:
+        print(f"{name}: {e}", file=sys.stderr, flush=True)
+        code = EXIT_GRAPH_INCOMPLETE
+    finally:
+        if obj is not None:
+            close(obj)
+        rclpy.try_shutdown()
+    return code

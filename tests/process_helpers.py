@@ -1,0 +1,73 @@
+"""Watching run_demo.py and its node processes from a test (through /proc, by pid)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from conftest import REPO, wait_for
+
+DEMO = [sys.executable, str(REPO / "run_demo.py")]
+
+
+def children(pid: int) -> set[int]:
+    """Child processes of ``pid``, started from any of its threads."""
+    out = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out |= {int(x) for x in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return out
+
+
+def descendants(pid: int) -> set[int]:
+    out, todo = set(), [pid]
+    while todo:
+        for c in children(todo.pop()):
+            if c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
+def alive(pid: int) -> bool:
+    """Running, i.e. present and not a zombie (state is the field after the name)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def start_demo_trial(run: Path, duration_s: float = 250.0) -> subprocess.Popen:
+    """Start ``run_demo.py`` for one trial; return once its simulator has started."""
+    demo = subprocess.Popen(
+        [*DEMO, "--duration", str(duration_s), "--bag", str(run)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    sim_log = run / "logs" / "sim.log"
+    try:
+        wait_for(
+            lambda: sim_log.exists() and "starting trial" in sim_log.read_text(),
+            90,
+            "the trial to start",
+        )
+        wait_for(lambda: len(children(demo.pid)) == 3, 10, "three node processes")
+    except BaseException:
+        finish(demo)
+        raise
+    return demo
+
+
+def finish(proc: subprocess.Popen, timeout_s: float = 30.0) -> tuple[str, str]:
+    """Wait for ``proc``; kill it (by pid) if it does not end by the deadline."""
+    try:
+        return proc.communicate(timeout=timeout_s)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
