@@ -47,6 +47,7 @@ PHASE_CODE = {
     PHASE_FINISHED: TrialStatus.PHASE_FINISHED,
 }
 _IGNORED_TOPICS = {"/rosout", "/parameter_events"}
+ACK_BUDGET_S = 2.0  # at the end, time for reliable subscribers to acknowledge
 
 
 class SimNode:
@@ -338,6 +339,8 @@ class SimNode:
             self._publish_samples(self.sim.advance(0.0 if stale else self.latest_omega))
 
     def _finish(self) -> None:
+        if not rclpy.ok():  # stopped by a signal: the context is gone, nothing to send
+            return
         self._publish_status(self.sim.phase, self.sim.reason)
         self.log.info(f"trial over: {self.sim.phase}: {self.sim.reason}")
         w = self.wall
@@ -348,8 +351,11 @@ class SimNode:
         if self.round_trips_s:
             rt = np.percentile(self.round_trips_s, [50, 99]) * 1e3
             self.log.info(f"control round trip: median {rt[0]:.3f} ms, p99 {rt[1]:.3f} ms")
+        # Let reliable subscribers (the recorder) take the last messages: 2 s in all.
+        deadline = time.monotonic() + ACK_BUDGET_S
         for pub in (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock):
-            pub.wait_for_all_acked(timeout=Duration(seconds=2.0))
+            left = max(0.0, deadline - time.monotonic())
+            pub.wait_for_all_acked(timeout=Duration(nanoseconds=int(left * 1e9)))
 
     def close(self) -> None:
         self.sim.close()

@@ -6,13 +6,16 @@ from __future__ import annotations
 import csv
 import signal
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
+import yaml
 from conftest import wait_for
 from process_helpers import DEMO, alive, children, descendants, finish, start_demo_trial
 
 from hopper_sim.analysis import load_trial
+from hopper_sim.bag_reader import read_bag
 from hopper_sim.campaign import OUTCOME_FILE, trial_seed
 
 
@@ -124,12 +127,23 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
     run = tmp_path / "stopped"
     demo = start_demo_trial(run)
     kids = children(demo.pid)
+    t0 = time.monotonic()
     demo.send_signal(sig)
-    _out, err = finish(demo, 20)
+    wait_for(lambda: not any(alive(k) for k in kids), 5.0, "every node to stop within 5 s")
+    stopped_s = time.monotonic() - t0
+    _out, err = finish(demo, 30)  # then run_demo summarises the bag and draws its figure
     assert demo.returncode == 0, err
-    assert not [k for k in kids if alive(k)]
+    assert stopped_s < 5.0
     trial = load_trial(run)
-    assert trial.report.complete and trial.metrics.readings > 0
+    assert trial.report.complete and trial.metrics.readings > 0  # MCAP footer: complete
+    meta = yaml.safe_load((run / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {
+        t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
+    }
+    actual: dict[str, int] = {}
+    for m in read_bag(run):
+        actual[m.topic.name] = actual.get(m.topic.name, 0) + 1
+    assert counts == actual
 
 
 def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
