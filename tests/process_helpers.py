@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -64,10 +66,17 @@ def start_demo_trial(run: Path, duration_s: float = 250.0) -> subprocess.Popen:
 
 
 def finish(proc: subprocess.Popen, timeout_s: float = 30.0) -> tuple[str, str]:
-    """Wait for ``proc``; kill it (by pid) if it does not end by the deadline."""
+    """Wait for ``proc``; if it does not end by the deadline, kill it and every process
+    it started (by pid: its node processes live in their own sessions)."""
     try:
         return proc.communicate(timeout=timeout_s)
     finally:
         if proc.poll() is None:
+            family = descendants(proc.pid)
             proc.kill()
             proc.wait()
+            for pid in family:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass

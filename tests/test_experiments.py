@@ -173,11 +173,8 @@ def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
         wait_for(lambda: len(descendants(demo.pid)) >= 6, 90, "two graphs of three nodes")
         kids = descendants(demo.pid)
         demo.send_signal(signal.SIGINT)
-        _out, err = demo.communicate(timeout=30)
     finally:
-        if demo.poll() is None:
-            demo.kill()
-            demo.wait()
+        _out, err = finish(demo)
     assert demo.returncode == 130, err
     assert "rerun to resume" in err
     assert not [k for k in kids if alive(k)]
