@@ -37,7 +37,9 @@ class AsmNode(ControllerNode):
             self.asm = Asm(asm_config(self.p), rng=self.p["seed"])
         except ValueError as e:
             fail_parameter(self.node, str(e))
-        self.pub_state = self.node.create_publisher(AsmState, topics.ASM_STATE, qos.STREAM)
+        # Transient local: a recorder whose subscription the ASM has not matched yet still
+        # gets the first steps (seen: 3 of 20 lost in 50 cold starts when volatile).
+        self.pub_state = self.node.create_publisher(AsmState, topics.ASM_STATE, qos.CONTROL)
         self.attractors = [float(a) for a in self.asm.potential.attractors]
 
     def decide(self, reading, dt_s):
