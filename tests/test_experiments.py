@@ -143,7 +143,9 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
     actual: dict[str, int] = {}
     for m in read_bag(run):
         actual[m.topic.name] = actual.get(m.topic.name, 0) + 1
-    assert counts == actual
+    # metadata lists every topic recorded, with 0 for those that had no message yet
+    assert set(actual) <= set(counts)
+    assert counts == {t: actual.get(t, 0) for t in counts}
 
 
 def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
