@@ -6,7 +6,10 @@ Experiments (each run its own recorded graph on its own ROS domain):
   --experiment characterize --omegas 0:60:2.5 --duration 10 --out DIR    (Sec. 3.2, Figs. 4-6)
   --experiment noise-sweep --sigmas 50,100,150,200 --trials 20 --duration 250 --out DIR
                                                                        (Sec. 4, Figs. 8-10)
-add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS."""
+  --experiment grid --sigmas 100,150 --grid k=0.5,1,2 [--grid NAME=...] --trials 5 --out DIR
+                                           (the sweep at every ASM setting; the best one)
+add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS.
+--attractors auto places the ASM attractors from a characterization.csv (--characterization)."""
 
 from __future__ import annotations
 
@@ -39,7 +42,25 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument(
-        "--experiment", choices=("trial", "characterize", "noise-sweep"), default="trial"
+        "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
+    )
+    ap.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2",
+        help="grid: an ASM parameter and its values (repeat for more parameters)",
+    )
+    ap.add_argument(
+        "--attractors",
+        metavar="auto|A,B,...",
+        help="ASM attractors (rad/s), or 'auto': one per behavioural band of --characterization",
+    )
+    ap.add_argument(
+        "--characterization",
+        type=Path,
+        default=REPO / "results" / "characterize" / "characterization.csv",
+        help="characterization.csv for --attractors auto (default: the committed one)",
     )
     ap.add_argument("--omegas", default="0:60:2.5", help="characterize: a:b:step or a,b,...")
     ap.add_argument("--sigmas", default="50,100,150,200", help="noise-sweep: comma list")
@@ -52,7 +73,57 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error(f"--experiment {args.experiment} needs --out DIR")
     if args.jobs < 1 or args.trials < 1:
         ap.error("--jobs and --trials must be >= 1")
+    try:
+        args.grid = parse_grid(args.grid)
+    except ValueError as e:
+        ap.error(str(e))
+    if args.experiment == "grid" and not args.grid:
+        ap.error("--experiment grid needs at least one --grid NAME=V1,V2")
     return args
+
+
+def parse_grid(items: list[str]) -> dict[str, list[float]]:
+    """['k=0.5,1,2', ...] -> {'k': [0.5, 1.0, 2.0], ...} (ASM parameters)."""
+    from hopper_asm.asm_params import ASM_SPECS
+
+    known = {s.name: s for s in ASM_SPECS}
+    grid: dict[str, list[float]] = {}
+    for item in items:
+        name, _, values = item.partition("=")
+        spec = known.get(name)
+        if spec is None or spec.kind is not float or name in ("sigma", "seed"):
+            raise ValueError(
+                f"--grid {item}: not a numeric ASM parameter (sigma has --sigmas; "
+                f"known: {', '.join(sorted(n for n, s in known.items() if s.kind is float))})"
+            )
+        try:
+            grid[name] = [float(v) for v in values.split(",")]
+        except ValueError:
+            raise ValueError(f"--grid {item}: values must be numbers, e.g. k=0.5,1,2") from None
+    return grid
+
+
+def resolve_attractors(args) -> list[float] | None:
+    """--attractors as rad/s values; 'auto' places them from the characterization."""
+    if args.attractors is None:
+        return None
+    if args.attractors != "auto":
+        try:
+            return [float(x) for x in args.attractors.split(",")]
+        except ValueError:
+            raise ParameterError(f"--attractors {args.attractors}: 'auto' or numbers") from None
+    from hopper_asm.attractor_placement import PlacementError, auto_attractors
+
+    try:
+        attractors, found = auto_attractors(args.characterization)
+    except PlacementError as e:
+        raise ParameterError(f"--attractors auto: {e}") from None
+    print(
+        f"hopper: attractors {attractors} rad/s from {args.characterization}: "
+        + ", ".join(b.describe() for b in found),
+        flush=True,
+    )
+    return attractors
 
 
 def overrides_from(args) -> dict[str, dict]:
@@ -84,6 +155,9 @@ def overrides_from(args) -> dict[str, dict]:
         o["sim"]["mode"] = "realtime"
     if args.rtf is not None:
         o["sim"]["real_time_factor"] = args.rtf
+    attractors = resolve_attractors(args)
+    if attractors is not None:
+        o["asm"]["attractors_rad_s"] = attractors
     return o
 
 
@@ -114,14 +188,16 @@ def run_experiment(args) -> int:
     from hopper_sim.characterize import parse_omegas
     from hopper_sim.trial_runner import check_jobs
 
-    extra = overrides_from(args)
     duration = args.duration if args.duration is not None else 250.0
-    if args.experiment == "characterize":
-        jobs = campaign.characterize_jobs(parse_omegas(args.omegas), duration, extra)
-    else:
-        sigmas = [float(x) for x in args.sigmas.split(",")]
-        jobs = campaign.noise_sweep_jobs(sigmas, args.trials, duration, extra)
     try:
+        extra = overrides_from(args)
+        sigmas = [float(x) for x in args.sigmas.split(",")]
+        if args.experiment == "characterize":
+            jobs = campaign.characterize_jobs(parse_omegas(args.omegas), duration, extra)
+        elif args.experiment == "grid":
+            jobs = campaign.grid_jobs(sigmas, args.grid, args.trials, duration, extra)
+        else:
+            jobs = campaign.noise_sweep_jobs(sigmas, args.trials, duration, extra)
         check_jobs(jobs)
     except ParameterError as e:
         print(f"run_demo: {e}", file=sys.stderr)
@@ -151,6 +227,17 @@ def run_experiment(args) -> int:
     if args.experiment == "characterize":
         analysis.analyse_characterization(args.out, args.out)
         print(f"hopper: {args.out / 'characterization.csv'} and Figs. 4-6 ({wall:.0f} s)")
+    elif args.experiment == "grid":
+        names = list(args.grid)
+        cells = analysis.analyse_grid(args.out, args.out, names)
+        b = cells[0]
+        setting = ", ".join(f"{n} = {b[n]:g}" for n in names)
+        print(
+            f"hopper: {len(cells)} cells, {args.out / 'grid.csv'}, {args.out / 'fig_grid.png'} "
+            f"({wall:.0f} s)\n  best: sigma = {b['sigma']:g}, {setting}: average distance "
+            f"{b['mean_distance_m']:.3f} m, minimum {b['min_distance_m']:.3f} m, "
+            f"unstable {b['unstable_pct']:.0f} % ({b['trials']} trials)"
+        )
     else:
         rows = analysis.analyse(args.out, args.out)
         print(f"hopper: {len(rows)} trials, {args.out / 'summary.csv'}, Figs. 8-10 ({wall:.0f} s)")

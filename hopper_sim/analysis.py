@@ -80,7 +80,7 @@ def _stamp_s(msg) -> float:
 
 def load_trial(bag: str | Path, tip: bool = False) -> Trial:
     """Read one trial's bag; a damaged bag gives a partial trial (report says so).
-    ``tip`` also decodes the 200 Hz tip states (for the characterization FFT)."""
+    ``tip`` also decodes the 100 Hz tip states (for the characterization FFT)."""
     report = ReadReport()
     factory = DecoderFactory()
     decoders: dict[str, object] = {}
@@ -162,9 +162,9 @@ def summary_row(trial: Trial) -> dict:
     }
 
 
-def write_summary(rows: list[dict], path: Path) -> None:
+def write_summary(rows: list[dict], path: Path, extra_columns: list[str] | None = None) -> None:
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, SUMMARY_COLUMNS)
+        w = csv.DictWriter(f, SUMMARY_COLUMNS + (extra_columns or []))
         w.writeheader()
         for r in rows:
             w.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in r.items()})
@@ -312,14 +312,19 @@ def fig_characterization(rows: list[dict], out: Path) -> None:
     fig.savefig(out / "fig4_tip_amplitudes.png", dpi=120)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(5.5, 5))
-    for target in FIG5_OMEGAS:
+    # One panel each, in mm, equal axes scaled to that run: the slow runs move a
+    # hundredth of the fast one and vanish on a shared scale.
+    fig, axes = plt.subplots(1, len(FIG5_OMEGAS), figsize=(4 * len(FIG5_OMEGAS), 4))
+    for ax, target in zip(axes, FIG5_OMEGAS, strict=True):
         r = min(rows, key=lambda r: abs(r["omega_rad_s"] - target))
-        xy = r["trajectory"]
+        xy = 1e3 * np.asarray(r["trajectory"]).reshape(-1, 2)
         if len(xy):
-            ax.plot(xy[:, 0], xy[:, 1], label=f"omega = {r['omega_rad_s']:g} rad/s")
-    ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", title="10 s trajectories")
-    ax.legend(fontsize=8)
+            ax.plot(xy[:, 0], xy[:, 1])
+            ax.plot(xy[0, 0], xy[0, 1], "ko", ms=4)
+        ax.set(
+            xlabel="x (mm)", ylabel="y (mm)", aspect="equal", adjustable="datalim",
+            title=f"omega = {r['omega_rad_s']:g} rad/s, 10 s",
+        )  # fmt: skip
     fig.tight_layout()
     fig.savefig(out / "fig5_trajectories.png", dpi=120)
     plt.close(fig)
@@ -376,7 +381,10 @@ def find_bags(path: Path) -> list[Path]:
     )
 
 
-def analyse(path: Path, out: Path, figures: bool = True) -> list[dict]:
+def analyse(
+    path: Path, out: Path, figures: bool = True, extra_columns: list[str] | tuple = ()
+) -> list[dict]:
+    """``extra_columns``: more values from the bags' custom data (e.g. a grid's k)."""
     bags = find_bags(path)
     if not bags:
         raise BagError(f"{path}: no bags found")
@@ -387,14 +395,91 @@ def analyse(path: Path, out: Path, figures: bool = True) -> list[dict]:
         if not trial.report.complete:
             print(f"analysis: {bag}: {trial.report.describe()}", file=sys.stderr)
         trials.append(trial)
-        rows.append(summary_row(trial))
+        rows.append(summary_row(trial) | {n: trial.number(n) for n in extra_columns})
         if figures:
             fig_trial(trial, out / f"{trial.label}_trajectory.png")
-    write_summary(rows, out / "summary.csv")
+    write_summary(rows, out / "summary.csv", list(extra_columns))
     if figures and len(trials) > 1:
         fig_noise(rows, out / "fig9_noise.png")
         fig_density(trials, out / "fig10_density.png")
     return rows
+
+
+GRID_COLUMNS = [
+    "trials",
+    "mean_distance_m",
+    "std_mean_distance_m",
+    "min_distance_m",
+    "unstable_pct",
+]
+
+
+def grid_cells(rows: list[dict], names: list[str]) -> list[dict]:
+    """Per (sigma, grid setting): the trials' mean of the average and of the minimum
+    distance, and the % unstable (Fig. 9's three criteria). ``rows`` carry the grid
+    parameters as columns; best first (lowest average distance, the paper's criterion)."""
+    cells: dict[tuple, list[dict]] = {}
+    for r in rows:
+        cells.setdefault((r["sigma"], *(r[n] for n in names)), []).append(r)
+    out = []
+    for key, rs in cells.items():
+        mean_d = [r["mean_distance_m"] for r in rs]
+        out.append(
+            {
+                "sigma": key[0],
+                **dict(zip(names, key[1:], strict=True)),
+                "trials": len(rs),
+                "mean_distance_m": float(np.mean(mean_d)),
+                "std_mean_distance_m": float(np.std(mean_d)),
+                "min_distance_m": float(np.mean([r["min_distance_m"] for r in rs])),
+                "unstable_pct": 100.0 * float(np.mean([r["unstable"] for r in rs])),
+            }
+        )
+    return sorted(out, key=lambda c: (c["mean_distance_m"], c["min_distance_m"]))
+
+
+def fig_grid(cells: list[dict], names: list[str], path: Path) -> None:
+    """Average distance against sigma, one line per grid setting (error bars: std)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    settings = sorted({tuple(c[n] for n in names) for c in cells})
+    for setting in settings:
+        cs = sorted(
+            (c for c in cells if tuple(c[n] for n in names) == setting), key=lambda c: c["sigma"]
+        )
+        ax.errorbar(
+            [c["sigma"] for c in cs],
+            [c["mean_distance_m"] for c in cs],
+            yerr=[c["std_mean_distance_m"] for c in cs],
+            marker="o",
+            capsize=3,
+            label=", ".join(f"{n} = {v:g}" for n, v in zip(names, setting, strict=True)),
+        )
+    best = cells[0]
+    ax.plot(best["sigma"], best["mean_distance_m"], "k*", markersize=14, label="best")
+    ax.set(xlabel="sigma", ylabel="average distance (m)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def analyse_grid(path: Path, out: Path, names: list[str], figures: bool = True) -> list[dict]:
+    """A grid campaign: summary.csv over every trial, grid.csv per cell (best first)."""
+    rows = analyse(path, out, figures=False, extra_columns=names)
+    for r in rows:
+        for n in names:
+            if not math.isfinite(r[n]):
+                raise BagError(f"{r['bag']}: no grid parameter '{n}' in the bag's custom data")
+    cells = grid_cells(rows, names)
+    with open(out / "grid.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, ["sigma", *names, *GRID_COLUMNS])
+        w.writeheader()
+        for c in cells:
+            w.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in c.items()})
+    if figures:
+        fig_grid(cells, names, out / "fig_grid.png")
+    return cells
 
 
 def main(argv=None) -> int:

@@ -9,6 +9,8 @@ finished is complete and is not run again (resumable).
 
 from __future__ import annotations
 
+import hashlib
+import itertools
 import shutil
 import tempfile
 import threading
@@ -20,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from hopper_sim.trial_runner import TrialGraph, TrialSpec
+from hopper_sim.robot_params import DEFAULT_ROBOT_YAML
+from hopper_sim.trial_runner import TrialGraph, TrialSpec, node_params
 
 OUTCOME_FILE = "outcome.yaml"
 
@@ -42,9 +45,25 @@ class Job:
     labels: dict[str, str] = field(default_factory=dict)
 
 
-def is_complete(run_dir: Path) -> bool:
+def job_digest(job: Job) -> str:
+    """What a trial's result depends on: every node's resolved parameters (the YAML
+    defaults and the job's overrides) and the robot model file's text. A complete run
+    with another digest is stale (say, after a recalibration) and is run again."""
+    roles = {"recorder", job.controller, "sim"} - {"none"}
+    resolved = {r: node_params(r, job.overrides.get(r)) for r in sorted(roles)}
+    model = resolved["sim"]["model_file"] or str(DEFAULT_ROBOT_YAML)
+    text = yaml.safe_dump(
+        {"controller": job.controller, "params": resolved, "labels": job.labels}, sort_keys=True
+    )
+    return hashlib.sha256(text.encode() + Path(model).read_bytes()).hexdigest()[:16]
+
+
+def is_complete(run_dir: Path, job: Job | None = None) -> bool:
     try:
-        return yaml.safe_load((run_dir / OUTCOME_FILE).read_text())["status"] == "finished"
+        outcome = yaml.safe_load((run_dir / OUTCOME_FILE).read_text())
+        if outcome["status"] != "finished":
+            return False
+        return job is None or outcome.get("digest") == job_digest(job)
     except (OSError, yaml.YAMLError, KeyError, TypeError):
         return False
 
@@ -68,7 +87,13 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
         status = trial.wait(poll)
     finally:
         codes = trial.stop()
-    outcome = {"name": job.name, "status": status, "exit_codes": codes, "labels": job.labels}
+    outcome = {
+        "name": job.name,
+        "status": status,
+        "exit_codes": codes,
+        "labels": job.labels,
+        "digest": job_digest(job),
+    }
     if status.startswith("failed:"):
         node = next(n for n in trial.graph.nodes if n.name == status.split(":", 1)[1])
         outcome["log_tail"] = node.log_tail(10)
@@ -97,7 +122,7 @@ def run_campaign(
     """Run the incomplete ``jobs`` into ``out/<job.name>``; return every job's outcome."""
     out.mkdir(parents=True, exist_ok=True)
     jobs = list(jobs)
-    todo = [j for j in jobs if not is_complete(out / j.name)]
+    todo = [j for j in jobs if not is_complete(out / j.name, j)]
     done = [
         yaml.safe_load((out / j.name / OUTCOME_FILE).read_text()) for j in jobs if j not in todo
     ]
@@ -159,6 +184,31 @@ def noise_sweep_jobs(
             overrides.setdefault("asm", {}).update(sigma=float(sigma), seed=seed)
             overrides.setdefault("sim", {}).update(duration_s=float(duration_s))
             jobs.append(Job(f"sigma{sigma:g}_trial{k:02d}", "asm", overrides, {"trial": str(k)}))
+    return jobs
+
+
+def grid_jobs(
+    sigmas: Iterable[float],
+    grid: dict[str, list[float]],
+    trials: int,
+    duration_s: float,
+    extra: dict[str, dict] | None = None,
+) -> list[Job]:
+    """The noise sweep repeated at every point of ``grid`` (ASM parameter -> values).
+    Seeds depend on (sigma, trial) only: every grid point sees the same noise draws, so
+    cells differ by the parameter, not by luck (common random numbers)."""
+    names = list(grid)
+    jobs = []
+    for point in itertools.product(*(grid[n] for n in names)):
+        setting = dict(zip(names, point, strict=True))
+        tag = "_".join(f"{n}{v:g}" for n, v in setting.items())
+        extra_here = {role: dict(v) for role, v in (extra or {}).items()}
+        extra_here.setdefault("asm", {}).update(setting)
+        for job in noise_sweep_jobs(sigmas, trials, duration_s, extra_here):
+            sigma_part, trial_part = job.name.split("_")
+            job.name = f"{sigma_part}_{tag}_{trial_part}"
+            job.labels.update({n: f"{v:g}" for n, v in setting.items()})
+            jobs.append(job)
     return jobs
 
 

@@ -86,6 +86,8 @@ def run_constant(
         sim.close()
     row = characterization_row(omega, times, xy, heading, tip_t, tips, unstable)
     row["trajectory"] = np.array(xy)
+    row["times_s"] = np.array(times)
+    row["heading_rad"] = np.unwrap(np.array(heading))
     return row
 
 

@@ -218,9 +218,13 @@ class HopperPhysics:
             computeForwardKinematics=1,
             physicsClientId=self.cid,
         )
-        com, frame = np.array(st[0]), np.array(st[4])
-        v, w = np.array(st[6]), np.array(st[7])
-        return frame, v + np.cross(w, frame - com)
+        (cx, cy, cz), (fx, fy, fz) = st[0], st[4]
+        (vx, vy, vz), (wx, wy, wz) = st[6], st[7]
+        rx, ry, rz = fx - cx, fy - cy, fz - cz
+        # v_frame = v_com + w x r, written out: np.cross costs ~60 us on three numbers,
+        # and this runs at the tip rate (100 Hz sim time).
+        v = np.array((vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx))
+        return np.array(st[4]), v
 
     def rotor_state(self) -> tuple[float, float]:
         """Rotor angle (wrapped to [0, 2 pi)) and measured angular velocity."""

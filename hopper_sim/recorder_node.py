@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import re
 import sys
+import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -20,7 +20,7 @@ from rclpy.serialization import deserialize_message
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim import qos, topics
 from hopper_sim.bag_writer import BagWriter, TopicInfo
-from hopper_sim.node_main import run_node
+from hopper_sim.node_main import run_node, spin_events
 from hopper_sim.node_params import fail_parameter, node_parameters
 from hopper_sim.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.ros_time import stamp_ns, to_stamp
@@ -134,7 +134,8 @@ class RecorderNode:
         path = self.writer.close()
         # after a signal the context is gone and the ROS logger with it
         print(
-            f"hopper_recorder: bag closed: {path} ({sum(self.writer.counts.values())} messages)",
+            f"hopper_recorder: bag closed: {path} ({sum(self.writer.counts.values())} messages, "
+            f"cpu {time.process_time():.2f} s)",
             file=sys.stderr,
             flush=True,
         )
@@ -143,7 +144,7 @@ class RecorderNode:
 
 def main() -> int:
     return run_node(
-        "hopper_recorder", RecorderNode, lambda r: rclpy.spin(r.node), RecorderNode.close
+        "hopper_recorder", RecorderNode, lambda r: spin_events(r.node), RecorderNode.close
     )
 
 

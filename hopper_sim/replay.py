@@ -18,6 +18,7 @@ from pathlib import Path
 
 import rclpy
 import yaml
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rosgraph_msgs.msg import Clock
@@ -115,6 +116,11 @@ def main(argv=None) -> int:
             pub.wait_for_all_acked(Duration(seconds=5.0))
         print(f"hopper_sim.replay: published {sent} messages on {len(pubs)} topics")
     except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except RCLError:
+        # SIGINT between two publishes: rclpy's handler shut the context down under us
+        if rclpy.ok():
+            raise
         code = 0
     finally:
         node.destroy_node()

@@ -205,9 +205,12 @@ def urdf(p: RobotParams) -> str:
     im = np.diag([M * (3 * r**2 + lm**2) / 12, M * r**2 / 2, M * (3 * r**2 + lm**2) / 12])
     rod = f'<box size="{_v((p.l_o_m, 0.006, 0.006))}"/>'
     cyl = f'<cylinder radius="{r:.9g}" length="{lm:.9g}"/>'
+    # the shaft out to the rotating object's plane (visual only: no mass, no collision)
+    shaft = f'<box size="{_v((0.004, abs(p.rotor_offset_y_m), 0.004))}"/>'
     parts.append(
         f'<link name="motor">{_inertial(M, (p.l_o_m, 0, 0), im)}'
         f"{_shape('visual', (p.l_o_m / 2, 0, 0), rod, material='beam')}"
+        f"{_shape('visual', (p.l_o_m, p.rotor_offset_y_m / 2, 0), shaft, material='beam')}"
         f"{_both((p.l_o_m, 0, 0), cyl, rpy=(math.pi / 2, 0, 0), material='motor')}</link>"
     )
     parts.append(

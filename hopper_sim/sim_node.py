@@ -13,23 +13,22 @@ import sys
 import time
 
 import numpy as np
-import pybullet as pb
 import rclpy
-from geometry_msgs.msg import Point, PoseStamped, Vector3
+from geometry_msgs.msg import Point, PoseStamped
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
 from hopper_sim import qos, topics
+from hopper_sim.body_markers import BodyMarkers
 from hopper_sim.command_filter import CommandFilter
-from hopper_sim.node_main import run_node
+from hopper_sim.node_main import events_executor, run_node
 from hopper_sim.node_params import fail_parameter, node_parameters
 from hopper_sim.param_spec import ParameterError
-from hopper_sim.robot_description import contact_points_foot_frame
 from hopper_sim.robot_params import load_robot_params
 from hopper_sim.ros_time import stamp_ns, to_stamp
 from hopper_sim.sim_params import SIM_SPECS
@@ -96,8 +95,7 @@ class SimNode:
             RotorCommand, topics.ROTOR_COMMAND, self._on_command, qos.CONTROL
         )
         self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(n)
+        self.executor = events_executor(n)  # node_main: the cheap executor
         self.pending: RotorCommand | None = None  # lockstep: command for the current step
         self.latest_omega = 0.0  # realtime: last valid command
         self.last_cmd_wall = None
@@ -105,6 +103,9 @@ class SimNode:
         self.newest_cmd_ns = 0
         self._last_goal: GoalDistance | None = None
         self._sample_count = 0
+        self._tip_msg = TipState()
+        self._tip_msg.header.frame_id = "world"
+        self.markers = BodyMarkers(robot, self.sim.physics)
         # Where the wall time goes (reported at the end; the benchmark reads it).
         self.wall = {"physics": 0.0, "publish": 0.0, "wait": 0.0}
         self.round_trips_s: list[float] = []  # lockstep: reading out -> command in, per step
@@ -164,72 +165,20 @@ class SimNode:
         self.pub_status.publish(s)
 
     def _publish_samples(self, samples) -> None:
+        # One TipState reused: publish() serializes at once, and building a fresh message
+        # (nested Point/Vector3 constructors) cost more than publishing it.
+        m = self._tip_msg
+        pos, vel, acc = m.position, m.velocity, m.acceleration
         for s in samples:
             self._sample_count += 1
             st = to_stamp(s.stamp_ns)
-            m = TipState()
-            m.header.stamp, m.header.frame_id = st, "world"
-            m.position = Point(
-                x=float(s.position[0]), y=float(s.position[1]), z=float(s.position[2])
-            )
-            m.velocity = Vector3(
-                x=float(s.velocity[0]), y=float(s.velocity[1]), z=float(s.velocity[2])
-            )
-            m.acceleration = Vector3(
-                x=float(s.acceleration[0]), y=float(s.acceleration[1]), z=float(s.acceleration[2])
-            )
+            m.header.stamp = st
+            pos.x, pos.y, pos.z = s.position.tolist()
+            vel.x, vel.y, vel.z = s.velocity.tolist()
+            acc.x, acc.y, acc.z = s.acceleration.tolist()
             self.pub_tip.publish(m)
             if self.marker_every and self._sample_count % self.marker_every == 0:
-                self.pub_markers.publish(self._markers(st))
-
-    def _markers(self, st) -> MarkerArray:
-        poses = self.sim.physics.link_poses()
-        foot_pos, foot_orn = poses[0][1], poses[0][2]
-        g = [
-            pb.multiplyTransforms(foot_pos, foot_orn, tuple(p), (0, 0, 0, 1))[0]
-            for p in contact_points_foot_frame(self.robot)
-        ]
-        beam = [pose[1] for pose in poses if pose[0].startswith("seg")]
-        motor = next(pose for pose in poses if pose[0] == "motor")
-        tip = motor[1]
-        motor_body = pb.multiplyTransforms(
-            motor[1], motor[2], (self.robot.l_o_m, 0, 0), (0, 0, 0, 1)
-        )[0]
-        rotor = next(pose for pose in poses if pose[0] == "rotor")
-        rotor_mass = pb.multiplyTransforms(
-            rotor[1], rotor[2], (self.robot.l_r_m, 0, 0), (0, 0, 0, 1)
-        )[0]
-
-        def marker(mid, mtype, points, scale, rgba):
-            m = Marker(id=mid, type=mtype, action=Marker.ADD, ns="hopper")
-            m.header.stamp, m.header.frame_id = st, "world"
-            m.pose.orientation.w = 1.0
-            m.scale = Vector3(x=scale, y=scale, z=scale)
-            m.color.r, m.color.g, m.color.b, m.color.a = rgba
-            m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in points]
-            return m
-
-        arr = MarkerArray()
-        arr.markers = [
-            marker(
-                0,
-                Marker.LINE_LIST,
-                [
-                    g[0],
-                    g[1],
-                    g[2],
-                    g[3],
-                    [(g[0][i] + g[1][i]) / 2 for i in range(3)],
-                    [(g[2][i] + g[3][i]) / 2 for i in range(3)],
-                ],
-                0.02,
-                (0.35, 0.35, 0.4, 1.0),
-            ),
-            marker(1, Marker.LINE_STRIP, [*beam, tip, motor_body], 0.012, (0.8, 0.8, 0.85, 1.0)),
-            marker(2, Marker.SPHERE_LIST, [motor_body], 0.03, (0.15, 0.15, 0.15, 1.0)),
-            marker(3, Marker.SPHERE_LIST, [rotor_mass], 0.016, (0.85, 0.2, 0.1, 1.0)),
-        ]
-        return arr
+                self.pub_markers.publish(self.markers.update(st))
 
     # ------------------------------------------------------------------ start-up
     def _graph_ready(self) -> tuple[bool, str]:
@@ -255,6 +204,8 @@ class SimNode:
         deadline = time.monotonic() + self.p["startup_timeout_s"]
         last_log = 0.0
         while True:
+            if not rclpy.ok():  # stopped by a signal while waiting: nothing to run
+                raise ExternalShutdownException
             ok, what = self._graph_ready()
             if ok:
                 return
@@ -280,10 +231,15 @@ class SimNode:
 
     def _run_lockstep(self) -> None:
         clock = time.perf_counter
+        samples = []
         while rclpy.ok():
             t0 = clock()
             r = self.sim.reading()
             self._publish_reading(r)
+            sent = clock()
+            # The last period's tip states and markers go out while the controller works
+            # on the reading (it runs in another process): this overlaps ~1 ms a period.
+            self._publish_samples(samples)
             t1 = clock()
             self.wall["publish"] += t1 - t0
             if self.sim.phase != PHASE_RUNNING:
@@ -306,12 +262,9 @@ class SimNode:
             t2 = clock()
             omega, self.pending = self.pending.omega_rad_s, None
             samples = self.sim.advance(omega)
-            t3 = clock()
-            self._publish_samples(samples)
             self.wall["wait"] += t2 - t1
-            self.round_trips_s.append(t2 - t1)
-            self.wall["physics"] += t3 - t2
-            self.wall["publish"] += clock() - t3
+            self.round_trips_s.append(t2 - sent)
+            self.wall["physics"] += clock() - t2
 
     def _run_realtime(self) -> None:
         rtf = self.p["real_time_factor"]

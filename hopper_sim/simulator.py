@@ -26,7 +26,7 @@ class SimConfig:
     duration_s: float = 250.0
     goal_x_m: float = 1.0
     goal_y_m: float = 1.0
-    tip_rate_hz: float = 200.0
+    tip_rate_hz: float = 100.0
     settle_s: float = 2.0
     omega_max_rad_s: float = 120.0
 

@@ -43,8 +43,20 @@ def alive(pid: int) -> bool:
     return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
+def recorded_readings(run: Path) -> int:
+    """GoalDistance messages in the flushed part of a bag still being written."""
+    from hopper_sim import topics
+    from hopper_sim.bag_reader import BagError, ReadReport, read_bag
+
+    try:
+        return sum(m.topic.name == topics.GOAL_DISTANCE for m in read_bag(run, ReadReport()))
+    except (BagError, OSError):
+        return 0
+
+
 def start_demo_trial(run: Path, duration_s: float = 250.0) -> subprocess.Popen:
-    """Start ``run_demo.py`` for one trial; return once its simulator has started."""
+    """Start ``run_demo.py`` for one trial; return once its simulator has started and the
+    recorder has flushed a chunk holding a reading (so a stop now has data to keep)."""
     demo = subprocess.Popen(
         [*DEMO, "--duration", str(duration_s), "--bag", str(run)],
         stdout=subprocess.PIPE,
@@ -59,6 +71,7 @@ def start_demo_trial(run: Path, duration_s: float = 250.0) -> subprocess.Popen:
             "the trial to start",
         )
         wait_for(lambda: len(children(demo.pid)) == 3, 10, "three node processes")
+        wait_for(lambda: recorded_readings(run) > 0, 30, "a recorded reading", poll_s=0.2)
     except BaseException:
         finish(demo)
         raise

@@ -138,3 +138,46 @@ def test_property_any_distance_never_gives_non_finite_omega(d, sigma):
         assert math.isfinite(d) and d >= 0
         assert math.isfinite(out.omega_rad_s) and math.isfinite(out.activity)
     assert math.isfinite(a.omega)
+
+
+# ---------------------------------------------------------------- attractor placement
+def _row(w, d_m, sigma_theta, unstable=0):
+    return {"omega_rad_s": w, "D_m_m": d_m, "sigma_theta_rad": sigma_theta, "unstable": unstable}
+
+
+def test_placement_puts_one_attractor_per_primitive_band():
+    from hopper_asm.attractor_placement import attractors_from_bands, bands
+
+    rows = [_row(w, 0.0001, 1.0) for w in (0, 5, 10)]
+    rows += [_row(w, 0.002, 1.0) for w in (20, 22.5, 25, 27.5, 30)]
+    rows[5] = _row(25, 0.012, 0.1)  # one noisy probe inside the slow band
+    rows += [_row(w, 0.01, 0.1) for w in (35, 40, 45)]
+    rows += [_row(w, 0.01, 0.1, 1) for w in (50, 55)]
+    found = bands(rows)
+    assert [(b.kind, b.lo_rad_s, b.hi_rad_s) for b in found] == [
+        ("still", 0, 10),
+        ("slow", 20, 30),
+        ("fast", 35, 45),
+        ("unstable", 50, 55),
+    ]
+    assert found[2].mean_speed_m_s == pytest.approx(0.01)
+    assert attractors_from_bands(found) == [25.0, 40.0]
+
+
+def test_placement_sees_one_kind_of_motion_when_speeds_are_alike():
+    from hopper_asm.attractor_placement import attractors_from_bands, bands
+
+    rows = [_row(w, 0.004 + 0.0001 * w, 1.0) for w in (20, 25, 30, 35, 40)]
+    found = bands(rows)
+    assert [b.kind for b in found] == ["moving"]
+    with pytest.raises(ValueError, match="fewer than two"):
+        attractors_from_bands(found)
+
+
+def test_placement_ignores_bands_above_instability_and_refuses_one_band():
+    from hopper_asm.attractor_placement import PlacementError, attractors_from_bands, bands
+
+    rows = [_row(w, 0.002, 1.0) for w in (20, 25)] + [_row(30, 0.01, 0.1, 1)]
+    rows += [_row(w, 0.01, 0.1) for w in (35, 40)]  # straight, but beyond an unstable omega
+    with pytest.raises(PlacementError, match="fewer than two"):
+        attractors_from_bands(bands(rows))

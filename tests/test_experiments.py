@@ -4,6 +4,7 @@ characterization, and Ctrl-C."""
 from __future__ import annotations
 
 import csv
+import math
 import signal
 import subprocess
 import time
@@ -122,6 +123,64 @@ def test_characterize_through_the_graph(tmp_path):
         assert (tmp_path / "char" / fig).exists()
 
 
+def test_grid_over_k_reports_the_best_setting_from_the_bags(tmp_path):
+    out_dir = tmp_path / "grid"
+    out = run_demo(
+        "--experiment",
+        "grid",
+        "--sigmas",
+        "150",
+        "--grid",
+        "k=0.5,2",
+        "--trials",
+        "1",
+        "--duration",
+        "3",
+        "--jobs",
+        "2",
+        "--out",
+        str(out_dir),
+        "--quiet",
+    )
+    assert out.returncode == 0, out.stderr
+    cells = read_csv(out_dir / "grid.csv")
+    assert sorted(float(c["k"]) for c in cells) == [0.5, 2.0]
+    assert all(c["trials"] == "1" and float(c["sigma"]) == 150.0 for c in cells)
+    # best first, and the best is what run_demo names
+    assert float(cells[0]["mean_distance_m"]) <= float(cells[1]["mean_distance_m"])
+    assert f"k = {float(cells[0]['k']):g}:" in out.stdout
+    rows = read_csv(out_dir / "summary.csv")
+    # the two k share their noise (common random numbers): same seed, k from the bag
+    assert len({r["seed"] for r in rows}) == 1 and {r["k"] for r in rows} == {"0.5", "2"}
+    assert (out_dir / "fig_grid.png").stat().st_size > 10_000
+
+
+def test_attractors_auto_from_a_characterization(tmp_path):
+    char = tmp_path / "characterization.csv"
+    fields = ["omega_rad_s", "D_m_m", "sigma_theta_rad", "unstable"]
+    # still 0-15, turning 20-30, straight 35-45, unstable from 50
+    table = [(w, 0.0002, 1.0, 0) for w in (0, 5, 10, 15)]
+    table += [(w, 0.002, 1.2, 0) for w in (20, 25, 30)]
+    table += [(w, 0.01, 0.1, 0) for w in (35, 40, 45)]
+    table += [(w, math.nan, math.nan, 1) for w in (50, 55)]
+    with open(char, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(fields)
+        w.writerows(table)
+    run = tmp_path / "trial"
+    out = run_demo(
+        "--duration", "1", "--attractors", "auto", "--characterization", str(char),
+        "--bag", str(run), "--quiet",
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "attractors [25.0, 40.0] rad/s" in out.stdout
+    assert load_trial(run).custom["attractors_rad_s"] == "25;40"
+    char.write_text("omega_rad_s,D_m_m,sigma_theta_rad,unstable\n10,0.0001,1,0\n")
+    bad = run_demo("--attractors", "auto", "--characterization", str(char), "--quiet")
+    assert bad.returncode == 2 and "fewer than two behavioural bands" in bad.stderr
+    assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
     run = tmp_path / "stopped"
@@ -181,3 +240,25 @@ def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
     assert "rerun to resume" in err
     assert not [k for k in kids if alive(k)]
     assert not list(out_dir.glob(f"*/{OUTCOME_FILE}"))  # nothing marked complete
+
+
+def test_a_complete_run_with_other_parameters_is_stale(tmp_path):
+    from hopper_sim.campaign import Job, is_complete, job_digest
+
+    job = Job("sigma150_trial00", "asm", {"asm": {"sigma": 150.0, "seed": 1}})
+    run = tmp_path / job.name
+    run.mkdir()
+    (run / OUTCOME_FILE).write_text(
+        yaml.safe_dump({"name": job.name, "status": "finished", "digest": job_digest(job)})
+    )
+    assert is_complete(run, job)
+    other = Job(job.name, "asm", {"asm": {"sigma": 150.0, "seed": 1, "k": 2.0}})
+    assert not is_complete(run, other)
+    model = tmp_path / "robot.yaml"  # the same job on another body is stale too
+    from hopper_sim.robot_params import DEFAULT_ROBOT_YAML
+
+    model.write_text(
+        DEFAULT_ROBOT_YAML.read_text().replace("body_mass_kg: 0.331", "body_mass_kg: 0.35")
+    )
+    moved = Job(job.name, "asm", {**job.overrides, "sim": {"model_file": str(model)}})
+    assert not is_complete(run, moved)

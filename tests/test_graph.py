@@ -85,7 +85,7 @@ def test_lockstep_sim_and_asm(graph, ros, tmp_path):
     assert cmd_stamps[:steps] == goal_stamps[:-1] and set(cmd_stamps) <= set(goal_stamps)
     assert sorted(stamp_ns(a.header.stamp) for a in got["asm"]) == cmd_stamps
     assert abs(got["goal"][0].distance_m - 2**0.5) < 0.01
-    assert len(got["tip"]) >= 0.95 * DURATION_S * 200
+    assert len(got["tip"]) >= 0.95 * DURATION_S * 100  # tip_rate_hz (sim_node.yaml)
     assert len(got["pose"]) >= steps
     first = got["asm"][0]
     assert list(first.attractors_rad_s) == [27.5, 42.5] and first.sigma == 150.0

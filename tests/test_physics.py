@@ -141,3 +141,29 @@ def test_contact_wrench_equals_the_four_point_forces(params):
         assert np.allclose(state(), wrench, rtol=0, atol=1e-12)
     finally:
         sim.close()
+
+
+def test_body_markers_follow_the_body_and_reuse_one_message(params):
+    """The marker array is updated in place: each update must show the pose of now."""
+    from builtin_interfaces.msg import Time
+
+    from hopper_sim.body_markers import BodyMarkers
+
+    sim = HopperSimulator(params, SimConfig(settle_s=0.2))
+    try:
+        markers = BodyMarkers(params, sim.physics)
+        first = markers.update(Time(sec=1))
+        beam_before = [(p.x, p.y, p.z) for p in first.markers[1].points]
+        tip, _vel = sim.physics.tip_state()
+        assert np.allclose(beam_before[-2], tip)  # strip: 8 segments, tip, motor body
+        g = [(p.x, p.y, p.z) for p in first.markers[0].points[:4]]
+        assert all(abs(z) < 1e-3 for _x, _y, z in g)  # G1..G4 on the ground
+        for _ in range(10):
+            sim.advance(45.0)
+        again = markers.update(Time(sec=2))
+        assert again.markers[1].header.stamp.sec == 2
+        beam_after = [(p.x, p.y, p.z) for p in again.markers[1].points]
+        assert not np.allclose(beam_before, beam_after)
+        assert np.allclose(beam_after[-2], sim.physics.tip_state()[0])
+    finally:
+        sim.close()

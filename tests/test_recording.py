@@ -20,7 +20,10 @@ from hopper_sim.analysis import load_trial, summary_row
 from hopper_sim.bag import recover
 from hopper_sim.bag_reader import ReadReport, read_bag
 from hopper_sim.ros_time import stamp_ns
-from hopper_sim.trial_runner import TrialGraph, TrialSpec, write_params
+from hopper_sim.trial_runner import TrialGraph, TrialSpec, node_params, write_params
+
+# tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
+TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])
 
 DURATION_S = 3.0
 
@@ -83,7 +86,7 @@ def test_bag_layout_and_metadata(recorded):
     assert counts == actual and meta["message_count"] == sum(actual.values())
     steps = round(DURATION_S / 0.05)
     assert actual[topics.GOAL_DISTANCE] == steps + 1
-    assert actual[topics.TIP_STATE] == steps * 10
+    assert actual[topics.TIP_STATE] == steps * TIPS_PER_PERIOD
     assert meta["custom_data"]["sigma"] == "200.0" and meta["custom_data"]["trial"] == "0"
 
 

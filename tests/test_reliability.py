@@ -14,25 +14,31 @@ import pytest
 from conftest import REPO, wait_for
 from process_helpers import alive, children, finish, start_demo_trial
 
-from hopper_interfaces_msgs.msg import RotorCommand, RotorState, TrialStatus
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TrialStatus
 from hopper_sim import qos, topics
 from hopper_sim.analysis import load_trial
 from hopper_sim.bag import recover
 from hopper_sim.bag_reader import read_bag
+from hopper_sim.ros_time import stamp_ns
 from hopper_sim.trial_runner import TrialGraph, TrialSpec
 
 TIMEOUT_S = 0.5
 PERIOD_S = 0.05
-DELIVERY_MARGIN_S = 0.15
 
 
 def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
     """Real-time mode: SIGSTOP of the controller -> rotor 0 within timeout + one period
-    and PHASE_COMMAND_TIMEOUT; SIGCONT -> commands resume; SIGKILL -> stopped again."""
+    and PHASE_COMMAND_TIMEOUT; SIGCONT -> commands resume; SIGKILL -> stopped again.
+
+    The delay is measured on the simulator's own clock (stamps, real-time factor 1):
+    from the newest command it was sent to the first RotorState with the rotor at 0. A
+    wall-clock measure in this process would add its own scheduling delays on a loaded
+    machine; the wall clock still bounds the whole thing loosely."""
     from test_graph import start
 
     rotor = ros.collect(RotorState, topics.ROTOR_STATE, qos.STREAM)
     status = ros.collect(TrialStatus, topics.TRIAL_STATUS, qos.CONTROL)
+    cmds = ros.collect(RotorCommand, topics.ROTOR_COMMAND, qos.CONTROL)
     ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
     start(
         graph,
@@ -42,7 +48,9 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
             "mode": "realtime",
             "duration_s": 60.0,
             "command_timeout_s": TIMEOUT_S,
-            "wait_for_subscriptions": f"test_participant@{topics.ROTOR_STATE}",
+            "wait_for_subscriptions": ",".join(
+                f"test_participant@{t}" for t in (topics.ROTOR_STATE, topics.ROTOR_COMMAND)
+            ),
         },
         False,
     )
@@ -56,12 +64,12 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
         n = len(rotor)
         t_kill = time.monotonic()
         os.kill(ctl.pid, getattr(signal, how))
-        wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
-        # The watchdog runs on the wall clock: the last command reached the simulator
-        # before the signal, so the stop is due within timeout + one period of it; the
-        # margin covers delivery to this process and the 20 ms polling.
-        delay_s = time.monotonic() - t_kill
-        assert delay_s <= TIMEOUT_S + PERIOD_S + DELIVERY_MARGIN_S, (how, delay_s)
+        stop = wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
+        assert time.monotonic() - t_kill < 5.0, how
+        last_cmd_ns = max(stamp_ns(c.header.stamp) for c in cmds)
+        delay_s = (stamp_ns(stop.header.stamp) - last_cmd_ns) / 1e9
+        # RotorState is sampled once a period, so the stop shows at most a period late.
+        assert 0.0 < delay_s <= TIMEOUT_S + 2 * PERIOD_S, (how, delay_s)
         wait_for(
             lambda: any(s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status),
             5,
@@ -75,6 +83,45 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
                 10,
                 "commands to resume",
             )
+
+
+def test_lockstep_waits_for_a_stopped_controller_and_says_so(graph, ros, tmp_path):
+    """Lockstep: a SIGSTOPped controller freezes sim time (no new reading), the simulator
+    reports PHASE_WAITING about once a second and logs it; SIGCONT resumes the trial."""
+    from test_graph import start
+
+    goal = ros.collect(GoalDistance, topics.GOAL_DISTANCE, qos.CONTROL)
+    status = ros.collect(TrialStatus, topics.TRIAL_STATUS, qos.CONTROL)
+    ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, True)
+    sim = start(
+        graph,
+        "sim",
+        tmp_path,
+        {
+            "duration_s": 60.0,
+            "wait_for_subscriptions": f"test_participant@{topics.GOAL_DISTANCE}",
+        },
+        True,
+    )
+    wait_for(lambda: len(goal) > 20, 60, "the trial to run")
+    os.kill(ctl.pid, signal.SIGSTOP)
+    try:
+        n_status = len(status)
+        waiting = wait_for(
+            lambda: [s for s in status[n_status:] if s.phase == TrialStatus.PHASE_WAITING][2:],
+            10,
+            "three PHASE_WAITING reports",
+        )
+        t_waits = [w.header.stamp for w in waiting]
+        frozen = max(stamp_ns(g.header.stamp) for g in goal)
+        # Sim time stands still while it waits: every waiting report and every reading
+        # since (re-sent ones) carry the same stamp.
+        assert {stamp_ns(t) for t in t_waits} == {frozen}
+        assert "lockstep: waiting" in sim.log_path.read_text()
+    finally:
+        os.kill(ctl.pid, signal.SIGCONT)
+    wait_for(lambda: max(stamp_ns(g.header.stamp) for g in goal) > frozen, 10, "the trial to go on")
+    assert not graph.failed()
 
 
 @pytest.mark.parametrize("victim", ["sim", "asm", "recorder"])

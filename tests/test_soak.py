@@ -20,7 +20,10 @@ from hopper_sim.analysis import load_trial
 from hopper_sim.bag import recover
 from hopper_sim.bag_reader import ReadReport, read_bag
 from hopper_sim.replay import load as replay_load
-from hopper_sim.trial_runner import TrialGraph, TrialSpec
+from hopper_sim.trial_runner import TrialGraph, TrialSpec, node_params
+
+# tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
+TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])
 
 pytestmark = pytest.mark.slow
 CYCLES = int(os.environ.get("HOPPER_SOAK_CYCLES", 50))  # the issue asks for 50 (30 timed)
@@ -60,7 +63,7 @@ def test_cold_starts_lose_nothing_and_leave_nothing(tmp_path):
         # nothing the controller or the recorder needed was lost before matching
         assert counts[topics.GOAL_DISTANCE] == steps + 1, (i, counts)
         assert counts[topics.ASM_STATE] >= steps and counts[topics.ROTOR_COMMAND] >= steps
-        assert counts[topics.TIP_STATE] == steps * 10, (i, counts)
+        assert counts[topics.TIP_STATE] == steps * TIPS_PER_PERIOD, (i, counts)
     leaked = shm_files() - shm_before
     assert len(leaked) <= 2, sorted(leaked)  # Fast DDS may keep one port segment around
     report(

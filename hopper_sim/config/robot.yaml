@@ -20,7 +20,7 @@ k_y_n_m_per_rad: [3.517, 3.517, 3.517, 3.517]  # Table 1: k_y1..k_y4 = 3.517
 rotor_mass_kg: 0.030    # Table 1: m, the rotating (eccentric) object
 # Table 1: M, not defined in the text. Read as the mass of the whole body without the
 # rotating object (foot + beam + motor); the motor gets what the foot and beam leave
-# (~0.10 kg). Read as the motor alone, the beam's first mode falls to ~9 rad/s and the
+# (0.057 kg with the calibrated foot and beam). Read as the motor alone, the beam's first mode falls to ~9 rad/s and the
 # motor's weight folds the beam onto the ground at rest (README "Reading the paper").
 body_mass_kg: 0.331
 
@@ -34,28 +34,35 @@ ground:
   d_z_n_s_per_m: 10.0
 
 # --- ASSUMED: not in the paper ------------------------------------------------------
-# Beam mass per length. ASSUMED from an aluminium strip whose bending stiffness gives
-# Table 1's k_p: EI = k_p * l_y ~ 1.9 N m^2 with E = 70 GPa and a 30 mm wide strip needs
-# h ~ 2.2 mm, i.e. 2700 kg/m^3 * 0.03 m * 0.0022 m ~ 0.18 kg/m. Calibrated (README).
-beam_linear_density_kg_per_m: 0.18
+# The five values marked CALIBRATED were chosen by `python -m hopper_sim.calibrate`
+# (config/calibration.yaml: ranges and targets; results/calibration/: every candidate
+# and its score) against the paper's behavioural bands (Sec. 3.2, Figs. 4-6), rounded.
+# Beam mass per length. CALIBRATED in 0.12-0.26 kg/m. The range comes from an aluminium
+# strip whose bending stiffness gives Table 1's k_p: EI = k_p * l_y ~ 1.9 N m^2 with
+# E = 70 GPa and a 30 mm wide strip needs h ~ 2.2 mm, i.e. ~0.18 kg/m (1.5-3 mm strips).
+beam_linear_density_kg_per_m: 0.192
 beam_width_m: 0.030          # ASSUMED: strip width (visual and collision shape only)
 beam_thickness_m: 0.004      # ASSUMED: collision/visual thickness of a segment box
-# Foot: the paper calls it a "large foot base"; ASSUMED aluminium bars of this mass per
-# length (3 bars, 0.885 m in all -> ~0.13 kg). Heavier feet also keep the stiff ground
-# (k_z = 1e5 N/m) stable at a larger physics step (README "Physics step").
-foot_linear_density_kg_per_m: 0.15
+# Foot: the paper calls it a "large foot base"; aluminium bars of this mass per length
+# (3 bars, 0.885 m in all -> ~0.165 kg). CALIBRATED in 0.12-0.20 kg/m: lighter feet
+# (more of M in the motor) walk below 20 rad/s, against "barely moves" (calibration
+# pass 1). Heavier feet also keep the stiff ground (k_z = 1e5 N/m) stable at dt 1/2000 s.
+foot_linear_density_kg_per_m: 0.186
 foot_bar_height_m: 0.010     # ASSUMED: bar section (visual/collision), contact points at its bottom
-# Joint damping. ASSUMED: the paper's Simmechanics joints have unknown damping; a real
-# aluminium beam is lightly damped. Calibrated (README).
-joint_damping_n_m_s_per_rad: 0.02
-# "only one rotating object on the right side" (Sec. 3.2): ASSUMED lateral offset of the
-# rotating object from the beam's plane, to the right (-y) of the robot.
-rotor_offset_y_m: -0.030
+# Joint damping. CALIBRATED in 0.015-0.06 N m s/rad: the paper's Simmechanics joints have
+# unknown damping; a real aluminium beam is lightly damped.
+joint_damping_n_m_s_per_rad: 0.038
+# "only one rotating object on the right side" (Sec. 3.2): lateral offset of the
+# rotating object from the beam's plane, to the right (-y) of the robot. CALIBRATED in
+# -0.08 to -0.02 m (a rotor on the motor shaft, beside a 40 mm motor).
+rotor_offset_y_m: -0.055
 # Direction of the supplementary segment l_o in the x-z plane at rest, measured from +x
-# towards +z. ASSUMED pi (horizontal, backwards): Fig. 2b is not legible in the text we
-# have; continuing the last beam segment instead puts the motor 6 cm above the ground
-# and the rotating object strikes it at rest under the motor's weight.
-l_o_direction_rad: 3.14159265
+# towards +z: pi is horizontal and backwards, larger turns it down. CALIBRATED in
+# pi-3.74 rad: Fig. 2b is not legible in the text we have; more than ~0.6 rad below
+# horizontal the motor folds onto the ground at rest, and continuing the last beam
+# segment puts the rotating object on the ground under the motor's weight. 3.561 rad
+# is 24 deg below horizontal: the motor sits ~11 cm above the ground behind the tip.
+l_o_direction_rad: 3.561
 motor_radius_m: 0.015        # ASSUMED: motor body, a cylinder along y (visual/collision)
 motor_length_m: 0.040        # ASSUMED
 rotor_max_torque_n_m: 2.0    # ASSUMED: the rotor speed is imposed (the paper's omega); stall torque

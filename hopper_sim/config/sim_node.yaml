@@ -7,7 +7,8 @@ hopper_sim:
     duration_s: 250.0           # Sec. 4.1: simulation time 250 s
     control_dt_s: 0.05          # Sec. 4.1: Simmechanics' average sample time ~0.05 s
     physics_dt_s: 0.0005        # stable for k_z = 1e5 N/m with this foot (README "Physics step")
-    tip_rate_hz: 200.0          # tip-state rate, enough for the Fig. 4 FFT up to 600 rad/s
+    tip_rate_hz: 100.0          # tip state: issue 3 asks >= 100 Hz; Nyquist 50 Hz (314 rad/s) is far above
+                                # the tip's dominant frequencies (omega <= 100 rad/s)
     marker_rate_hz: 25.0        # body markers for viewers (sim time)
     settle_s: 2.0               # settling under gravity before t = 0, rotor off
     mode: "lockstep"            # lockstep | realtime
