@@ -31,7 +31,8 @@ from hopper_sim.bag_reader import read_bag
 from hopper_sim.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.robot_params import load_robot_params
 from hopper_sim.simulator import HopperSimulator, SimConfig
-from hopper_sim.trial_runner import TrialGraph, TrialSpec
+from hopper_sim.topics import expected_counts
+from hopper_sim.trial_runner import TrialGraph, TrialSpec, node_params
 
 
 def bench_core(duration_s: float, omega: float = 42.5) -> tuple[float, float]:
@@ -120,20 +121,13 @@ def bench_graph(duration_s: float, controller: str, record: bool, tmp: Path) -> 
         for m in read_bag(run_dir):
             counts[m.topic.name] = counts.get(m.topic.name, 0) + 1
             size += len(m.data)
-        steps = round(duration_s / 0.05)
-        expected = {
-            "/hopper/goal_distance": steps + 1,
-            "/hopper/tip_state": steps * 10,
-            "/hopper/pose": steps + 1,
-            "/hopper/rotor_state": steps + 1,
-            "/hopper/asm_state": steps,
-            "/hopper/clock": None,
-        }
+        sim = node_params("sim", spec.overrides["sim"])
+        expected = expected_counts(
+            duration_s, sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
+        )
         out["recorded"] = counts
         out["dropped"] = {
-            t: n - counts.get(t, 0)
-            for t, n in expected.items()
-            if n is not None and counts.get(t, 0) < n
+            t: n - counts.get(t, 0) for t, n in expected.items() if counts.get(t, 0) < n
         }
         out["msgs_per_s"] = sum(counts.values()) / (end - start)
         out["mb_per_s"] = size / 1e6 / (end - start)
@@ -158,7 +152,7 @@ def bench_campaign(sizes: list[int], duration_s: float, tmp: Path) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--duration", type=float, default=30.0, help="sim seconds per measured run")
-    ap.add_argument("--campaign", default="4,8", help="campaign sizes ('' to skip)")
+    ap.add_argument("--campaign", default="4,8,16", help="campaign sizes ('' to skip)")
     ap.add_argument("--campaign-duration", type=float, default=5.0)
     args = ap.parse_args(argv)
     print(

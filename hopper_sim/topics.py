@@ -27,3 +27,20 @@ GRAPH_TOPICS = (
     MARKERS,
     ROBOT_DESCRIPTION,
 )
+
+
+def expected_counts(
+    duration_s: float, control_dt_s: float, tip_rate_hz: float, marker_rate_hz: float
+) -> dict[str, int]:
+    """What the lockstep simulator and its controller publish in a trial that runs its
+    whole duration (README "Topic contract"): readings at t_0 .. t_N (N = duration /
+    control period) with their clock, pose and rotor state; a command answering each; the
+    tip samples of the N periods and every (tip_rate / marker_rate)-th a marker array.
+    A bag short of these lost messages (``python -m hopper_sim.bag check``)."""
+    steps = round(duration_s / control_dt_s)
+    tips = steps * round(tip_rate_hz * control_dt_s)
+    out = dict.fromkeys((CLOCK, GOAL_DISTANCE, POSE, ROTOR_STATE, ROTOR_COMMAND), steps + 1)
+    out[TIP_STATE] = tips
+    if marker_rate_hz > 0:
+        out[MARKERS] = tips // max(1, round(tip_rate_hz / marker_rate_hz))
+    return out

@@ -17,7 +17,7 @@ from mcap.reader import make_reader
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState
 from hopper_sim import qos, topics
 from hopper_sim.analysis import load_trial, summary_row
-from hopper_sim.bag import recover
+from hopper_sim.bag import check, recover
 from hopper_sim.bag_reader import ReadReport, read_bag
 from hopper_sim.ros_time import stamp_ns
 from hopper_sim.trial_runner import TrialGraph, TrialSpec, node_params, write_params
@@ -87,6 +87,8 @@ def test_bag_layout_and_metadata(recorded):
     steps = round(DURATION_S / 0.05)
     assert actual[topics.GOAL_DISTANCE] == steps + 1
     assert actual[topics.TIP_STATE] == steps * TIPS_PER_PERIOD
+    verdict, rows = check(recorded)  # the same contract, as `python -m hopper_sim.bag check`
+    assert verdict == "ok" and rows[topics.TIP_STATE] == (steps * TIPS_PER_PERIOD,) * 2
     assert meta["custom_data"]["sigma"] == "200.0" and meta["custom_data"]["trial"] == "0"
 
 
