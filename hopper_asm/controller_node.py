@@ -11,7 +11,7 @@ from rclpy.node import Node
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim import qos, topics
-from hopper_sim.node_main import run_node, spin_events
+from hopper_sim.node_main import run_node, spin
 from hopper_sim.node_params import node_parameters
 from hopper_sim.param_spec import Spec
 from hopper_sim.ros_time import stamp_ns
@@ -59,5 +59,5 @@ class ControllerNode:
 
 def run(node_cls) -> int:
     return run_node(
-        node_cls.name, node_cls, lambda c: spin_events(c.node), lambda c: c.node.destroy_node()
+        node_cls.name, node_cls, lambda c: spin(c.node), lambda c: c.node.destroy_node()
     )

@@ -16,30 +16,14 @@ from rclpy.executors import ExternalShutdownException
 from hopper_sim.node_params import ParameterExit
 
 EXIT_GRAPH_INCOMPLETE = 3
-SPIN_TIMEOUT_S = 0.1
 
 
-def events_executor(node):
-    """rclpy's EventsExecutor with ``node``. The default executor rebuilds its wait set
-    for every callback: ~0.35 ms of CPU per message in the recorder here (py-spy: 80 % of
-    its time went there); the events executor takes them from a queue filled in C++
-    (~0.09 ms a message, measured the same way)."""
-    from rclpy.experimental import EventsExecutor
-
-    executor = EventsExecutor()
-    executor.add_node(node)
-    return executor
-
-
-def spin_events(node) -> None:
-    """Spin ``node`` until shutdown. ``EventsExecutor.spin()`` does not return when the
-    context shuts down (rclpy 7.1.6, seen here), so this loops on ``spin_once``."""
-    executor = events_executor(node)
-    try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-    finally:
-        executor.shutdown(timeout_sec=1.0)
+def spin(node) -> None:
+    """Spin ``node`` until shutdown with rclpy's default executor. (rclpy's EventsExecutor
+    cost ~4x less CPU per message here, but its ``spin()`` did not return on shutdown and
+    its ``spin_once`` hung a lockstep simulator in 1 of ~50 cold starts; see README
+    "Performance".)"""
+    rclpy.spin(node)
 
 
 def run_node(name: str, make: Callable, run: Callable, close: Callable) -> int:

@@ -20,7 +20,7 @@ from rclpy.serialization import deserialize_message
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim import qos, topics
 from hopper_sim.bag_writer import BagWriter, TopicInfo
-from hopper_sim.node_main import run_node, spin_events
+from hopper_sim.node_main import run_node, spin
 from hopper_sim.node_params import fail_parameter, node_parameters
 from hopper_sim.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.ros_time import stamp_ns, to_stamp
@@ -143,9 +143,7 @@ class RecorderNode:
 
 
 def main() -> int:
-    return run_node(
-        "hopper_recorder", RecorderNode, lambda r: spin_events(r.node), RecorderNode.close
-    )
+    return run_node("hopper_recorder", RecorderNode, lambda r: spin(r.node), RecorderNode.close)
 
 
 if __name__ == "__main__":

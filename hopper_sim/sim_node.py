@@ -16,7 +16,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -26,7 +26,7 @@ from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, T
 from hopper_sim import qos, topics
 from hopper_sim.body_markers import BodyMarkers
 from hopper_sim.command_filter import CommandFilter
-from hopper_sim.node_main import events_executor, run_node
+from hopper_sim.node_main import run_node
 from hopper_sim.node_params import fail_parameter, node_parameters
 from hopper_sim.param_spec import ParameterError
 from hopper_sim.robot_params import load_robot_params
@@ -95,7 +95,8 @@ class SimNode:
             RotorCommand, topics.ROTOR_COMMAND, self._on_command, qos.CONTROL
         )
         self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
-        self.executor = events_executor(n)  # node_main: the cheap executor
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(n)
         self.pending: RotorCommand | None = None  # lockstep: command for the current step
         self.latest_omega = 0.0  # realtime: last valid command
         self.last_cmd_wall = None
