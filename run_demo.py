@@ -17,6 +17,7 @@ import argparse
 import os
 import signal
 import sys
+import threading
 import time
 from datetime import datetime
 from pathlib import Path
@@ -212,13 +213,17 @@ def run_experiment(args) -> int:
             tqdm.write(f"run_demo: {outcome['name']}: {outcome['status']}", file=sys.stderr)
         bar.update(1)
 
-    def on_signal(signum, _frame):
-        raise KeyboardInterrupt
+    stop = threading.Event()
 
+    def on_signal(signum, _frame):
+        # only set a flag: see campaign.run_campaign on exceptions raised from handlers
+        stop.set()
+
+    signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)  # SIGTERM stops the campaign like Ctrl-C
     try:
-        campaign.run_campaign(jobs, args.out, args.jobs, args.dask_scheduler, on_done)
-    except KeyboardInterrupt:
+        campaign.run_campaign(jobs, args.out, args.jobs, args.dask_scheduler, on_done, stop)
+    except (KeyboardInterrupt, campaign.Stopped):
         print("run_demo: interrupted; complete runs are kept, rerun to resume", file=sys.stderr)
         return 130
     finally:

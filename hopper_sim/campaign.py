@@ -15,7 +15,7 @@ import shutil
 import tempfile
 import threading
 from collections.abc import Callable, Iterable
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -118,8 +118,15 @@ def run_campaign(
     n_jobs: int = 2,
     scheduler: str | None = None,
     on_done: Callable[[dict], None] | None = None,
+    stop: threading.Event | None = None,
 ) -> list[dict]:
-    """Run the incomplete ``jobs`` into ``out/<job.name>``; return every job's outcome."""
+    """Run the incomplete ``jobs`` into ``out/<job.name>``; return every job's outcome.
+
+    Setting ``stop`` (from a signal handler, say) stops the running graphs, drops the
+    queued jobs and raises ``Stopped``. The caller's handler should only set it: an
+    exception raised by a handler inside the futures' lock handling (KeyboardInterrupt)
+    can leave a future's lock held, and the pool then never finishes (seen here under
+    load: Ctrl-C hung a campaign)."""
     out.mkdir(parents=True, exist_ok=True)
     jobs = list(jobs)
     todo = [j for j in jobs if not is_complete(out / j.name, j)]
@@ -132,21 +139,27 @@ def run_campaign(
     if scheduler:
         done += _run_dask(todo, out, scheduler, on_done)
         return done
-    stop = threading.Event()
+    stop = stop if stop is not None else threading.Event()
     pool = ThreadPoolExecutor(max_workers=max(1, n_jobs))
     try:
-        futures = [pool.submit(run_job, j, out / j.name, stop) for j in todo]
-        for f in as_completed(futures):
-            o = f.result()
-            done.append(o)
-            if on_done:
-                on_done(o)
+        pending = {pool.submit(run_job, j, out / j.name, stop) for j in todo}
+        while pending and not stop.is_set():
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for f in finished:
+                if f.exception() is not None and isinstance(f.exception(), Stopped):
+                    continue
+                o = f.result()
+                done.append(o)
+                if on_done:
+                    on_done(o)
     except BaseException:
-        # Ctrl-C or SIGTERM in the caller: stop the running graphs, drop the queued ones.
         stop.set()
-        pool.shutdown(wait=True, cancel_futures=True)
         raise
-    pool.shutdown(wait=True)
+    finally:
+        # Stopped or failed: the running graphs see ``stop`` and end; queued jobs go.
+        pool.shutdown(wait=True, cancel_futures=True)
+    if stop.is_set() and pending:
+        raise Stopped(f"{len(pending)} job(s) not finished")
     return done
 
 

@@ -143,13 +143,20 @@ class Graph:
     def stop_node(self, node: NodeProcess, timeout_s: float = 5.0) -> int:
         return _stop_processes([node], timeout_s)[node.name]
 
-    def stop(self, timeout_s: float = 5.0, order: list[str] | None = None) -> dict[str, int]:
-        """Stop all nodes (those named in ``order`` first, in that order); return exit codes."""
+    def stop(
+        self,
+        timeout_s: float = 5.0,
+        order: list[str] | None = None,
+        timeouts: dict[str, float] | None = None,
+    ) -> dict[str, int]:
+        """Stop all nodes (those named in ``order`` first, in that order); return exit codes.
+        ``timeouts``: a longer deadline for some nodes (the recorder drains its backlog)."""
         codes: dict[str, int] = {}
         first = [n for name in (order or []) for n in self.nodes if n.name == name]
         rest = [n for n in self.nodes if n not in first]
         for group in [[n] for n in first] + [rest]:
-            codes.update(_stop_processes(group, timeout_s))
+            longest = max([timeout_s, *((timeouts or {}).get(n.name, 0.0) for n in group)])
+            codes.update(_stop_processes(group, longest))
         self.lease.release()
         return codes
 

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 
 from hopper_sim.node_params import ParameterExit
 
@@ -26,8 +27,13 @@ def spin(node) -> None:
     rclpy.spin(node)
 
 
-def run_node(name: str, make: Callable, run: Callable, close: Callable) -> int:
-    rclpy.init(args=sys.argv)
+def run_node(
+    name: str, make: Callable, run: Callable, close: Callable, signal_handlers: bool = True
+) -> int:
+    """``signal_handlers=False``: the node handles SIGINT/SIGTERM itself (the recorder
+    drains its subscriptions first); rclpy's handlers would shut the context down."""
+    options = SignalHandlerOptions.ALL if signal_handlers else SignalHandlerOptions.NO
+    rclpy.init(args=sys.argv, signal_handler_options=options)
     obj = None
     code = 0
     try:

@@ -4,23 +4,28 @@
 Thin adapter over ``bag_writer`` (the file format) and ``trial_metrics`` (the metrics,
 shared with the offline analysis). Topics are discovered from the graph as they appear;
 each is subscribed raw with a QoS compatible with all its publishers. Chunks are flushed
-every ``flush_period_s`` of wall time; SIGINT/SIGTERM finish the bag and metadata.yaml.
+every ``flush_period_s`` of wall time; SIGINT/SIGTERM drain what the subscriptions still
+hold, then finish the bag and
+metadata.yaml.
 """
 
 from __future__ import annotations
 
 import re
+import signal
 import sys
 import time
 
+import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim import qos, topics
 from hopper_sim.bag_writer import BagWriter, TopicInfo
-from hopper_sim.node_main import run_node, spin
+from hopper_sim.node_main import run_node
 from hopper_sim.node_params import fail_parameter, node_parameters
 from hopper_sim.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.ros_time import stamp_ns, to_stamp
@@ -61,6 +66,8 @@ class RecorderNode:
         )
         self.subs = {}
         self.received = 0
+        self.last_message = time.monotonic()
+        self.stop_requested: float | None = None  # monotonic time of SIGINT/SIGTERM
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.node.create_timer(p["discovery_period_s"], self.discover, clock=wall)
         self.node.create_timer(p["flush_period_s"], self.writer.flush, clock=wall)
@@ -87,7 +94,7 @@ class RecorderNode:
                 cls,
                 topic,
                 lambda data, t=topic: self.on_message(t, data),
-                qos_from_dicts(offered),
+                qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
             self.log.info(f"recording {topic} [{types[0]}]")
@@ -101,6 +108,7 @@ class RecorderNode:
             data = bytes(data) + b"\0" * (-len(data) % 4)
         self.writer.write(topic, data, self.node.get_clock().now().nanoseconds)
         self.received += 1
+        self.last_message = time.monotonic()
         if topic == topics.GOAL_DISTANCE:
             m = deserialize_message(data, GoalDistance)
             if self.metrics.on_distance(stamp_ns(m.header.stamp), m.distance_m):
@@ -142,8 +150,39 @@ class RecorderNode:
         self.node.destroy_node()
 
 
+DRAIN_IDLE_S = 0.3  # after a stop signal: no message for this long = the backlog is drained
+DRAIN_MAX_S = 10.0  # ... but never longer than this (the graph runner allows 15 s)
+
+
+def spin_and_drain(r: RecorderNode) -> None:
+    """Spin until SIGINT/SIGTERM, then go on taking what the subscriptions still hold
+    (a recorder behind its publishers has a backlog when the simulator has already
+    ended) until they have been idle for DRAIN_IDLE_S: a stopped trial keeps everything
+    the publishers sent. rclpy's own signal handlers are off for this node (run_node),
+    since they would shut the context down, and the backlog with it, at once."""
+
+    def on_signal(signum, _frame):
+        if r.stop_requested is None:
+            r.stop_requested = time.monotonic()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    executor = SingleThreadedExecutor()
+    executor.add_node(r.node)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.05)
+        if r.stop_requested is not None:
+            now = time.monotonic()
+            idle = now - max(r.last_message, r.stop_requested)
+            if idle >= DRAIN_IDLE_S or now - r.stop_requested >= DRAIN_MAX_S:
+                break
+    executor.shutdown(timeout_sec=1.0)
+
+
 def main() -> int:
-    return run_node("hopper_recorder", RecorderNode, lambda r: spin(r.node), RecorderNode.close)
+    return run_node(
+        "hopper_recorder", RecorderNode, spin_and_drain, RecorderNode.close, signal_handlers=False
+    )
 
 
 if __name__ == "__main__":

@@ -42,14 +42,16 @@ def qos_to_dict(q: QoSProfile) -> dict:
     }
 
 
-def qos_from_dicts(profiles: list[dict], depth: int = 1000) -> QoSProfile:
+def qos_from_dicts(profiles: list[dict], depth: int = 1000, keep_all: bool = False) -> QoSProfile:
     """A QoS that matches every offered profile: reliable / transient local only if all
-    publishers offer it (as rosbag2 adapts its subscriptions and replays)."""
+    publishers offer it (as rosbag2 adapts its subscriptions and replays). ``keep_all``:
+    a subscription that keeps every sample it received until it is taken (a recorder
+    behind its publishers must not have its backlog overwritten)."""
     reliable = bool(profiles) and all(p.get("reliability") == "reliable" for p in profiles)
     latched = bool(profiles) and all(p.get("durability") == "transient_local" for p in profiles)
     return QoSProfile(
         depth=depth,
-        history=HistoryPolicy.KEEP_LAST,
+        history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )

@@ -50,6 +50,8 @@ REPO_CONFIG = {
     ),
 }
 RECORDER_NODE = "hopper_recorder"
+# The recorder drains what its subscriptions hold after SIGINT (recorder_node.DRAIN_MAX_S)
+RECORDER_STOP_S = 15.0
 
 
 @dataclass
@@ -160,7 +162,10 @@ class TrialGraph:
 
     def stop(self) -> dict[str, int]:
         """Simulator first, recorder last, so that it records everything sent."""
-        return self.graph.stop(order=["sim", *[r for r in self.roles if r != "recorder"]])
+        return self.graph.stop(
+            order=["sim", *[r for r in self.roles if r != "recorder"]],
+            timeouts={"recorder": RECORDER_STOP_S},
+        )
 
 
 def check_jobs(jobs) -> None:
