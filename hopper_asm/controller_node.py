@@ -7,11 +7,12 @@ command again; a reading older than the last one answered is ignored.
 
 from __future__ import annotations
 
+import rclpy
 from rclpy.node import Node
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim import qos, topics
-from hopper_sim.node_main import run_node, spin
+from hopper_sim.node_main import run_node
 from hopper_sim.node_params import node_parameters
 from hopper_sim.param_spec import Spec
 from hopper_sim.ros_time import stamp_ns
@@ -59,5 +60,5 @@ class ControllerNode:
 
 def run(node_cls) -> int:
     return run_node(
-        node_cls.name, node_cls, lambda c: spin(c.node), lambda c: c.node.destroy_node()
+        node_cls.name, node_cls, lambda c: rclpy.spin(c.node), lambda c: c.node.destroy_node()
     )

@@ -53,7 +53,7 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
     """Recorded against published counts of a finished lockstep trial's run directory
     (the simulator's parameters are read from ``run_dir/params``): ('ok' | 'lost' |
     'skipped: why', {topic: (expected, recorded)})."""
-    from hopper_sim.topics import TRIAL_STATUS, expected_counts
+    from hopper_sim.topics import GOAL_DISTANCE, TRIAL_STATUS, expected_counts
 
     run_dir = Path(run_dir)
     try:
@@ -63,14 +63,13 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
         return "skipped: no params/hopper_sim.yaml (not a run_demo run directory)", {}
     report, counts = info(run_dir)
     by_topic = Counter({t: n for (t, _typ), n in counts.items()})
-    statuses = [m for m in read_bag(run_dir) if m.topic.name == TRIAL_STATUS]
-    if sim.get("mode") != "lockstep" or not report.complete or not statuses:
+    if sim.get("mode") != "lockstep" or not report.complete or not by_topic[TRIAL_STATUS]:
         return "skipped: not a complete lockstep bag", {}
     want = expected_counts(
         sim["duration_s"], sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
     )
     rows = {t: (n, by_topic.get(t, 0)) for t, n in want.items()}
-    ended_early = by_topic.get("/hopper/goal_distance", 0) < want["/hopper/goal_distance"]
+    ended_early = by_topic[GOAL_DISTANCE] < want[GOAL_DISTANCE]
     if ended_early:  # unstable or stopped: the trial itself published less
         return "skipped: the trial ended before its duration", rows
     return ("ok" if all(got == n for n, got in rows.values()) else "lost"), rows

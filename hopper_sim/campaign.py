@@ -146,7 +146,7 @@ def run_campaign(
         while pending and not stop.is_set():
             finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             for f in finished:
-                if f.exception() is not None and isinstance(f.exception(), Stopped):
+                if isinstance(f.exception(), Stopped):
                     continue
                 o = f.result()
                 done.append(o)

@@ -19,19 +19,14 @@ from hopper_sim.node_params import ParameterExit
 EXIT_GRAPH_INCOMPLETE = 3
 
 
-def spin(node) -> None:
-    """Spin ``node`` until shutdown with rclpy's default executor. (rclpy's EventsExecutor
-    cost ~4x less CPU per message here, but its ``spin()`` did not return on shutdown and
-    its ``spin_once`` hung a lockstep simulator in 1 of ~50 cold starts; see README
-    "Performance".)"""
-    rclpy.spin(node)
-
-
 def run_node(
     name: str, make: Callable, run: Callable, close: Callable, signal_handlers: bool = True
 ) -> int:
     """``signal_handlers=False``: the node handles SIGINT/SIGTERM itself (the recorder
-    drains its subscriptions first); rclpy's handlers would shut the context down."""
+    drains its subscriptions first); rclpy's handlers would shut the context down.
+    Nodes spin rclpy's default executor: the EventsExecutor cost ~4x less CPU per message
+    here, but its ``spin()`` did not return on shutdown and its ``spin_once`` hung a
+    lockstep simulator in 1 of ~50 cold starts (README "Performance")."""
     options = SignalHandlerOptions.ALL if signal_handlers else SignalHandlerOptions.NO
     rclpy.init(args=sys.argv, signal_handler_options=options)
     obj = None

@@ -5,8 +5,7 @@ Thin adapter over ``bag_writer`` (the file format) and ``trial_metrics`` (the me
 shared with the offline analysis). Topics are discovered from the graph as they appear;
 each is subscribed raw with a QoS compatible with all its publishers. Chunks are flushed
 every ``flush_period_s`` of wall time; SIGINT/SIGTERM drain what the subscriptions still
-hold, then finish the bag and
-metadata.yaml.
+hold, then finish the bag and metadata.yaml.
 """
 
 from __future__ import annotations
@@ -140,7 +139,7 @@ class RecorderNode:
 
     def close(self) -> None:
         path = self.writer.close()
-        # after a signal the context is gone and the ROS logger with it
+        # on stderr, not the ROS logger: close() also runs after rclpy has shut down
         print(
             f"hopper_recorder: bag closed: {path} ({sum(self.writer.counts.values())} messages, "
             f"cpu {time.process_time():.2f} s)",
