@@ -65,10 +65,16 @@ def characterization_row(omega: float, times, xy, heading, tip_times, tips, unst
 
 
 def run_constant(
-    params: RobotParams, omega: float, duration_s: float = 10.0, physics_dt_s: float = 1 / 2000
+    params: RobotParams,
+    omega: float,
+    duration_s: float = 10.0,
+    physics_dt_s: float = 1 / 2000,
+    rotor_start_angle_rad: float = 0.0,
 ) -> dict:
-    """A constant-omega run on the physics core alone (no graph)."""
-    sim = HopperSimulator(params, SimConfig(physics_dt_s=physics_dt_s, duration_s=duration_s))
+    """A constant-omega run on the physics core alone (no graph): ``omega`` rad/s for
+    ``duration_s`` s after the settle, physics step ``physics_dt_s`` s."""
+    cfg = SimConfig(physics_dt_s=physics_dt_s, duration_s=duration_s)
+    sim = HopperSimulator(params, cfg, rotor_start_angle_rad=rotor_start_angle_rad)
     try:
         xy, heading, times, tip_t, tips = [], [], [], [], []
         while True:

@@ -31,6 +31,9 @@ from hopper_sim.robot_description import (
 from hopper_sim.robot_params import RobotParams
 
 GRAVITY_M_S2 = 9.81
+# Gravity is raised in steps of this many physics steps during the settle (10 ms at
+# dt 1/2000 s: g/400 per step over a 4 s ramp, far below any transient that matters).
+_RAMP_CHUNK_STEPS = 20
 
 
 @dataclass
@@ -46,11 +49,13 @@ class HopperPhysics:
         physics_dt_s: float,
         instability_check_every: int = 8,
         fixed_foot: bool = False,
+        rotor_start_angle_rad: float = 0.0,
     ):
         self.params = params
         self.dt = float(physics_dt_s)
         self.check_every = int(instability_check_every)
         self.fixed_foot = fixed_foot  # tests and modal analysis: foot welded to the world
+        self.rotor_start_angle_rad = float(rotor_start_angle_rad)  # a start state (calibration)
         self.urdf_text = urdf(params)
         self.cid = pb.connect(pb.DIRECT)
         self._build()
@@ -116,6 +121,8 @@ class HopperPhysics:
         self.step_count = 0
         self.omega_cmd = 0.0
         self.instability: Instability | None = None
+        if self.rotor_start_angle_rad:
+            pb.resetJointState(self.body, self.rotor_idx, self.rotor_start_angle_rad, 0.0, c)
         self.set_rotor_omega(0.0)
 
     def close(self) -> None:
@@ -139,6 +146,28 @@ class HopperPhysics:
     @property
     def time_s(self) -> float:
         return self.step_count * self.dt
+
+    def settle(self, ramp_s: float, hold_s: float) -> bool:
+        """Quasi-static settle with the rotor off: gravity ramped linearly from 0 to g
+        over ``ramp_s`` (s), then ``hold_s`` (s) at full g. Returns False on instability.
+
+        Why: the URDF is the beam's unloaded shape. Released under full gravity at once,
+        the beam overshoots to about twice its static sag, and bodies that stand at rest
+        (rotor 15-17 mm above the ground) touched the ground within 0.16 s. A ramp well
+        slower than the beam's first mode (a few Hz) leaves the static deflection only
+        (tested against a static solve in the tests).
+        """
+        n_ramp = round(ramp_s / self.dt)
+        done = 0
+        while done < n_ramp:
+            n = min(_RAMP_CHUNK_STEPS, n_ramp - done)
+            g = GRAVITY_M_S2 * (done + n) / n_ramp
+            pb.setGravity(0, 0, -g, physicsClientId=self.cid)
+            if not self.step(n):
+                return False
+            done += n
+        pb.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=self.cid)
+        return self.step(round(hold_s / self.dt))
 
     # ------------------------------------------------------------------ stepping
     def step(self, n: int = 1) -> bool:

@@ -67,6 +67,7 @@ class SimNode:
                 goal_x_m=p["goal_x_m"],
                 goal_y_m=p["goal_y_m"],
                 tip_rate_hz=p["tip_rate_hz"],
+                gravity_ramp_s=p["gravity_ramp_s"],
                 settle_s=p["settle_s"],
                 omega_max_rad_s=max(abs(p["omega_min_rad_s"]), abs(p["omega_max_rad_s"])),
             )

@@ -4,7 +4,8 @@ trial's end (no rclpy). The sim node and the batch tools drive this class.
 Time: the physics advances in fixed steps dt_p; the controller acts every control
 period dt_c = n * dt_p (the paper's average sample time, 0.05 s). Step k starts at
 t_k = k * dt_c: the sensor reads d(t_k), the command for step k is held over
-[t_k, t_k + dt_c). Before t = 0 the robot settles under gravity with the rotor off.
+[t_k, t_k + dt_c). Before t = 0 the robot settles with the rotor off: gravity ramped from 0 to g
+over ``gravity_ramp_s``, then ``settle_s`` at full g (quasi-static, see HopperPhysics.settle).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ class SimConfig:
     goal_x_m: float = 1.0
     goal_y_m: float = 1.0
     tip_rate_hz: float = 100.0
+    gravity_ramp_s: float = 4.0
     settle_s: float = 2.0
     omega_max_rad_s: float = 120.0
 
@@ -69,7 +71,9 @@ PHASE_RUNNING, PHASE_UNSTABLE, PHASE_FINISHED = "running", "unstable", "finished
 
 
 class HopperSimulator:
-    def __init__(self, params: RobotParams, cfg: SimConfig):
+    def __init__(self, params: RobotParams, cfg: SimConfig, rotor_start_angle_rad: float = 0.0):
+        """``rotor_start_angle_rad``: the eccentric mass's angle before the settle (a start
+        state; the calibration scores bodies from two of them)."""
         self.params, self.cfg = params, cfg
         self.n_control = cfg.steps_per_control()
         self.n_tip = cfg.steps_per_tip_sample()
@@ -77,9 +81,10 @@ class HopperSimulator:
             raise ParameterError(
                 "parameter 'tip_rate_hz' must give a whole number of tip samples per control period"
             )
-        self.physics = HopperPhysics(params, cfg.physics_dt_s)
-        settle_steps = round(cfg.settle_s / cfg.physics_dt_s)
-        if not self.physics.step(settle_steps):
+        self.physics = HopperPhysics(
+            params, cfg.physics_dt_s, rotor_start_angle_rad=rotor_start_angle_rad
+        )
+        if not self.physics.settle(cfg.gravity_ramp_s, cfg.settle_s):
             raise RuntimeError(f"robot unstable while settling: {self.physics.instability}")
         self._t0_steps = self.physics.step_count
         self.step = 0

@@ -10,7 +10,8 @@ hopper_sim:
     tip_rate_hz: 100.0          # tip state: issue 3 asks >= 100 Hz; Nyquist 50 Hz (314 rad/s) is far above
                                 # the tip's dominant frequencies (omega <= 100 rad/s)
     marker_rate_hz: 25.0        # body markers for viewers (sim time)
-    settle_s: 2.0               # settling under gravity before t = 0, rotor off
+    gravity_ramp_s: 4.0         # before t = 0, rotor off: gravity ramped 0 -> g (quasi-static settle)
+    settle_s: 2.0               # then held at full g before t = 0
     mode: "lockstep"            # lockstep | realtime
     real_time_factor: 1.0       # realtime mode: sim seconds per wall second
     omega_min_rad_s: 0.0        # commands outside [min, max] are rejected (counted, logged)
