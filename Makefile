@@ -26,8 +26,8 @@ $(DEPS_STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip==$(PIP_VERSION)
 	$(PY) -m pip install -q -r requirements.lock
-	@# Our own packages are used in place (like an editable install), through a .pth file.
-	$(PY) -c "import sysconfig, pathlib; pathlib.Path(sysconfig.get_paths()['purelib'], 'hopper.pth').write_text('$(CURDIR)\\n')"
+	@# Our own packages, editable (used in place) with their console scripts in .venv/bin.
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
 	@touch $@
 
 $(MSGS_STAMP): $(DEPS_STAMP) $(MSG_SRCS)

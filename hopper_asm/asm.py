@@ -11,7 +11,7 @@ Noise models:
 - ``white``: Euler-Maruyama for white noise of intensity sigma: the drift is integrated as
   above and sigma * sqrt(dt_c) * N(0, 1) is added at the end of the period; omega jumps
   by sigma * sqrt(dt_c) per period, sqrt(1/dt_c) ~ 4.5x more than ``held``: the wells
-  are left far more often (README "ASM noise").
+  are left far more often (docs/paper.md, "ASM noise").
 """
 
 from __future__ import annotations
@@ -36,17 +36,37 @@ class InvalidReading(ValueError):
 
 @dataclass(frozen=True)
 class AsmConfig:
-    sigma: float = 150.0  # std of eps (Sec. 4.2 uses 50, 100, 150, 200)
-    k: float = 1.0  # Eq. 14
-    attractors_rad_s: tuple[float, ...] = (27.5, 42.5)  # Eq. 13
-    initial: str = "first"  # first | second | random | <attractor index>
-    noise_model: str = "held"  # held | white
-    activity: str = "k_over_d"  # k_over_d | progress
-    d_floor_m: float = 1e-3  # the paper's guard against d = 0
-    dt_s: float = 0.05  # control period (Sec. 4.1)
-    progress_v_ref_m_s: float = 0.01
-    progress_tau_s: float = 2.0
-    progress_a_min: float = 0.05
+    """The ASM's values. No defaults here: they come from the node's parameter file
+    (``hopper_asm/config/asm_node.yaml``, see ``asm_params.asm_config``)."""
+
+    sigma: float  # std of eps (Sec. 4.2 uses 50, 100, 150, 200)
+    k: float  # Eq. 14
+    attractors_rad_s: tuple[float, ...]  # Eq. 13
+    initial: str  # first | second | random | <attractor index>
+    noise_model: str  # held | white
+    activity: str  # k_over_d | progress
+    d_floor_m: float  # the paper's guard against d = 0
+    dt_s: float  # control period (Sec. 4.1)
+    progress_v_ref_m_s: float
+    progress_tau_s: float
+    progress_a_min: float
+
+    @classmethod
+    def from_params(cls, p: dict) -> AsmConfig:
+        """From the ASM node's validated parameters."""
+        return cls(
+            sigma=p["sigma"],
+            k=p["k"],
+            attractors_rad_s=tuple(p["attractors_rad_s"]),
+            initial=p["initial"],
+            noise_model=p["noise_model"],
+            activity=p["activity"],
+            d_floor_m=p["d_floor_m"],
+            dt_s=p["control_dt_s"],
+            progress_v_ref_m_s=p["progress_v_ref_m_s"],
+            progress_tau_s=p["progress_tau_s"],
+            progress_a_min=p["progress_a_min"],
+        )
 
 
 @dataclass

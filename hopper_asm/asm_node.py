@@ -8,38 +8,22 @@ from hopper_asm.asm import Asm, AsmConfig, InvalidReading
 from hopper_asm.asm_params import ASM_SPECS
 from hopper_asm.controller_node import ControllerNode, run
 from hopper_interfaces_msgs.msg import AsmState
-from hopper_sim import qos, topics
-from hopper_sim.node_params import fail_parameter
-
-
-def asm_config(p: dict) -> AsmConfig:
-    return AsmConfig(
-        sigma=p["sigma"],
-        k=p["k"],
-        attractors_rad_s=tuple(p["attractors_rad_s"]),
-        initial=p["initial"],
-        noise_model=p["noise_model"],
-        activity=p["activity"],
-        d_floor_m=p["d_floor_m"],
-        dt_s=p["control_dt_s"],
-        progress_v_ref_m_s=p["progress_v_ref_m_s"],
-        progress_tau_s=p["progress_tau_s"],
-        progress_a_min=p["progress_a_min"],
-    )
+from hopper_sim.common import contract, qos
+from hopper_sim.common.node_params import fail_parameter
 
 
 class AsmNode(ControllerNode):
-    name = "hopper_asm"
+    name = contract.ASM_NODE
     specs = ASM_SPECS
 
     def setup(self) -> None:
         try:
-            self.asm = Asm(asm_config(self.p), rng=self.p["seed"])
+            self.asm = Asm(AsmConfig.from_params(self.p), rng=self.p["seed"])
         except ValueError as e:
-            fail_parameter(self.node, str(e))
+            fail_parameter(self, str(e))
         # Transient local: a recorder whose subscription the ASM has not matched yet still
         # gets the first steps (seen: 3 of 20 lost in 50 cold starts when volatile).
-        self.pub_state = self.node.create_publisher(AsmState, topics.ASM_STATE, qos.CONTROL)
+        self.pub_state = self.create_publisher(AsmState, contract.ASM_STATE, qos.CONTROL)
         self.attractors = [float(a) for a in self.asm.potential.attractors]
 
     def decide(self, reading, dt_s):

@@ -1,6 +1,7 @@
 """Parameter specifications of the controller nodes (values: config/*.yaml)."""
 
-from hopper_sim.param_spec import Spec
+from hopper_asm.asm import AsmConfig
+from hopper_sim.common.param_spec import Spec, role_params
 
 ASM_SPECS = [
     Spec("sigma", float, 0.0, 1e4, unit="rad/s^2"),
@@ -20,3 +21,13 @@ ASM_SPECS = [
 ]
 
 CONSTANT_SPECS = [Spec("omega_rad_s", float, -1e3, 1e3, unit="rad/s")]
+
+
+def asm_params(**overrides) -> dict:
+    """The ASM node's validated parameters: config/asm_node.yaml with ``overrides``."""
+    return role_params("asm", ASM_SPECS, overrides)
+
+
+def asm_config(**overrides) -> AsmConfig:
+    """An ``AsmConfig`` from config/asm_node.yaml with ``overrides`` (parameter names)."""
+    return AsmConfig.from_params(asm_params(**overrides))

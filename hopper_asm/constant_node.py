@@ -6,10 +6,11 @@ import sys
 
 from hopper_asm.asm_params import CONSTANT_SPECS
 from hopper_asm.controller_node import ControllerNode, run
+from hopper_sim.common import contract
 
 
 class ConstantNode(ControllerNode):
-    name = "hopper_constant"
+    name = contract.CONSTANT_NODE
     specs = CONSTANT_SPECS
 
     def decide(self, reading, dt_s):

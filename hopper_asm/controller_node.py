@@ -11,27 +11,27 @@ import rclpy
 from rclpy.node import Node
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
-from hopper_sim import qos, topics
-from hopper_sim.node_main import run_node
-from hopper_sim.node_params import node_parameters
-from hopper_sim.param_spec import Spec
-from hopper_sim.ros_time import stamp_ns
+from hopper_sim.common import contract, qos
+from hopper_sim.common.node_main import run_node
+from hopper_sim.common.node_params import node_parameters
+from hopper_sim.common.param_spec import Spec
+from hopper_sim.common.ros_time import stamp_ns
 
 
-class ControllerNode:
+class ControllerNode(Node):
     """Subclasses set ``name``/``specs`` and implement ``decide(reading, dt) -> omega``."""
 
     name = "controller"
     specs: list[Spec] = []
 
     def __init__(self):
-        self.node = Node(self.name, automatically_declare_parameters_from_overrides=True)
-        self.log = self.node.get_logger()
-        self.p = node_parameters(self.node, self.specs)
+        super().__init__(self.name)
+        self.log = self.get_logger()
+        self.p = node_parameters(self, self.specs)
         self.setup()
-        self.pub_cmd = self.node.create_publisher(RotorCommand, topics.ROTOR_COMMAND, qos.CONTROL)
-        self.sub = self.node.create_subscription(
-            GoalDistance, topics.GOAL_DISTANCE, self._on_reading, qos.CONTROL
+        self.pub_cmd = self.create_publisher(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+        self.sub = self.create_subscription(
+            GoalDistance, contract.GOAL_DISTANCE, self._on_reading, qos.CONTROL
         )
         self.last_ns: int | None = None
         self.last_cmd: RotorCommand | None = None
@@ -59,6 +59,4 @@ class ControllerNode:
 
 
 def run(node_cls) -> int:
-    return run_node(
-        node_cls.name, node_cls, lambda c: rclpy.spin(c.node), lambda c: c.node.destroy_node()
-    )
+    return run_node(node_cls.name, node_cls, rclpy.spin, node_cls.destroy_node)

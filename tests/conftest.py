@@ -4,17 +4,17 @@ deadline-based waits, and a teardown that ends every child by pid."""
 from __future__ import annotations
 
 import os
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
+# tests/ is on the import path (pyproject: [tool.pytest.ini_options] pythonpath), so the
+# test modules import the helpers beside this file (ros_helpers, process_helpers).
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests"))
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # before any graph starts
 
-from hopper_sim.graph import Graph  # noqa: E402
+from hopper_sim.experiments.graph import Graph  # noqa: E402
 
 
 @pytest.fixture

@@ -45,11 +45,11 @@ def alive(pid: int) -> bool:
 
 def recorded_readings(run: Path) -> int:
     """GoalDistance messages in the flushed part of a bag still being written."""
-    from hopper_sim import topics
-    from hopper_sim.bag_reader import BagError, ReadReport, read_bag
+    from hopper_sim.common import contract
+    from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
 
     try:
-        return sum(m.topic.name == topics.GOAL_DISTANCE for m in read_bag(run, ReadReport()))
+        return sum(m.topic.name == contract.GOAL_DISTANCE for m in read_bag(run, ReadReport()))
     except (BagError, OSError):
         return 0
 

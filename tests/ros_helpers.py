@@ -7,7 +7,7 @@ import time
 
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from hopper_sim.participant import Participant
+from hopper_sim.common.participant import Participant
 
 # Reliable + transient local: a late subscriber still gets the last 100 messages.
 LATCHED = QoSProfile(
@@ -45,3 +45,8 @@ class TestParticipant(Participant):
             if time.monotonic() > deadline:
                 raise TimeoutError(f"no subscriber matched {pub.topic_name} within {timeout_s} s")
             time.sleep(0.02)
+
+
+def participant_waits(*topics: str, node: str = "test_participant") -> dict:
+    """Sim parameters that hold the trial until ``node`` subscribes to each of ``topics``."""
+    return {"wait_for_nodes": [node] * len(topics), "wait_for_topics": list(topics)}

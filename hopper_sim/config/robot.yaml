@@ -13,7 +13,7 @@ l_y_m: [0.151, 0.141, 0.135, 0.145]   # Table 1: l_y1..l_y4, total length of the
                                       # segments joined by yaw joint i (each half of it)
 # Table 1: alpha_p1 is printed in rad, alpha_p2..4 in "deg"; 2.570, 1.665, 1.803 deg would
 # make the beam nearly fold back on itself, while as rad they close the C-shaped beam of
-# Fig. 2. Read as rad (README "Reading the paper").
+# Fig. 2. Read as rad (docs/paper.md).
 alpha_p_rad: [2.554, 2.570, 1.665, 1.803]
 k_p_n_m_per_rad: [15.0, 13.0, 13.0, 13.0]   # Table 1: k_p1 = 15, k_p2..k_p4 = 13
 k_y_n_m_per_rad: [3.517, 3.517, 3.517, 3.517]  # Table 1: k_y1..k_y4 = 3.517
@@ -21,7 +21,7 @@ rotor_mass_kg: 0.030    # Table 1: m, the rotating (eccentric) object
 # Table 1: M, not defined in the text. Read as the mass of the whole body without the
 # rotating object (foot + beam + motor); the motor gets what the foot and beam leave
 # (0.057 kg with the calibrated foot and beam). Read as the motor alone, the beam's first mode falls to ~9 rad/s and the
-# motor's weight folds the beam onto the ground at rest (README "Reading the paper").
+# motor's weight folds the beam onto the ground at rest (docs/paper.md).
 body_mass_kg: 0.331
 
 # --- Table 2: ground contact model (Eqs. 2-7), per contact point G1..G4 ---------------

@@ -1,4 +1,4 @@
-# Parameters of the simulator node (hopper_sim/sim_node.py); one source of truth.
+# Parameters of the simulator node (hopper_sim/nodes/sim_node.py); one source of truth.
 hopper_sim:
   ros__parameters:
     model_file: ""              # robot YAML; "" = hopper_sim/config/robot.yaml (Tables 1-2)
@@ -6,8 +6,8 @@ hopper_sim:
     goal_y_m: 1.0
     duration_s: 250.0           # Sec. 4.1: simulation time 250 s
     control_dt_s: 0.05          # Sec. 4.1: Simmechanics' average sample time ~0.05 s
-    physics_dt_s: 0.0005        # stable for k_z = 1e5 N/m with this foot (README "Physics step")
-    tip_rate_hz: 100.0          # tip state: issue 3 asks >= 100 Hz; Nyquist 50 Hz (314 rad/s) is far above
+    physics_dt_s: 0.0005        # stable for k_z = 1e5 N/m with this foot (docs/paper.md, "The physics step")
+    tip_rate_hz: 100.0          # tip state, >= 100 Hz; Nyquist 50 Hz (314 rad/s) is far above
                                 # the tip's dominant frequencies (omega <= 100 rad/s)
     marker_rate_hz: 25.0        # body markers for viewers (sim time)
     gravity_ramp_s: 4.0         # before t = 0, rotor off: gravity ramped 0 -> g (quasi-static settle)
@@ -17,5 +17,8 @@ hopper_sim:
     omega_min_rad_s: 0.0        # commands outside [min, max] are rejected (counted, logged)
     omega_max_rad_s: 100.0      # about 2x the paper's unstable range (> 50 rad/s)
     command_timeout_s: 0.5      # realtime mode: watchdog, rotor stops without fresh commands
-    wait_for_subscriptions: ""  # "node@topic,node@*": start once these subscriptions exist
+    wait_for_nodes: []          # start once node wait_for_nodes[i] subscribes to
+    wait_for_topics: []         # wait_for_topics[i] ("*": every topic published in the graph)
     startup_timeout_s: 60.0     # give up when the graph is not complete by then
+    timing_file: ""             # YAML timing report written at the end ("" = none): wall
+                                # time in physics, publishing, waiting; round-trip percentiles

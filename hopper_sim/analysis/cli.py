@@ -1,0 +1,128 @@
+"""Offline analysis from bags alone (no ROS graph, no rclpy): ``python -m hopper_sim.analysis.cli
+BAG_OR_DIR --out DIR``.
+
+Per trial: trajectory, d(t), omega(t), A(t), and the metrics of ``trial_metrics`` (the
+same code the live recorder runs, fed the messages in the bag's order, so the numbers are
+the live ones). Over a directory of trials (a campaign): ``summary.csv`` (one row per
+trial), Fig. 8 (omega(t) with the attractors and the xy trajectory with heading arrows
+every 50 s) per trial, Fig. 9 (mean distance, minimum distance and % unstable against
+sigma) and Fig. 10 (joint density of omega and d per sigma). Messages are decoded with
+the schemas stored in the bag (mcap_ros2), not with installed message packages.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+
+from hopper_sim.analysis.figures import (
+    fig_characterization,
+    fig_density,
+    fig_grid,
+    fig_noise,
+    fig_trial,
+)
+from hopper_sim.analysis.trials import (
+    GRID_COLUMNS,
+    characterization_rows,
+    find_bags,
+    grid_cells,
+    load_trial,
+    summary_row,
+    write_summary,
+)
+from hopper_sim.recording.bag_reader import BagError
+
+
+def analyse_characterization(path: Path, out: Path, figures: bool = True) -> list[dict]:
+    from hopper_sim.analysis.characterization import write_csv
+
+    trials = [load_trial(b, tip=True) for b in find_bags(path)]
+    trials = [t for t in trials if t.custom.get("controller") == "constant"]
+    if not trials:
+        raise BagError(f"{path}: no constant-omega runs found")
+    rows = characterization_rows(trials)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(rows, out / "characterization.csv")
+    if figures:
+        fig_characterization(rows, out)
+    return rows
+
+
+# ---------------------------------------------------------------------------- entry
+def analyse(
+    path: Path, out: Path, figures: bool = True, extra_columns: list[str] | tuple = ()
+) -> list[dict]:
+    """``extra_columns``: more values from the bags' custom data (e.g. a grid's k)."""
+    bags = find_bags(path)
+    if not bags:
+        raise BagError(f"{path}: no bags found")
+    out.mkdir(parents=True, exist_ok=True)
+    trials, rows = [], []
+    for bag in bags:
+        trial = load_trial(bag)
+        if not trial.report.complete:
+            print(f"analysis: {bag}: {trial.report.describe()}", file=sys.stderr)
+        trials.append(trial)
+        rows.append(summary_row(trial) | {n: trial.number(n) for n in extra_columns})
+        if figures:
+            fig_trial(trial, out / f"{trial.label}_trajectory.png")
+    write_summary(rows, out / "summary.csv", list(extra_columns))
+    if figures and len(trials) > 1:
+        fig_noise(rows, out / "fig9_noise.png")
+        fig_density(trials, out / "fig10_density.png")
+    return rows
+
+
+def analyse_grid(path: Path, out: Path, names: list[str], figures: bool = True) -> list[dict]:
+    """A grid campaign: summary.csv over every trial, grid.csv per cell (best first)."""
+    rows = analyse(path, out, figures=False, extra_columns=names)
+    for r in rows:
+        for n in names:
+            if not math.isfinite(r[n]):
+                raise BagError(f"{r['bag']}: no grid parameter '{n}' in the bag's custom data")
+    cells = grid_cells(rows, names)
+    with open(out / "grid.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, ["sigma", *names, *GRID_COLUMNS])
+        w.writeheader()
+        for c in cells:
+            w.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in c.items()})
+    if figures:
+        fig_grid(cells, names, out / "fig_grid.png")
+    return cells
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("bag", type=Path, help="a bag directory or .mcap, or a directory of bags")
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument(
+        "--characterization",
+        action="store_true",
+        help="constant-omega runs: characterization.csv and Figs. 4-6",
+    )
+    args = ap.parse_args(argv)
+    try:
+        if args.characterization:
+            analyse_characterization(args.bag, args.out, not args.no_figures)
+            print(f"wrote {args.out / 'characterization.csv'}")
+            return 0
+        rows = analyse(args.bag, args.out, not args.no_figures)
+    except BagError as e:
+        print(f"hopper_sim.analysis.cli: {e}", file=sys.stderr)
+        return 2
+    for r in rows:
+        print(
+            f"{r['bag']}: mean {r['mean_distance_m']:.3f} m, min {r['min_distance_m']:.3f} m, "
+            f"switches {r['switches']}, unstable {r['unstable']}"
+        )
+    print(f"wrote {args.out / 'summary.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

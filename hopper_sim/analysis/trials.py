@@ -1,0 +1,221 @@
+"""Trials read back from their bags alone (no ROS graph, no rclpy): the messages of each
+topic, decoded with the schemas stored in the bag (mcap_ros2), fed through the same
+``TrialMetrics`` the live recorder runs, so the numbers are the live ones; a trial's
+summary row; the cells of a grid campaign; a characterization run's row."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mcap.records import Schema
+from mcap_ros2.decoder import DecoderFactory
+
+from hopper_sim.analysis.characterization import characterization_row
+from hopper_sim.analysis.trial_metrics import TrialMetrics
+from hopper_sim.common import contract
+from hopper_sim.recording.bag_reader import ReadReport, read_bag
+
+SUMMARY_COLUMNS = [
+    "sigma",
+    "trial",
+    "seed",
+    "unstable",
+    "unstable_time_s",
+    "mean_distance_m",
+    "min_distance_m",
+    "final_distance_m",
+    "switches",
+    "duration_s",
+    "bag",
+]
+
+
+@dataclass
+class Trial:
+    bag: Path
+    report: ReadReport
+    custom: dict
+    metrics: TrialMetrics = field(default_factory=TrialMetrics)
+    t_d: list = field(default_factory=list)  # s, one per counted reading
+    d: list = field(default_factory=list)  # m
+    t_w: list = field(default_factory=list)  # s, AsmState stamps
+    omega: list = field(default_factory=list)  # rad/s
+    activity: list = field(default_factory=list)
+    attractors: list = field(default_factory=list)
+    goal: tuple[float, float] | None = None  # m, as every GoalDistance carries it
+    t_pose: list = field(default_factory=list)
+    xy: list = field(default_factory=list)
+    heading: list = field(default_factory=list)
+    t_cmd: list = field(default_factory=list)
+    cmd: list = field(default_factory=list)
+    t_tip: list = field(default_factory=list)  # only with load_trial(..., tip=True)
+    tip: list = field(default_factory=list)
+
+    def number(self, key: str, default=math.nan) -> float:
+        try:
+            return float(self.custom[key])
+        except (KeyError, TypeError, ValueError):
+            return default
+
+    @property
+    def label(self) -> str:
+        return self.bag.name
+
+
+def _stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def load_trial(bag: str | Path, tip: bool = False) -> Trial:
+    """Read one trial's bag; a damaged bag gives a partial trial (report says so).
+    ``tip`` also decodes the 100 Hz tip states (for the characterization FFT)."""
+    report = ReadReport()
+    factory = DecoderFactory()
+    decoders: dict[str, object] = {}
+    wanted = {
+        contract.GOAL_DISTANCE,
+        contract.ASM_STATE,
+        contract.TRIAL_STATUS,
+        contract.POSE,
+        contract.ROTOR_COMMAND,
+    } | ({contract.TIP_STATE} if tip else set())
+    trial = Trial(Path(bag), report, {})
+    for m in read_bag(bag, report):
+        name = m.topic.name
+        if name not in wanted:
+            continue
+        dec = decoders.get(name)
+        if dec is None:
+            schema = Schema(
+                id=len(decoders) + 1,
+                name=m.topic.type,
+                encoding="ros2msg",
+                data=m.topic.definition.encode(),
+            )
+            dec = decoders[name] = factory.decoder_for("cdr", schema)
+        try:
+            msg = dec(m.data)
+        except Exception as e:  # a payload that does not decode ends the usable part
+            report.complete = False
+            report.problems.append(f"{name}: undecodable payload ({type(e).__name__})")
+            break
+        _feed(trial, name, msg)
+    trial.custom = report.custom_data
+    return trial
+
+
+def _feed(trial: Trial, name: str, msg) -> None:
+    t = _stamp_s(msg)
+    ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+    if name == contract.GOAL_DISTANCE:
+        trial.goal = (msg.goal.x, msg.goal.y)
+        if trial.metrics.on_distance(ns, msg.distance_m):
+            trial.t_d.append(t)
+            trial.d.append(msg.distance_m)
+    elif name == contract.ASM_STATE:
+        trial.metrics.on_basin(ns, msg.nearest_attractor)
+        trial.t_w.append(t)
+        trial.omega.append(msg.omega_rad_s)
+        trial.activity.append(msg.activity)
+        trial.attractors = list(msg.attractors_rad_s)
+    elif name == contract.TRIAL_STATUS:
+        trial.metrics.on_status(msg.phase, ns)
+    elif name == contract.POSE:
+        if not trial.t_pose or t > trial.t_pose[-1]:
+            q = msg.pose.orientation
+            trial.t_pose.append(t)
+            trial.xy.append((msg.pose.position.x, msg.pose.position.y))
+            trial.heading.append(2 * math.atan2(q.z, q.w))
+    elif name == contract.ROTOR_COMMAND:
+        trial.t_cmd.append(t)
+        trial.cmd.append(msg.omega_rad_s)
+    elif name == contract.TIP_STATE:
+        trial.t_tip.append(t)
+        trial.tip.append((msg.position.x, msg.position.y, msg.position.z))
+
+
+def summary_row(trial: Trial) -> dict:
+    m = trial.metrics
+    return {
+        "sigma": trial.number("sigma"),
+        "trial": int(trial.number("trial", -1)),
+        "seed": int(trial.number("seed", -1)),
+        "unstable": int(m.unstable),
+        "unstable_time_s": m.unstable_time_s,
+        "mean_distance_m": m.mean_distance_m,
+        "min_distance_m": m.min_distance_m,
+        "final_distance_m": m.distance_m,
+        "switches": m.switches,
+        "duration_s": trial.t_d[-1] if trial.t_d else math.nan,
+        "bag": str(trial.bag) + ("" if trial.report.complete else " (partial)"),
+    }
+
+
+def write_summary(rows: list[dict], path: Path, extra_columns: list[str] | None = None) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, SUMMARY_COLUMNS + (extra_columns or []))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in r.items()})
+
+
+# ---------------------------------------------------------------------------- figures
+
+
+def find_bags(path: Path) -> list[Path]:
+    """A bag directory, a bare .mcap, or a directory whose subdirectories are bags."""
+    if path.is_file() or (path / "metadata.yaml").is_file() or any(path.glob("*.mcap")):
+        return [path]
+    return sorted(
+        p
+        for p in path.iterdir()
+        if p.is_dir() and ((p / "metadata.yaml").is_file() or any(p.glob("*.mcap")))
+    )
+
+
+GRID_COLUMNS = [
+    "trials",
+    "mean_distance_m",
+    "std_mean_distance_m",
+    "min_distance_m",
+    "unstable_pct",
+]
+
+
+def grid_cells(rows: list[dict], names: list[str]) -> list[dict]:
+    """Per (sigma, grid setting): the trials' mean of the average and of the minimum
+    distance, and the % unstable (Fig. 9's three criteria). ``rows`` carry the grid
+    parameters as columns; best first (lowest average distance, the paper's criterion)."""
+    cells: dict[tuple, list[dict]] = {}
+    for r in rows:
+        cells.setdefault((r["sigma"], *(r[n] for n in names)), []).append(r)
+    out = []
+    for key, rs in cells.items():
+        mean_d = [r["mean_distance_m"] for r in rs]
+        out.append(
+            {
+                "sigma": key[0],
+                **dict(zip(names, key[1:], strict=True)),
+                "trials": len(rs),
+                "mean_distance_m": float(np.mean(mean_d)),
+                "std_mean_distance_m": float(np.std(mean_d)),
+                "min_distance_m": float(np.mean([r["min_distance_m"] for r in rs])),
+                "unstable_pct": 100.0 * float(np.mean([r["unstable"] for r in rs])),
+            }
+        )
+    return sorted(out, key=lambda c: (c["mean_distance_m"], c["min_distance_m"]))
+
+
+def characterization_rows(trials: list[Trial]) -> list[dict]:
+    rows = []
+    for t in sorted(trials, key=lambda t: t.number("omega_rad_s")):
+        row = characterization_row(
+            t.number("omega_rad_s"), t.t_pose, t.xy, t.heading, t.t_tip, t.tip, t.metrics.unstable
+        )
+        row["trajectory"] = np.array(t.xy)
+        rows.append(row)
+    return rows

@@ -1,0 +1,173 @@
+"""One trial of the hopper: physics, control periods, the goal-distance sensor and the
+trial's end (no rclpy). The sim node and the batch tools drive this class.
+
+Time: the physics advances in fixed steps dt_p; the controller acts every control
+period dt_c = n * dt_p (the paper's average sample time, 0.05 s). Step k starts at
+t_k = k * dt_c: the sensor reads d(t_k), the command for step k is held over
+[t_k, t_k + dt_c). Before t = 0 the robot settles with the rotor off: gravity ramped from 0 to g
+over ``gravity_ramp_s``, then ``settle_s`` at full g (quasi-static, see HopperPhysics.settle).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hopper_sim.body.physics import HopperPhysics
+from hopper_sim.body.robot_params import RobotParams
+from hopper_sim.common.contract import Phase
+from hopper_sim.common.param_spec import ParameterError
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """One trial's timing, goal and limits. No defaults here: the values come from the
+    sim node's parameter file (``config/sim_node.yaml``, see ``nodes.sim_params.sim_config``).
+
+    physics_dt_s (s), control_dt_s (s, Sec. 4.1), duration_s (s), goal_x_m / goal_y_m (m),
+    tip_rate_hz (Hz), gravity_ramp_s and settle_s (s, before t = 0), omega_max_rad_s
+    (rad/s: the largest |omega| the physics is ever given).
+    """
+
+    physics_dt_s: float
+    control_dt_s: float
+    duration_s: float
+    goal_x_m: float
+    goal_y_m: float
+    tip_rate_hz: float
+    gravity_ramp_s: float
+    settle_s: float
+    omega_max_rad_s: float
+
+    @classmethod
+    def from_params(cls, p: dict) -> SimConfig:
+        """From the sim node's validated parameters."""
+        cfg = cls(
+            physics_dt_s=p["physics_dt_s"],
+            control_dt_s=p["control_dt_s"],
+            duration_s=p["duration_s"],
+            goal_x_m=p["goal_x_m"],
+            goal_y_m=p["goal_y_m"],
+            tip_rate_hz=p["tip_rate_hz"],
+            gravity_ramp_s=p["gravity_ramp_s"],
+            settle_s=p["settle_s"],
+            omega_max_rad_s=max(abs(p["omega_min_rad_s"]), abs(p["omega_max_rad_s"])),
+        )
+        cfg.steps_per_control()
+        cfg.steps_per_tip_sample()
+        return cfg
+
+    def steps_per_control(self) -> int:
+        return _whole(self.control_dt_s / self.physics_dt_s, "control_dt_s", "physics_dt_s")
+
+    def steps_per_tip_sample(self) -> int:
+        return _whole(1.0 / (self.tip_rate_hz * self.physics_dt_s), "tip_rate_hz", "physics_dt_s")
+
+
+def _whole(ratio: float, a: str, b: str) -> int:
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise ParameterError(f"parameter '{a}' must be a whole multiple of '{b}' (ratio {ratio:g})")
+    return n
+
+
+@dataclass
+class Reading:
+    """What the sensor and the observers see at the start of control step k."""
+
+    step: int
+    time_s: float
+    stamp_ns: int
+    distance_m: float
+    j_xyz: np.ndarray  # beam-foot connection point, world (m)
+    heading_rad: float
+
+
+@dataclass
+class TipSample:
+    time_s: float
+    stamp_ns: int
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+
+class HopperSimulator:
+    def __init__(self, params: RobotParams, cfg: SimConfig, rotor_start_angle_rad: float = 0.0):
+        """``rotor_start_angle_rad``: the eccentric mass's angle before the settle (a start
+        state; the calibration scores bodies from two of them)."""
+        self.params, self.cfg = params, cfg
+        self.n_control = cfg.steps_per_control()
+        self.n_tip = cfg.steps_per_tip_sample()
+        if self.n_control % self.n_tip:
+            raise ParameterError(
+                "parameter 'tip_rate_hz' must give a whole number of tip samples per control period"
+            )
+        self.physics = HopperPhysics(
+            params, cfg.physics_dt_s, rotor_start_angle_rad=rotor_start_angle_rad
+        )
+        if not self.physics.settle(cfg.gravity_ramp_s, cfg.settle_s):
+            raise RuntimeError(f"robot unstable while settling: {self.physics.instability}")
+        self._t0_steps = self.physics.step_count
+        self.step = 0
+        self.omega_rad_s = 0.0
+        self._last_tip_v = self.physics.tip_state()[1]
+        self.phase = Phase.RUNNING
+        self.reason = ""
+
+    # ------------------------------------------------------------------ time
+    def time_s(self) -> float:
+        return (self.physics.step_count - self._t0_steps) * self.cfg.physics_dt_s
+
+    def stamp_ns(self) -> int:
+        """Sim time as integer nanoseconds, exact: counted in physics steps."""
+        return (self.physics.step_count - self._t0_steps) * round(self.cfg.physics_dt_s * 1e9)
+
+    @property
+    def total_steps(self) -> int:
+        return round(self.cfg.duration_s / self.cfg.control_dt_s)
+
+    # ------------------------------------------------------------------ sensing
+    def reading(self) -> Reading:
+        j, heading = self.physics.connection_point()
+        d = math.hypot(self.cfg.goal_x_m - j[0], self.cfg.goal_y_m - j[1])
+        return Reading(self.step, self.time_s(), self.stamp_ns(), d, j, heading)
+
+    # ------------------------------------------------------------------ acting
+    def advance(self, omega_rad_s: float) -> list[TipSample]:
+        """Hold ``omega_rad_s`` over one control period; return the tip samples taken.
+
+        The caller validates the command; this only refuses what would break physics.
+        """
+        if self.phase is not Phase.RUNNING:
+            raise RuntimeError(f"trial is over ({self.phase.name.lower()})")
+        if not math.isfinite(omega_rad_s) or abs(omega_rad_s) > self.cfg.omega_max_rad_s:
+            raise ValueError(f"omega {omega_rad_s!r} outside +-{self.cfg.omega_max_rad_s} rad/s")
+        self.omega_rad_s = float(omega_rad_s)
+        self.physics.set_rotor_omega(self.omega_rad_s)
+        samples = []
+        dt_sample = self.n_tip * self.cfg.physics_dt_s
+        for _ in range(self.n_control // self.n_tip):
+            ok = self.physics.step(self.n_tip)
+            pos, vel = self.physics.tip_state()
+            samples.append(
+                TipSample(
+                    self.time_s(), self.stamp_ns(), pos, vel, (vel - self._last_tip_v) / dt_sample
+                )
+            )
+            self._last_tip_v = vel
+            if not ok:
+                inst = self.physics.instability
+                self.phase = Phase.UNSTABLE
+                self.reason = f"{inst.link} touched the ground at t = {self.time_s():.3f} s"
+                break
+        self.step += 1
+        if self.phase is Phase.RUNNING and self.step >= self.total_steps:
+            self.phase = Phase.FINISHED
+            self.reason = f"duration {self.cfg.duration_s:g} s reached"
+        return samples
+
+    def close(self) -> None:
+        self.physics.close()

@@ -1,0 +1,128 @@
+"""Which rotor command the simulator applies, and when (no rclpy).
+
+The sim node feeds arriving commands in (``offer``) and asks what to do next; this class
+holds the rules and the accounts, so they are unit tested without ROS:
+
+- lockstep: only a command stamped exactly with the current reading's stamp is applied,
+  once, over the next control period; the simulator waits for it;
+- real time: the latest valid command (never older than the newest one applied) is held;
+  with none for ``command_timeout_s`` the rotor stops (the watchdog) until one comes;
+- where the wall time goes (physics, publishing, waiting) and the reading -> command round
+  trip per step, for the timing report the benchmark reads.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hopper_sim.body.command_filter import CommandFilter
+from hopper_sim.body.simulator import HopperSimulator, TipSample
+
+
+class Mode(enum.Enum):
+    LOCKSTEP = "lockstep"
+    REALTIME = "realtime"
+
+
+class Watchdog(enum.Enum):
+    """What the real-time watchdog did on this period."""
+
+    QUIET = "quiet"
+    TIMED_OUT = "timed_out"  # no fresh command for command_timeout_s: rotor stopped
+    RESUMED = "resumed"  # fresh commands again after a time-out
+
+
+@dataclass
+class WallTime:
+    """Wall seconds spent per activity over a trial, and the lockstep round trips (s)."""
+
+    physics_s: float = 0.0
+    publish_s: float = 0.0
+    wait_s: float = 0.0
+    round_trips_s: list[float] = field(default_factory=list)
+
+    def report(self, sim_time_s: float, trial_wall_s: float) -> dict:
+        """The timing report (YAML-ready): seconds, and round-trip percentiles in ms."""
+        out = {
+            "sim_time_s": sim_time_s,
+            "trial_wall_s": trial_wall_s,
+            "physics_s": self.physics_s,
+            "publish_s": self.publish_s,
+            "wait_s": self.wait_s,
+        }
+        if self.round_trips_s:
+            p50, p99 = np.percentile(self.round_trips_s, [50, 99]) * 1e3
+            out.update(round_trip_median_ms=float(p50), round_trip_p99_ms=float(p99))
+        return out
+
+
+class Stepper:
+    """The command rules of one trial around a ``HopperSimulator``.
+
+    Args:
+        sim: the trial's simulator (its stamp defines the current step).
+        command_filter: validates commands (range, finiteness, stamp window) and counts.
+        mode: lockstep or real time.
+        command_timeout_s: real time: the watchdog's limit, s.
+    """
+
+    def __init__(
+        self,
+        sim: HopperSimulator,
+        command_filter: CommandFilter,
+        mode: Mode,
+        command_timeout_s: float,
+    ):
+        self.sim, self.filter, self.mode = sim, command_filter, mode
+        self.timeout_s = command_timeout_s
+        self.pending: float | None = None  # lockstep: the command of the current step
+        self.latest_omega = 0.0  # real time: last valid command
+        self.newest_ns = 0
+        self.last_command_s: float | None = None
+        self.timed_out = False
+        self.wall = WallTime()
+
+    def offer(self, omega_rad_s: float, stamp_ns: int, now_s: float) -> bool:
+        """A command arrived at wall time ``now_s`` (s); True if it will be applied."""
+        if self.mode is Mode.LOCKSTEP:
+            current = self.sim.stamp_ns()
+            if self.filter.accept(omega_rad_s, stamp_ns, current, current):
+                self.pending = float(omega_rad_s)
+                return True
+            return False
+        if self.filter.accept(omega_rad_s, stamp_ns, self.newest_ns):
+            self.newest_ns, self.latest_omega = stamp_ns, float(omega_rad_s)
+            self.last_command_s = now_s
+            return True
+        return False
+
+    @property
+    def ready(self) -> bool:
+        """Lockstep: the current step's command has come."""
+        return self.pending is not None
+
+    def advance_lockstep(self) -> list[TipSample]:
+        """Apply the current step's command over one control period."""
+        omega, self.pending = self.pending, None
+        if omega is None:
+            raise RuntimeError("no command for the current step")
+        return self.sim.advance(omega)
+
+    def start_realtime(self, now_s: float) -> None:
+        """Real time: the watchdog counts from ``now_s`` (s)."""
+        self.last_command_s = now_s
+
+    def realtime_command(self, now_s: float) -> tuple[float, Watchdog]:
+        """Real time: the omega (rad/s) to hold over the next period and the watchdog's
+        event at wall time ``now_s`` (s)."""
+        stale = self.last_command_s is None or now_s - self.last_command_s > self.timeout_s
+        event = Watchdog.QUIET
+        if stale and not self.timed_out:
+            event = Watchdog.TIMED_OUT
+        elif self.timed_out and not stale:
+            event = Watchdog.RESUMED
+        self.timed_out = stale
+        return (0.0 if stale else self.latest_omega), event

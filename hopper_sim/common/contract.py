@@ -1,0 +1,133 @@
+"""The graph's contract in one place (no rclpy): topic names, node names and their
+roles, the trial phases of ``TrialStatus.msg`` and the outcome of a trial's graph. Every
+module that names a topic, a node or a phase takes it from here; the QoS of each topic is
+in ``hopper_sim.common.qos``. See README "Topic contract".
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from pathlib import Path
+
+CLOCK = "/clock"
+POSE = "/hopper/pose"  # geometry_msgs/PoseStamped: J (beam-foot point), foot heading
+TIP_STATE = "/hopper/tip_state"  # hopper_interfaces_msgs/TipState, tip_rate_hz
+ROTOR_STATE = "/hopper/rotor_state"  # hopper_interfaces_msgs/RotorState, once per control period
+GOAL_DISTANCE = (
+    "/hopper/goal_distance"  # hopper_interfaces_msgs/GoalDistance, once per control period
+)
+TRIAL_STATUS = "/hopper/trial_status"  # hopper_interfaces_msgs/TrialStatus, once per control period
+ROTOR_COMMAND = "/hopper/rotor_command"  # hopper_interfaces_msgs/RotorCommand, controller -> sim
+ASM_STATE = "/hopper/asm_state"  # hopper_interfaces_msgs/AsmState, once per control step
+TRIAL_METRICS = "/hopper/trial_metrics"  # hopper_interfaces_msgs/TrialMetrics, recorder
+MARKERS = "/hopper/markers"  # visualization_msgs/MarkerArray, ~25 Hz sim time
+ROBOT_DESCRIPTION = "/robot_description"  # std_msgs/String (URDF), transient local
+GRAPH_TOPICS = (
+    CLOCK,
+    POSE,
+    TIP_STATE,
+    ROTOR_STATE,
+    GOAL_DISTANCE,
+    TRIAL_STATUS,
+    ROTOR_COMMAND,
+    ASM_STATE,
+    TRIAL_METRICS,
+    MARKERS,
+    ROBOT_DESCRIPTION,
+)
+
+
+def expected_counts(
+    duration_s: float, control_dt_s: float, tip_rate_hz: float, marker_rate_hz: float
+) -> dict[str, int]:
+    """What the lockstep simulator and its controller publish in a trial that runs its
+    whole duration (README "Topic contract"): readings at t_0 .. t_N (N = duration /
+    control period) with their clock, pose and rotor state; a command answering each; the
+    tip samples of the N periods and every (tip_rate / marker_rate)-th a marker array.
+    A bag short of these lost messages (``python -m hopper_sim.recording.bag check``)."""
+    steps = round(duration_s / control_dt_s)
+    tips = steps * round(tip_rate_hz * control_dt_s)
+    out = dict.fromkeys((CLOCK, GOAL_DISTANCE, POSE, ROTOR_STATE, ROTOR_COMMAND), steps + 1)
+    out[TIP_STATE] = tips
+    if marker_rate_hz > 0:
+        out[MARKERS] = tips // max(1, round(tip_rate_hz / marker_rate_hz))
+    return out
+
+
+# Topics every ROS 2 node has; never part of the graph's own traffic or its bag.
+ROS_OWN_TOPICS = frozenset({"/rosout", "/parameter_events"})
+
+
+class Phase(enum.IntEnum):
+    """Phase of a trial: the ``PHASE_*`` constants of ``TrialStatus.msg``."""
+
+    RUNNING = 0
+    UNSTABLE = 1  # a body part other than the foot touched the ground; trial over
+    FINISHED = 2  # the configured duration elapsed; trial over
+    FAILED = 3  # the simulator could not go on; trial over
+    COMMAND_TIMEOUT = 4  # real-time mode: no fresh command, rotor stopped
+    WAITING = 5  # lockstep mode: waiting for the command of the current step
+
+    @property
+    def terminal(self) -> bool:
+        return self in TERMINAL_PHASES
+
+
+TERMINAL_PHASES = frozenset({Phase.UNSTABLE, Phase.FINISHED, Phase.FAILED})
+
+
+# ---------------------------------------------------------------- nodes and their roles
+_ROOT = Path(__file__).resolve().parents[2]
+REPO_ROOT = _ROOT  # the checkout: bags/ and results/ live here
+SIM_NODE = "hopper_sim"
+ASM_NODE = "hopper_asm"
+CONSTANT_NODE = "hopper_constant"
+RECORDER_NODE = "hopper_recorder"
+MONITOR_NODE = "hopper_monitor"
+
+
+@dataclass(frozen=True)
+class NodeRole:
+    """One node of the graph: its role, the module run as ``python -m``, the ROS node
+    name, and its parameter file (the one source of its defaults)."""
+
+    role: str
+    module: str
+    node_name: str
+    params_file: Path
+
+
+ROLES = {
+    r.role: r
+    for r in (
+        NodeRole("sim", "hopper_sim.nodes.sim_node", SIM_NODE,
+                 _ROOT / "hopper_sim" / "config" / "sim_node.yaml"),
+        NodeRole("asm", "hopper_asm.asm_node", ASM_NODE,
+                 _ROOT / "hopper_asm" / "config" / "asm_node.yaml"),
+        NodeRole("constant", "hopper_asm.constant_node", CONSTANT_NODE,
+                 _ROOT / "hopper_asm" / "config" / "constant_node.yaml"),
+        NodeRole("recorder", "hopper_sim.nodes.recorder_node", RECORDER_NODE,
+                 _ROOT / "hopper_sim" / "config" / "recorder_node.yaml"),
+    )
+}  # fmt: skip
+CONTROLLER_ROLES = ("asm", "constant")
+
+
+class Status(enum.Enum):
+    """How a trial's graph ended."""
+
+    FINISHED = "finished"  # the simulator ended the trial (its duration or an instability)
+    FAILED = "failed"  # a node exited on its own before the simulator was done
+    INTERRUPTED = "interrupted"  # stopped from outside (Ctrl-C, SIGTERM, a campaign stop)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """The end of one trial's graph; ``node`` names the node that failed."""
+
+    status: Status
+    node: str = ""
+
+    def __str__(self) -> str:
+        return f"failed ({self.node})" if self.status is Status.FAILED else self.status.value

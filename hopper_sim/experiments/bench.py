@@ -1,0 +1,196 @@
+"""Benchmark: the whole path against the bare physics, side by side in one run.
+
+    python -m hopper_sim.experiments.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
+
+Prints a table (real-time factor = sim s / wall s), then the ratios. Rows:
+ 1. stepSimulation alone (time inside it during a run of the core: the engine's floor)
+ 2. the bare physics core (HopperSimulator: springs, Eqs. 2-7, tip sampling)
+ 3. sim node + constant controller, lockstep, no recorder (the sim node's own cost)
+ 4. the full lockstep graph: sim + ASM + recorder, separate processes
+ 5. control-loop round trip per period (reading out -> command in), median and p99
+ 6. recorder: messages and MB recorded per wall second, expected vs recorded counts
+ 7. peak RSS of each node
+ 8. campaign scaling: wall time of N short trials with --jobs 1 and --jobs 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import pybullet as pb
+import yaml
+
+from hopper_sim.body import physics as physics_mod
+from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.body.simulator import HopperSimulator
+from hopper_sim.common.contract import Phase, expected_counts
+from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
+from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
+from hopper_sim.nodes.sim_params import sim_config
+from hopper_sim.recording.bag_reader import read_bag
+
+
+def bench_core(duration_s: float, omega: float = 42.5) -> tuple[float, float]:
+    """RTF of the bare core, and of stepSimulation alone inside the same run."""
+    inside = [0.0]
+    real_step = pb.stepSimulation
+
+    def timed(physicsClientId):
+        t = time.perf_counter()
+        real_step(physicsClientId=physicsClientId)
+        inside[0] += time.perf_counter() - t
+
+    sim = HopperSimulator(load_robot_params(), sim_config(duration_s=duration_s))
+    physics_mod.pb.stepSimulation = timed
+    try:
+        inside[0] = 0.0
+        t0 = time.perf_counter()
+        while sim.phase is Phase.RUNNING:
+            sim.reading()
+            sim.advance(omega)
+        wall = time.perf_counter() - t0
+    finally:
+        physics_mod.pb.stepSimulation = real_step
+        sim.close()
+    return duration_s / wall, duration_s / inside[0]
+
+
+class RssWatch:
+    """Peak resident memory (VmHWM) of each node process, polled while it runs."""
+
+    def __init__(self, graph):
+        self.graph, self.peak, self._stop = graph, {}, False
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self._stop:
+            for n in self.graph.nodes:
+                try:
+                    text = Path(f"/proc/{n.pid}/status").read_text()
+                    kb = int(re.search(r"VmHWM:\s+(\d+)", text).group(1))
+                    self.peak[n.name] = max(self.peak.get(n.name, 0), kb)
+                except (OSError, AttributeError):
+                    pass
+            time.sleep(0.2)
+
+    def stop(self):
+        self._stop = True
+        self.thread.join()
+
+
+def bench_graph(duration_s: float, controller: str, record: bool, tmp: Path) -> dict:
+    run_dir = tmp / f"{controller}_{'rec' if record else 'norec'}"
+    spec = TrialSpec(
+        run_dir=run_dir,
+        controller=controller,
+        record=record,
+        overrides={"sim": {"duration_s": duration_s}},
+    )
+    trial = TrialGraph(spec)
+    rss = RssWatch(trial.graph)
+    try:
+        trial.start()
+        outcome = trial.wait()
+    finally:
+        trial.stop()
+        rss.stop()
+    timing = yaml.safe_load((run_dir / "logs" / TIMING_FILE).read_text())
+    wall = timing["trial_wall_s"]
+    out = {
+        "outcome": str(outcome),
+        "rtf": duration_s / wall,
+        "wall_s": wall,
+        "rt_median_ms": timing["round_trip_median_ms"],
+        "rt_p99_ms": timing["round_trip_p99_ms"],
+        "split": (timing["physics_s"], timing["publish_s"], timing["wait_s"]),
+        "rss_kb": rss.peak,
+    }
+    if record:
+        counts, size = {}, 0
+        for m in read_bag(run_dir):
+            counts[m.topic.name] = counts.get(m.topic.name, 0) + 1
+            size += len(m.data)
+        sim = node_params("sim", spec.overrides["sim"])
+        expected = expected_counts(
+            duration_s, sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
+        )
+        out["recorded"] = counts
+        out["dropped"] = {
+            t: n - counts.get(t, 0) for t, n in expected.items() if counts.get(t, 0) < n
+        }
+        out["msgs_per_s"] = sum(counts.values()) / wall
+        out["mb_per_s"] = size / 1e6 / wall
+    return out
+
+
+def bench_campaign(sizes: list[int], duration_s: float, tmp: Path) -> dict:
+    out = {}
+    for n in sizes:
+        for jobs in (1, 2):
+            t0 = time.perf_counter()
+            run_campaign(noise_sweep_jobs([150.0], n, duration_s), tmp / f"c{n}_{jobs}", jobs)
+            out[(n, jobs)] = time.perf_counter() - t0
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--duration", type=float, default=30.0, help="sim seconds per measured run")
+    ap.add_argument("--campaign", default="4,8,16", help="campaign sizes ('' to skip)")
+    ap.add_argument("--campaign-duration", type=float, default=5.0)
+    args = ap.parse_args(argv)
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+        f", pybullet {pb.getAPIVersion()}, physics dt 1/2000 s, control period 0.05 s"
+    )
+    core, floor = bench_core(args.duration)
+    with tempfile.TemporaryDirectory(prefix="hopper-bench-") as tmp:
+        tmp = Path(tmp)
+        node = bench_graph(args.duration, "constant", False, tmp)
+        full = bench_graph(args.duration, "asm", True, tmp)
+        sizes = [int(x) for x in args.campaign.split(",") if x.strip()]
+        camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
+    rows = [
+        ("1 stepSimulation alone", floor),
+        ("2 bare physics core", core),
+        ("3 sim node + constant controller", node["rtf"]),
+        ("4 full graph: sim + ASM + recorder", full["rtf"]),
+    ]
+    print(f"\n{'path':42s} {'real-time factor':>16s}")
+    for name, rtf in rows:
+        print(f"{name:42s} {rtf:16.2f}")
+    print(
+        f"\nratios: 2/1 = {core / floor:.2f}, 4/2 = {full['rtf'] / core:.2f}, "
+        f"3/2 = {node['rtf'] / core:.2f}"
+    )
+    for label, r in (("sim node + constant", node), ("full graph", full)):
+        ph, pub, wait = r["split"]
+        print(
+            f"{label}: sim node wall split physics {ph:.2f} s / publishing {pub:.2f} s / "
+            f"waiting {wait:.2f} s; round trip median {r['rt_median_ms']:.2f} ms, "
+            f"p99 {r['rt_p99_ms']:.2f} ms"
+        )
+    print(
+        f"recorder: {full['msgs_per_s']:.0f} messages/s, {full['mb_per_s']:.2f} MB/s sustained; "
+        f"dropped vs expected: {full['dropped'] or 'none'}"
+    )
+    print("peak RSS (MB): " + ", ".join(f"{k} {v / 1024:.0f}" for k, v in full["rss_kb"].items()))
+    for n in sizes:
+        one, two = camp[(n, 1)], camp[(n, 2)]
+        print(
+            f"campaign of {n} x {args.campaign_duration:g} s trials: --jobs 1 {one:.1f} s, "
+            f"--jobs 2 {two:.1f} s, speed-up {one / two:.2f}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

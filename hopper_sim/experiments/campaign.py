@@ -1,0 +1,245 @@
+"""Many trials, each its own node graph on its own ROS domain (no rclpy import).
+
+Trials run ``jobs`` at a time on this machine (threads that each watch one graph of
+processes), or on a Dask distributed cluster (``scheduler=ADDRESS``): each worker runs its
+trial's graph locally into a temporary directory and returns the run directory's files,
+which are written here. A trial whose run directory holds ``outcome.yaml`` with status
+finished is complete and is not run again (resumable).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import shutil
+import tempfile
+import threading
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
+from hopper_sim.common.contract import Status
+from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
+
+OUTCOME_FILE = "outcome.yaml"
+
+
+class Stopped(Exception):
+    """The campaign was asked to stop (Ctrl-C / SIGTERM): running graphs are stopped."""
+
+
+def trial_seed(sigma: float, trial: int) -> int:
+    """The ASM seed of trial ``trial`` at noise ``sigma``: any trial can be rerun alone."""
+    return int(np.random.SeedSequence([round(sigma * 1000), int(trial)]).generate_state(1)[0])
+
+
+@dataclass
+class Job:
+    name: str  # run directory name, unique in the campaign
+    controller: str = "asm"
+    overrides: dict[str, dict] = field(default_factory=dict)
+    labels: dict[str, str] = field(default_factory=dict)
+
+
+def job_digest(job: Job) -> str:
+    """What a trial's result depends on: every node's resolved parameters (the YAML
+    defaults and the job's overrides) and the robot model file's text. A complete run
+    with another digest is stale (say, after a recalibration) and is run again."""
+    roles = {"recorder", job.controller, "sim"} - {"none"}
+    resolved = {r: node_params(r, job.overrides.get(r)) for r in sorted(roles)}
+    model = resolved["sim"]["model_file"] or str(DEFAULT_ROBOT_YAML)
+    text = yaml.safe_dump(
+        {"controller": job.controller, "params": resolved, "labels": job.labels}, sort_keys=True
+    )
+    return hashlib.sha256(text.encode() + Path(model).read_bytes()).hexdigest()[:16]
+
+
+def is_complete(run_dir: Path, job: Job | None = None) -> bool:
+    try:
+        outcome = yaml.safe_load((run_dir / OUTCOME_FILE).read_text())
+        if outcome["status"] != Status.FINISHED.value:
+            return False
+        return job is None or outcome.get("digest") == job_digest(job)
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return False
+
+
+def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dict:
+    """Run one trial's graph to its end into ``run_dir``; never raises for a failed node.
+    Setting ``stop`` ends the graph early (raises ``Stopped``; no outcome is written)."""
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # an incomplete earlier attempt
+    spec = TrialSpec(
+        run_dir=run_dir, controller=job.controller, overrides=job.overrides, labels=job.labels
+    )
+    trial = TrialGraph(spec)
+
+    def poll():
+        if stop is not None and stop.is_set():
+            raise Stopped(job.name)
+
+    try:
+        trial.start()
+        result = trial.wait(poll)
+    finally:
+        codes = trial.stop()
+    outcome = {
+        "name": job.name,
+        "status": result.status.value,
+        "failed_node": result.node,
+        "exit_codes": codes,
+        "labels": job.labels,
+        "digest": job_digest(job),
+    }
+    if result.status is Status.FAILED:
+        node = next(n for n in trial.graph.nodes if n.name == result.node)
+        outcome["log_tail"] = node.log_tail(10)
+    (run_dir / OUTCOME_FILE).write_text(yaml.safe_dump(outcome, sort_keys=False))
+    return outcome
+
+
+def _run_remote(job: Job) -> dict:
+    """On a Dask worker: run locally, return the run directory's files as bytes."""
+    with tempfile.TemporaryDirectory(prefix="hopper-trial-") as tmp:
+        run_dir = Path(tmp) / job.name
+        outcome = run_job(job, run_dir)
+        files = {
+            str(p.relative_to(run_dir)): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()
+        }
+    return {"outcome": outcome, "files": files}
+
+
+def run_campaign(
+    jobs: Iterable[Job],
+    out: Path,
+    n_jobs: int = 2,
+    scheduler: str | None = None,
+    on_done: Callable[[dict], None] | None = None,
+    stop: threading.Event | None = None,
+) -> list[dict]:
+    """Run the incomplete ``jobs`` into ``out/<job.name>``; return every job's outcome.
+
+    Setting ``stop`` (from a signal handler, say) stops the running graphs, drops the
+    queued jobs and raises ``Stopped``. The caller's handler should only set it: an
+    exception raised by a handler inside the futures' lock handling (KeyboardInterrupt)
+    can leave a future's lock held, and the pool then never finishes (seen here under
+    load: Ctrl-C hung a campaign)."""
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = list(jobs)
+    todo = [j for j in jobs if not is_complete(out / j.name, j)]
+    done = [
+        yaml.safe_load((out / j.name / OUTCOME_FILE).read_text()) for j in jobs if j not in todo
+    ]
+    for o in done:
+        if on_done:
+            on_done(o | {"skipped": True})
+    if scheduler:
+        done += _run_dask(todo, out, scheduler, on_done)
+        return done
+    stop = stop if stop is not None else threading.Event()
+    pool = ThreadPoolExecutor(max_workers=max(1, n_jobs))
+    try:
+        pending = {pool.submit(run_job, j, out / j.name, stop) for j in todo}
+        while pending and not stop.is_set():
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for f in finished:
+                if isinstance(f.exception(), Stopped):
+                    continue
+                o = f.result()
+                done.append(o)
+                if on_done:
+                    on_done(o)
+    except BaseException:
+        stop.set()
+        raise
+    finally:
+        # Stopped or failed: the running graphs see ``stop`` and end; queued jobs go.
+        pool.shutdown(wait=True, cancel_futures=True)
+    if stop.is_set() and pending:
+        raise Stopped(f"{len(pending)} job(s) not finished")
+    return done
+
+
+def _run_dask(jobs: list[Job], out: Path, scheduler: str, on_done) -> list[dict]:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    results = []
+    with Client(scheduler) as client:
+        futures = client.map(_run_remote, jobs, key=[f"hopper-{j.name}" for j in jobs], pure=False)
+        for fut in dask_completed(futures):
+            res = fut.result()
+            run_dir = out / res["outcome"]["name"]
+            if run_dir.exists():
+                shutil.rmtree(run_dir)
+            for rel, data in res["files"].items():
+                path = run_dir / rel
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(data)
+            results.append(res["outcome"])
+            if on_done:
+                on_done(res["outcome"])
+    return results
+
+
+def noise_sweep_jobs(
+    sigmas: Iterable[float],
+    trials: int,
+    duration_s: float,
+    extra: dict[str, dict] | None = None,
+    tag: str = "",
+) -> list[Job]:
+    """``trials`` trials at each sigma (rad/s^2), ``duration_s`` s each; ``tag`` goes into
+    every run's name (sigma<S>[_<tag>]_trial<K>)."""
+    # Trial-major order: a campaign stopped halfway has every sigma equally far along.
+    jobs = []
+    mid = f"_{tag}" if tag else ""
+    for k in range(trials):
+        for sigma in sigmas:
+            seed = trial_seed(sigma, k)
+            overrides = {role: dict(v) for role, v in (extra or {}).items()}
+            overrides.setdefault("asm", {}).update(sigma=float(sigma), seed=seed)
+            overrides.setdefault("sim", {}).update(duration_s=float(duration_s))
+            name = f"sigma{sigma:g}{mid}_trial{k:02d}"
+            jobs.append(Job(name, "asm", overrides, {"trial": str(k)}))
+    return jobs
+
+
+def grid_jobs(
+    sigmas: Iterable[float],
+    grid: dict[str, list[float]],
+    trials: int,
+    duration_s: float,
+    extra: dict[str, dict] | None = None,
+) -> list[Job]:
+    """The noise sweep repeated at every point of ``grid`` (ASM parameter -> values).
+    Seeds depend on (sigma, trial) only: every grid point sees the same noise draws, so
+    cells differ by the parameter, not by luck (common random numbers)."""
+    names = list(grid)
+    jobs = []
+    for point in itertools.product(*(grid[n] for n in names)):
+        setting = dict(zip(names, point, strict=True))
+        tag = "_".join(f"{n}{v:g}" for n, v in setting.items())
+        extra_here = {role: dict(v) for role, v in (extra or {}).items()}
+        extra_here.setdefault("asm", {}).update(setting)
+        for job in noise_sweep_jobs(sigmas, trials, duration_s, extra_here, tag):
+            job.labels.update({n: f"{v:g}" for n, v in setting.items()})
+            jobs.append(job)
+    return jobs
+
+
+def characterize_jobs(
+    omegas: Iterable[float], duration_s: float, extra: dict[str, dict] | None = None
+) -> list[Job]:
+    jobs = []
+    for w in omegas:
+        overrides = {role: dict(v) for role, v in (extra or {}).items()}
+        overrides.setdefault("constant", {}).update(omega_rad_s=float(w))
+        overrides.setdefault("sim", {}).update(duration_s=float(duration_s))
+        jobs.append(Job(f"omega{w:06.2f}", "constant", overrides, {}))
+    return jobs

@@ -1,0 +1,162 @@
+"""Run one trial as a node graph: one process per node, on its own ROS domain (no rclpy
+import here: the graph is watched from outside through the processes and their logs).
+
+Each node gets a parameter file written into the run directory: its package YAML with
+this run's overrides merged in, so the run directory documents exactly what ran.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
+from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.common import contract
+from hopper_sim.common.contract import ROLES, Outcome, Status
+from hopper_sim.common.param_spec import role_params
+from hopper_sim.experiments.graph import Graph
+from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
+from hopper_sim.nodes.sim_params import SIM_SPECS
+
+ROLE_SPECS = {
+    "sim": SIM_SPECS,
+    "asm": ASM_SPECS,
+    "constant": CONSTANT_SPECS,
+    "recorder": RECORDER_SPECS,
+}
+TIMING_FILE = "sim_timing.yaml"  # in the run's logs/: the sim node's timing report
+# The recorder drains what its subscriptions hold after SIGINT (recorder_node.DRAIN_MAX_S)
+RECORDER_STOP_S = 15.0
+
+
+@dataclass
+class TrialSpec:
+    run_dir: Path
+    controller: str = "asm"  # asm | constant | none
+    record: bool = True  # the bag is written into run_dir itself (run_dir/<name>_0.mcap)
+    labels: dict[str, str] = field(default_factory=dict)  # e.g. trial index, into the bag
+    overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
+    start_timeout_s: float = 120.0
+
+
+def node_params(role: str, overrides: dict | None = None) -> dict:
+    """The validated parameters a node of ``role`` would run with."""
+    return role_params(role, ROLE_SPECS[role], overrides)
+
+
+def write_params(role: str, run_dir: Path, overrides: dict | None) -> Path:
+    node_name = ROLES[role].node_name
+    values = node_params(role, overrides)
+    path = run_dir / "params" / f"{node_name}.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(
+        yaml.safe_dump({node_name: {"ros__parameters": copy.deepcopy(values)}}, sort_keys=False)
+    )
+    return path
+
+
+def trial_custom_data(spec: TrialSpec, overrides: dict[str, dict]) -> list[str]:
+    """What the offline analysis needs to know of the trial, from the bag alone: the
+    recorder's ``custom_data`` entries, "key=value" (values in YAML flow form)."""
+    items = {"controller": spec.controller, **spec.labels}
+    if spec.controller in contract.CONTROLLER_ROLES:
+        p = node_params(spec.controller, overrides.get(spec.controller))
+        keys = ("sigma", "seed", "k", "attractors_rad_s") if spec.controller == "asm" else ()
+        items.update({k: p[k] for k in keys or ("omega_rad_s",)})
+    return [f"{k}={_flow(v)}" for k, v in items.items()]
+
+
+def _flow(value) -> str:
+    """A value as one line of YAML (lists as [a, b]); read back with yaml.safe_load."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10**6)
+    return text.strip().removesuffix("...").strip()
+
+
+class TrialGraph:
+    """Start, watch and stop the graph of one trial."""
+
+    def __init__(self, spec: TrialSpec, domain_id: int | None = None):
+        self.spec = spec
+        spec.run_dir.mkdir(parents=True, exist_ok=True)
+        overrides = {role: dict(v) for role, v in spec.overrides.items()}
+        self.roles = (["recorder"] if spec.record else []) + (
+            [spec.controller] if spec.controller != "none" else []
+        )
+        if spec.record:
+            rec = overrides.setdefault("recorder", {})
+            rec["bag_path"] = str(spec.run_dir)
+            rec.setdefault("custom_data", trial_custom_data(spec, overrides))
+            sim = overrides.setdefault("sim", {})
+            # The simulator starts once the recorder subscribes to every topic in the graph.
+            wanted = TopicFilter.from_params(node_params("recorder", rec))
+            if wanted.takes_everything:
+                topics = ["*"]
+            else:  # only the graph's topics the recorder will take
+                topics = [t for t in contract.GRAPH_TOPICS if wanted(t)]
+            nodes = [contract.RECORDER_NODE] * len(topics)
+            sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), *nodes]
+            sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), *topics]
+        sim = overrides.setdefault("sim", {})
+        sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
+        self.roles.append("sim")
+        # Validate everything before any process starts: a bad value is one clear line.
+        load_robot_params(node_params("sim", overrides.get("sim"))["model_file"] or None)
+        self.param_files = {r: write_params(r, spec.run_dir, overrides.get(r)) for r in self.roles}
+        self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id)
+
+    @property
+    def domain_id(self) -> int:
+        return self.graph.domain_id
+
+    def start(self) -> None:
+        """Recorder first, then the controller, the simulator (the clock) last."""
+        for role in self.roles:
+            self._start(role, use_sim_time=role != "sim")
+
+    def _start(self, role: str, use_sim_time: bool) -> None:
+        module = ROLES[role].module
+        args = [
+            "--ros-args",
+            "--params-file",
+            str(self.param_files[role]),
+            "-p",
+            f"use_sim_time:={'true' if use_sim_time else 'false'}",
+        ]
+        self.graph.start_module(role, module, args)
+
+    def wait(self, poll: Callable[[], None] | None = None, poll_s: float = 0.2) -> Outcome:
+        """Until the simulator ends (finished) or another node exits (failed)."""
+        sim = next(n for n in self.graph.nodes if n.name == "sim")
+        while True:
+            failed = self.graph.failed()
+            if failed:
+                return Outcome(Status.FAILED, failed[0].name)
+            others_exited = [n for n in self.graph.exited() if n.name != "sim"]
+            if sim.returncode() == 0:
+                return Outcome(Status.FINISHED)
+            if others_exited:
+                return Outcome(Status.FAILED, others_exited[0].name)
+            if poll:
+                poll()
+            time.sleep(poll_s)
+
+    def stop(self) -> dict[str, int]:
+        """Simulator first, recorder last, so that it records everything sent."""
+        return self.graph.stop(
+            order=["sim", *[r for r in self.roles if r != "recorder"]],
+            timeouts={"recorder": RECORDER_STOP_S},
+        )
+
+
+def check_jobs(jobs) -> None:
+    """Validate every job's parameters before anything starts (ParameterError)."""
+    for job in jobs:
+        for role, values in job.overrides.items():
+            if role in ROLE_SPECS and (values or role in ("sim", job.controller)):
+                node_params(role, values)

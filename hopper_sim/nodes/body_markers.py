@@ -1,0 +1,73 @@
+"""The robot's body as a ``visualization_msgs/MarkerArray`` (foot, beam, motor, rotating
+mass) so a viewer shows it moving, live or from a bag, without TF.
+
+The message is built once and updated in place: a Jazzy ``Marker`` carries a texture,
+a mesh file and a dozen more nested fields, and constructing four of them cost ~0.4 ms
+per array here, more than the publishing; only stamps and points change.
+"""
+
+from __future__ import annotations
+
+import pybullet as pb
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Vector3
+from visualization_msgs.msg import Marker, MarkerArray
+
+from hopper_sim.body.physics import HopperPhysics
+from hopper_sim.body.robot_description import contact_points_foot_frame
+from hopper_sim.body.robot_params import RobotParams
+
+_IDENTITY = (0.0, 0.0, 0.0, 1.0)
+# (id, type, points, scale m, rgba): foot bars as line pairs, beam as a strip, balls
+_LAYOUT = (
+    (0, Marker.LINE_LIST, 6, 0.02, (0.35, 0.35, 0.4, 1.0)),  # G1-G2, G3-G4, the connector
+    (1, Marker.LINE_STRIP, 10, 0.012, (0.8, 0.8, 0.85, 1.0)),  # 8 segments, tip, motor
+    (2, Marker.SPHERE_LIST, 1, 0.03, (0.15, 0.15, 0.15, 1.0)),  # motor body
+    (3, Marker.SPHERE_LIST, 1, 0.016, (0.85, 0.2, 0.1, 1.0)),  # rotating mass
+)
+
+
+class BodyMarkers:
+    def __init__(self, robot: RobotParams, physics: HopperPhysics, frame_id: str = "world"):
+        self.robot, self.physics = robot, physics
+        self.g_foot = [tuple(map(float, g)) for g in contact_points_foot_frame(robot)]
+        self.msg = MarkerArray()
+        markers = []
+        for mid, mtype, n_points, scale, rgba in _LAYOUT:
+            m = Marker(id=mid, type=mtype, action=Marker.ADD, ns="hopper")
+            m.header.frame_id = frame_id
+            m.pose.orientation.w = 1.0
+            m.scale = Vector3(x=scale, y=scale, z=scale)
+            m.color.r, m.color.g, m.color.b, m.color.a = rgba
+            m.points = [Point() for _ in range(n_points)]
+            markers.append(m)
+        self.msg.markers = markers
+        self._points = [m.points for m in markers]
+
+    def update(self, stamp: Time) -> MarkerArray:
+        """The array for the body's pose now, stamped ``stamp``."""
+        poses = self.physics.link_poses()
+        foot_pos, foot_orn = poses[0][1], poses[0][2]
+        g = [pb.multiplyTransforms(foot_pos, foot_orn, p, _IDENTITY)[0] for p in self.g_foot]
+        beam = [pose[1] for pose in poses if pose[0].startswith("seg")]
+        motor = next(pose for pose in poses if pose[0] == "motor")
+        rotor = next(pose for pose in poses if pose[0] == "rotor")
+        motor_body = pb.multiplyTransforms(
+            motor[1], motor[2], (self.robot.l_o_m, 0.0, 0.0), _IDENTITY
+        )[0]
+        rotor_mass = pb.multiplyTransforms(
+            rotor[1], rotor[2], (self.robot.l_r_m, 0.0, 0.0), _IDENTITY
+        )[0]
+        mid_front = [(a + b) / 2 for a, b in zip(g[0], g[1], strict=True)]
+        mid_back = [(a + b) / 2 for a, b in zip(g[2], g[3], strict=True)]
+        coords = (
+            [g[0], g[1], g[2], g[3], mid_front, mid_back],
+            [*beam, motor[1], motor_body],
+            [motor_body],
+            [rotor_mass],
+        )
+        for m, points, xyz in zip(self.msg.markers, self._points, coords, strict=True):
+            m.header.stamp = stamp
+            for p, (x, y, z) in zip(points, xyz, strict=True):
+                p.x, p.y, p.z = float(x), float(y), float(z)
+        return self.msg

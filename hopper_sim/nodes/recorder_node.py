@@ -1,0 +1,193 @@
+"""Recorder and live analysis node: records the graph's topics into a rosbag2 MCAP bag
+(serialized payloads as they arrive) and publishes the running trial metrics.
+
+Thin adapter over ``bag_writer`` (the file format) and ``trial_metrics`` (the metrics,
+shared with the offline analysis). Topics are discovered from the graph as they appear;
+each is subscribed raw with a QoS compatible with all its publishers. Chunks are flushed
+every ``flush_period_s`` of wall time; SIGINT/SIGTERM drain what the subscriptions still
+hold, then finish the bag and metadata.yaml.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import sys
+import time
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
+from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
+from hopper_sim.common import contract, qos
+from hopper_sim.common.node_main import run_node
+from hopper_sim.common.node_params import fail_parameter, node_parameters
+from hopper_sim.common.ros_time import stamp_ns, to_stamp
+from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
+from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
+from hopper_sim.recording.ros_types import message_class, qos_from_dicts, qos_to_dict
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__(contract.RECORDER_NODE)
+        self.log = self.get_logger()
+        p = self.p = node_parameters(self, RECORDER_SPECS)
+        try:
+            self.wanted = TopicFilter.from_params(p)
+        except re.error as e:
+            fail_parameter(self, f"parameter 'topics_regex'/'exclude_regex': bad regex: {e}")
+        custom = {}
+        for item in p["custom_data"]:
+            key, sep, value = item.partition("=")
+            if not sep or not key:
+                fail_parameter(self, f"parameter 'custom_data': '{item}' is not key=value")
+            custom[key.strip()] = value.strip()
+        try:
+            self.writer = BagWriter(
+                p["bag_path"],
+                compression=p["compression"],
+                max_file_bytes=p["max_bag_size_bytes"],
+                max_file_duration_ns=round(p["max_bag_duration_s"] * 1e9),
+                custom_data=custom,
+            )
+        except (FileExistsError, OSError) as e:
+            fail_parameter(self, f"parameter 'bag_path' = {p['bag_path']!r}: {e}")
+        self.metrics = Metrics()
+        self.pub_metrics = (
+            self.create_publisher(TrialMetrics, contract.TRIAL_METRICS, qos.STREAM)
+            if p["publish_metrics"]
+            else None
+        )
+        self.subs = {}
+        self.received = 0
+        self.last_message = time.monotonic()
+        self.stop_requested: float | None = None  # monotonic time of SIGINT/SIGTERM
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(p["discovery_period_s"], self.discover, clock=wall)
+        self.create_timer(p["flush_period_s"], self.writer.flush, clock=wall)
+        self.discover()
+
+    # ------------------------------------------------------------------ topics
+    def discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or not self.wanted(topic):
+                continue
+            pubs = self.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue
+            offered = [qos_to_dict(i.qos_profile) for i in pubs]
+            info = TopicInfo(topic, types[0], offered, str(pubs[0].topic_type_hash))
+            try:
+                self.writer.add_topic(info)
+                cls = message_class(types[0])
+            except (LookupError, ImportError, AttributeError) as e:
+                self.log.warning(f"not recording {topic} ({types[0]}): {e}")
+                self.subs[topic] = None
+                continue
+            self.subs[topic] = self.create_subscription(
+                cls,
+                topic,
+                lambda data, t=topic: self.on_message(t, data),
+                qos_from_dicts(offered, keep_all=True),
+                raw=True,
+            )
+            self.log.info(f"recording {topic} [{types[0]}]")
+
+    # ------------------------------------------------------------------ messages
+    def on_message(self, topic: str, data: bytes) -> None:
+        if len(data) % 4:
+            # Only our own /hopper/trial_metrics arrives like this (intra-process, unpadded):
+            # between processes Fast DDS pads every payload with zeros to a multiple of 4.
+            # Store the wire form, so a replay recorded again gives the same bytes.
+            data = bytes(data) + b"\0" * (-len(data) % 4)
+        self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+        self.received += 1
+        self.last_message = time.monotonic()
+        if topic == contract.GOAL_DISTANCE:
+            m = deserialize_message(data, GoalDistance)
+            if self.metrics.on_distance(stamp_ns(m.header.stamp), m.distance_m):
+                self.publish_metrics(m.header.stamp)
+        elif topic == contract.ASM_STATE:
+            m = deserialize_message(data, AsmState)
+            self.metrics.on_basin(stamp_ns(m.header.stamp), m.nearest_attractor)
+        elif topic == contract.TRIAL_STATUS:
+            m = deserialize_message(data, TrialStatus)
+            was = self.metrics.ended
+            self.metrics.on_status(m.phase, stamp_ns(m.header.stamp))
+            if self.metrics.ended and not was:
+                self.publish_metrics(to_stamp(self.metrics.end_ns))
+
+    def publish_metrics(self, stamp) -> None:
+        if self.pub_metrics is None:
+            return
+        m = self.metrics
+        msg = TrialMetrics(
+            distance_m=m.distance_m,
+            mean_distance_m=m.mean_distance_m,
+            min_distance_m=m.min_distance_m,
+            readings=m.readings,
+            switches=m.switches,
+            unstable=m.unstable,
+        )
+        msg.header.stamp, msg.header.frame_id = stamp, "world"
+        self.pub_metrics.publish(msg)
+
+    def close(self) -> None:
+        path = self.writer.close()
+        # on stderr, not the ROS logger: close() also runs after rclpy has shut down
+        print(
+            f"{contract.RECORDER_NODE}: bag closed: {path} "
+            f"({sum(self.writer.counts.values())} messages, "
+            f"cpu {time.process_time():.2f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+        self.destroy_node()
+
+
+DRAIN_IDLE_S = 0.3  # after a stop signal: no message for this long = the backlog is drained
+DRAIN_MAX_S = 10.0  # ... but never longer than this (the graph runner allows 15 s)
+
+
+def spin_and_drain(r: RecorderNode) -> None:
+    """Spin until SIGINT/SIGTERM, then go on taking what the subscriptions still hold
+    (a recorder behind its publishers has a backlog when the simulator has already
+    ended) until they have been idle for DRAIN_IDLE_S: a stopped trial keeps everything
+    the publishers sent. rclpy's own signal handlers are off for this node (run_node),
+    since they would shut the context down, and the backlog with it, at once."""
+
+    def on_signal(signum, _frame):
+        if r.stop_requested is None:
+            r.stop_requested = time.monotonic()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    executor = SingleThreadedExecutor()
+    executor.add_node(r)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.05)
+        if r.stop_requested is not None:
+            now = time.monotonic()
+            idle = now - max(r.last_message, r.stop_requested)
+            if idle >= DRAIN_IDLE_S or now - r.stop_requested >= DRAIN_MAX_S:
+                break
+    executor.shutdown(timeout_sec=1.0)
+
+
+def main() -> int:
+    return run_node(
+        contract.RECORDER_NODE,
+        RecorderNode,
+        spin_and_drain,
+        RecorderNode.close,
+        signal_handlers=False,
+    )
+
+
+if __name__ == "__main__":
+    sys.exit(main())

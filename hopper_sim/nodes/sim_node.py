@@ -1,0 +1,290 @@
+"""Simulator node: the curved beam hopper in PyBullet behind ROS 2 topics.
+
+Publishes /clock, the pose, tip and rotor state, the goal distance (the robot's only
+sensor), trial status, the URDF and markers; takes RotorCommand. The trial itself is
+``body.simulator.HopperSimulator``; which command applies when (lockstep or real time),
+the watchdog and the wall-time accounts are ``body.stepper.Stepper``. This node only
+waits for the graph, moves messages and spins.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import rclpy
+import yaml
+from geometry_msgs.msg import Point, PoseStamped
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
+from hopper_sim.body.command_filter import CommandFilter
+from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.body.simulator import HopperSimulator, SimConfig
+from hopper_sim.body.stepper import Mode, Stepper, Watchdog
+from hopper_sim.common import contract, qos
+from hopper_sim.common.contract import Phase
+from hopper_sim.common.node_main import run_node
+from hopper_sim.common.node_params import fail_parameter, node_parameters
+from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.common.ros_time import stamp_ns, to_stamp
+from hopper_sim.nodes.body_markers import BodyMarkers
+from hopper_sim.nodes.sim_params import SIM_SPECS
+
+ACK_BUDGET_S = 2.0  # at the end, time for reliable subscribers to acknowledge
+RESEND_PERIOD_S = 1.0  # lockstep: the reading is sent again while its answer is missing
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__(contract.SIM_NODE)
+        p = self.p = node_parameters(self, SIM_SPECS)
+        if p["omega_min_rad_s"] > p["omega_max_rad_s"]:
+            fail_parameter(self, "parameter 'omega_min_rad_s' must not exceed 'omega_max_rad_s'")
+        if len(p["wait_for_nodes"]) != len(p["wait_for_topics"]):
+            fail_parameter(self, "parameters 'wait_for_nodes' and 'wait_for_topics' must pair up")
+        try:
+            robot = load_robot_params(p["model_file"] or None)
+            cfg = SimConfig.from_params(p)
+        except ParameterError as e:
+            fail_parameter(self, str(e))
+        self.sim = HopperSimulator(robot, cfg)
+        command_filter = CommandFilter(
+            p["omega_min_rad_s"], p["omega_max_rad_s"], log=self.get_logger().warning
+        )
+        self.stepper = Stepper(self.sim, command_filter, Mode(p["mode"]), p["command_timeout_s"])
+        self.marker_every = (
+            max(1, round(p["tip_rate_hz"] / p["marker_rate_hz"])) if p["marker_rate_hz"] else 0
+        )
+        self.pub_clock = self.create_publisher(Clock, contract.CLOCK, qos.STREAM)
+        self.pub_pose = self.create_publisher(PoseStamped, contract.POSE, qos.STREAM)
+        self.pub_tip = self.create_publisher(TipState, contract.TIP_STATE, qos.STREAM)
+        self.pub_rotor = self.create_publisher(RotorState, contract.ROTOR_STATE, qos.STREAM)
+        self.pub_goal = self.create_publisher(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+        self.pub_status = self.create_publisher(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+        self.pub_markers = self.create_publisher(MarkerArray, contract.MARKERS, qos.STREAM)
+        self.pub_urdf = self.create_publisher(String, contract.ROBOT_DESCRIPTION, qos.LATCHED)
+        self.create_subscription(
+            RotorCommand, contract.ROTOR_COMMAND, self._on_command, qos.CONTROL
+        )
+        self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
+        self.executor_ = SingleThreadedExecutor()
+        self.executor_.add_node(self)
+        self._last_goal: GoalDistance | None = None
+        self._sample_count = 0
+        self._tip_msg = TipState()
+        self._tip_msg.header.frame_id = "world"
+        self.markers = BodyMarkers(robot, self.sim.physics)
+        self._trial_wall_s = 0.0
+
+    @property
+    def filter(self) -> CommandFilter:
+        return self.stepper.filter
+
+    def _on_command(self, msg: RotorCommand) -> None:
+        self.stepper.offer(msg.omega_rad_s, stamp_ns(msg.header.stamp), time.monotonic())
+
+    # ------------------------------------------------------------------ publishing
+    def _publish_reading(self, r) -> None:
+        st = to_stamp(r.stamp_ns)
+        self.pub_clock.publish(Clock(clock=st))
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = st, "world"
+        pose.pose.position = Point(x=float(r.j_xyz[0]), y=float(r.j_xyz[1]), z=float(r.j_xyz[2]))
+        pose.pose.orientation.z = math.sin(r.heading_rad / 2)
+        pose.pose.orientation.w = math.cos(r.heading_rad / 2)
+        self.pub_pose.publish(pose)
+        angle, omega = self.sim.physics.rotor_state()
+        rs = RotorState(
+            omega_rad_s=float(omega),
+            angle_rad=float(angle),
+            commanded_omega_rad_s=self.sim.omega_rad_s,
+        )
+        rs.header.stamp, rs.header.frame_id = st, "motor"
+        self.pub_rotor.publish(rs)
+        g = GoalDistance(
+            distance_m=float(r.distance_m),
+            goal=Point(x=self.p["goal_x_m"], y=self.p["goal_y_m"], z=0.0),
+        )
+        g.header.stamp, g.header.frame_id = st, "world"
+        self._last_goal = g
+        self.pub_goal.publish(g)
+        self._publish_status(self.sim.phase, self.sim.reason)
+
+    def _publish_status(self, phase: Phase, reason: str) -> None:
+        f = self.filter
+        s = TrialStatus(
+            phase=int(phase),
+            sim_time_s=self.sim.time_s(),
+            reason=reason,
+            commands_applied=f.applied,
+            rejected_non_finite=f.rejected["non_finite"],
+            rejected_out_of_range=f.rejected["out_of_range"],
+            rejected_stale=f.rejected["stale"],
+        )
+        s.header.stamp, s.header.frame_id = to_stamp(self.sim.stamp_ns()), "world"
+        self.pub_status.publish(s)
+
+    def _publish_samples(self, samples) -> None:
+        # One TipState reused: publish() serializes at once, and building a fresh message
+        # (nested Point/Vector3 constructors) cost more than publishing it.
+        m = self._tip_msg
+        pos, vel, acc = m.position, m.velocity, m.acceleration
+        for s in samples:
+            self._sample_count += 1
+            st = to_stamp(s.stamp_ns)
+            m.header.stamp = st
+            pos.x, pos.y, pos.z = s.position.tolist()
+            vel.x, vel.y, vel.z = s.velocity.tolist()
+            acc.x, acc.y, acc.z = s.acceleration.tolist()
+            self.pub_tip.publish(m)
+            if self.marker_every and self._sample_count % self.marker_every == 0:
+                self.pub_markers.publish(self.markers.update(st))
+
+    # ------------------------------------------------------------------ start-up
+    def _graph_ready(self) -> tuple[bool, str]:
+        if self.stepper.mode is Mode.LOCKSTEP and self.count_publishers(contract.ROTOR_COMMAND) < 1:
+            return False, "a controller publishing " + contract.ROTOR_COMMAND
+        for node_name, topic in zip(
+            self.p["wait_for_nodes"], self.p["wait_for_topics"], strict=True
+        ):
+            if topic == "*":
+                wanted = [
+                    t
+                    for t, _ in self.get_topic_names_and_types()
+                    if t not in contract.ROS_OWN_TOPICS and self.get_publishers_info_by_topic(t)
+                ]
+            else:
+                wanted = [topic]
+            for t in wanted:
+                if node_name not in {i.node_name for i in self.get_subscriptions_info_by_topic(t)}:
+                    return False, f"subscription of '{node_name}' to {t}"
+        return True, ""
+
+    def wait_for_graph(self) -> None:
+        deadline = time.monotonic() + self.p["startup_timeout_s"]
+        last_log = 0.0
+        while True:
+            if not rclpy.ok():  # stopped by a signal while waiting: nothing to run
+                raise ExternalShutdownException
+            ok, what = self._graph_ready()
+            if ok:
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError(
+                    f"graph incomplete after {self.p['startup_timeout_s']} s: no {what}"
+                )
+            if time.monotonic() - last_log > 2.0:
+                self.get_logger().info(f"waiting for {what}")
+                last_log = time.monotonic()
+            self.executor_.spin_once(timeout_sec=0.05)
+
+    # ------------------------------------------------------------------ main loops
+    def run(self) -> int:
+        self.wait_for_graph()
+        self.get_logger().info(f"starting trial: mode {self.p['mode']}, {self.p['duration_s']:g} s")
+        t0 = time.monotonic()
+        if self.stepper.mode is Mode.LOCKSTEP:
+            self._run_lockstep()
+        else:
+            self._run_realtime()
+        self._trial_wall_s = time.monotonic() - t0
+        self._finish()
+        return 0
+
+    def _run_lockstep(self) -> None:
+        clock, wall = time.perf_counter, self.stepper.wall
+        samples = []
+        while rclpy.ok():
+            t0 = clock()
+            r = self.sim.reading()
+            self._publish_reading(r)
+            sent = clock()
+            # The last period's tip states and markers go out while the controller works
+            # on the reading (it runs in another process): this overlaps ~1 ms a period.
+            self._publish_samples(samples)
+            t1 = clock()
+            wall.publish_s += t1 - t0
+            if self.sim.phase is not Phase.RUNNING:
+                return
+            if not self._wait_for_command(r):
+                return
+            t2 = clock()
+            samples = self.stepper.advance_lockstep()
+            wall.wait_s += t2 - t1
+            wall.round_trips_s.append(t2 - sent)
+            wall.physics_s += clock() - t2
+
+    def _wait_for_command(self, r) -> bool:
+        """Spin until the command answering reading ``r`` came (False: shut down)."""
+        waited_since = last_note = time.monotonic()
+        while not self.stepper.ready:
+            self.executor_.spin_once(timeout_sec=0.5)
+            now = time.monotonic()
+            if not self.stepper.ready and now - last_note >= RESEND_PERIOD_S:
+                last_note = now
+                self.get_logger().warning(
+                    f"lockstep: waiting {now - waited_since:.0f} s for the command of step "
+                    f"{r.step} (t = {r.time_s:.2f} s); re-sending the reading"
+                )
+                self.pub_goal.publish(self._last_goal)
+                self._publish_status(Phase.WAITING, "waiting for command")
+            if not rclpy.ok():
+                return False
+        return True
+
+    def _run_realtime(self) -> None:
+        rtf = self.p["real_time_factor"]
+        wall0 = time.monotonic()
+        self.stepper.start_realtime(wall0)
+        while rclpy.ok():
+            r = self.sim.reading()
+            self._publish_reading(r)
+            if self.sim.phase is not Phase.RUNNING:
+                return
+            target = wall0 + (r.time_s + self.p["control_dt_s"]) / rtf
+            while (remaining := target - time.monotonic()) > 0:
+                self.executor_.spin_once(timeout_sec=min(remaining, 0.01))
+            omega, event = self.stepper.realtime_command(time.monotonic())
+            if event is Watchdog.TIMED_OUT:
+                timeout = self.p["command_timeout_s"]
+                self.get_logger().warning(f"no rotor command for {timeout:g} s: rotor stopped")
+                self._publish_status(Phase.COMMAND_TIMEOUT, "command_timeout")
+            elif event is Watchdog.RESUMED:
+                self.get_logger().info("fresh rotor commands: resuming")
+            self._publish_samples(self.sim.advance(omega))
+
+    def _finish(self) -> None:
+        if not rclpy.ok():  # stopped by a signal: the context is gone, nothing to send
+            return
+        self._publish_status(self.sim.phase, self.sim.reason)
+        self.get_logger().info(f"trial over: {self.sim.phase.name.lower()}: {self.sim.reason}")
+        report = self.stepper.wall.report(self.sim.time_s(), self._trial_wall_s)
+        self.get_logger().info("wall time: " + ", ".join(f"{k} {v:.3f}" for k, v in report.items()))
+        if self.p["timing_file"]:
+            with open(self.p["timing_file"], "w") as f:
+                yaml.safe_dump(report, f, sort_keys=False)
+        # Let reliable subscribers (the recorder) take the last messages: 2 s in all.
+        deadline = time.monotonic() + ACK_BUDGET_S
+        for pub in (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock):
+            left = max(0.0, deadline - time.monotonic())
+            pub.wait_for_all_acked(timeout=Duration(nanoseconds=int(left * 1e9)))
+
+    def close(self) -> None:
+        self.sim.close()
+        self.executor_.shutdown()
+        self.destroy_node()
+
+
+def main() -> int:
+    return run_node(contract.SIM_NODE, SimNode, SimNode.run, SimNode.close)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

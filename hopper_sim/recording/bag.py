@@ -1,0 +1,144 @@
+"""Bag tools: ``python -m hopper_sim.recording.bag info BAG``, ``python -m hopper_sim.recording.bag
+recover BAG [--out DIR]`` and ``python -m hopper_sim.recording.bag check RUN_OR_CAMPAIGN_DIR``
+(recorded against published message counts of finished trials: zero lost expected).
+
+``recover`` reads what a killed recorder left (every chunk it flushed, at most
+``flush_period_s`` old when it died) and writes a complete bag: MCAP with footer and
+summary, and metadata.yaml with the right counts. Schemas, QoS and type hashes are taken
+from the damaged file itself, not from the installed packages.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter
+from pathlib import Path
+
+import yaml
+
+from hopper_sim.common import contract
+from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
+from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
+
+
+def recover(src: str | Path, dst: str | Path) -> ReadReport:
+    report = ReadReport()
+    writer = None
+    try:
+        for m in read_bag(src, report):
+            if writer is None:
+                writer = BagWriter(dst, custom_data=report.custom_data)
+            t = m.topic
+            if t.name not in writer.topics:
+                qos = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
+                writer.add_topic(TopicInfo(t.name, t.type, qos or [], t.type_hash, t.definition))
+            writer.write(t.name, m.data, m.log_time_ns)
+    finally:
+        if writer is not None:
+            writer.close()
+    if writer is None:
+        raise BagError(f"{src}: no readable message to recover ({report.describe()})")
+    return report
+
+
+def info(path: str | Path) -> tuple[ReadReport, Counter]:
+    report = ReadReport()
+    counts: Counter = Counter()
+    for m in read_bag(path, report):
+        counts[(m.topic.name, m.topic.type)] += 1
+    return report, counts
+
+
+def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
+    """Recorded against published counts of a finished lockstep trial's run directory
+    (the simulator's parameters are read from ``run_dir/params``): ('ok' | 'lost' |
+    'skipped: why', {topic: (expected, recorded)})."""
+    run_dir = Path(run_dir)
+    sim_file = f"{contract.SIM_NODE}.yaml"
+    try:
+        raw = yaml.safe_load((run_dir / "params" / sim_file).read_text())
+        sim = raw[contract.SIM_NODE]["ros__parameters"]
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return f"skipped: no params/{sim_file} (not a run_demo run directory)", {}
+    report, counts = info(run_dir)
+    by_topic = Counter({t: n for (t, _typ), n in counts.items()})
+    if sim.get("mode") != "lockstep" or not report.complete or not by_topic[contract.TRIAL_STATUS]:
+        return "skipped: not a complete lockstep bag", {}
+    want = contract.expected_counts(
+        sim["duration_s"], sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
+    )
+    rows = {t: (n, by_topic.get(t, 0)) for t, n in want.items()}
+    ended_early = by_topic[contract.GOAL_DISTANCE] < want[contract.GOAL_DISTANCE]
+    if ended_early:  # unstable or stopped: the trial itself published less
+        return "skipped: the trial ended before its duration", rows
+    return ("ok" if all(got == n for n, got in rows.values()) else "lost"), rows
+
+
+# ---------------------------------------------------------------------- the verbs
+PROG = "hopper-bag"
+
+
+def info_verb(bag: Path) -> int:
+    """Print topics, types, counts and whether the bag is complete."""
+    report, counts = info(bag)
+    for (topic, typ), n in sorted(counts.items()):
+        print(f"{n:8d}  {topic}  [{typ}]")
+    print(report.describe())
+    return 0 if report.complete else 1
+
+
+def check_verb(path: Path) -> int:
+    """Recorded vs published counts of one run directory or of every run in a campaign."""
+    runs = (
+        [path]
+        if (path / "params").is_dir()
+        else sorted(p for p in path.iterdir() if (p / "params").is_dir())
+    )
+    totals = Counter()
+    for run in runs:
+        verdict, rows = check(run)
+        totals[verdict.split(":")[0]] += 1
+        lost = {t: n - got for t, (n, got) in rows.items() if got < n}
+        print(f"{run.name}: {verdict}" + (f" {lost}" if verdict == "lost" else ""))
+    print(", ".join(f"{n} {k}" for k, n in sorted(totals.items())))
+    return 1 if totals["lost"] else 0
+
+
+def recover_verb(bag: Path, out: Path | None) -> int:
+    """Rewrite a damaged bag as a complete one (default output BAG_recovered)."""
+    out = out or bag.with_name(bag.name.removesuffix(".mcap") + "_recovered")
+    report = recover(bag, out)
+    print(f"recovered {report.messages} messages into {out} (source: {report.describe()})")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description="Inspect, check and recover bags.")
+    sub = ap.add_subparsers(dest="verb", required=True)
+    p = sub.add_parser("info", help="topics, counts and whether the bag is complete")
+    p.add_argument("bag", type=Path)
+    p.set_defaults(run=lambda a: info_verb(a.bag))
+    p = sub.add_parser(
+        "check", help="recorded vs published counts of finished trials (a run dir or a campaign)"
+    )
+    p.add_argument("bag", type=Path)
+    p.set_defaults(run=lambda a: check_verb(a.bag))
+    p = sub.add_parser("recover", help="rewrite a damaged bag as a complete one")
+    p.add_argument("bag", type=Path)
+    p.add_argument("--out", type=Path, help="output bag directory (default BAG_recovered)")
+    p.set_defaults(run=lambda a: recover_verb(a.bag, a.out))
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except (BagError, FileExistsError) as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,222 @@
+"""Replay a recorded bag onto a live graph, as ``ros2 bag play`` does:
+``hopper-replay BAG [--rate R] [--loop] [--topics T ...] [--start-offset S] [--clock [HZ]]
+[--wait-for T ...|*]``. ``PlayOptions`` holds the options, ``Player`` does the work (the
+command line only parses).
+
+Payloads are published as recorded (serialized CDR, no re-serialization), each topic with
+the QoS its publishers offered when it was recorded, at the recorded timing scaled by
+``--rate``. ``--clock`` publishes /clock from the bag's time (instead of the recorded
+/clock messages) so use_sim_time nodes follow the replay. Before sending, the replay waits
+until a subscriber is matched on the ``--wait-for`` topics (default: any replayed topic).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import rclpy
+import yaml
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rosgraph_msgs.msg import Clock
+
+from hopper_sim.common import contract, qos
+from hopper_sim.common.ros_time import to_stamp
+from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
+from hopper_sim.recording.ros_types import message_class, qos_from_dicts
+
+PROG = "hopper-replay"
+EXIT_NO_SUBSCRIBER = 3
+
+
+@dataclass(frozen=True)
+class PlayOptions:
+    """How to play a bag.
+
+    rate: playback speed factor (> 0); loop: play again from the start when done;
+    topics: topics to play (empty: all); start_offset_s: skip the first seconds (s);
+    clock_hz: publish /clock from the bag's time at this rate (Hz; None: the recorded
+    /clock is played as it is); wait_for: topics that need a subscriber before sending
+    ("*": every replayed topic; empty: any one); wait_timeout_s: how long to wait (s).
+    """
+
+    rate: float = 1.0
+    loop: bool = False
+    topics: tuple[str, ...] = ()
+    start_offset_s: float = 0.0
+    clock_hz: float | None = None
+    wait_for: tuple[str, ...] = field(default_factory=tuple)
+    wait_timeout_s: float = 30.0
+
+    def check(self) -> None:
+        if not self.rate > 0 or self.start_offset_s < 0 or (self.clock_hz or 1) <= 0:
+            raise ValueError("--rate and --clock must be > 0 and --start-offset >= 0")
+
+
+def load(bag: Path, opts: PlayOptions):
+    """The messages to play, in log-time order, and the reader's report."""
+    report = ReadReport()
+    wanted, skip_clock = set(opts.topics), opts.clock_hz is not None
+    msgs = [
+        m
+        for m in read_bag(bag, report)
+        if (not wanted or m.topic.name in wanted)
+        and not (skip_clock and m.topic.name == contract.CLOCK)
+    ]
+    return msgs, report
+
+
+class Player:
+    """Publishes a bag's messages on ``node`` with their recorded QoS and timing."""
+
+    def __init__(self, node, msgs, opts: PlayOptions):
+        self.node, self.msgs, self.opts = node, msgs, opts
+        self.pubs = {}
+        for m in msgs:
+            t = m.topic
+            if t.name not in self.pubs:
+                offered = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
+                self.pubs[t.name] = node.create_publisher(
+                    message_class(t.type), t.name, qos_from_dicts(offered or [])
+                )
+        self.clock_pub = (
+            node.create_publisher(Clock, contract.CLOCK, qos.STREAM)
+            if opts.clock_hz is not None
+            else None
+        )
+
+    @property
+    def waits(self) -> list[str]:
+        return list(self.pubs) if self.opts.wait_for == ("*",) else list(self.opts.wait_for)
+
+    def wait_for_subscribers(self) -> bool:
+        """Until the ``wait_for`` topics (or any topic) have a subscriber, or the timeout."""
+        deadline = time.monotonic() + self.opts.wait_timeout_s
+        waits = self.waits
+        while time.monotonic() < deadline:
+            counts = {t: p.get_subscription_count() for t, p in self.pubs.items()}
+            if all(counts.get(t, 0) > 0 for t in waits) if waits else any(counts.values()):
+                return True
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+        return False
+
+    def play(self) -> int:
+        """Play (again and again with ``loop``); the number of messages sent."""
+        sent = self.play_once()
+        while self.opts.loop:
+            sent += self.play_once()
+        for pub in self.pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=5.0))
+        return sent
+
+    def play_once(self) -> int:
+        msgs, rate, clock_pub = self.msgs, self.opts.rate, self.clock_pub
+        t0 = msgs[0].log_time_ns + round(self.opts.start_offset_s * 1e9)
+        wall0 = time.monotonic()
+        clock_period = 1.0 / self.opts.clock_hz if clock_pub else None
+        next_clock = wall0
+        sent = 0
+        for m in msgs:
+            if m.log_time_ns < t0:
+                continue
+            due = wall0 + (m.log_time_ns - t0) * 1e-9 / rate
+            while True:
+                now = time.monotonic()
+                if clock_pub and now >= next_clock:
+                    bag_ns = t0 + round((now - wall0) * rate * 1e9)
+                    clock_pub.publish(Clock(clock=to_stamp(min(bag_ns, m.log_time_ns))))
+                    next_clock += clock_period
+                if now >= due:
+                    break
+                time.sleep(min(due - now, 0.002 if clock_pub is None else clock_period / 4))
+            if clock_pub:
+                clock_pub.publish(Clock(clock=to_stamp(m.log_time_ns)))
+            self.pubs[m.topic.name].publish(m.data)
+            sent += 1
+        return sent
+
+
+def replay(bag: Path, opts: PlayOptions) -> int:
+    """Play ``bag`` on a fresh node; the exit code (2 bad bag, 3 no subscriber)."""
+    try:
+        msgs, report = load(bag, opts)
+    except BagError as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+    if not report.complete:
+        print(f"{PROG}: warning: {report.describe()}", file=sys.stderr)
+    if not msgs:
+        print(f"{PROG}: nothing to play", file=sys.stderr)
+        return 2
+    rclpy.init(args=["--ros-args"])
+    node = rclpy.create_node("hopper_replay")
+    try:
+        player = Player(node, msgs, opts)
+        if not player.wait_for_subscribers():
+            print(
+                f"{PROG}: no subscriber within {opts.wait_timeout_s} s "
+                f"on {player.waits or 'any replayed topic'}",
+                file=sys.stderr,
+            )
+            return EXIT_NO_SUBSCRIBER
+        sent = player.play()
+        print(f"{PROG}: published {sent} messages on {len(player.pubs)} topics")
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RCLError:
+        # SIGINT between two publishes: rclpy's handler shut the context down under us
+        if rclpy.ok():
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def parse_args(argv) -> tuple[Path, PlayOptions]:
+    ap = argparse.ArgumentParser(prog=PROG, description="Replay a recorded bag onto a live graph.")
+    ap.add_argument("bag", type=Path)
+    ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (> 0)")
+    ap.add_argument("--loop", action="store_true", help="play again from the start when done")
+    ap.add_argument("--topics", nargs="*", default=[], help="topics to play (default all)")
+    ap.add_argument("--start-offset", type=float, default=0.0, help="skip the first S seconds")
+    ap.add_argument(
+        "--clock",
+        type=float,
+        nargs="?",
+        const=100.0,
+        default=None,
+        metavar="HZ",
+        help="publish /clock from the bag's time at HZ (default 100)",
+    )
+    ap.add_argument("--wait-for", nargs="*", default=[], help="topics needing a subscriber; *: all")
+    ap.add_argument("--wait-timeout", type=float, default=30.0, help="s to wait for subscribers")
+    a = ap.parse_args(argv)
+    opts = PlayOptions(
+        rate=a.rate,
+        loop=a.loop,
+        topics=tuple(a.topics),
+        start_offset_s=a.start_offset,
+        clock_hz=a.clock,
+        wait_for=tuple(a.wait_for),
+        wait_timeout_s=a.wait_timeout,
+    )
+    try:
+        opts.check()
+    except ValueError as e:
+        ap.error(str(e))
+    return a.bag, opts
+
+
+def main(argv=None) -> int:
+    bag, opts = parse_args(sys.argv[1:] if argv is None else argv)
+    return replay(bag, opts)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,264 @@
+"""run_demo.py as a user runs it: one trial, a noise sweep (threads and Dask), the
+characterization, and Ctrl-C."""
+
+from __future__ import annotations
+
+import csv
+import math
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import wait_for
+from process_helpers import DEMO, alive, children, descendants, finish, start_demo_trial
+
+from hopper_sim.analysis.trials import load_trial
+from hopper_sim.experiments.campaign import OUTCOME_FILE, trial_seed
+from hopper_sim.recording.bag_reader import read_bag
+
+
+def run_demo(*args, timeout=600):
+    return subprocess.run([*DEMO, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def read_csv(path: Path) -> list[dict]:
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_short_trial_end_to_end(tmp_path):
+    run = tmp_path / "trial"
+    out = run_demo("--duration", "20", "--sigma", "150", "--seed", "3", "--bag", str(run))
+    assert out.returncode == 0, out.stderr
+    assert "readings 401" in out.stdout and "t = " in out.stdout  # summary and progress
+    assert (run / "trajectory.png").stat().st_size > 10_000
+    trial = load_trial(run)
+    assert trial.report.complete and trial.metrics.readings == 401
+    assert trial.custom["seed"] == "3" and trial.custom["sigma"] == "150.0"
+    assert len(trial.omega) >= 400 and trial.xy
+
+
+def test_noise_sweep_two_by_two_jobs_2_and_resume(tmp_path):
+    out_dir = tmp_path / "sweep"
+    args = (
+        "--experiment",
+        "noise-sweep",
+        "--sigmas",
+        "50,200",
+        "--trials",
+        "2",
+        "--duration",
+        "3",
+        "--jobs",
+        "2",
+        "--out",
+        str(out_dir),
+        "--quiet",
+    )
+    out = run_demo(*args)
+    assert out.returncode == 0, out.stderr
+    rows = read_csv(out_dir / "summary.csv")
+    assert len(rows) == 4
+    for r in rows:
+        assert int(r["seed"]) == trial_seed(float(r["sigma"]), int(r["trial"]))
+        assert float(r["duration_s"]) == 3.0 and r["unstable"] in ("0", "1")
+    for fig in ("fig9_noise.png", "fig10_density.png"):
+        assert (out_dir / fig).stat().st_size > 10_000
+    stamps = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
+    assert len(stamps) == 4
+    again = run_demo(*args)  # resumable: complete trials are not run again
+    assert again.returncode == 0, again.stderr
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+
+
+def test_noise_sweep_on_a_dask_local_cluster(tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        out = run_demo(
+            "--experiment",
+            "noise-sweep",
+            "--sigmas",
+            "100",
+            "--trials",
+            "2",
+            "--duration",
+            "2",
+            "--dask-scheduler",
+            cluster.scheduler_address,
+            "--out",
+            str(tmp_path / "dask"),
+            "--quiet",
+        )
+    assert out.returncode == 0, out.stderr
+    rows = read_csv(tmp_path / "dask" / "summary.csv")
+    assert sorted(r["trial"] for r in rows) == ["0", "1"]
+    for r in rows:
+        assert float(r["duration_s"]) == 2.0 and "partial" not in r["bag"]
+
+
+def test_characterize_through_the_graph(tmp_path):
+    out = run_demo(
+        "--experiment",
+        "characterize",
+        "--omegas",
+        "10,45",
+        "--duration",
+        "10",
+        "--out",
+        str(tmp_path / "char"),
+        "--quiet",
+    )
+    assert out.returncode == 0, out.stderr
+    rows = read_csv(tmp_path / "char" / "characterization.csv")
+    assert [float(r["omega_rad_s"]) for r in rows] == [10.0, 45.0]
+    for r in rows:
+        assert r["unstable"] == "1" or float(r["amp_z_m"]) > 0
+    for fig in ("fig4_tip_amplitudes.png", "fig5_trajectories.png", "fig6_motion.png"):
+        assert (tmp_path / "char" / fig).exists()
+
+
+def test_grid_over_k_reports_the_best_setting_from_the_bags(tmp_path):
+    out_dir = tmp_path / "grid"
+    out = run_demo(
+        "--experiment",
+        "grid",
+        "--sigmas",
+        "150",
+        "--grid",
+        "k=0.5,2",
+        "--trials",
+        "1",
+        "--duration",
+        "3",
+        "--jobs",
+        "2",
+        "--out",
+        str(out_dir),
+        "--quiet",
+    )
+    assert out.returncode == 0, out.stderr
+    cells = read_csv(out_dir / "grid.csv")
+    assert sorted(float(c["k"]) for c in cells) == [0.5, 2.0]
+    assert all(c["trials"] == "1" and float(c["sigma"]) == 150.0 for c in cells)
+    # best first, and the best is what run_demo names
+    assert float(cells[0]["mean_distance_m"]) <= float(cells[1]["mean_distance_m"])
+    assert f"k = {float(cells[0]['k']):g}:" in out.stdout
+    rows = read_csv(out_dir / "summary.csv")
+    # the two k share their noise (common random numbers): same seed, k from the bag
+    assert len({r["seed"] for r in rows}) == 1 and {r["k"] for r in rows} == {"0.5", "2"}
+    assert (out_dir / "fig_grid.png").stat().st_size > 10_000
+
+
+def test_attractors_auto_from_a_characterization(tmp_path):
+    char = tmp_path / "characterization.csv"
+    fields = ["omega_rad_s", "D_m_m", "sigma_theta_rad", "unstable"]
+    # still 0-15, turning 20-30, straight 35-45, unstable from 50
+    table = [(w, 0.0002, 1.0, 0) for w in (0, 5, 10, 15)]
+    table += [(w, 0.002, 1.2, 0) for w in (20, 25, 30)]
+    table += [(w, 0.01, 0.1, 0) for w in (35, 40, 45)]
+    table += [(w, math.nan, math.nan, 1) for w in (50, 55)]
+    with open(char, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(fields)
+        w.writerows(table)
+    run = tmp_path / "trial"
+    out = run_demo(
+        "--duration", "1", "--attractors", "auto", "--characterization", str(char),
+        "--bag", str(run), "--quiet",
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "attractors [25.0, 40.0] rad/s" in out.stdout
+    assert load_trial(run).custom["attractors_rad_s"] == "25;40"
+    char.write_text("omega_rad_s,D_m_m,sigma_theta_rad,unstable\n10,0.0001,1,0\n")
+    bad = run_demo("--attractors", "auto", "--characterization", str(char), "--quiet")
+    assert bad.returncode == 2 and "fewer than two behavioural bands" in bad.stderr
+    assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
+    run = tmp_path / "stopped"
+    demo = start_demo_trial(run)
+    kids = children(demo.pid)
+    t0 = time.monotonic()
+    demo.send_signal(sig)
+    wait_for(lambda: not any(alive(k) for k in kids), 5.0, "every node to stop within 5 s")
+    stopped_s = time.monotonic() - t0
+    _out, err = finish(demo, 30)  # then run_demo summarises the bag and draws its figure
+    assert demo.returncode == 0, err
+    assert stopped_s < 5.0
+    trial = load_trial(run)
+    assert trial.report.complete and trial.metrics.readings > 0  # MCAP footer: complete
+    meta = yaml.safe_load((run / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {
+        t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
+    }
+    actual: dict[str, int] = {}
+    for m in read_bag(run):
+        actual[m.topic.name] = actual.get(m.topic.name, 0) + 1
+    # metadata lists every topic recorded, with 0 for those that had no message yet
+    assert set(actual) <= set(counts)
+    assert counts == {t: actual.get(t, 0) for t in counts}
+
+
+def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
+    out_dir = tmp_path / "stopped"
+    demo = subprocess.Popen(
+        [
+            *DEMO,
+            "--experiment",
+            "noise-sweep",
+            "--sigmas",
+            "100",
+            "--trials",
+            "4",
+            "--duration",
+            "250",
+            "--jobs",
+            "2",
+            "--out",
+            str(out_dir),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        wait_for(lambda: len(descendants(demo.pid)) >= 6, 90, "two graphs of three nodes")
+        kids = descendants(demo.pid)
+        demo.send_signal(signal.SIGINT)
+    finally:
+        _out, err = finish(demo)
+    assert demo.returncode == 130, err
+    assert "rerun to resume" in err
+    assert not [k for k in kids if alive(k)]
+    assert not list(out_dir.glob(f"*/{OUTCOME_FILE}"))  # nothing marked complete
+
+
+def test_a_complete_run_with_other_parameters_is_stale(tmp_path):
+    from hopper_sim.experiments.campaign import Job, is_complete, job_digest
+
+    job = Job("sigma150_trial00", "asm", {"asm": {"sigma": 150.0, "seed": 1}})
+    run = tmp_path / job.name
+    run.mkdir()
+    (run / OUTCOME_FILE).write_text(
+        yaml.safe_dump({"name": job.name, "status": "finished", "digest": job_digest(job)})
+    )
+    assert is_complete(run, job)
+    other = Job(job.name, "asm", {"asm": {"sigma": 150.0, "seed": 1, "k": 2.0}})
+    assert not is_complete(run, other)
+    model = tmp_path / "robot.yaml"  # the same job on another body is stale too
+    from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
+
+    model.write_text(
+        DEFAULT_ROBOT_YAML.read_text().replace("body_mass_kg: 0.331", "body_mass_kg: 0.35")
+    )
+    moved = Job(job.name, "asm", {**job.overrides, "sim": {"model_file": str(model)}})
+    assert not is_complete(run, moved)

@@ -1,0 +1,203 @@
+"""Integration: the real node graph over Fast DDS, nodes as separate processes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from conftest import REPO, wait_for
+from geometry_msgs.msg import PoseStamped
+from ros_helpers import participant_waits
+
+from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
+from hopper_sim.common import contract, qos
+from hopper_sim.common.ros_time import stamp_ns
+from hopper_sim.experiments.trial_runner import write_params
+
+DURATION_S = 2.0
+
+
+def start(graph, role, tmp_path, overrides, use_sim_time):
+    module = {
+        "sim": "hopper_sim.nodes.sim_node",
+        "asm": "hopper_asm.asm_node",
+        "constant": "hopper_asm.constant_node",
+    }[role]
+    params = write_params(role, tmp_path, overrides)
+    return graph.start_module(
+        role,
+        module,
+        [
+            "--ros-args",
+            "--params-file",
+            str(params),
+            "-p",
+            f"use_sim_time:={str(use_sim_time).lower()}",
+        ],
+    )
+
+
+def collect_all(ros):
+    return {
+        "pose": ros.collect(PoseStamped, contract.POSE, qos.STREAM),
+        "tip": ros.collect(TipState, contract.TIP_STATE, qos.STREAM),
+        "goal": ros.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL),
+        "cmd": ros.collect(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL),
+        "asm": ros.collect(AsmState, contract.ASM_STATE, qos.STREAM),
+        "status": ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL),
+    }
+
+
+def sim_overrides():
+    # The test participant must be subscribed before the first step.
+    return {
+        "duration_s": DURATION_S,
+        **participant_waits(contract.TIP_STATE, contract.POSE, contract.ASM_STATE),
+    }
+
+
+def wait_finished(got, graph):
+    wait_for(
+        lambda: any(s.phase == TrialStatus.PHASE_FINISHED for s in got["status"]) or graph.failed(),
+        120,
+        "the trial to finish",
+    )
+    assert not graph.failed(), [n.log_tail() for n in graph.failed()]
+
+
+def test_lockstep_sim_and_asm(graph, ros, tmp_path):
+    got = collect_all(ros)
+    start(graph, "asm", tmp_path, {"sigma": 150.0, "seed": 4}, True)
+    # AsmState is volatile: be matched with the ASM's publisher before the first step.
+    wait_for(lambda: ros.node.count_publishers(contract.ASM_STATE) >= 1, 30, "the ASM's publisher")
+    sim = start(graph, "sim", tmp_path, sim_overrides(), False)
+    wait_finished(got, graph)
+    wait_for(lambda: sim.returncode() is not None, 30, "the simulator to exit")
+    assert sim.returncode() == 0
+    steps = round(DURATION_S / 0.05)
+    goal_stamps = sorted({stamp_ns(g.header.stamp) for g in got["goal"]})
+    assert len(goal_stamps) == steps + 1  # readings at t_0 .. t_N
+    assert goal_stamps == [k * 50_000_000 for k in range(steps + 1)]
+    # every reading the simulator acted on was answered, stamped with that reading's
+    # time (the final reading may be answered too, after the trial ended)
+    cmd_stamps = sorted({stamp_ns(c.header.stamp) for c in got["cmd"]})
+    assert cmd_stamps[:steps] == goal_stamps[:-1] and set(cmd_stamps) <= set(goal_stamps)
+    assert sorted(stamp_ns(a.header.stamp) for a in got["asm"]) == cmd_stamps
+    assert abs(got["goal"][0].distance_m - 2**0.5) < 0.01
+    assert len(got["tip"]) >= 0.95 * DURATION_S * 100  # tip_rate_hz (sim_node.yaml)
+    assert len(got["pose"]) >= steps
+    first = got["asm"][0]
+    assert list(first.attractors_rad_s) == [27.5, 42.5] and first.sigma == 150.0
+    assert abs(first.activity - 1 / first.distance_m) < 1e-9
+
+
+def test_constant_controller_swaps_in(graph, ros, tmp_path):
+    got = collect_all(ros)
+    start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
+    start(graph, "sim", tmp_path, sim_overrides(), False)
+    wait_finished(got, graph)
+    assert {c.omega_rad_s for c in got["cmd"]} == {33.0}
+    assert not got["asm"]
+
+
+def test_outside_controller_example_drives_the_simulator(graph, ros, tmp_path):
+    got = collect_all(ros)
+    example = REPO / "hopper_asm" / "examples" / "outside_controller.py"
+    graph.start("outside", [sys.executable, str(example)])
+    start(graph, "sim", tmp_path, sim_overrides(), False)
+    wait_finished(got, graph)
+    commands = {stamp_ns(c.header.stamp): c.omega_rad_s for c in got["cmd"]}
+    assert set(commands.values()) <= {27.5, 42.5}
+    assert set(stamp_ns(g.header.stamp) for g in got["goal"]) >= set(commands)
+    assert len(commands) >= round(DURATION_S / 0.05)
+
+
+def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
+    """Readings with known distances from the test process: the node's commands and
+    AsmState equal the core ASM's with the same seed, step by step."""
+    import numpy as np
+
+    from hopper_asm.asm import Asm
+    from hopper_asm.asm_params import asm_config
+    from hopper_interfaces_msgs.msg import GoalDistance as GD
+    from hopper_sim.common.ros_time import to_stamp
+
+    cmds = ros.collect(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+    states = ros.collect(AsmState, contract.ASM_STATE, qos.STREAM)
+    start(graph, "asm", tmp_path, {"sigma": 200.0, "seed": 9}, True)
+    pub = ros.publisher(GD, contract.GOAL_DISTANCE, qos.CONTROL)
+    ros.wait_matched(pub)
+    wait_for(lambda: ros.node.count_publishers(contract.ASM_STATE) >= 1, 30, "ASM state publisher")
+    distances = np.linspace(1.4, 0.6, 60)
+    for k, d in enumerate(distances):
+        m = GD(distance_m=float(d))
+        m.header.stamp = to_stamp(k * 50_000_000)
+        pub.publish(m)
+        wait_for(lambda k=k: len(cmds) > k, 20, f"the command for reading {k}")
+    bad = GD(distance_m=float("nan"))
+    bad.header.stamp = to_stamp(60 * 50_000_000)
+    pub.publish(bad)  # an invalid reading is not answered ...
+    after = GD(distance_m=0.6)
+    after.header.stamp = to_stamp(61 * 50_000_000)
+    pub.publish(after)  # ... and the next valid one still is
+    wait_for(lambda: len(cmds) >= 61, 20, "the command after the invalid reading")
+    wait_for(lambda: len(states) >= 61, 20, "61 AsmState messages")
+    core = Asm(asm_config(sigma=200.0), rng=9)
+    expected = [core.step(float(d), 0.05) for d in distances]
+    assert [c.omega_rad_s for c in cmds[:60]] == [
+        min(max(e.omega_rad_s, 0.0), 100.0) for e in expected
+    ]
+    assert [s.omega_rad_s for s in states[:60]] == [e.omega_rad_s for e in expected]
+    assert [s.noise_rad_s2 for s in states[:60]] == [e.noise for e in expected]
+    assert [s.nearest_attractor for s in states[:60]] == [e.basin for e in expected]
+    assert [stamp_ns(c.header.stamp) for c in cmds[:60]] == [k * 50_000_000 for k in range(60)]
+    assert stamp_ns(cmds[60].header.stamp) == 61 * 50_000_000  # no answer to the NaN
+    assert len(cmds) == 61 and graph.alive()
+
+
+def test_bad_parameter_stops_node_naming_it(graph, tmp_path):
+    params = tmp_path / "bad.yaml"
+    params.write_text("hopper_asm:\n  ros__parameters:\n    sigma: -1.0\n")
+    out = subprocess.run(
+        [sys.executable, "-m", "hopper_asm.asm_node", "--ros-args", "--params-file", str(params)],
+        env=graph.env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=REPO,
+    )
+    assert out.returncode == 2
+    assert "parameter 'sigma'" in out.stderr and "[0, 10000]" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_run_demo_short_trial_exits_zero(tmp_path):
+    run = tmp_path / "run"
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "run_demo.py"),
+            "--duration",
+            "1",
+            "--bag",
+            str(run),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "finished" in out.stdout and "readings 21" in out.stdout
+    assert (run / "params" / "hopper_sim.yaml").exists()
+
+
+def test_run_demo_bad_parameter_is_one_line(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(REPO / "run_demo.py"), "--sigma", "-5", "--bag", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0 and "parameter 'sigma'" in out.stderr

@@ -1,0 +1,312 @@
+"""Recorder, replay and offline analysis on real graphs and real MCAP files, read back by
+independent readers (rosbags, mcap_ros2)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import wait_for
+from mcap.reader import make_reader
+from ros_helpers import participant_waits
+
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState
+from hopper_sim.analysis.trials import load_trial, summary_row
+from hopper_sim.common import contract, qos
+from hopper_sim.common.ros_time import stamp_ns
+from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params, write_params
+from hopper_sim.recording.bag import check, recover
+from hopper_sim.recording.bag_reader import ReadReport, read_bag
+
+# tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
+TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])
+
+DURATION_S = 3.0
+
+
+def run_trial(run_dir: Path, duration_s: float = DURATION_S, **asm) -> TrialGraph:
+    spec = TrialSpec(
+        run_dir=run_dir,
+        overrides={"sim": {"duration_s": duration_s}, "asm": {"sigma": 200.0, "seed": 5, **asm}},
+        labels={"trial": "0"},
+    )
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        assert trial.wait() == "finished"
+    finally:
+        codes = trial.stop()
+    assert codes == {"recorder": 0, "asm": 0, "sim": 0}, codes
+    return trial
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory) -> Path:
+    run_dir = tmp_path_factory.mktemp("rec") / "trial"
+    run_trial(run_dir)
+    return run_dir
+
+
+def payloads_by_topic(bag) -> dict[str, list[bytes]]:
+    out = defaultdict(list)
+    for m in read_bag(bag):
+        out[m.topic.name].append(m.data)
+    return out
+
+
+def test_bag_layout_and_metadata(recorded):
+    mcap_path = recorded / f"{recorded.name}_0.mcap"
+    meta = yaml.safe_load((recorded / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert meta["relative_file_paths"] == [mcap_path.name]
+    with open(mcap_path, "rb") as f:
+        reader = make_reader(f)
+        header, summary = reader.get_header(), reader.get_summary()
+        assert header.profile == "ros2"
+        for schema in summary.schemas.values():
+            assert schema.encoding == "ros2msg" and schema.name.count("/") == 2
+        for ch in summary.channels.values():
+            assert ch.message_encoding == "cdr"
+            assert ch.metadata["topic_type_hash"].startswith("RIHS01_")
+            assert yaml.safe_load(ch.metadata["offered_qos_profiles"])[0]["reliability"]
+        tip = next(s for s in summary.schemas.values() if s.name.endswith("TipState"))
+        assert ("=" * 80 + "\nMSG: std_msgs/Header\n") in tip.data.decode()
+        records = {m.name: m.metadata for m in reader.iter_metadata()}
+        assert "serialized_metadata" in records["rosbag2"]
+        times = [msg.log_time for _s, _c, msg in reader.iter_messages(log_time_order=False)]
+    assert times == sorted(times) and times[-1] == pytest.approx(DURATION_S * 1e9, rel=0.01)
+    counts = {
+        t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
+    }
+    actual = {k: len(v) for k, v in payloads_by_topic(recorded).items()}
+    assert counts == actual and meta["message_count"] == sum(actual.values())
+    steps = round(DURATION_S / 0.05)
+    assert actual[contract.GOAL_DISTANCE] == steps + 1
+    assert actual[contract.TIP_STATE] == steps * TIPS_PER_PERIOD
+    verdict, rows = check(
+        recorded
+    )  # the same contract, as `python -m hopper_sim.recording.bag check`
+    assert verdict == "ok" and rows[contract.TIP_STATE] == (steps * TIPS_PER_PERIOD,) * 2
+    assert meta["custom_data"]["sigma"] == "200.0" and meta["custom_data"]["trial"] == "0"
+
+
+@pytest.mark.parametrize("which", ["dir", "mcap"])
+def test_rosbags_reads_every_message_with_the_bag_schemas_alone(recorded, which):
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    path = recorded if which == "dir" else recorded / f"{recorded.name}_0.mcap"
+    store = get_typestore(Stores.EMPTY)  # knows no types: only the bag's schemas
+    with Reader(path) as r:
+        types = {}
+        for c in r.connections:
+            types.update(get_types_from_msg(c.msgdef.data, c.msgtype))
+        store.register(types)
+        n = 0
+        for c, _t, raw in r.messages():
+            msg = store.deserialize_cdr(raw, c.msgtype)
+            n += 1
+            if c.topic == contract.GOAL_DISTANCE:
+                assert 0.5 < msg.distance_m < 2.0
+        assert n == r.message_count > 0
+
+
+def test_mcap_ros2_decodes_every_message(recorded):
+    from mcap_ros2.reader import read_ros2_messages
+
+    n = sum(1 for _ in read_ros2_messages(str(recorded / f"{recorded.name}_0.mcap")))
+    assert n == sum(len(v) for v in payloads_by_topic(recorded).values())
+
+
+def test_offline_analysis_matches_live_metrics(recorded):
+    from mcap_ros2.reader import read_ros2_messages
+
+    live = [
+        m.ros_msg
+        for m in read_ros2_messages(
+            str(recorded / f"{recorded.name}_0.mcap"), topics=[contract.TRIAL_METRICS]
+        )
+    ][-1]
+    trial = load_trial(recorded)
+    row = summary_row(trial)
+    assert trial.report.complete
+    assert live.readings == trial.metrics.readings == round(DURATION_S / 0.05) + 1
+    assert live.mean_distance_m == row["mean_distance_m"]
+    assert live.min_distance_m == row["min_distance_m"]
+    assert live.switches == row["switches"] and live.unstable == bool(row["unstable"])
+    assert row["sigma"] == 200.0 and row["seed"] == 5 and row["duration_s"] == DURATION_S
+
+
+def test_replay_into_a_second_recorder_is_identical(recorded, graph, tmp_path):
+    params = write_params(
+        "recorder", tmp_path, {"bag_path": str(tmp_path / "copy"), "publish_metrics": False}
+    )
+    graph.start_module(
+        "recorder2", "hopper_sim.nodes.recorder_node", ["--ros-args", "--params-file", str(params)]
+    )
+    replay = graph.start_module(
+        "replay", "hopper_sim.recording.replay", [str(recorded), "--rate", "4", "--wait-for", "*"]
+    )
+    wait_for(lambda: replay.returncode() is not None, 120, "the replay to end")
+    assert replay.returncode() == 0, replay.log_tail()
+    assert graph.stop_node(graph.nodes[0]) == 0
+    original, copy = payloads_by_topic(recorded), payloads_by_topic(tmp_path / "copy")
+    assert set(copy) == set(original)
+    for topic in original:
+        assert copy[topic] == original[topic], topic  # same count, order and bytes
+
+
+def test_replay_into_a_live_controller_reproduces_its_commands(recorded, graph, ros, tmp_path):
+    params = write_params("asm", tmp_path, {"sigma": 200.0, "seed": 5})
+    cmds = ros.collect(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+    graph.start_module(
+        "asm",
+        "hopper_asm.asm_node",
+        ["--ros-args", "--params-file", str(params), "-p", "use_sim_time:=true"],
+    )
+    replay = graph.start_module(
+        "replay",
+        "hopper_sim.recording.replay",
+        [
+            str(recorded),
+            "--topics",
+            contract.GOAL_DISTANCE,
+            "--clock",
+            "--rate",
+            "4",
+            "--wait-for",
+            contract.GOAL_DISTANCE,
+        ],
+    )
+    wait_for(lambda: replay.returncode() is not None, 120, "the replay to end")
+    assert replay.returncode() == 0, replay.log_tail()
+    from rclpy.serialization import deserialize_message
+
+    def key(c):  # padding bytes between CDR fields are undefined: compare the values
+        return (stamp_ns(c.header.stamp), c.omega_rad_s)
+
+    recorded_cmds = [
+        key(deserialize_message(m.data, RotorCommand))
+        for m in read_bag(recorded)
+        if m.topic.name == contract.ROTOR_COMMAND
+    ]
+    wait_for(lambda: len(cmds) >= len(recorded_cmds), 30, "the controller's commands")
+    assert len(recorded_cmds) >= round(DURATION_S / 0.05)
+    assert [key(c) for c in cmds] == recorded_cmds
+
+
+def test_sigkill_leaves_every_message_older_than_the_flush_interval(tmp_path):
+    """A participant receives what the recorder receives. The recorder is killed with
+    SIGKILL more than one flush period (1 s) plus a margin after the participant had its
+    first N messages: all N are read back from the bag, and the bag recovers whole."""
+    from ros_helpers import TestParticipant
+
+    run_dir = tmp_path / "killed"
+    waits = participant_waits(contract.TIP_STATE, contract.GOAL_DISTANCE)
+    trial = TrialGraph(
+        TrialSpec(
+            run_dir=run_dir,
+            overrides={"sim": {"duration_s": 120.0, **waits}},
+        )
+    )
+    part = TestParticipant(trial.domain_id)
+    try:
+        got = {
+            contract.TIP_STATE: part.collect(TipState, contract.TIP_STATE, qos.STREAM, raw=True),
+            contract.GOAL_DISTANCE: part.collect(
+                GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL, raw=True
+            ),
+        }
+        trial.start()
+        recorder = next(n for n in trial.graph.nodes if n.name == "recorder")
+        wait_for(lambda: len(got[contract.TIP_STATE]) > 2000, 120, "2000 tip states")
+        seen = {t: list(v) for t, v in got.items()}  # the cut: what had arrived by now
+        cut = time.monotonic()
+        wait_for(lambda: time.monotonic() - cut > 1.3, 5, "a flush period and a margin")
+        os.kill(recorder.pid, signal.SIGKILL)
+        wait_for(lambda: recorder.returncode() is not None, 10, "the recorder to die")
+    finally:
+        trial.stop()
+        part.close()
+    report = ReadReport()
+    in_bag = defaultdict(set)
+    for m in read_bag(run_dir, report):
+        in_bag[m.topic.name].add(bytes(m.data))
+    assert not report.complete  # no footer: it was killed
+    for t, msgs in seen.items():
+        lost = [i for i, data in enumerate(msgs) if bytes(data) not in in_bag[t]]
+        assert not lost, f"{t}: {len(lost)} of {len(msgs)} lost, first {lost[:5]}"
+    rep = recover(run_dir, tmp_path / "recovered")
+    assert rep.messages == sum(len(v) for v in payloads_by_topic(tmp_path / "recovered").values())
+    meta = yaml.safe_load((tmp_path / "recovered" / "metadata.yaml").read_text())
+    assert meta["rosbag2_bagfile_information"]["message_count"] == rep.messages
+    recovered = load_trial(tmp_path / "recovered")
+    assert recovered.report.complete and recovered.metrics.readings >= len(
+        seen[contract.GOAL_DISTANCE]
+    )
+
+
+def test_recorder_options_exclude_no_compression_and_split(tmp_path):
+    run_dir = tmp_path / "split"
+    spec = TrialSpec(
+        run_dir=run_dir,
+        overrides={
+            "sim": {"duration_s": 3.0},
+            "recorder": {
+                "exclude_regex": "^/hopper/(tip_state|markers)$",
+                "compression": "none",
+                "max_bag_duration_s": 1.0,
+            },
+        },
+    )
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        assert trial.wait() == "finished"
+    finally:
+        trial.stop()
+    files = sorted(run_dir.glob("*.mcap"))
+    assert len(files) >= 3  # 3 s of sim time split every 1 s
+    meta = yaml.safe_load((run_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["relative_file_paths"] == [f"split_{i}.mcap" for i in range(len(files))]
+    recorded = payloads_by_topic(run_dir)
+    assert contract.TIP_STATE not in recorded and contract.MARKERS not in recorded
+    assert len(recorded[contract.GOAL_DISTANCE]) == 61
+    with open(files[0], "rb") as f:
+        chunk = next(c for c in make_reader(f).get_summary().chunk_indexes)
+        assert chunk.compression == ""
+    from rosbags.rosbag2 import Reader
+
+    with Reader(run_dir) as r:
+        assert r.message_count == sum(len(v) for v in recorded.values())
+
+
+def test_replay_start_offset_and_loop(recorded, graph, ros):
+    got = ros.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+    replay = graph.start_module(
+        "replay",
+        "hopper_sim.recording.replay",
+        [
+            str(recorded),
+            "--topics",
+            contract.GOAL_DISTANCE,
+            "--start-offset",
+            "2.0",
+            "--rate",
+            "10",
+            "--loop",
+            "--wait-for",
+            contract.GOAL_DISTANCE,
+        ],
+    )
+    per_pass = round((DURATION_S - 2.0) / 0.05) + 1  # readings at t = 2.0 .. 3.0 s
+    wait_for(lambda: len(got) >= 2 * per_pass + 1, 60, "two passes of the replay")
+    assert graph.stop_node(replay) == 0
+    first = [stamp_ns(m.header.stamp) for m in got[:per_pass]]
+    assert first == [round(2e9) + k * 50_000_000 for k in range(per_pass)]
+    assert stamp_ns(got[per_pass].header.stamp) == first[0]  # the loop starts over

@@ -1,0 +1,206 @@
+"""Faults on the real graph: command watchdog, a node killed mid-run, isolation of two
+graphs."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO, wait_for
+from process_helpers import alive, children, finish, start_demo_trial
+from ros_helpers import participant_waits
+
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TrialStatus
+from hopper_sim.analysis.trials import load_trial
+from hopper_sim.common import contract, qos
+from hopper_sim.common.ros_time import stamp_ns
+from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+from hopper_sim.recording.bag import recover
+from hopper_sim.recording.bag_reader import read_bag
+
+TIMEOUT_S = 0.5
+PERIOD_S = 0.05
+
+
+def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
+    """Real-time mode: SIGSTOP of the controller -> rotor 0 within timeout + one period
+    and PHASE_COMMAND_TIMEOUT; SIGCONT -> commands resume; SIGKILL -> stopped again.
+
+    The delay is measured on the simulator's own clock (stamps, real-time factor 1):
+    from the newest command it was sent to the first RotorState with the rotor at 0. A
+    wall-clock measure in this process would add its own scheduling delays on a loaded
+    machine; the wall clock still bounds the whole thing loosely."""
+    from test_graph import start
+
+    rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    cmds = ros.collect(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+    ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
+    start(
+        graph,
+        "sim",
+        tmp_path,
+        {
+            "mode": "realtime",
+            "duration_s": 60.0,
+            "command_timeout_s": TIMEOUT_S,
+            **participant_waits(contract.ROTOR_STATE, contract.ROTOR_COMMAND),
+        },
+        False,
+    )
+    wait_for(lambda: any(r.commanded_omega_rad_s == 33.0 for r in rotor), 60, "the rotor at 33")
+
+    def stopped_after(n_before):
+        zeros = [r for r in rotor[n_before:] if r.commanded_omega_rad_s == 0.0]
+        return zeros[0] if zeros else None
+
+    for how in ("SIGSTOP", "SIGKILL"):
+        n = len(rotor)
+        t_kill = time.monotonic()
+        os.kill(ctl.pid, getattr(signal, how))
+        stop = wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
+        assert time.monotonic() - t_kill < 5.0, how
+        last_cmd_ns = max(stamp_ns(c.header.stamp) for c in cmds)
+        delay_s = (stamp_ns(stop.header.stamp) - last_cmd_ns) / 1e9
+        # RotorState is sampled once a period, so the stop shows at most a period late.
+        assert 0.0 < delay_s <= TIMEOUT_S + 2 * PERIOD_S, (how, delay_s)
+        wait_for(
+            lambda: any(s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status),
+            5,
+            "PHASE_COMMAND_TIMEOUT",
+        )
+        if how == "SIGSTOP":
+            n = len(rotor)
+            os.kill(ctl.pid, signal.SIGCONT)
+            wait_for(
+                lambda n=n: any(r.commanded_omega_rad_s == 33.0 for r in rotor[n:]),
+                10,
+                "commands to resume",
+            )
+
+
+def test_lockstep_waits_for_a_stopped_controller_and_says_so(graph, ros, tmp_path):
+    """Lockstep: a SIGSTOPped controller freezes sim time (no new reading), the simulator
+    reports PHASE_WAITING about once a second and logs it; SIGCONT resumes the trial."""
+    from test_graph import start
+
+    goal = ros.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, True)
+    sim = start(
+        graph,
+        "sim",
+        tmp_path,
+        {
+            "duration_s": 60.0,
+            **participant_waits(contract.GOAL_DISTANCE),
+        },
+        True,
+    )
+    wait_for(lambda: len(goal) > 20, 60, "the trial to run")
+    os.kill(ctl.pid, signal.SIGSTOP)
+    try:
+        n_status = len(status)
+        waiting = wait_for(
+            lambda: [s for s in status[n_status:] if s.phase == TrialStatus.PHASE_WAITING][2:],
+            10,
+            "three PHASE_WAITING reports",
+        )
+        t_waits = [w.header.stamp for w in waiting]
+        frozen = max(stamp_ns(g.header.stamp) for g in goal)
+        # Sim time stands still while it waits: every waiting report and every reading
+        # since (re-sent ones) carry the same stamp.
+        assert {stamp_ns(t) for t in t_waits} == {frozen}
+        assert "lockstep: waiting" in sim.log_path.read_text()
+    finally:
+        os.kill(ctl.pid, signal.SIGCONT)
+    wait_for(lambda: max(stamp_ns(g.header.stamp) for g in goal) > frozen, 10, "the trial to go on")
+    assert not graph.failed()
+
+
+@pytest.mark.parametrize("victim", ["sim", "asm", "recorder"])
+def test_a_killed_node_ends_the_trial_not_the_data(tmp_path, victim):
+    run = tmp_path / "run"
+    demo = start_demo_trial(run)
+    module = {"sim": "sim_node", "asm": "asm_node", "recorder": "recorder_node"}[victim]
+    kids = children(demo.pid)
+    pid = next(c for c in kids if module in Path(f"/proc/{c}/cmdline").read_text())
+    bag = run / "run_0.mcap"
+    wait_for(lambda: bag.exists() and bag.stat().st_size > 20_000, 60, "a flushed chunk")
+    os.kill(pid, signal.SIGKILL)
+    _out, err = finish(demo)
+    assert demo.returncode == 1
+    assert f"node '{victim}' failed" in err and "Traceback" not in err
+    assert not [k for k in kids if alive(k)]
+    if victim == "recorder":
+        recover(run, tmp_path / "recovered")
+        run = tmp_path / "recovered"
+    trial = load_trial(run)
+    assert trial.report.complete and trial.metrics.readings > 0
+
+
+def test_two_graphs_at_once_see_nothing_of_each_other(tmp_path):
+    trials = [
+        TrialGraph(
+            TrialSpec(
+                run_dir=tmp_path / f"g{w}",
+                controller="constant",
+                overrides={"sim": {"duration_s": 3.0}, "constant": {"omega_rad_s": w}},
+            )
+        )
+        for w in (21.0, 44.0)
+    ]
+    assert trials[0].domain_id != trials[1].domain_id
+    try:
+        for t in trials:
+            t.start()
+        assert [t.wait() for t in trials] == ["finished", "finished"]
+    finally:
+        for t in trials:
+            t.stop()
+    from rclpy.serialization import deserialize_message
+
+    for t, w in zip(trials, (21.0, 44.0), strict=True):
+        omegas = {
+            deserialize_message(m.data, RotorCommand).omega_rad_s
+            for m in read_bag(t.spec.run_dir)
+            if m.topic.name == contract.ROTOR_COMMAND
+        }
+        assert omegas == {w}
+        goal = [m for m in read_bag(t.spec.run_dir) if m.topic.name == contract.GOAL_DISTANCE]
+        assert len(goal) == 61  # one graph's readings, not two
+
+
+def test_run_demo_reports_a_bad_model_file_in_one_line(tmp_path):
+    bad = tmp_path / "robot.yaml"
+    bad.write_text(
+        (REPO / "hopper_sim" / "config" / "robot.yaml")
+        .read_text()
+        .replace("l_o_m: 0.160", "l_o_m: -1.0")
+    )
+    params = tmp_path / "p.yaml"
+    params.write_text(f"sim:\n  model_file: {bad}\n")
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "run_demo.py"),
+            "--params",
+            str(params),
+            "--bag",
+            str(tmp_path / "r"),
+            "--duration",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0, out.stderr
+    assert "parameter 'l_o_m'" in out.stderr and "Traceback" not in out.stderr
+    assert not (tmp_path / "r" / "logs").exists()  # nothing was started

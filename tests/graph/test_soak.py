@@ -1,0 +1,127 @@
+"""Long fault runs (marker ``slow``; .ci/run runs them): repeated cold starts and stops,
+and the recorder killed at random times."""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+import signal
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import wait_for
+from ros_helpers import participant_waits
+
+from hopper_sim.analysis.trials import load_trial
+from hopper_sim.common import contract
+from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
+from hopper_sim.recording.bag import recover
+from hopper_sim.recording.bag_reader import ReadReport, read_bag
+from hopper_sim.recording.replay import load as replay_load
+
+# tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
+TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])
+
+pytestmark = pytest.mark.slow
+CYCLES = int(os.environ.get("HOPPER_SOAK_CYCLES", 50))  # the issue asks for 50 (30 timed)
+KILLS = int(os.environ.get("HOPPER_SOAK_KILLS", 20))
+DURATION_S = 1.0
+
+
+def shm_files() -> set[str]:
+    return {p.name for p in Path("/dev/shm").iterdir()}
+
+
+def report(line: str) -> None:
+    print(line, file=sys.__stdout__, flush=True)  # shown even when pytest captures output
+
+
+def test_cold_starts_lose_nothing_and_leave_nothing(tmp_path):
+    steps = round(DURATION_S / 0.05)
+    shm_before = shm_files()
+    to_first_step = []
+    for i in range(CYCLES):
+        run = tmp_path / f"c{i}"
+        trial = TrialGraph(TrialSpec(run_dir=run, overrides={"sim": {"duration_s": DURATION_S}}))
+        t0 = time.time()
+        try:
+            trial.start()
+            assert trial.wait() == "finished", i
+        finally:
+            codes = trial.stop()
+        assert set(codes.values()) == {0}, (i, codes)
+        assert not trial.graph.alive()
+        log = (run / "logs" / "sim.log").read_text()
+        started = float(re.search(r"\[(\d+\.\d+)\] \[hopper_sim\]: starting trial", log).group(1))
+        to_first_step.append(started - t0)
+        counts = {}
+        for m in read_bag(run):
+            counts[m.topic.name] = counts.get(m.topic.name, 0) + 1
+        # nothing the controller or the recorder needed was lost before matching
+        assert counts[contract.GOAL_DISTANCE] == steps + 1, (i, counts)
+        assert counts[contract.ASM_STATE] >= steps and counts[contract.ROTOR_COMMAND] >= steps
+        assert counts[contract.TIP_STATE] == steps * TIPS_PER_PERIOD, (i, counts)
+    leaked = shm_files() - shm_before
+    assert len(leaked) <= 2, sorted(leaked)  # Fast DDS may keep one port segment around
+    report(
+        f"\n{CYCLES} cold starts: time to first control step median "
+        f"{statistics.median(to_first_step):.2f} s, max {max(to_first_step):.2f} s; "
+        f"/dev/shm files new after all: {len(leaked)}"
+    )
+
+
+def test_recorder_killed_at_random_times_keeps_all_older_than_the_flush(tmp_path):
+    """SIGKILL of the recorder at a random time, KILLS times: every reading the test
+    participant had 1.3 s (one flush period and a margin) before the kill is in the bag;
+    the bag recovers, and replay and analysis read the recovered bag."""
+    from ros_helpers import TestParticipant
+
+    from hopper_interfaces_msgs.msg import GoalDistance
+    from hopper_sim.common import qos
+
+    rng = random.Random(4)
+    recovered_total = 0
+    for i in range(KILLS):
+        run = tmp_path / f"k{i}"
+        waits = participant_waits(contract.GOAL_DISTANCE)
+        trial = TrialGraph(
+            TrialSpec(
+                run_dir=run,
+                overrides={"sim": {"duration_s": 120.0, **waits}},
+            )
+        )
+        part = TestParticipant(trial.domain_id)
+        try:
+            got = part.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL, raw=True)
+            trial.start()
+            recorder = next(n for n in trial.graph.nodes if n.name == "recorder")
+            wait_for(lambda got=got: len(got) > 0, 90, "the first reading")
+            cut_at = time.monotonic() + rng.uniform(0.5, 5.0)
+            wait_for(lambda cut_at=cut_at: time.monotonic() >= cut_at, 10, "the random cut")
+            seen = [bytes(d) for d in got]
+            wait_for(lambda cut_at=cut_at: time.monotonic() >= cut_at + 1.3, 10, "a flush")
+            os.kill(recorder.pid, signal.SIGKILL)
+            wait_for(lambda r=recorder: r.returncode() is not None, 10, "the recorder to die")
+        finally:
+            trial.stop()
+            part.close()
+        rep_ = ReadReport()
+        in_bag = {
+            bytes(m.data) for m in read_bag(run, rep_) if m.topic.name == contract.GOAL_DISTANCE
+        }
+        assert not rep_.complete, i
+        lost = [k for k, d in enumerate(seen) if d not in in_bag]
+        assert not lost, f"kill {i}: {len(lost)} of {len(seen)} readings lost"
+        out = run.parent / f"k{i}_recovered"
+        recovered_total += recover(run, out).messages
+        assert load_trial(out).report.complete
+        msgs, rr = replay_load(out, {contract.GOAL_DISTANCE}, skip_clock=True)
+        assert rr.complete and len(msgs) >= len(seen)
+    report(
+        f"\n{KILLS} recorder SIGKILLs at random times: {KILLS} bags recovered "
+        f"({recovered_total} messages), 0 readings lost beyond the flush interval"
+    )

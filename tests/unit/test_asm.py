@@ -1,0 +1,184 @@
+"""ASM core (no ROS): the potential, noise semantics, switching, determinism, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hopper_asm.asm import Asm, InvalidReading
+from hopper_asm.asm_params import asm_config
+from hopper_asm.potential import Potential
+
+D0 = math.sqrt(2.0)  # the start's distance to the goal (1, 1)
+STEPS_250S = 5000  # 250 s at dt_c = 0.05 s
+
+
+def run(sigma, steps=STEPS_250S, seed=1, d=D0, **kw):
+    a = Asm(asm_config(sigma=sigma, **kw), rng=seed)
+    return np.array([a.step(d).omega_rad_s for _ in range(steps)]), a
+
+
+def test_potential_matches_eq13():
+    p = Potential([27.5, 42.5])
+    for w in (0.0, 27.5, 35.0, 42.5, 60.0):
+        assert p.value(w) == pytest.approx((w - 27.5) ** 2 * (w - 42.5) ** 2)
+        h = 1e-4
+        assert p.gradient(w) == pytest.approx((p.value(w + h) - p.value(w - h)) / (2 * h), abs=1e-3)
+    assert list(p.boundaries) == pytest.approx([35.0])
+    assert [p.basin(w) for w in (20, 34.9, 35.1, 60)] == [0, 0, 1, 1]
+
+
+def test_n_attractors():
+    p = Potential([10.0, 25.0, 45.0])
+    assert len(p.boundaries) == 2 and 10 < p.boundaries[0] < 25 < p.boundaries[1] < 45
+    w, _ = run(150.0, steps=200, attractors_rad_s=(10.0, 25.0, 45.0))
+    assert np.all(np.isfinite(w))
+
+
+def test_sigma_50_stays_in_its_well_for_250_s():
+    p = Potential([27.5, 42.5])
+    for initial in ("first", "second"):
+        w, _ = run(50.0, initial=initial)
+        basins = {p.basin(x) for x in w}
+        assert basins == {0 if initial == "first" else 1}
+
+
+def test_sigma_200_switches_and_sigma_orders_switching():
+    p = Potential([27.5, 42.5])
+
+    def switches(sigma):
+        w, _ = run(sigma, seed=3)
+        b = np.array([p.basin(x) for x in w])
+        return int(np.sum(b[1:] != b[:-1]))
+
+    s = {sigma: switches(sigma) for sigma in (50, 100, 150, 200)}
+    assert s[200] >= 5
+    assert s[50] <= s[100] <= s[150] <= s[200]
+
+
+def test_time_near_each_attractor_matches_long_reference():
+    """Two independent 250 s runs at sigma = 200 spend a share of time in the second
+    basin close to a 10x longer reference run's."""
+    p = Potential([27.5, 42.5])
+    ref, _ = run(200.0, steps=10 * STEPS_250S, seed=11)
+    share_ref = np.mean([p.basin(x) for x in ref])
+    assert 0.2 < share_ref < 0.8  # the wells are symmetric: both are visited
+    shares = [np.mean([p.basin(x) for x in run(200.0, seed=s)[0]]) for s in (21, 22, 23, 24)]
+    assert abs(np.mean(shares) - share_ref) < 0.15
+
+
+def test_same_seed_same_sequence_and_generator_injection():
+    a, _ = run(150.0, steps=500, seed=5)
+    b, _ = run(150.0, steps=500, seed=5)
+    c, _ = run(150.0, steps=500, seed=6)
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    g = np.random.default_rng(5)
+    d = Asm(asm_config(sigma=150.0), rng=g)
+    assert np.array_equal([d.step(D0).omega_rad_s for _ in range(500)], a)
+
+
+@pytest.mark.parametrize("sigma", [50.0, 100.0, 150.0, 200.0])
+@pytest.mark.parametrize("noise_model", ["held", "white"])
+def test_integrator_bounded(sigma, noise_model):
+    w, _ = run(sigma, steps=2000, noise_model=noise_model, d=0.05)
+    assert np.all(np.isfinite(w)) and np.max(np.abs(w)) < 400
+
+
+def test_white_noise_switches_more_than_held():
+    p = Potential([27.5, 42.5])
+    held, _ = run(100.0, steps=2000)
+    white, _ = run(100.0, steps=2000, noise_model="white")
+    sw = [int(np.sum(np.diff([p.basin(x) for x in w]) != 0)) for w in (held, white)]
+    assert sw[1] > sw[0]
+
+
+def test_initial_random_picks_an_attractor_from_the_seed():
+    picks = {Asm(asm_config(initial="random"), rng=s).omega for s in range(20)}
+    assert picks == {27.5, 42.5}
+
+
+def test_progress_activity_rewards_approach():
+    a = Asm(asm_config(sigma=0.0, activity="progress"), rng=0)
+    a.step(1.0)
+    approaching = [a.step(1.0 - 0.001 * i).activity for i in range(1, 60)][-1]
+    b = Asm(asm_config(sigma=0.0, activity="progress"), rng=0)
+    receding = [b.step(1.0 + 0.001 * i).activity for i in range(60)][-1]
+    assert approaching > 5 * receding
+
+
+@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf"), -float("inf")])
+def test_bad_reading_rejected_state_kept(bad):
+    a = Asm(asm_config(sigma=150.0), rng=0)
+    before = a.omega
+    with pytest.raises(InvalidReading, match="goal distance"):
+        a.step(bad)
+    assert a.omega == before
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    d=st.one_of(
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.just(0.0),
+        st.floats(min_value=1e300, max_value=1.7e308),
+    ),
+    sigma=st.sampled_from([50.0, 100.0, 150.0, 200.0]),
+)
+def test_property_any_distance_never_gives_non_finite_omega(d, sigma):
+    a = Asm(asm_config(sigma=sigma), rng=1)
+    try:
+        out = a.step(d)
+    except InvalidReading as e:
+        assert "goal distance" in str(e)
+        assert not (math.isfinite(d) and d >= 0)
+    else:
+        assert math.isfinite(d) and d >= 0
+        assert math.isfinite(out.omega_rad_s) and math.isfinite(out.activity)
+    assert math.isfinite(a.omega)
+
+
+# ---------------------------------------------------------------- attractor placement
+def _row(w, d_m, sigma_theta, unstable=0):
+    return {"omega_rad_s": w, "D_m_m": d_m, "sigma_theta_rad": sigma_theta, "unstable": unstable}
+
+
+def test_placement_puts_one_attractor_per_primitive_band():
+    from hopper_asm.attractor_placement import attractors_from_bands, bands
+
+    rows = [_row(w, 0.0001, 1.0) for w in (0, 5, 10)]
+    rows += [_row(w, 0.002, 1.0) for w in (20, 22.5, 25, 27.5, 30)]
+    rows[5] = _row(25, 0.012, 0.1)  # one noisy probe inside the slow band
+    rows += [_row(w, 0.01, 0.1) for w in (35, 40, 45)]
+    rows += [_row(w, 0.01, 0.1, 1) for w in (50, 55)]
+    found = bands(rows)
+    assert [(b.kind, b.lo_rad_s, b.hi_rad_s) for b in found] == [
+        ("still", 0, 10),
+        ("slow", 20, 30),
+        ("fast", 35, 45),
+        ("unstable", 50, 55),
+    ]
+    assert found[2].mean_speed_m_s == pytest.approx(0.01)
+    assert attractors_from_bands(found) == [25.0, 40.0]
+
+
+def test_placement_sees_one_kind_of_motion_when_speeds_are_alike():
+    from hopper_asm.attractor_placement import attractors_from_bands, bands
+
+    rows = [_row(w, 0.004 + 0.0001 * w, 1.0) for w in (20, 25, 30, 35, 40)]
+    found = bands(rows)
+    assert [b.kind for b in found] == ["moving"]
+    with pytest.raises(ValueError, match="fewer than two"):
+        attractors_from_bands(found)
+
+
+def test_placement_ignores_bands_above_instability_and_refuses_one_band():
+    from hopper_asm.attractor_placement import PlacementError, attractors_from_bands, bands
+
+    rows = [_row(w, 0.002, 1.0) for w in (20, 25)] + [_row(30, 0.01, 0.1, 1)]
+    rows += [_row(w, 0.01, 0.1) for w in (35, 40)]  # straight, but beyond an unstable omega
+    with pytest.raises(PlacementError, match="fewer than two"):
+        attractors_from_bands(bands(rows))

@@ -1,0 +1,200 @@
+"""Bad input never reaches the motor, bad configuration is named, bad files are reported."""
+
+from __future__ import annotations
+
+import math
+import random
+import shutil
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import serialize_message
+
+from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
+from hopper_interfaces_msgs.msg import GoalDistance, TipState
+from hopper_sim.analysis.trials import load_trial
+from hopper_sim.body.command_filter import CommandFilter
+from hopper_sim.body.robot_params import GROUND_SPECS, ROBOT_SPECS
+from hopper_sim.common.param_spec import ParameterError, validate
+from hopper_sim.nodes.recorder_params import RECORDER_SPECS
+from hopper_sim.nodes.sim_params import SIM_SPECS
+from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
+from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
+
+LO, HI = 0.0, 100.0
+
+
+@settings(max_examples=500, deadline=None)
+@given(omega=st.floats(allow_nan=True, allow_infinity=True, width=64))
+def test_applied_omega_always_within_limits(omega):
+    f = CommandFilter(LO, HI, log=lambda _m: None)
+    if f.accept(omega, 0, 0, 0):
+        assert math.isfinite(omega) and LO <= omega <= HI
+    else:
+        assert sum(f.rejected.values()) == 1
+
+
+ALL_SPECS = [SIM_SPECS, ASM_SPECS, CONSTANT_SPECS, RECORDER_SPECS, ROBOT_SPECS, GROUND_SPECS]
+
+
+def good_value(spec):
+    if spec.choices:
+        return spec.choices[0]
+    if spec.kind is bool:
+        return True
+    if spec.kind is str:
+        return "x"
+    mid = spec.lo if spec.lo is not None else 0.0
+    if spec.kind is list:
+        return [mid] * (spec.length or (1, 1))[0]
+    return int(math.ceil(mid)) if spec.kind is int else float(mid)
+
+
+def bad_values(spec):
+    out = [None, {"a": 1}]
+    if spec.kind in (int, float):
+        out += ["3", math.nan, math.inf, True]
+        if spec.lo is not None:
+            out.append(spec.lo - 1.0)
+        if spec.hi is not None:
+            out.append(spec.hi * 2 + 1.0)
+        if spec.kind is int:
+            out.append(1.5)
+    elif spec.kind is list:
+        out += [[], ["a"], [math.nan] * (spec.length or (1, 1))[0], 3.0]
+    elif spec.kind is bool:
+        out += ["true", 1]
+    elif spec.choices:
+        out += ["no-such-choice", 1]
+    else:
+        out += [1, 2.5]
+    return out
+
+
+@pytest.mark.parametrize(
+    "specs", ALL_SPECS, ids=["sim", "asm", "constant", "recorder", "robot", "ground"]
+)
+def test_every_parameter_has_a_type_and_range_and_a_bad_one_is_named(specs):
+    good = {s.name: good_value(s) for s in specs}
+    validate(good, specs, "node")
+    for s in specs:
+        for bad in bad_values(s):
+            with pytest.raises(ParameterError) as e:
+                validate({**good, s.name: bad}, specs, "node")
+            msg = str(e.value)
+            assert f"'{s.name}'" in msg and "must be" in msg and "\n" not in msg
+    with pytest.raises(ParameterError, match="unknown parameter 'typo'"):
+        validate({**good, "typo": 1}, specs, "node")
+
+
+@pytest.fixture(scope="module")
+def small_bag(tmp_path_factory):
+    """A bag written by the recorder's writer (chunk CRCs on, several chunks)."""
+    bag = tmp_path_factory.mktemp("fuzz") / "bag"
+    w = BagWriter(bag)
+    w.add_topic(
+        TopicInfo(
+            "/hopper/goal_distance", "hopper_interfaces_msgs/msg/GoalDistance", [], "RIHS01_x"
+        )
+    )
+    w.add_topic(TopicInfo("/hopper/tip_state", "hopper_interfaces_msgs/msg/TipState", [], ""))
+    for k in range(300):
+        g = GoalDistance(distance_m=1.4 - k * 1e-3)
+        g.header.stamp.sec, g.header.stamp.nanosec = divmod(k * 50_000_000, 10**9)
+        w.write("/hopper/goal_distance", serialize_message(g), k * 50_000_000)
+        for j in range(10):
+            t = TipState()
+            t.position.x = float(k + j)
+            w.write("/hopper/tip_state", serialize_message(t), k * 50_000_000 + j * 5_000_000)
+        if k % 50 == 49:
+            w.flush()  # a chunk per 50 steps
+    w.close()
+    return bag
+
+
+def read_all(path):
+    report = ReadReport()
+    n = sum(1 for _ in read_bag(path, report))
+    return n, report
+
+
+def test_intact_bag_reads_complete(small_bag):
+    n, report = read_all(small_bag)
+    assert report.complete and n == 3300
+
+
+def test_truncations_give_a_clear_error_or_a_labelled_partial_result(small_bag, tmp_path):
+    data = (small_bag / "bag_0.mcap").read_bytes()
+    rng = random.Random(1)
+    cuts = sorted({rng.randrange(0, len(data)) for _ in range(300)} | {0, 7, 8, len(data) - 1})
+    previous = -1
+    for cut in cuts:
+        f = tmp_path / "cut.mcap"
+        f.write_bytes(data[:cut])
+        try:
+            n, report = read_all(f)
+        except BagError as e:
+            assert "not an MCAP file" in str(e)
+            continue
+        assert not report.complete and report.problems
+        assert n >= previous or previous == -1  # a longer file never yields fewer messages
+        previous = n
+        trial = load_trial(f)  # the analysis copes too, and says so
+        assert not trial.report.complete
+
+
+def test_bit_flips_never_hang_or_crash(small_bag, tmp_path):
+    data = bytearray((small_bag / "bag_0.mcap").read_bytes())
+    rng = random.Random(2)
+    outcomes = {"complete": 0, "partial": 0, "error": 0}
+    for _ in range(100):
+        flipped = bytearray(data)
+        i = rng.randrange(len(flipped))
+        flipped[i] ^= 1 << rng.randrange(8)
+        f = tmp_path / "flip.mcap"
+        f.write_bytes(bytes(flipped))
+        try:
+            n, report = read_all(f)
+        except BagError:
+            outcomes["error"] += 1
+            continue
+        outcomes["complete" if report.complete else "partial"] += 1
+        assert n <= 3300
+        if not report.complete:
+            assert report.problems and "PARTIAL" in report.describe()
+    assert outcomes["partial"] > 0
+
+
+def test_non_mcap_and_missing_files_are_clear_errors(tmp_path):
+    junk = tmp_path / "junk.mcap"
+    junk.write_text("not a bag at all\n")
+    with pytest.raises(BagError, match="not an MCAP file"):
+        read_all(junk)
+    with pytest.raises(BagError, match="no such bag"):
+        read_all(tmp_path / "missing")
+    empty_dir = tmp_path / "empty"
+    empty_dir.mkdir()
+    with pytest.raises(BagError, match="no .mcap files"):
+        read_all(empty_dir)
+
+
+def test_cli_tools_report_bad_files_without_traceback(small_bag, tmp_path):
+    import subprocess
+    import sys
+
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"\x89MCAP0\r\n" + b"\xff" * 100)  # the magic, then garbage
+    cut = tmp_path / "cut"
+    shutil.copytree(small_bag, cut)
+    data = (cut / "bag_0.mcap").read_bytes()
+    (cut / "bag_0.mcap").write_bytes(data[: len(data) // 2])
+    for args in (
+        ["-m", "hopper_sim.analysis.cli", str(junk), "--out", str(tmp_path / "a")],
+        ["-m", "hopper_sim.recording.bag", "info", str(tmp_path / "nothing.mcap")],
+        ["-m", "hopper_sim.recording.replay", str(tmp_path / "nothing.mcap")],
+        ["-m", "hopper_sim.recording.bag", "info", str(cut)],
+    ):
+        out = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=120)
+        assert "Traceback" not in out.stderr, out.stderr
+        assert out.returncode != 0 or "PARTIAL" in out.stdout + out.stderr
