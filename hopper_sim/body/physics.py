@@ -69,23 +69,43 @@ class HopperPhysics:
         pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=c)
         plane_shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self.plane = pb.createMultiBody(0, plane_shape, physicsClientId=c)
+        self.body = self._load_urdf()
+        self._index_links()
+        self._configure_dynamics()
+        # Contact points relative to the base's centre of mass (PyBullet's base frame).
+        dyn = pb.getDynamicsInfo(self.body, -1, physicsClientId=c)
+        com_local = np.array(dyn[3])
+        self.g_rel = [tuple(g - com_local) for g in contact_points_foot_frame(self.params)]
+        self.j_rel = connection_point_foot_frame(self.params) - com_local
+        self.contact = GroundContact(self.params.ground, 4)
+        self.step_count = 0
+        self.omega_cmd = 0.0
+        self.instability: Instability | None = None
+        if self.rotor_start_angle_rad:
+            pb.resetJointState(self.body, self.rotor_idx, self.rotor_start_angle_rad, 0.0, c)
+        self.set_rotor_omega(0.0)
+
+    def _load_urdf(self) -> int:
         with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
             f.write(self.urdf_text)
             path = f.name
         try:
-            self.body = pb.loadURDF(
+            return pb.loadURDF(
                 path,
                 [0, 0, 0],
                 [0, 0, 0, 1],
                 useFixedBase=self.fixed_foot,
                 flags=pb.URDF_USE_INERTIA_FROM_FILE,
-                physicsClientId=c,
+                physicsClientId=self.cid,
             )
         finally:
             os.unlink(path)
+
+    def _index_links(self) -> None:
+        """Joint and link indices by name: the springs, the rotor, the motor (the tip)."""
         names = {}
-        for j in range(pb.getNumJoints(self.body, physicsClientId=c)):
-            info = pb.getJointInfo(self.body, j, physicsClientId=c)
+        for j in range(pb.getNumJoints(self.body, physicsClientId=self.cid)):
+            info = pb.getJointInfo(self.body, j, physicsClientId=self.cid)
             names[info[1].decode()] = j
             names["link:" + info[12].decode()] = j
         self.link_names = {-1: "foot"}
@@ -96,6 +116,10 @@ class HopperPhysics:
         self.damping = self.params.joint_damping_n_m_s_per_rad
         self.rotor_idx = names["rotor_joint"]
         self.tip_link = names["link:motor"]
+
+    def _configure_dynamics(self) -> None:
+        """No default damping, no joint motors on the springs, no PyBullet foot contact."""
+        c = self.cid
         for link in [-1, *range(pb.getNumJoints(self.body, physicsClientId=c))]:
             pb.changeDynamics(
                 self.body,
@@ -112,18 +136,6 @@ class HopperPhysics:
             self.body, self.spring_idx, pb.VELOCITY_CONTROL, forces=[0.0] * 8, physicsClientId=c
         )
         pb.setCollisionFilterPair(self.body, self.plane, -1, -1, 0, physicsClientId=c)
-        # Contact points relative to the base's centre of mass (PyBullet's base frame).
-        dyn = pb.getDynamicsInfo(self.body, -1, physicsClientId=c)
-        com_local = np.array(dyn[3])
-        self.g_rel = [tuple(g - com_local) for g in contact_points_foot_frame(self.params)]
-        self.j_rel = connection_point_foot_frame(self.params) - com_local
-        self.contact = GroundContact(self.params.ground, 4)
-        self.step_count = 0
-        self.omega_cmd = 0.0
-        self.instability: Instability | None = None
-        if self.rotor_start_angle_rad:
-            pb.resetJointState(self.body, self.rotor_idx, self.rotor_start_angle_rad, 0.0, c)
-        self.set_rotor_omega(0.0)
 
     def close(self) -> None:
         if self.cid is not None and pb.isConnected(self.cid):

@@ -165,12 +165,23 @@ def urdf(p: RobotParams) -> str:
         '<material name="beam"><color rgba="0.8 0.8 0.85 1"/></material>',
         '<material name="motor"><color rgba="0.15 0.15 0.15 1"/></material>',
         '<material name="rotor"><color rgba="0.85 0.2 0.1 1"/></material>',
+        _foot_link(p),
     ]
+    beam, last = _beam_links(p)
+    parts += [*beam, *_motor_and_rotor(p, last), "</robot>"]
+    return "\n".join(parts) + "\n"
+
+
+def _foot_link(p: RobotParams) -> str:
     boxes = foot_boxes(p)
     m, com, inertia = composite_inertia(boxes)
     foot = "".join(_both(b.center, f'<box size="{_v(b.size)}"/>', material="foot") for b in boxes)
-    parts.append(f'<link name="foot">{_inertial(m, com, inertia)}{foot}</link>')
+    return f'<link name="foot">{_inertial(m, com, inertia)}{foot}</link>'
 
+
+def _beam_links(p: RobotParams) -> tuple[list[str], str]:
+    """The eight segments and their spring joints; and the last segment's name."""
+    parts = []
     lengths = segment_lengths_m(p)
     parent = "foot"
     origin = connection_point_foot_frame(p)
@@ -198,25 +209,28 @@ def urdf(p: RobotParams) -> str:
             f'velocity="1000"/><dynamics damping="0" friction="0"/></joint>'
         )
         parent, origin = link, (L, 0.0, 0.0)
+    return parts, parent
 
+
+def _motor_and_rotor(p: RobotParams, parent: str) -> list[str]:
+    """The motor link at the beam tip (on ``parent``) and the eccentric rotor on it."""
     # Motor link: frame at the beam tip; the supplementary segment l_o (massless) leads to
     # the motor body, a cylinder along y carrying M.
+    origin = (segment_lengths_m(p)[-1], 0.0, 0.0)
     r, lm, M = p.motor_radius_m, p.motor_length_m, p.motor_mass_kg
     im = np.diag([M * (3 * r**2 + lm**2) / 12, M * r**2 / 2, M * (3 * r**2 + lm**2) / 12])
     rod = f'<box size="{_v((p.l_o_m, 0.006, 0.006))}"/>'
     cyl = f'<cylinder radius="{r:.9g}" length="{lm:.9g}"/>'
     # the shaft out to the rotating object's plane (visual only: no mass, no collision)
     shaft = f'<box size="{_v((0.004, abs(p.rotor_offset_y_m), 0.004))}"/>'
-    parts.append(
+    parts = [
         f'<link name="motor">{_inertial(M, (p.l_o_m, 0, 0), im)}'
         f"{_shape('visual', (p.l_o_m / 2, 0, 0), rod, material='beam')}"
         f"{_shape('visual', (p.l_o_m, p.rotor_offset_y_m / 2, 0), shaft, material='beam')}"
-        f"{_both((p.l_o_m, 0, 0), cyl, rpy=(math.pi / 2, 0, 0), material='motor')}</link>"
-    )
-    parts.append(
+        f"{_both((p.l_o_m, 0, 0), cyl, rpy=(math.pi / 2, 0, 0), material='motor')}</link>",
         f'<joint name="tip" type="fixed"><parent link="{parent}"/><child link="motor"/>'
-        f'<origin xyz="{_v(origin)}" rpy="0 {tip_joint_pitch_rad(p):.12g} 0"/></joint>'
-    )
+        f'<origin xyz="{_v(origin)}" rpy="0 {tip_joint_pitch_rad(p):.12g} 0"/></joint>',
+    ]
     # Rotor: eccentric point-like mass m at radius l_r, spinning about the motor's y axis.
     mr, rb = p.rotor_mass_kg, ROTOR_BALL_RADIUS_M
     ir = np.eye(3) * 0.4 * mr * rb**2
@@ -233,5 +247,4 @@ def urdf(p: RobotParams) -> str:
         f'rpy="0 0 0"/><axis xyz="0 1 0"/><limit effort="{p.rotor_max_torque_n_m:.9g}" '
         f'velocity="1000"/></joint>'
     )
-    parts.append("</robot>")
-    return "\n".join(parts) + "\n"
+    return parts
