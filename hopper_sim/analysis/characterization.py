@@ -23,6 +23,7 @@ COLUMNS = [
     "sigma_theta_rad",
     "phi_m_rad",
     "sigma_phi_rad",
+    "heading_rate_rad_s",
     "unstable",
 ]
 WINDOW_S = (5.0, 10.0)  # Sec. 3.2: t_0 = 5 s, t_5 = 10 s
@@ -40,10 +41,11 @@ def characterization_row(omega: float, times, xy, heading, tip_times, tips, unst
         return row
     xy, heading = np.asarray(xy), np.unwrap(np.asarray(heading))
     marks = np.arange(WINDOW_S[0], WINDOW_S[1] + 1e-9, INTERVAL_S)
-    st = motion_stats(
-        xy[[int(np.argmin(np.abs(times - t))) for t in marks]],
-        heading[[int(np.argmin(np.abs(times - t))) for t in marks]],
-    )
+    at = [int(np.argmin(np.abs(times - t))) for t in marks]
+    st = motion_stats(xy[at], heading[at])
+    # How fast the heading turns (signed, rad/s): a fast gait that turns walks an arc, and
+    # the goal approach needs it straight over about a metre (docs/calibration.md).
+    heading_rate = (heading[at[-1]] - heading[at[0]]) / (times[at[-1]] - times[at[0]])
     window = (tip_times > WINDOW_S[0] + 1e-9) & (tip_times <= WINDOW_S[1] + 1e-9)
     amps, _ = dominant_amplitudes(np.asarray(tips)[window], float(np.median(np.diff(tip_times))))
     row.update(
@@ -56,6 +58,7 @@ def characterization_row(omega: float, times, xy, heading, tip_times, tips, unst
         sigma_theta_rad=st.sigma_theta,
         phi_m_rad=st.phi_m,
         sigma_phi_rad=st.sigma_phi,
+        heading_rate_rad_s=float(heading_rate),
     )
     return row
 

@@ -40,7 +40,6 @@ from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.characterize import run_constant
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "calibration.yaml"
-TURN_WINDOW_S = (5.0, 10.0)
 PENALTY_CAP = 3.0  # one criterion can cost at most this much (keeps the landscape smooth)
 UNSTABLE_PENALTY = 10.0
 
@@ -103,13 +102,11 @@ def probe(params: RobotParams, omega: float, duration_s: float, rotor_angle: flo
         return Probe(omega, True)
     if row["unstable"]:
         return Probe(omega, True)
-    t, h = row["times_s"], row["heading_rad"]
-    i0, i1 = (int(np.argmin(np.abs(t - x))) for x in TURN_WINDOW_S)
     return Probe(
         omega,
         False,
         speed_m_s=row["D_m_m"],  # Eq. 11 over 1 s intervals: m per s
-        turn_rad_s=abs(h[i1] - h[i0]) / (t[i1] - t[i0]),
+        turn_rad_s=abs(row["heading_rate_rad_s"]),
         sigma_theta_rad=row["sigma_theta_rad"],
         amp_xy_m=max(row["amp_x_m"], row["amp_y_m"]),
         amp_z_m=row["amp_z_m"],
@@ -167,7 +164,7 @@ def score(runs: dict[tuple[str, float], Probe], cfg: dict) -> dict[str, float]:
     around = [still_penalty(runs[("nominal", w)], tg) for w in pr["still"] if w != still_hi]
     around += [slow_penalty(runs[("nominal", w)], tg) for w in pr["slow_neighbours"]]
     around += [fast_penalty(runs[("nominal", w)], nominal_slow, tg) for w in pr["fast_neighbours"]]
-    neighbours = 0.5 * float(np.mean(around))
+    neighbours = 0.5 * float(np.mean(around)) if around else 0.0
     return {
         "total": worst + neighbours,
         "attractors_worst": worst,
