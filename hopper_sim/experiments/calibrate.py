@@ -287,7 +287,16 @@ def evaluate(pool, base, fixed, cands: list[dict], cfg: dict, bar) -> list[dict]
 class Calibration:
     """One resumable CMA-ES run of one reading, writing into ``out``."""
 
-    def __init__(self, cfg: dict, base: RobotParams, reading: str, out: Path, seed: int):
+    def __init__(
+        self,
+        cfg: dict,
+        base: RobotParams,
+        reading: str,
+        out: Path,
+        seed: int,
+        start: dict | None = None,
+    ):
+        """``start``: searched values to start from (default: the config's ``start``)."""
         self.cfg, self.base, self.reading, self.out, self.seed = cfg, base, reading, out, seed
         self.fixed = dict(cfg["readings"][reading])
         self.space = SearchSpace.of(cfg, self.fixed)
@@ -295,7 +304,8 @@ class Calibration:
         self.columns = CSV_HEAD + self.space.names + CSV_TAIL
         self.generation = 0
         opt = cfg["optimizer"]
-        start = self.space.unit({k: cfg["start"][k] for k in self.space.names})
+        self.start = {k: float((start or cfg["start"])[k]) for k in self.space.names}
+        start = self.space.unit(self.start)
         self.cma = CMA(
             mean=start,
             sigma=opt["sigma0"],
@@ -315,6 +325,13 @@ class Calibration:
         self.cma, self.generation = state["cma"], state["generation"]
 
     def run(self, generations: int, jobs: int) -> None:
+        """``generations`` CMA-ES generations in all (resumed ones count); 0: score the
+        start alone (how a given body fares under this reading)."""
+        if generations == 0:
+            with ProcessPoolExecutor(jobs) as pool, tqdm(desc="evaluation", unit="run") as bar:
+                rows = evaluate(pool, self.base, self.fixed, [self.start], self.cfg, bar)
+            self._append([self.start], rows)
+            return
         per_gen = self.cma.population_size * len(run_list(self.cfg))
         todo = max(0, generations - self.generation)
         bar = tqdm(total=todo * per_gen, desc=f"calibration {self.reading}", unit="run")
@@ -385,6 +402,7 @@ def write_best(rows: list[dict], base: RobotParams, fixed: dict, path: Path) -> 
     out = {k: round(float(getattr(p, k)), 4) for k in keys}
     doc = {
         **out,
+        "search_values": {k: x[k] for k in x},
         "motor_mass_kg (derived)": round(p.motor_mass_kg, 4),
         "score": float(best["total"]),
         "reading": best["reading"],
@@ -429,13 +447,16 @@ def plot_search(rows: list[dict], names: list[str], path: Path) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m hopper_sim.experiments.calibrate",
+        prog="hopper-calibrate",
         description="Calibrate the body against the paper's behaviour statements (CMA-ES).",
     )
     ap.add_argument("--config", type=Path, default=None, help="calibration YAML")
     ap.add_argument("--model", default=None, help="base robot YAML (default config/robot.yaml)")
     ap.add_argument("--reading", default="body_without_rotor", help="a reading of the config")
-    ap.add_argument("--generations", type=int, default=15, help="CMA-ES generations")
+    ap.add_argument(
+        "--generations", type=int, default=15, help="CMA-ES generations (0: score --start only)"
+    )
+    ap.add_argument("--start", type=Path, help="YAML of searched values to start from (best.yaml)")
     ap.add_argument("--seed", type=int, default=1, help="optimiser seed (default 1)")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--resume", action="store_true", help="go on from OUT/cma_state.pkl")
@@ -446,15 +467,21 @@ def main(argv=None) -> int:
         base = load_robot_params(args.model)
         if args.reading not in cfg["readings"]:
             raise ParameterError(f"--reading must be one of {', '.join(cfg['readings'])}")
-        if args.generations < 1 or args.jobs < 1:
-            raise ParameterError("--generations and --jobs must be at least 1")
-        cal = Calibration(cfg, base, args.reading, args.out, args.seed)
+        if args.generations < 0 or args.jobs < 1:
+            raise ParameterError("--generations must be >= 0 and --jobs >= 1")
+        start = None
+        if args.start:
+            doc = yaml.safe_load(args.start.read_text())
+            start = doc.get("search_values", doc) if isinstance(doc, dict) else None
+            if not isinstance(start, dict):
+                raise ParameterError(f"{args.start}: not a mapping of searched values")
+        cal = Calibration(cfg, base, args.reading, args.out, args.seed, start)
         if args.resume:
             cal.resume()
         elif cal.csv_path.exists():
             raise ParameterError(f"{cal.csv_path} exists: pass --resume or another --out")
-    except (ParameterError, OSError) as e:
-        print(f"calibrate: {e}", file=sys.stderr)
+    except (ParameterError, OSError, KeyError, yaml.YAMLError) as e:
+        print(f"hopper-calibrate: {e}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     cal.run(args.generations, args.jobs)
