@@ -135,94 +135,128 @@ def with_stiffness_scale(p: RobotParams, s_pitch: float, s_yaw: float | None = N
 
 
 # ---------------------------------------------------------------------------- analysis
-def analyse(params: RobotParams, rotor_angle: float = 0.0, fd_step: float = 1e-6) -> Analysis:
-    sim = HopperPhysics(params, DT, fixed_foot=True)
-    try:
-        body, cid = sim.body, sim.cid
-        movable = _movable(body, cid)
-        sidx = [movable.index(j) for j in sim.spring_idx]
-        k = np.array(sim.spring_k)
-        nd = len(movable)
-        zeros = [0.0] * nd
+class _Linearised:
+    """The welded body's spring joints, rotor locked: gravity torques and equilibrium."""
 
-        def qfull(q8):
-            return _full_q(q8, rotor_angle, movable, sim.spring_idx, sim.rotor_idx)
+    def __init__(self, sim: HopperPhysics, rotor_angle: float):
+        self.sim, self.rotor_angle = sim, rotor_angle
+        self.movable = _movable(sim.body, sim.cid)
+        self.sidx = [self.movable.index(j) for j in sim.spring_idx]
+        self.k = np.array(sim.spring_k)
+        self.zeros = [0.0] * len(self.movable)
 
-        def grav(q8):
-            tau = pb.calculateInverseDynamics(body, qfull(q8), zeros, zeros, physicsClientId=cid)
-            return np.array(tau)[sidx]
+    def qfull(self, q8) -> list[float]:
+        s = self.sim
+        return _full_q(q8, self.rotor_angle, self.movable, s.spring_idx, s.rotor_idx)
+
+    def grav(self, q8) -> np.ndarray:
+        z = self.zeros
+        tau = pb.calculateInverseDynamics(
+            self.sim.body, self.qfull(q8), z, z, physicsClientId=self.sim.cid
+        )
+        return np.array(tau)[self.sidx]
+
+    def equilibrium(self) -> tuple[np.ndarray, float]:
+        """q0 with k q0 + G(q0) = 0 (rad) and the residual (N m)."""
 
         def resid(q8):
-            return k * q8 + grav(q8)
+            return self.k * q8 + self.grav(q8)
 
         q0, _info, ier, msg = fsolve(resid, np.zeros(8), full_output=True, xtol=1e-13)
         res = float(np.max(np.abs(resid(q0))))
         if ier != 1 or res > 1e-8:
             raise RuntimeError(f"static equilibrium not found: {msg} (residual {res:g})")
+        return q0, res
 
-        # stiffness: spring + gravity (Hessian of the potential; should be symmetric)
+    def stiffness(self, q0, fd_step: float) -> tuple[np.ndarray, float]:
+        """diag(k) + dG/dq (symmetrised, N m/rad) and its asymmetry before."""
         dG = np.zeros((8, 8))
         for j in range(8):
             e = np.zeros(8)
             e[j] = fd_step
-            dG[:, j] = (grav(q0 + e) - grav(q0 - e)) / (2 * fd_step)
-        K_raw = np.diag(k) + dG
-        K_asym = float(np.max(np.abs(K_raw - K_raw.T)))
-        K = 0.5 * (K_raw + K_raw.T)
+            dG[:, j] = (self.grav(q0 + e) - self.grav(q0 - e)) / (2 * fd_step)
+        K_raw = np.diag(self.k) + dG
+        return 0.5 * (K_raw + K_raw.T), float(np.max(np.abs(K_raw - K_raw.T)))
 
-        Mfull = np.array(pb.calculateMassMatrix(body, qfull(q0), physicsClientId=cid))
-        M = Mfull[np.ix_(sidx, sidx)]
-        M = 0.5 * (M + M.T)
+    def mass(self, q0) -> np.ndarray:
+        Mfull = np.array(
+            pb.calculateMassMatrix(self.sim.body, self.qfull(q0), physicsClientId=self.sim.cid)
+        )
+        M = Mfull[np.ix_(self.sidx, self.sidx)]
+        return 0.5 * (M + M.T)
 
+    def jacobian(self, link: int, local, q0) -> np.ndarray:
+        z = self.zeros
+        lin, _ = pb.calculateJacobian(
+            self.sim.body, link, local, self.qfull(q0), z, z, physicsClientId=self.sim.cid
+        )
+        return np.array(lin)[:, self.sidx]
+
+
+def _exact_damping(M, K, c, V) -> tuple[np.ndarray, np.ndarray]:
+    """Damping ratios and damped frequencies of M x'' + c x' + K x = 0, matched to the
+    undamped modes V by mass-weighted overlap (nan: overdamped)."""
+    from scipy.optimize import linear_sum_assignment
+
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((8, 8)), np.eye(8)], [-Minv @ K, -c * Minv]])
+    lam, Y = np.linalg.eig(A)
+    osc = lam.imag > 1e-9
+    lam_c, Y_c = lam[osc], Y[:8, osc]
+    zeta_exact = np.full(8, np.nan)
+    omega_d = np.full(8, np.nan)
+    if len(lam_c):
+        # mass-weighted overlap |v_i^T M y_j| / sqrt(y_j^H M y_j) (v_i mass-normalised)
+        ov = np.abs(V.T @ M @ Y_c) / np.sqrt(np.abs(np.einsum("ij,ik,kj->j", Y_c.conj(), M, Y_c)))
+        rows, cols = linear_sum_assignment(-ov)
+        for i, j in zip(rows, cols, strict=True):
+            if ov[i, j] > 0.5:
+                zeta_exact[i] = -lam_c[j].real / abs(lam_c[j])
+                omega_d[i] = lam_c[j].imag
+    return zeta_exact, omega_d
+
+
+def _modes(V, omegas, zeta_modal, J_motor) -> list[Mode]:
+    out = []
+    for i in range(8):
+        shape = _normalise_shape(V[:, i])
+        d = J_motor @ shape
+        n = float(np.linalg.norm(d))
+        vertical = float(d[2] ** 2 / n**2) if n > 0 else 0.0
+        out.append(
+            Mode(float(omegas[i]), float(zeta_modal[i]), shape, d / n if n > 0 else d, vertical)
+        )
+    return out
+
+
+def analyse(params: RobotParams, rotor_angle: float = 0.0, fd_step: float = 1e-6) -> Analysis:
+    """The modes of ``params``'s body, foot welded, rotor locked at ``rotor_angle`` (rad);
+    ``fd_step`` (rad) for the gravity stiffness."""
+    sim = HopperPhysics(params, DT, fixed_foot=True)
+    try:
+        body, cid = sim.body, sim.cid
+        lin = _Linearised(sim, rotor_angle)
+        q0, res = lin.equilibrium()
+        K, K_asym = lin.stiffness(q0, fd_step)
+        M = lin.mass(q0)
         w2, V = scipy.linalg.eigh(K, M)
         if np.any(w2 <= 0):
             raise RuntimeError(f"linearised body is not stable at q0: w^2 = {w2}")
         omegas = np.sqrt(w2)
         c = params.joint_damping_n_m_s_per_rad
         zeta_modal = c * np.sum(V * V, axis=0) / (2 * omegas)
-
-        # exact damped eigenvalues of M x'' + c x' + K x = 0
-        Minv = np.linalg.inv(M)
-        A = np.block([[np.zeros((8, 8)), np.eye(8)], [-Minv @ K, -c * Minv]])
-        lam, Y = np.linalg.eig(A)
-        osc = lam.imag > 1e-9
-        lam_c, Y_c = lam[osc], Y[:8, osc]
-        zeta_exact = np.full(8, np.nan)  # nan: no oscillatory eigenvalue (overdamped)
-        omega_d = np.full(8, np.nan)
-        if len(lam_c):
-            from scipy.optimize import linear_sum_assignment
-
-            # mass-weighted overlap |v_i^T M y_j| / sqrt(y_j^H M y_j) (v_i mass-normalised)
-            ov = np.abs(V.T @ M @ Y_c) / np.sqrt(
-                np.abs(np.einsum("ij,ik,kj->j", Y_c.conj(), M, Y_c))
-            )
-            rows, cols = linear_sum_assignment(-ov)
-            for i, j in zip(rows, cols, strict=True):
-                if ov[i, j] > 0.5:
-                    zeta_exact[i] = -lam_c[j].real / abs(lam_c[j])
-                    omega_d[i] = lam_c[j].imag
-
+        zeta_exact, omega_d = _exact_damping(M, K, c, V)
         # Jacobians at q0 (forward kinematics first: calculateJacobian uses the link state)
-        for qi, j in zip(qfull(q0), movable, strict=True):
+        for qi, j in zip(lin.qfull(q0), lin.movable, strict=True):
             pb.resetJointState(body, j, qi, 0.0, physicsClientId=cid)
-        lo = params.l_o_m
-
-        def jac(link, local):
-            lin, _ = pb.calculateJacobian(
-                body, link, local, qfull(q0), zeros, zeros, physicsClientId=cid
-            )
-            return np.array(lin)[:, sidx]
-
-        tip = sim.tip_link
+        tip, rotor_link = sim.tip_link, sim.rotor_idx  # the rotor link's index = its joint's
         # localPosition: pybullet's docstring says "around its center of mass", but in this
         # build it is measured from the URDF link frame (checked against finite differences
         # of getLinkState positions for links 0, 3, 7, 8 and the rotor: check_jacobian()).
         # Motor COM at (l_o, 0, 0) of the motor link; the beam tip is its frame origin.
-        J_motor = jac(tip, [lo, 0.0, 0.0])
-        J_btip = jac(tip, [0.0, 0.0, 0.0])
-        rotor_link = sim.rotor_idx  # the rotor link's index equals its joint's
-        J_rotor = jac(rotor_link, [params.l_r_m, 0.0, 0.0])
-
+        J_motor = lin.jacobian(tip, [params.l_o_m, 0.0, 0.0], q0)
+        J_btip = lin.jacobian(tip, [0.0, 0.0, 0.0], q0)
+        J_rotor = lin.jacobian(rotor_link, [params.l_r_m, 0.0, 0.0], q0)
         st = pb.getLinkState(body, tip, computeForwardKinematics=1, physicsClientId=cid)
         motor_pos, btip_pos = np.array(st[0]), np.array(st[4])
         rst = pb.getLinkState(body, rotor_link, computeForwardKinematics=1, physicsClientId=cid)
@@ -231,21 +265,7 @@ def analyse(params: RobotParams, rotor_angle: float = 0.0, fd_step: float = 1e-6
             motor_pos[2] - params.motor_radius_m,
             rotor_axis[2] - params.l_r_m - ROTOR_BALL_RADIUS_M,  # over a full turn
         )
-
-        modes_out = []
-        for i in range(8):
-            shape = _normalise_shape(V[:, i])
-            d = J_motor @ shape
-            n = float(np.linalg.norm(d))
-            modes_out.append(
-                Mode(
-                    float(omegas[i]),
-                    float(zeta_modal[i]),
-                    shape,
-                    d / n if n > 0 else d,
-                    float(d[2] ** 2 / n**2) if n > 0 else 0.0,
-                )
-            )
+        modes_out = _modes(V, omegas, zeta_modal, J_motor)
         return Analysis(
             params,
             rotor_angle,

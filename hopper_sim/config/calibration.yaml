@@ -24,11 +24,13 @@ start:
 
 # Discrete readings of the paper, each calibrated by its own run (--reading NAME):
 # values fixed for that reading; "continue" for l_o_direction_rad = the last segment's
-# direction (l_o continuing the beam), which removes it from the search.
+# direction (l_o continuing the beam), "M" for motor_mass_kg = Table 1's M; a fixed value
+# leaves the search.
 readings:
   body_without_rotor: {}                       # M = foot + beam + motor (the default)
   body_with_rotor: {body_mass_kg: 0.301}       # M includes the rotating object m = 0.030
   l_o_continues_segment: {l_o_direction_rad: continue}
+  motor_alone: {motor_mass_kg: M}              # M is the motor alone (foot and beam extra)
 
 # Probe frequencies (rad/s). The ASM's attractors come first (Eq. 13: 27.5 and 42.5),
 # scored under every perturbation below; their neighbours and the still band are scored

@@ -71,6 +71,8 @@ def body(base: RobotParams, fixed: dict, x: dict[str, float]) -> RobotParams:
     if vals.get("l_o_direction_rad") == "continue":
         vals["l_o_direction_rad"] = sum(math.pi - a for a in base.alpha_p_rad)
     p = base.replace(**vals)
+    if motor == "M":  # Table 1's M is the motor alone: the body weighs M + beam + foot
+        return p.replace(body_mass_kg=base.body_mass_kg + p.beam_mass_kg + p.foot_mass_kg)
     if motor is not None:
         foot_len = 2 * p.l_b1_m + p.l_b2_m
         p = p.replace(
@@ -305,7 +307,7 @@ class Calibration:
         self.generation = 0
         opt = cfg["optimizer"]
         self.start = {k: float((start or cfg["start"])[k]) for k in self.space.names}
-        start = self.space.unit(self.start)
+        start = np.clip(self.space.unit(self.start), 0.0, 1.0)  # a start may lie outside
         self.cma = CMA(
             mean=start,
             sigma=opt["sigma0"],
