@@ -112,6 +112,8 @@ ROLES = {
     )
 }  # fmt: skip
 CONTROLLER_ROLES = ("asm", "constant")
+# Environment variable naming a node's end of its graph's parent-liveness pipe.
+PARENT_FD_ENV = "HOPPER_PARENT_FD"
 
 
 class Status(enum.Enum):

@@ -7,16 +7,39 @@ at start (``TimeoutError``) gives 3 with one line on stderr.
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
+from hopper_sim.common.contract import PARENT_FD_ENV
 from hopper_sim.common.node_params import ParameterExit
 
 EXIT_GRAPH_INCOMPLETE = 3
+
+
+def stop_with_parent() -> None:
+    """If started by a graph, SIGTERM ourselves once the graph's parent is gone: its
+    liveness pipe reads EOF when its last writer (the parent) exits, however it exits.
+    The signal takes the node's own clean way out (rclpy's handler, the recorder's drain)."""
+    fd = os.environ.get(PARENT_FD_ENV)
+    if not fd:
+        return
+
+    def watch(fd: int) -> None:
+        try:
+            while os.read(fd, 64):
+                pass
+        except OSError:
+            pass
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, args=(int(fd),), daemon=True, name="parent-watch").start()
 
 
 def run_node(
@@ -29,6 +52,7 @@ def run_node(
     lockstep simulator in 1 of ~50 cold starts (docs/performance.md)."""
     options = SignalHandlerOptions.ALL if signal_handlers else SignalHandlerOptions.NO
     rclpy.init(args=sys.argv, signal_handler_options=options)
+    stop_with_parent()
     obj = None
     code = 0
     try:

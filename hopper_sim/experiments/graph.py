@@ -5,7 +5,11 @@ Used by ``run_demo.py``, the campaign runner and the tests, so that every graph:
   by different processes at once never share one;
 - limits discovery to this host (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``);
 - stops every child by pid: SIGINT first (rclpy shuts down cleanly and files are
-  closed), then SIGTERM, then SIGKILL after a deadline.
+  closed), then SIGTERM, then SIGKILL after a deadline;
+- never outlives its parent: each child inherits the read end of a pipe whose write end
+  only the parent holds (``PARENT_FD_ENV``); when the parent dies, however it dies, the
+  child reads EOF and stops itself (``common.node_main``), and each child holds the
+  domain lease too, so the domain is not handed out again before the last child is gone.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from hopper_sim.common.contract import PARENT_FD_ENV
 
 # Fast DDS on Linux supports domain ids 0..232; with several participants per host the
 # port arithmetic stays valid up to 101. 0 is left to the user's own default graph.
@@ -40,7 +46,7 @@ class DomainLease:
                 os.close(fd)
                 continue
             self.domain_id = cand
-            self._fd = fd
+            self.fd = fd
             return
         raise RuntimeError(f"no free ROS_DOMAIN_ID in {DOMAIN_ID_RANGE} (or {domain_id} is taken)")
 
@@ -52,9 +58,10 @@ class DomainLease:
         return ids[k:] + ids[:k]
 
     def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+        """Close this process's hold (children that inherited the lock keep it)."""
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
 
 
 def ros_env(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
@@ -99,7 +106,10 @@ class Graph:
         self.domain_id = self.lease.domain_id
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
+        # Parent-liveness pipe: the children get the read end, only we hold the write end.
+        self._life_r, self._life_w = os.pipe()
         self.env = ros_env(self.domain_id, env)
+        self.env[PARENT_FD_ENV] = str(self._life_r)
         self.nodes: list[NodeProcess] = []
 
     # -- starting -----------------------------------------------------------------
@@ -117,6 +127,8 @@ class Graph:
                 # Own process group: a Ctrl-C at the terminal reaches only run_demo, which
                 # then stops the children in order and by pid.
                 start_new_session=True,
+                # The children hold the domain lease and the liveness pipe's read end.
+                pass_fds=(self.lease.fd, self._life_r),
             )
         finally:
             log.close()
@@ -158,6 +170,10 @@ class Graph:
             longest = max([timeout_s, *((timeouts or {}).get(n.name, 0.0) for n in group)])
             codes.update(_stop_processes(group, longest))
         self.lease.release()
+        for fd in (self._life_r, self._life_w):
+            if fd is not None:
+                os.close(fd)
+        self._life_r = self._life_w = None
         return codes
 
     def __enter__(self) -> Graph:

@@ -204,3 +204,34 @@ def test_run_demo_reports_a_bad_model_file_in_one_line(tmp_path):
     assert out.stderr.strip().count("\n") == 0, out.stderr
     assert "parameter 'l_o_m'" in out.stderr and "Traceback" not in out.stderr
     assert not (tmp_path / "r" / "logs").exists()  # nothing was started
+
+
+def test_sigkill_of_run_demo_leaves_no_node_and_frees_the_domain_only_after(tmp_path):
+    """run_demo killed with SIGKILL: its nodes see their parent's pipe close and stop
+    within 2 s, and the domain is free again once they are gone (a new graph may take it:
+    no old node is left to answer it or to record into the old bag)."""
+    from hopper_sim.experiments.graph import DomainLease
+
+    run = tmp_path / "run"
+    demo = start_demo_trial(run)
+    nodes = children(demo.pid)
+    domain = int(
+        next(line for line in demo_env(nodes) if line.startswith("ROS_DOMAIN_ID=")).split("=")[1]
+    )
+    os.kill(demo.pid, signal.SIGKILL)
+    demo.wait()
+    t0 = time.monotonic()
+    wait_for(lambda: not any(alive(p) for p in nodes), 2.0, "every node to stop")
+    stopped_s = time.monotonic() - t0
+    DomainLease(domain).release()  # free again now that no child holds it
+    assert stopped_s < 2.0
+
+
+def demo_env(pids) -> list[str]:
+    """The environment of one of ``pids`` (the graph's nodes share it)."""
+    for pid in pids:
+        try:
+            return Path(f"/proc/{pid}/environ").read_bytes().decode().split("\0")
+        except OSError:
+            continue
+    return []
