@@ -73,7 +73,9 @@ def trial_custom_data(spec: TrialSpec, overrides: dict[str, dict]) -> list[str]:
 
 
 def _flow(value) -> str:
-    """A value as one line of YAML (lists as [a, b]); read back with yaml.safe_load."""
+    """A value as one line of YAML (lists as [a, b]); strings as they are."""
+    if isinstance(value, str):
+        return value
     text = yaml.safe_dump(value, default_flow_style=True, width=10**6)
     return text.strip().removesuffix("...").strip()
 

@@ -174,7 +174,7 @@ def test_attractors_auto_from_a_characterization(tmp_path):
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
     assert "attractors [25.0, 40.0] rad/s" in out.stdout
-    assert load_trial(run).custom["attractors_rad_s"] == "25;40"
+    assert yaml.safe_load(load_trial(run).custom["attractors_rad_s"]) == [25.0, 40.0]
     char.write_text("omega_rad_s,D_m_m,sigma_theta_rad,unstable\n10,0.0001,1,0\n")
     bad = run_demo("--attractors", "auto", "--characterization", str(char), "--quiet")
     assert bad.returncode == 2 and "fewer than two behavioural bands" in bad.stderr

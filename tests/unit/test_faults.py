@@ -46,12 +46,17 @@ def good_value(spec):
     if spec.kind is str:
         return "x"
     mid = spec.lo if spec.lo is not None else 0.0
+    if spec.kind is list and spec.item is str:
+        return ["x"] * (spec.length or (1, 1))[0]
     if spec.kind is list:
         return [mid] * (spec.length or (1, 1))[0]
     return int(math.ceil(mid)) if spec.kind is int else float(mid)
 
 
 def bad_values(spec):
+    if spec.kind is list and spec.item is str:  # None is how ROS gives an empty list
+        empty_ok = (spec.length or (1, 1))[0] == 0
+        return [{"a": 1}, "x", 3.0, [1], [2.5, "x"], *([] if empty_ok else [None, []])]
     out = [None, {"a": 1}]
     if spec.kind in (int, float):
         out += ["3", math.nan, math.inf, True]
