@@ -18,6 +18,7 @@ from ros_helpers import participant_waits
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState
 from hopper_sim.analysis.trials import load_trial, summary_row
 from hopper_sim.common import contract, qos
+from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params, write_params
 from hopper_sim.recording.bag import check, recover
@@ -38,7 +39,7 @@ def run_trial(run_dir: Path, duration_s: float = DURATION_S, **asm) -> TrialGrap
     trial = TrialGraph(spec)
     try:
         trial.start()
-        assert trial.wait() == "finished"
+        assert trial.wait() == Outcome(Status.FINISHED)
     finally:
         codes = trial.stop()
     assert codes == {"recorder": 0, "asm": 0, "sim": 0}, codes
@@ -267,7 +268,7 @@ def test_recorder_options_exclude_no_compression_and_split(tmp_path):
     trial = TrialGraph(spec)
     try:
         trial.start()
-        assert trial.wait() == "finished"
+        assert trial.wait() == Outcome(Status.FINISHED)
     finally:
         trial.stop()
     files = sorted(run_dir.glob("*.mcap"))

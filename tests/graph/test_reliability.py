@@ -18,6 +18,7 @@ from ros_helpers import participant_waits
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TrialStatus
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract, qos
+from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
 from hopper_sim.recording.bag import recover
@@ -159,7 +160,7 @@ def test_two_graphs_at_once_see_nothing_of_each_other(tmp_path):
     try:
         for t in trials:
             t.start()
-        assert [t.wait() for t in trials] == ["finished", "finished"]
+        assert [t.wait() for t in trials] == [Outcome(Status.FINISHED)] * 2
     finally:
         for t in trials:
             t.stop()

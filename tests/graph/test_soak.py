@@ -18,6 +18,7 @@ from ros_helpers import participant_waits
 
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
+from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
 from hopper_sim.recording.bag import recover
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
@@ -50,7 +51,7 @@ def test_cold_starts_lose_nothing_and_leave_nothing(tmp_path):
         t0 = time.time()
         try:
             trial.start()
-            assert trial.wait() == "finished", i
+            assert trial.wait() == Outcome(Status.FINISHED), i
         finally:
             codes = trial.stop()
         assert set(codes.values()) == {0}, (i, codes)
