@@ -39,3 +39,31 @@ def test_dominant_amplitude_of_a_sine():
 def test_parse_omegas_inclusive_range():
     assert list(parse_omegas("0:60:2.5"))[-1] == 60.0 and len(parse_omegas("0:60:2.5")) == 25
     assert list(parse_omegas("10,27.5")) == [10.0, 27.5]
+
+
+def test_trial_metrics_count_each_reading_once_whatever_the_order():
+    """Readings re-sent while the simulator waits count once; a switch is counted at the
+    control rate over the steps the simulator acted on; the answer to the final reading
+    (after the trial ended) is not, even when it arrives before the end status."""
+    from hopper_sim.analysis.trial_metrics import TrialMetrics
+    from hopper_sim.common.contract import Phase
+
+    ms = 50_000_000
+    m = TrialMetrics()
+    for k, d in enumerate([1.4, 1.3, 1.3, 1.2]):
+        assert m.on_distance(k * ms, d)
+        assert not m.on_distance(k * ms, d)  # re-sent: not counted again
+    assert not m.on_distance(1 * ms, 1.3)  # an old one arriving late
+    for k, basin in enumerate([0, 1, 1]):
+        m.on_basin(k * ms, basin)
+    m.on_basin(3 * ms, 0)  # the answer to the final reading ...
+    m.on_status(int(Phase.RUNNING), 2 * ms)  # (a running status changes nothing)
+    m.on_status(int(Phase.FINISHED), 3 * ms)  # ... the trial ended at that reading
+    assert not m.on_distance(4 * ms, 1.0)  # after the end: ignored
+    assert m.readings == 4 and m.switches == 1
+    assert m.mean_distance_m == pytest.approx((1.4 + 1.3 + 1.3 + 1.2) / 4)
+    assert m.min_distance_m == 1.2 and m.distance_m == 1.2 and not m.unstable
+    u = TrialMetrics()
+    u.on_distance(0, 1.4)
+    u.on_status(int(Phase.UNSTABLE), 7 * ms)
+    assert u.unstable and u.unstable_time_s == pytest.approx(0.35) == u.end_time_s
