@@ -47,17 +47,22 @@ def test_sigma_50_stays_in_its_well_for_250_s():
         assert basins == {0 if initial == "first" else 1}
 
 
-def test_sigma_200_switches_and_sigma_orders_switching():
+def test_held_noise_switching_ladder_over_ten_seeds():
+    """The numbers docs/paper.md states, at d = sqrt(2) m over 250 s (ten seeds): sigma 50
+    and 100 never leave the first well, 150 switches about once (measured: 0-2, 9 in
+    all), 200 about 25 times (measured: 14-32). A noise drawn per substep, or scaled
+    by sqrt(dt), lands far outside these."""
     p = Potential([27.5, 42.5])
 
-    def switches(sigma):
-        w, _ = run(sigma, seed=3)
+    def switches(sigma, seed):
+        w, _ = run(sigma, seed=seed)
         b = np.array([p.basin(x) for x in w])
         return int(np.sum(b[1:] != b[:-1]))
 
-    s = {sigma: switches(sigma) for sigma in (50, 100, 150, 200)}
-    assert s[200] >= 5
-    assert s[50] <= s[100] <= s[150] <= s[200]
+    s = {sigma: [switches(sigma, seed) for seed in range(10)] for sigma in (50, 100, 150, 200)}
+    assert s[50] == [0] * 10 and s[100] == [0] * 10
+    assert 3 <= sum(s[150]) <= 25 and max(s[150]) <= 5
+    assert 15 <= np.median(s[200]) <= 40 and min(s[200]) >= 8
 
 
 def test_time_near_each_attractor_matches_long_reference():
