@@ -40,29 +40,29 @@ ground:
 # Beam mass per length. CALIBRATED in 0.12-0.26 kg/m. The range comes from an aluminium
 # strip whose bending stiffness gives Table 1's k_p: EI = k_p * l_y ~ 1.9 N m^2 with
 # E = 70 GPa and a 30 mm wide strip needs h ~ 2.2 mm, i.e. ~0.18 kg/m (1.5-3 mm strips).
-beam_linear_density_kg_per_m: 0.192
+beam_linear_density_kg_per_m: 0.2136
 beam_width_m: 0.030          # ASSUMED: strip width (visual and collision shape only)
 beam_thickness_m: 0.004      # ASSUMED: collision/visual thickness of a segment box
 # Foot: the paper calls it a "large foot base"; aluminium bars of this mass per length
 # (3 bars, 0.885 m in all -> ~0.165 kg). CALIBRATED in 0.12-0.20 kg/m: lighter feet
 # (more of M in the motor) walk below 20 rad/s, against "barely moves" (calibration
 # pass 1). Heavier feet also keep the stiff ground (k_z = 1e5 N/m) stable at dt 1/2000 s.
-foot_linear_density_kg_per_m: 0.186
+foot_linear_density_kg_per_m: 0.1897
 foot_bar_height_m: 0.010     # ASSUMED: bar section (visual/collision), contact points at its bottom
 # Joint damping. CALIBRATED in 0.015-0.06 N m s/rad: the paper's Simmechanics joints have
 # unknown damping; a real aluminium beam is lightly damped.
-joint_damping_n_m_s_per_rad: 0.038
+joint_damping_n_m_s_per_rad: 0.043
 # "only one rotating object on the right side" (Sec. 3.2): lateral offset of the
 # rotating object from the beam's plane, to the right (-y) of the robot. CALIBRATED in
 # -0.08 to -0.02 m (a rotor on the motor shaft, beside a 40 mm motor).
-rotor_offset_y_m: -0.055
+rotor_offset_y_m: -0.0303
 # Direction of the supplementary segment l_o in the x-z plane at rest, measured from +x
 # towards +z: pi is horizontal and backwards, larger turns it down. CALIBRATED in
 # pi-3.74 rad: Fig. 2b is not legible in the text we have; more than ~0.6 rad below
 # horizontal the motor folds onto the ground at rest, and continuing the last beam
 # segment puts the rotating object on the ground under the motor's weight. 3.561 rad
 # is 24 deg below horizontal: the motor sits ~11 cm above the ground behind the tip.
-l_o_direction_rad: 3.561
+l_o_direction_rad: 3.5573
 motor_radius_m: 0.015        # ASSUMED: motor body, a cylinder along y (visual/collision)
 motor_length_m: 0.040        # ASSUMED
 rotor_max_torque_n_m: 2.0    # ASSUMED: the rotor speed is imposed (the paper's omega); stall torque

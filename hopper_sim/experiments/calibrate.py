@@ -10,7 +10,8 @@ the nominal body. Penalties are >= 0, 0 where the paper's words hold.
 
 Writes to ``--out``: ``evaluations.csv`` (every candidate and its figures, appended as it
 goes), ``cma_state.pkl`` (the optimiser after each generation: ``--resume`` goes on from
-it), ``best.yaml`` (robot.yaml values of the best candidate), ``search.png``.
+it), ``best.yaml`` (robot.yaml values of the best candidate), ``search.png``; with
+``--generations 0`` the start alone is scored and every probe run goes to ``probes.csv``.
 
     python -m hopper_sim.experiments.calibrate --out results/calibration --generations 15 --seed 1
 
@@ -27,7 +28,7 @@ import math
 import pickle
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -261,8 +262,9 @@ class SearchSpace:
         return (np.array([x[k] for k in self.names]) - self.lo) / (self.hi - self.lo)
 
 
-def evaluate(pool, base, fixed, cands: list[dict], cfg: dict, bar) -> list[dict]:
-    """Run every probe of every candidate on ``pool``; one row (figures, penalties) each."""
+def evaluate(pool, base, fixed, cands: list[dict], cfg: dict, bar, probes_out=None) -> list[dict]:
+    """Run every probe of every candidate on ``pool``; one row (figures, penalties) each.
+    ``probes_out``: a list that receives every probe run (candidate, variant, figures)."""
     bodies: dict[int, RobotParams] = {}
     rows: list[dict] = [{} for _ in cands]
     for i, x in enumerate(cands):
@@ -280,6 +282,10 @@ def evaluate(pool, base, fixed, cands: list[dict], cfg: dict, bar) -> list[dict]
         i, name, w = futs[fut]
         runs[i][(name, w)] = fut.result()
         bar.update(1)
+    if probes_out is not None:
+        for i, by_run in runs.items():
+            for (name, _w), pr in sorted(by_run.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+                probes_out.append({"candidate": i, "variant": name, **asdict(pr)})
     for i, p in bodies.items():
         rows[i] = {**score(runs[i], cfg), **figures(runs[i], cfg), "note": ""}
         rows[i]["foot_linear_density_kg_per_m"] = p.foot_linear_density_kg_per_m
@@ -330,9 +336,11 @@ class Calibration:
         """``generations`` CMA-ES generations in all (resumed ones count); 0: score the
         start alone (how a given body fares under this reading)."""
         if generations == 0:
+            probes: list[dict] = []
             with ProcessPoolExecutor(jobs) as pool, tqdm(desc="evaluation", unit="run") as bar:
-                rows = evaluate(pool, self.base, self.fixed, [self.start], self.cfg, bar)
+                rows = evaluate(pool, self.base, self.fixed, [self.start], self.cfg, bar, probes)
             self._append([self.start], rows)
+            write_probes(probes, self.out / "probes.csv")
             return
         per_gen = self.cma.population_size * len(run_list(self.cfg))
         todo = max(0, generations - self.generation)
@@ -377,6 +385,17 @@ class Calibration:
                 f,
             )
         tmp.replace(self.state_path)
+
+
+def write_probes(probes: list[dict], path: Path) -> None:
+    """Every probe run of an evaluation: variant, omega (rad/s) and its figures."""
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, list(probes[0]))
+        w.writeheader()
+        for p in probes:
+            w.writerow(
+                {k: _fmt(float(v) if isinstance(v, np.floating) else v) for k, v in p.items()}
+            )
 
 
 def _fmt(v):

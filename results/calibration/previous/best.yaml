@@ -1,0 +1,5 @@
+beam_linear_density_kg_per_m: 0.19201280996203424
+foot_linear_density_kg_per_m: 0.18596894651651383
+joint_damping_n_m_s_per_rad: 0.03785535979550332
+rotor_offset_y_m: -0.05486689927056432
+l_o_direction_rad: 3.5610414337158205
