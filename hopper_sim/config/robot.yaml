@@ -20,8 +20,10 @@ k_y_n_m_per_rad: [3.517, 3.517, 3.517, 3.517]  # Table 1: k_y1..k_y4 = 3.517
 rotor_mass_kg: 0.030    # Table 1: m, the rotating (eccentric) object
 # Table 1: M, not defined in the text. Read as the mass of the whole body without the
 # rotating object (foot + beam + motor); the motor gets what the foot and beam leave
-# (0.057 kg with the calibrated foot and beam). Read as the motor alone, the beam's first mode falls to ~9 rad/s and the
-# motor's weight folds the beam onto the ground at rest (docs/paper.md).
+# (0.0409 kg, calibrated). Read as the motor alone (0.331 kg) the body stands after the
+# quasi-static settle but barely moves at any omega (<= 0.24 mm/s) and touches the
+# ground at 10 rad/s; read as including m, 27.5 rad/s walks fast and straight
+# (results/calibration/readings.csv, docs/calibration.md).
 body_mass_kg: 0.331
 
 # --- Table 2: ground contact model (Eqs. 2-7), per contact point G1..G4 ---------------
@@ -34,9 +36,12 @@ ground:
   d_z_n_s_per_m: 10.0
 
 # --- ASSUMED: not in the paper ------------------------------------------------------
-# The five values marked CALIBRATED were chosen by `python -m hopper_sim.calibrate`
-# (config/calibration.yaml: ranges and targets; results/calibration/: every candidate
-# and its score) against the paper's behavioural bands (Sec. 3.2, Figs. 4-6), rounded.
+# The values marked CALIBRATED were chosen by `hopper-calibrate --seed 1 --generations 14`
+# (CMA-ES; config/calibration.yaml: ranges, probes, targets and perturbations;
+# results/calibration/: every candidate and its score; docs/calibration.md) against the
+# paper's behaviour statements (Sec. 3.2) at the ASM's attractors, rounded to 4 digits.
+# The motor's mass was searched directly (0.025-0.060 kg); the foot takes what the beam
+# and the motor leave of M: motor = M - beam - foot = 0.0409 kg.
 # Beam mass per length. CALIBRATED in 0.12-0.26 kg/m. The range comes from an aluminium
 # strip whose bending stiffness gives Table 1's k_p: EI = k_p * l_y ~ 1.9 N m^2 with
 # E = 70 GPa and a 30 mm wide strip needs h ~ 2.2 mm, i.e. ~0.18 kg/m (1.5-3 mm strips).
@@ -44,9 +49,8 @@ beam_linear_density_kg_per_m: 0.2136
 beam_width_m: 0.030          # ASSUMED: strip width (visual and collision shape only)
 beam_thickness_m: 0.004      # ASSUMED: collision/visual thickness of a segment box
 # Foot: the paper calls it a "large foot base"; aluminium bars of this mass per length
-# (3 bars, 0.885 m in all -> ~0.165 kg). CALIBRATED in 0.12-0.20 kg/m: lighter feet
-# (more of M in the motor) walk below 20 rad/s, against "barely moves" (calibration
-# pass 1). Heavier feet also keep the stiff ground (k_z = 1e5 N/m) stable at dt 1/2000 s.
+# (3 bars, 0.885 m in all -> 0.168 kg). Not searched: (M - beam - motor) / 0.885 m. A
+# heavier foot also keeps the stiff ground (k_z = 1e5 N/m) stable at dt 1/2000 s.
 foot_linear_density_kg_per_m: 0.1897
 foot_bar_height_m: 0.010     # ASSUMED: bar section (visual/collision), contact points at its bottom
 # Joint damping. CALIBRATED in 0.015-0.06 N m s/rad: the paper's Simmechanics joints have
@@ -58,10 +62,10 @@ joint_damping_n_m_s_per_rad: 0.043
 rotor_offset_y_m: -0.0303
 # Direction of the supplementary segment l_o in the x-z plane at rest, measured from +x
 # towards +z: pi is horizontal and backwards, larger turns it down. CALIBRATED in
-# pi-3.74 rad: Fig. 2b is not legible in the text we have; more than ~0.6 rad below
-# horizontal the motor folds onto the ground at rest, and continuing the last beam
-# segment puts the rotating object on the ground under the motor's weight. 3.561 rad
-# is 24 deg below horizontal: the motor sits ~11 cm above the ground behind the tip.
+# pi-3.74 rad: Fig. 2b is not legible in the text we have. Continuing the last beam
+# segment (3.97 rad) the body stands, but a body part strikes the ground at 15-27.5
+# rad/s in 5 of 23 runs and 27.5 walks fast and straight (results/calibration/readings.csv). 3.5573 rad is
+# 24 deg below horizontal: the motor sits ~11 cm above the ground behind the tip.
 l_o_direction_rad: 3.5573
 motor_radius_m: 0.015        # ASSUMED: motor body, a cylinder along y (visual/collision)
 motor_length_m: 0.040        # ASSUMED
