@@ -15,6 +15,7 @@ from hopper_sim.analysis.figures import fig_characterization
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.contract import Phase
+from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.nodes.sim_params import sim_config
 
 
@@ -58,11 +59,18 @@ def sweep(params: RobotParams, omegas, duration_s=10.0, jobs=2) -> list[dict]:
 
 
 def parse_omegas(text: str) -> np.ndarray:
-    """'a:b:step' (inclusive of b) or a comma list."""
-    if ":" in text:
-        a, b, s = (float(x) for x in text.split(":"))
-        return np.round(np.arange(a, b + s / 2, s), 6)
-    return np.array([float(x) for x in text.split(",")])
+    """'a:b:step' (inclusive of b, step > 0, a <= b) or a comma list, rad/s
+    (ParameterError otherwise)."""
+    bad = ParameterError(f"--omegas {text}: must be a:b:step (step > 0, a <= b) or a,b,...")
+    try:
+        if ":" in text:
+            a, b, s = (float(x) for x in text.split(":"))
+            if not (s > 0 and a <= b and np.isfinite([a, b, s]).all()):
+                raise bad
+            return np.round(np.arange(a, b + s / 2, s), 6)
+        return np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise bad from None
 
 
 def main(argv=None) -> int:

@@ -136,7 +136,16 @@ def overrides_from(args) -> dict[str, dict]:
 
     o: dict[str, dict] = {"sim": {}, "asm": {}, "constant": {}, "recorder": {}}
     if args.params:
-        extra = yaml.safe_load(args.params.read_text()) or {}
+        try:
+            extra = yaml.safe_load(args.params.read_text()) or {}
+        except OSError as e:
+            raise ParameterError(f"--params {args.params}: {e.strerror}") from None
+        except yaml.YAMLError as e:
+            where = getattr(e, "problem_mark", None)
+            at = f" (line {where.line + 1})" if where else ""
+            raise ParameterError(f"--params {args.params}: not valid YAML{at}") from None
+        if not isinstance(extra, dict):
+            raise ParameterError(f"--params {args.params}: must be a mapping of roles")
         for role, values in extra.items():
             if role not in o or not isinstance(values, dict):
                 raise ParameterError(
@@ -186,6 +195,14 @@ def summarize_bag(run_dir: Path) -> None:
     print(f"  figure {fig}")
 
 
+def parse_numbers(text: str, option: str) -> list[float]:
+    """'a,b,...' as numbers (ParameterError naming ``option`` otherwise)."""
+    try:
+        return [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ParameterError(f"{option} {text}: must be numbers separated by commas") from None
+
+
 def experiment_jobs(args) -> list:
     """The campaign's jobs of ``--experiment`` (ParameterError for a bad value)."""
     from hopper_sim.experiments import campaign
@@ -195,7 +212,7 @@ def experiment_jobs(args) -> list:
 
     duration = args.duration if args.duration is not None else sim_params()["duration_s"]
     extra = overrides_from(args)
-    sigmas = [float(x) for x in args.sigmas.split(",")]
+    sigmas = parse_numbers(args.sigmas, "--sigmas")
     if args.experiment == "characterize":
         jobs = campaign.characterize_jobs(parse_omegas(args.omegas), duration, extra)
     elif args.experiment == "grid":

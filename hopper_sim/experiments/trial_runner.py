@@ -19,7 +19,7 @@ from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES, Outcome, Status
-from hopper_sim.common.param_spec import role_params
+from hopper_sim.common.param_spec import ParameterError, role_params
 from hopper_sim.experiments.graph import Graph
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.nodes.sim_params import SIM_SPECS
@@ -85,7 +85,6 @@ class TrialGraph:
 
     def __init__(self, spec: TrialSpec, domain_id: int | None = None):
         self.spec = spec
-        spec.run_dir.mkdir(parents=True, exist_ok=True)
         overrides = {role: dict(v) for role, v in spec.overrides.items()}
         self.roles = (["recorder"] if spec.record else []) + (
             [spec.controller] if spec.controller != "none" else []
@@ -107,8 +106,16 @@ class TrialGraph:
         sim = overrides.setdefault("sim", {})
         sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
         self.roles.append("sim")
-        # Validate everything before any process starts: a bad value is one clear line.
-        load_robot_params(node_params("sim", overrides.get("sim"))["model_file"] or None)
+        # Validate everything before anything is written or started: one clear line.
+        for role in self.roles:
+            node_params(role, overrides.get(role))
+        sim_p = node_params("sim", overrides.get("sim"))
+        load_robot_params(sim_p["model_file"] or None)
+        if spec.controller in contract.CONTROLLER_ROLES:
+            check_command_range(spec.controller, overrides.get(spec.controller), sim_p)
+        if holds_run(spec.run_dir):
+            raise ParameterError(f"{spec.run_dir} already holds a run: choose another --bag")
+        spec.run_dir.mkdir(parents=True, exist_ok=True)
         self.param_files = {r: write_params(r, spec.run_dir, overrides.get(r)) for r in self.roles}
         self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id)
 
@@ -156,9 +163,38 @@ class TrialGraph:
         )
 
 
+def holds_run(run_dir: Path) -> bool:
+    """A run directory already used: a bag, its metadata or a node's parameter files."""
+    return (
+        run_dir.is_dir()
+        and any((run_dir / n).exists() for n in ("metadata.yaml", "params", "logs"))
+        or any(run_dir.glob("*.mcap"))
+    )
+
+
+def check_command_range(controller: str, overrides: dict | None, sim: dict) -> None:
+    """What the controller can send must lie within what the simulator accepts, or a
+    lockstep trial would wait for ever on rejected commands (ParameterError)."""
+    p = node_params(controller, overrides)
+    lo, hi = sim["omega_min_rad_s"], sim["omega_max_rad_s"]
+    if controller == "constant":
+        out, what = not lo <= p["omega_rad_s"] <= hi, f"omega_rad_s = {p['omega_rad_s']:g}"
+    else:
+        cmin, cmax = p["command_min_rad_s"], p["command_max_rad_s"]
+        out, what = cmin < lo or cmax > hi, f"commands [{cmin:g}, {cmax:g}]"
+    if out:
+        raise ParameterError(
+            f"{controller}: {what} rad/s outside what the simulator accepts, "
+            f"[{lo:g}, {hi:g}] rad/s (sim omega_min_rad_s / omega_max_rad_s)"
+        )
+
+
 def check_jobs(jobs) -> None:
     """Validate every job's parameters before anything starts (ParameterError)."""
     for job in jobs:
         for role, values in job.overrides.items():
             if role in ROLE_SPECS and (values or role in ("sim", job.controller)):
                 node_params(role, values)
+        if job.controller in contract.CONTROLLER_ROLES:
+            sim = node_params("sim", job.overrides.get("sim"))
+            check_command_range(job.controller, job.overrides.get(job.controller), sim)

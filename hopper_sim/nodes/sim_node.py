@@ -39,6 +39,10 @@ from hopper_sim.nodes.sim_params import SIM_SPECS
 
 ACK_BUDGET_S = 2.0  # at the end, time for reliable subscribers to acknowledge
 RESEND_PERIOD_S = 1.0  # lockstep: the reading is sent again while its answer is missing
+# Lockstep: this many re-sent readings answered only by rejected commands end the trial
+# (a controller whose range the simulator refuses would otherwise be waited on for ever).
+REJECTED_RESENDS_LIMIT = 3
+EXIT_TRIAL_FAILED = 4
 
 
 class SimNode(Node):
@@ -82,6 +86,7 @@ class SimNode(Node):
         self._tip_msg.header.frame_id = "world"
         self.markers = BodyMarkers(robot, self.sim.physics)
         self._trial_wall_s = 0.0
+        self.failure = ""  # why the trial could not go on (Phase.FAILED)
 
     @property
     def filter(self) -> CommandFilter:
@@ -196,7 +201,7 @@ class SimNode(Node):
             self._run_realtime()
         self._trial_wall_s = time.monotonic() - t0
         self._finish()
-        return 0
+        return EXIT_TRIAL_FAILED if self.failure else 0
 
     def _run_lockstep(self) -> None:
         clock, wall = time.perf_counter, self.stepper.wall
@@ -224,11 +229,23 @@ class SimNode(Node):
     def _wait_for_command(self, r) -> bool:
         """Spin until the command answering reading ``r`` came (False: shut down)."""
         waited_since = last_note = time.monotonic()
+        rejected, rejected_resends = sum(self.filter.rejected.values()), 0
         while not self.stepper.ready:
             self.executor_.spin_once(timeout_sec=0.5)
             now = time.monotonic()
             if not self.stepper.ready and now - last_note >= RESEND_PERIOD_S:
                 last_note = now
+                if sum(self.filter.rejected.values()) > rejected:
+                    rejected_resends += 1
+                    rejected = sum(self.filter.rejected.values())
+                if rejected_resends >= REJECTED_RESENDS_LIMIT:
+                    kinds = ", ".join(f"{k} {n}" for k, n in self.filter.rejected.items() if n)
+                    self.failure = (
+                        f"every command for step {r.step} (t = {r.time_s:.2f} s) was rejected "
+                        f"({kinds}; accepted range [{self.p['omega_min_rad_s']:g}, "
+                        f"{self.p['omega_max_rad_s']:g}] rad/s)"
+                    )
+                    return False
                 self.get_logger().warning(
                     f"lockstep: waiting {now - waited_since:.0f} s for the command of step "
                     f"{r.step} (t = {r.time_s:.2f} s); re-sending the reading"
@@ -263,8 +280,12 @@ class SimNode(Node):
     def _finish(self) -> None:
         if not rclpy.ok():  # stopped by a signal: the context is gone, nothing to send
             return
-        self._publish_status(self.sim.phase, self.sim.reason)
-        self.get_logger().info(f"trial over: {self.sim.phase.name.lower()}: {self.sim.reason}")
+        phase, reason = (
+            (Phase.FAILED, self.failure) if self.failure else (self.sim.phase, self.sim.reason)
+        )
+        self._publish_status(phase, reason)
+        log = self.get_logger().error if self.failure else self.get_logger().info
+        log(f"trial over: {phase.name.lower()}: {reason}")
         report = self.stepper.wall.report(self.sim.time_s(), self._trial_wall_s)
         self.get_logger().info("wall time: " + ", ".join(f"{k} {v:.3f}" for k, v in report.items()))
         if self.p["timing_file"]:

@@ -53,7 +53,9 @@ def info(path: str | Path) -> tuple[ReadReport, Counter]:
 def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
     """Recorded against published counts of a finished lockstep trial's run directory
     (the simulator's parameters are read from ``run_dir/params``): ('ok' | 'lost' |
-    'skipped: why', {topic: (expected, recorded)})."""
+    'extra' | 'skipped: why', {topic: (expected, recorded)}). 'lost': a topic has fewer
+    messages than the trial published; 'extra': none lost, but a topic has more (a
+    stranger publishing on it, or duplicates)."""
     run_dir = Path(run_dir)
     sim_file = f"{contract.SIM_NODE}.yaml"
     try:
@@ -72,7 +74,15 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
     ended_early = by_topic[contract.GOAL_DISTANCE] < want[contract.GOAL_DISTANCE]
     if ended_early:  # unstable or stopped: the trial itself published less
         return "skipped: the trial ended before its duration", rows
-    return ("ok" if all(got == n for n, got in rows.values()) else "lost"), rows
+    return verdict(rows), rows
+
+
+def verdict(rows: dict[str, tuple[int, int]]) -> str:
+    """'lost' if a topic has fewer messages than published, else 'extra' if one has more,
+    else 'ok' (rows: topic -> (expected, recorded))."""
+    if any(got < n for n, got in rows.values()):
+        return "lost"
+    return "extra" if any(got > n for n, got in rows.values()) else "ok"
 
 
 # ---------------------------------------------------------------------- the verbs
@@ -100,9 +110,11 @@ def check_verb(path: Path) -> int:
         verdict, rows = check(run)
         totals[verdict.split(":")[0]] += 1
         lost = {t: n - got for t, (n, got) in rows.items() if got < n}
-        print(f"{run.name}: {verdict}" + (f" {lost}" if verdict == "lost" else ""))
+        extra = {t: got - n for t, (n, got) in rows.items() if got > n}
+        detail = (f" lost {lost}" if lost else "") + (f" extra {extra}" if extra else "")
+        print(f"{run.name}: {verdict}{detail}")
     print(", ".join(f"{n} {k}" for k, n in sorted(totals.items())))
-    return 1 if totals["lost"] else 0
+    return 1 if totals["lost"] or totals["extra"] else 0
 
 
 def recover_verb(bag: Path, out: Path | None) -> int:

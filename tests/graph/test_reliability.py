@@ -236,3 +236,30 @@ def demo_env(pids) -> list[str]:
         except OSError:
             continue
     return []
+
+
+def test_lockstep_ends_a_trial_whose_every_command_is_rejected(graph, ros, tmp_path):
+    """A controller the simulator refuses (omega 500 against [0, 100]) answers every
+    reading and every re-send with the same rejected command: after three such re-sends
+    the simulator ends the trial, PHASE_FAILED with the reason, exit code 4; sim time
+    never advanced and nothing was applied."""
+    from test_graph import start
+
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
+    start(graph, "constant", tmp_path, {"omega_rad_s": 500.0}, True)
+    sim = start(
+        graph,
+        "sim",
+        tmp_path,
+        {"duration_s": 60.0, **participant_waits(contract.TRIAL_STATUS, contract.ROTOR_STATE)},
+        True,
+    )
+    wait_for(lambda: sim.returncode() is not None, 30, "the simulator to give up")
+    assert sim.returncode() == 4, sim.log_tail()
+    wait_for(lambda: any(s.phase == TrialStatus.PHASE_FAILED for s in status), 5, "FAILED")
+    failed = next(s for s in status if s.phase == TrialStatus.PHASE_FAILED)
+    assert "was rejected" in failed.reason and "out_of_range" in failed.reason
+    assert failed.sim_time_s == 0.0 and failed.commands_applied == 0
+    assert failed.rejected_out_of_range >= 4  # the first answer and three re-sends
+    assert all(r.commanded_omega_rad_s == 0.0 for r in rotor)

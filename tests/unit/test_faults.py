@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 import random
 import shutil
+import sys
 
 import pytest
+from conftest import REPO
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rclpy.serialization import serialize_message
@@ -203,3 +205,63 @@ def test_cli_tools_report_bad_files_without_traceback(small_bag, tmp_path):
         out = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=120)
         assert "Traceback" not in out.stderr, out.stderr
         assert out.returncode != 0 or "PARTIAL" in out.stdout + out.stderr
+
+
+def test_bag_check_tells_lost_from_extra():
+    from hopper_sim.recording.bag import verdict
+
+    assert verdict({"/a": (10, 10), "/b": (5, 5)}) == "ok"
+    assert verdict({"/a": (10, 9), "/b": (5, 6)}) == "lost"  # a loss is never hidden
+    assert verdict({"/a": (10, 10), "/b": (5, 6)}) == "extra"
+
+
+BAD_DEMO_INPUTS = [
+    (["--params", "{params}"], "sim: [1, 2\n", "not valid YAML"),
+    (["--params", "{params}"], "- sim\n- asm\n", "must be a mapping of roles"),
+    (["--params", "{missing}"], None, "No such file"),
+    (["--experiment", "noise-sweep", "--sigmas", "a,b", "--out", "{out}"], None, "--sigmas a,b"),
+    (["--experiment", "characterize", "--omegas", "5:1:0", "--out", "{out}"], None, "--omegas"),
+    (["--controller", "constant", "--omega", "500"], None, "outside what the simulator accepts"),
+]
+
+
+@pytest.mark.parametrize("argv, params_text, said", BAD_DEMO_INPUTS)
+def test_run_demo_bad_input_is_one_line_exit_2_and_writes_nothing(
+    tmp_path, argv, params_text, said
+):
+    import subprocess
+
+    params = tmp_path / "p.yaml"
+    if params_text is not None:
+        params.write_text(params_text)
+    bag, out = tmp_path / "bag", tmp_path / "out"
+    fill = {"params": str(params), "missing": str(tmp_path / "nope.yaml"), "out": str(out)}
+    args = [a.format(**fill) for a in argv]
+    r = subprocess.run(
+        [sys.executable, str(REPO / "run_demo.py"), *args, "--bag", str(bag), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and said in lines[0] and "Traceback" not in r.stderr, r.stderr
+    assert not bag.exists() and not out.exists()
+
+
+def test_run_demo_refuses_a_bag_that_holds_a_run_before_touching_it(tmp_path):
+    import subprocess
+
+    run = tmp_path / "old"
+    (run / "params").mkdir(parents=True)
+    (run / "params" / "hopper_sim.yaml").write_text("kept: true\n")
+    before = sorted(p.name for p in run.rglob("*"))
+    r = subprocess.run(
+        [sys.executable, str(REPO / "run_demo.py"), "--bag", str(run), "--duration", "1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2 and "already holds a run" in r.stderr, r.stderr
+    assert sorted(p.name for p in run.rglob("*")) == before
+    assert (run / "params" / "hopper_sim.yaml").read_text() == "kept: true\n"
