@@ -2,7 +2,8 @@
 hopper_recorder:
   ros__parameters:
     bag_path: "bags/recording"     # bag directory (run_demo passes the trial's); must not hold a bag
-    topics: []                     # topic names; [] = all (like ros2 bag record -a)
+    topics: []                     # topic names; [] = the graph's contract topics (README)
+    record_all: false              # with topics []: every topic on the domain (ros2 bag -a)
     topics_regex: ".*"             # and/or a regex the topic name must match
     exclude_regex: ""              # topics matching this are not recorded ("" = none)
     compression: "zstd"            # zstd | none (MCAP chunk compression)

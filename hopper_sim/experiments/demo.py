@@ -44,6 +44,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--rtf", type=float, help="real-time factor for --realtime")
     ap.add_argument("--bag", type=Path, help="run directory (default bags/trial_<time>)")
     ap.add_argument("--no-record", action="store_true", help="start no recorder")
+    ap.add_argument(
+        "--record-all",
+        action="store_true",
+        help="record every topic on the domain, not only the graph's own",
+    )
     ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument(
@@ -165,6 +170,8 @@ def overrides_from(args) -> dict[str, dict]:
     if args.controller == "none":
         # An outside controller may take a person a while to start.
         o["sim"].setdefault("startup_timeout_s", 3600.0)
+    if args.record_all:
+        o["recorder"]["record_all"] = True
     if args.realtime:
         o["sim"]["mode"] = "realtime"
     if args.rtf is not None:

@@ -311,3 +311,41 @@ def test_replay_start_offset_and_loop(recorded, graph, ros):
     first = [stamp_ns(m.header.stamp) for m in got[:per_pass]]
     assert first == [round(2e9) + k * 50_000_000 for k in range(per_pass)]
     assert stamp_ns(got[per_pass].header.stamp) == first[0]  # the loop starts over
+
+
+def test_a_strangers_flood_is_not_recorded_and_the_trial_loses_nothing(tmp_path):
+    """A std_msgs/String flood on another topic of the domain during a lockstep trial:
+    the bag holds the graph's topics only, every message the trial published
+    (bag check: ok), and none of the flood."""
+    import subprocess
+    import sys
+
+    from conftest import REPO
+
+    run_dir = tmp_path / "run"
+    trial = TrialGraph(TrialSpec(run_dir=run_dir, overrides={"sim": {"duration_s": 10.0}}))
+    flood = None
+    try:
+        trial.start()
+        flood = subprocess.Popen(
+            [
+                sys.executable,
+                str(REPO / "tests" / "helpers" / "flood.py"),
+                "/flood",
+                "300000",
+                "60",
+            ],
+            env=trial.graph.env,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        assert trial.wait() == Outcome(Status.FINISHED)
+    finally:
+        trial.stop()
+        if flood is not None:  # it stops itself after 8 s (or 500k messages)
+            sent = int((flood.communicate(timeout=60)[0] or "0").split()[0])
+    assert sent > 1000  # the flood did run alongside
+    verdict, rows = check(run_dir)
+    assert verdict == "ok", rows
+    topics = {m.topic.name for m in read_bag(run_dir)}
+    assert "/flood" not in topics and topics <= set(contract.GRAPH_TOPICS)
