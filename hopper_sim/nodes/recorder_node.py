@@ -10,6 +10,7 @@ hold, then finish the bag and metadata.yaml.
 
 from __future__ import annotations
 
+import errno
 import re
 import signal
 import sys
@@ -67,9 +68,10 @@ class RecorderNode(Node):
         self.received = 0
         self.last_message = time.monotonic()
         self.stop_requested: float | None = None  # monotonic time of SIGINT/SIGTERM
+        self.write_error = ""  # the one line saying why the bag could not be written
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["discovery_period_s"], self.discover, clock=wall)
-        self.create_timer(p["flush_period_s"], self.writer.flush, clock=wall)
+        self.create_timer(p["flush_period_s"], lambda: self._writing(self.writer.flush), clock=wall)
         self.discover()
 
     # ------------------------------------------------------------------ topics
@@ -105,7 +107,8 @@ class RecorderNode(Node):
             # between processes Fast DDS pads every payload with zeros to a multiple of 4.
             # Store the wire form, so a replay recorded again gives the same bytes.
             data = bytes(data) + b"\0" * (-len(data) % 4)
-        self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+        if not self._writing(self.writer.write, topic, data, self.get_clock().now().nanoseconds):
+            return
         self.received += 1
         self.last_message = time.monotonic()
         if topic == contract.GOAL_DISTANCE:
@@ -121,6 +124,20 @@ class RecorderNode(Node):
             self.metrics.on_status(m.phase, stamp_ns(m.header.stamp))
             if self.metrics.ended and not was:
                 self.publish_metrics(to_stamp(self.metrics.end_ns))
+
+    def _writing(self, fn, *args) -> bool:
+        """Run a write of the bag; on an OS error (a full disk) note one line and stop:
+        what was flushed before stays readable (``hopper-bag recover``)."""
+        if self.write_error:
+            return False
+        try:
+            fn(*args)
+            return True
+        except OSError as e:
+            kind = "disk full" if e.errno == errno.ENOSPC else "cannot write"
+            self.write_error = f"{kind} while recording {self.writer.dir}: {e.strerror}"
+            self.stop_requested = self.stop_requested or time.monotonic()
+            return False
 
     def publish_metrics(self, stamp) -> None:
         if self.pub_metrics is None:
@@ -138,6 +155,17 @@ class RecorderNode(Node):
         self.pub_metrics.publish(msg)
 
     def close(self) -> None:
+        if self.write_error:
+            self.writer.abandon()
+            # on stderr, one line: the bag is as far as its last flushed chunk
+            print(
+                f"{contract.RECORDER_NODE}: {self.write_error}; what was flushed can be "
+                f"recovered with hopper-bag recover",
+                file=sys.stderr,
+                flush=True,
+            )
+            self.destroy_node()
+            return
         path = self.writer.close()
         # on stderr, not the ROS logger: close() also runs after rclpy has shut down
         print(
@@ -154,7 +182,10 @@ DRAIN_IDLE_S = 0.3  # after a stop signal: no message for this long = the backlo
 DRAIN_MAX_S = 10.0  # ... but never longer than this (the graph runner allows 15 s)
 
 
-def spin_and_drain(r: RecorderNode) -> None:
+EXIT_WRITE_FAILED = 5
+
+
+def spin_and_drain(r: RecorderNode) -> int:
     """Spin until SIGINT/SIGTERM, then go on taking what the subscriptions still hold
     (a recorder behind its publishers has a backlog when the simulator has already
     ended) until they have been idle for DRAIN_IDLE_S: a stopped trial keeps everything
@@ -174,9 +205,10 @@ def spin_and_drain(r: RecorderNode) -> None:
         if r.stop_requested is not None:
             now = time.monotonic()
             idle = now - max(r.last_message, r.stop_requested)
-            if idle >= DRAIN_IDLE_S or now - r.stop_requested >= DRAIN_MAX_S:
+            if r.write_error or idle >= DRAIN_IDLE_S or now - r.stop_requested >= DRAIN_MAX_S:
                 break
     executor.shutdown(timeout_sec=1.0)
+    return EXIT_WRITE_FAILED if r.write_error else 0
 
 
 def main() -> int:

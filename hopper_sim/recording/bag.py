@@ -11,6 +11,8 @@ from the damaged file itself, not from the installed packages.
 from __future__ import annotations
 
 import argparse
+import errno
+import shutil
 import sys
 from collections import Counter
 from pathlib import Path
@@ -23,8 +25,13 @@ from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
 
 def recover(src: str | Path, dst: str | Path) -> ReadReport:
+    """Rewrite what is readable of ``src`` as a complete bag ``dst`` (the run's custom data
+    comes along, from the record at the start of each file). On a write error (a full
+    disk) nothing of ``dst`` is left behind, so a retry elsewhere or later is not blocked."""
     report = ReadReport()
     writer = None
+    dst = Path(dst)
+    existed = dst.exists()
     try:
         for m in read_bag(src, report):
             if writer is None:
@@ -34,12 +41,27 @@ def recover(src: str | Path, dst: str | Path) -> ReadReport:
                 qos = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
                 writer.add_topic(TopicInfo(t.name, t.type, qos or [], t.type_hash, t.definition))
             writer.write(t.name, m.data, m.log_time_ns)
-    finally:
         if writer is not None:
             writer.close()
+    except OSError as e:
+        if writer is not None:
+            writer.abandon()
+        _remove_partial(dst, existed)
+        kind = "disk full" if e.errno == errno.ENOSPC else "cannot write"
+        msg = f"{kind} while recovering into {dst}: {e.strerror}; nothing left there"
+        raise BagError(msg) from None
     if writer is None:
         raise BagError(f"{src}: no readable message to recover ({report.describe()})")
     return report
+
+
+def _remove_partial(dst: Path, existed: bool) -> None:
+    """Remove what a failed recover wrote: the directory if it made it, else its files."""
+    if not existed:
+        shutil.rmtree(dst, ignore_errors=True)
+        return
+    for f in [*dst.glob("*.mcap"), dst / "metadata.yaml"]:
+        f.unlink(missing_ok=True)
 
 
 def info(path: str | Path) -> tuple[ReadReport, Counter]:

@@ -16,6 +16,8 @@ import yaml
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
+from hopper_sim.recording.bag_writer import CUSTOM_DATA_RECORD
+
 RECORD_SIZE_LIMIT = 256 * 2**20  # a larger record length is damage, not data
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -118,6 +120,8 @@ def _read_file(path: Path, report: ReadReport) -> Iterator[BagMessage]:
                     yield BagMessage(topic, rec.log_time, rec.data)
                 elif isinstance(rec, Metadata) and rec.name == "rosbag2":
                     _custom(rec, report)
+                elif isinstance(rec, Metadata) and rec.name == CUSTOM_DATA_RECORD:
+                    report.custom_data = {**dict(rec.metadata), **report.custom_data}
                 elif isinstance(rec, Footer):
                     footer = True
     except BagError as e:

@@ -22,6 +22,7 @@ from hopper_sim.recording.msg_definitions import full_definition
 
 ROSBAG2_VERSION = 9
 CHUNK_SIZE_BYTES = 1024 * 1024
+CUSTOM_DATA_RECORD = "hopper_custom_data"  # MCAP metadata record: the run's custom data
 
 
 @dataclass
@@ -82,6 +83,9 @@ class BagWriter:
             enable_crcs=True,
         )
         self._writer.start(profile="ros2", library="hopper rosbag2-compatible writer")
+        if self.custom_data:
+            # At the start of every file, so a bag whose writer died keeps it (recover).
+            self._writer.add_metadata(CUSTOM_DATA_RECORD, self.custom_data)
         self._channels = {}
         self.files.append(_FileStats(path.name))
         for info in self.topics.values():
@@ -145,6 +149,16 @@ class BagWriter:
         """Close the open chunk and push it to the file: readable even after a SIGKILL."""
         if self._writer is not None:
             self._writer.flush()
+
+    def abandon(self) -> None:
+        """Give up the open file as it stands (e.g. the disk is full): no footer, no
+        metadata; what was flushed stays readable. Errors closing it are ignored."""
+        stream, self._stream, self._writer = self._stream, None, None
+        if stream is not None:
+            try:
+                stream.close()
+            except OSError:
+                pass
 
     def close(self) -> Path:
         if self._writer is not None:

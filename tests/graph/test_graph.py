@@ -11,6 +11,7 @@ from ros_helpers import participant_waits
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
 from hopper_sim.common import contract, qos
+from hopper_sim.common.contract import ROLES
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.experiments.trial_runner import write_params
 
@@ -18,11 +19,7 @@ DURATION_S = 2.0
 
 
 def start(graph, role, tmp_path, overrides, use_sim_time):
-    module = {
-        "sim": "hopper_sim.nodes.sim_node",
-        "asm": "hopper_asm.asm_node",
-        "constant": "hopper_asm.constant_node",
-    }[role]
+    module = ROLES[role].module
     params = write_params(role, tmp_path, overrides)
     return graph.start_module(
         role,

@@ -263,3 +263,46 @@ def test_lockstep_ends_a_trial_whose_every_command_is_rejected(graph, ros, tmp_p
     assert failed.sim_time_s == 0.0 and failed.commands_applied == 0
     assert failed.rejected_out_of_range >= 4  # the first answer and three re-sends
     assert all(r.commanded_omega_rad_s == 0.0 for r in rotor)
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 256 KiB tmpfs (the tests run as root, as CI does): a disk that fills up."""
+    mnt = tmp_path / "tiny"
+    mnt.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], check=True)
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+def test_a_full_disk_is_one_line_and_the_bag_recovers_with_its_custom_data(
+    graph, tmp_path, tiny_disk
+):
+    """The recorder's disk fills up mid-trial: one line saying so (exit 5, no traceback);
+    `hopper-bag recover` onto the same full disk: one line, exit 2, nothing left behind;
+    elsewhere: the flushed part of the bag, with the run's custom data."""
+    from test_graph import start
+
+    bag = tiny_disk / "bag"
+    start(graph, "constant", tmp_path, {"omega_rad_s": 42.5}, True)
+    rec_params = {"bag_path": str(bag), "custom_data": ["sigma=150.0", "seed=7"]}
+    rec = start(graph, "recorder", tmp_path, {**rec_params, "flush_period_s": 0.2}, True)
+    waits = {"wait_for_nodes": [contract.RECORDER_NODE], "wait_for_topics": ["*"]}
+    start(graph, "sim", tmp_path, {"duration_s": 120.0, **waits}, False)
+    wait_for(lambda: rec.returncode() is not None, 120, "the recorder to stop on the full disk")
+    log = rec.log_path.read_text()
+    assert rec.returncode() == 5, log[-2000:]
+    said = [line for line in log.splitlines() if "disk full while recording" in line]
+    assert len(said) == 1 and "hopper-bag recover" in said[0] and "Traceback" not in log
+    cli = [sys.executable, "-m", "hopper_sim.recording.bag", "recover", str(bag)]
+    full = subprocess.run([*cli, "--out", str(tiny_disk / "again")], capture_output=True, text=True)
+    assert full.returncode == 2 and "disk full while recovering" in full.stderr, full.stderr
+    assert len(full.stderr.strip().splitlines()) == 1 and not (tiny_disk / "again").exists()
+    out = tmp_path / "recovered"
+    ok = subprocess.run([*cli, "--out", str(out)], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    trial = load_trial(out)
+    assert trial.custom == {"sigma": "150.0", "seed": "7"} and trial.report.complete
+    assert trial.metrics.readings > 10
