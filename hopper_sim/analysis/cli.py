@@ -12,7 +12,6 @@ the schemas stored in the bag (mcap_ros2), not with installed message packages.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import sys
@@ -34,7 +33,10 @@ from hopper_sim.analysis.trials import (
     summary_row,
     write_summary,
 )
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.recording.bag_reader import BagError
+
+PROG = "hopper-analyze"
 
 
 def analyse_characterization(path: Path, out: Path, figures: bool = True) -> list[dict]:
@@ -60,13 +62,15 @@ def analyse(
     bags = find_bags(path)
     if not bags:
         raise BagError(f"{path}: no bags found")
+    trials = [load_trial(bag) for bag in bags]
+    for t in trials:  # nothing is written before every bag has something to analyse
+        if t.report.messages == 0:
+            raise BagError(f"{t.bag}: no readable message ({t.report.describe()})")
     out.mkdir(parents=True, exist_ok=True)
-    trials, rows = [], []
-    for bag in bags:
-        trial = load_trial(bag)
+    rows = []
+    for trial in trials:
         if not trial.report.complete:
-            print(f"analysis: {bag}: {trial.report.describe()}", file=sys.stderr)
-        trials.append(trial)
+            print(f"{PROG}: {trial.bag}: {trial.report.describe()}", file=sys.stderr)
         rows.append(summary_row(trial) | {n: trial.number(n) for n in extra_columns})
         if figures:
             fig_trial(trial, out / f"{trial.label}_trajectory.png")
@@ -96,7 +100,7 @@ def analyse_grid(path: Path, out: Path, names: list[str], figures: bool = True) 
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap = OneLineParser(prog=PROG, description="Analyse recorded trials from their bags alone.")
     ap.add_argument("bag", type=Path, help="a bag directory or .mcap, or a directory of bags")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--no-figures", action="store_true")
@@ -113,7 +117,7 @@ def main(argv=None) -> int:
             return 0
         rows = analyse(args.bag, args.out, not args.no_figures)
     except BagError as e:
-        print(f"hopper_sim.analysis.cli: {e}", file=sys.stderr)
+        print(f"{PROG}: {e}", file=sys.stderr)
         return 2
     for r in rows:
         print(

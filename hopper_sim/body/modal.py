@@ -43,6 +43,7 @@ from scipy.optimize import fsolve
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_description import ROTOR_BALL_RADIUS_M
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.param_spec import ParameterError
 
 JOINT_NAMES = ["P1", "Y1", "P2", "Y2", "P3", "Y3", "P4", "Y4"]
@@ -466,9 +467,8 @@ def table(a: Analysis) -> str:
 
 
 def main(argv=None) -> int:
-    import argparse
 
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="hopper-modal", description="Modes of the linearised body, foot welded."
     )
     ap.add_argument("--model", default=None, help="robot YAML (default config/robot.yaml)")

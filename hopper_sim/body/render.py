@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +11,8 @@ import pybullet as pb
 
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.param_spec import ParameterError
 
 VIEWS = {  # (yaw, pitch) of the camera, degrees
     "three-quarter": (-135.0, -25.0),
@@ -26,7 +28,7 @@ def render(model: str | None, out: Path, size=(640, 480)) -> None:
 
     sim = HopperPhysics(load_robot_params(model), 1 / 2000)
     try:
-        sim.step(4000)  # rest pose under gravity
+        sim.settle(4.0, 2.0)  # the rest pose under gravity, as every trial starts
         images = []
         for yaw, pitch in VIEWS.values():
             view = pb.computeViewMatrixFromYawPitchRoll(
@@ -57,11 +59,19 @@ def render(model: str | None, out: Path, size=(640, 480)) -> None:
     plt.close(fig)
 
 
+PROG = "hopper-render"
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = OneLineParser(prog=PROG, description=__doc__)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--model", default=None)
     args = ap.parse_args(argv)
+    try:
+        load_robot_params(args.model)
+    except ParameterError as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
     render(args.model, args.out)
     print(f"wrote {args.out}")
     return 0

@@ -142,6 +142,8 @@ def load_robot_params(path: str | Path | None = None) -> RobotParams:
             raw = yaml.safe_load(f)
     except OSError as e:
         raise ParameterError(f"model file '{path}' cannot be read: {e.strerror}") from None
+    except (yaml.YAMLError, UnicodeDecodeError):
+        raise ParameterError(f"model file '{path}' is not valid YAML") from None
     if not isinstance(raw, dict):
         raise ParameterError(f"model file '{path}' is not a YAML mapping")
     return robot_params_from_dict(raw, where=str(path.name))

@@ -30,6 +30,7 @@ import yaml
 from hopper_sim.body import physics as physics_mod
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Phase, expected_counts
 from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
@@ -142,7 +143,9 @@ def bench_campaign(sizes: list[int], duration_s: float, tmp: Path) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap = OneLineParser(
+        prog="hopper-bench", description=__doc__, formatter_class=argparse.RawTextHelpFormatter
+    )
     ap.add_argument("--duration", type=float, default=30.0, help="sim seconds per measured run")
     ap.add_argument("--campaign", default="4,8,16", help="campaign sizes ('' to skip)")
     ap.add_argument("--campaign-duration", type=float, default=5.0)

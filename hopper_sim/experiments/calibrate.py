@@ -22,7 +22,6 @@ generations of ``optimizer.population`` candidates; ``--seed`` the optimiser's s
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import pickle
@@ -37,6 +36,7 @@ from cmaes import CMA
 from tqdm import tqdm
 
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.characterize import run_constant
 
@@ -59,9 +59,31 @@ class Probe:
     amp_z_m: float = math.nan
 
 
+CONFIG_SECTIONS = (
+    "search",
+    "start",
+    "readings",
+    "probes",
+    "duration_s",
+    "perturbations",
+    "targets",
+    "optimizer",
+)
+
+
 def load_config(path: Path | None = None) -> dict:
-    with open(path or CONFIG) as f:
-        return yaml.safe_load(f)
+    """The calibration YAML (ParameterError if it cannot be read or lacks a section)."""
+    path = path or CONFIG
+    try:
+        cfg = yaml.safe_load(Path(path).read_text())
+    except OSError as e:
+        raise ParameterError(f"calibration file '{path}' cannot be read: {e.strerror}") from None
+    except (yaml.YAMLError, UnicodeDecodeError):
+        raise ParameterError(f"calibration file '{path}' is not valid YAML") from None
+    missing = [k for k in CONFIG_SECTIONS if not isinstance(cfg, dict) or k not in cfg]
+    if missing:
+        raise ParameterError(f"calibration file '{path}': no '{missing[0]}' section")
+    return cfg
 
 
 def body(base: RobotParams, fixed: dict, x: dict[str, float]) -> RobotParams:
@@ -467,7 +489,7 @@ def plot_search(rows: list[dict], names: list[str], path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="hopper-calibrate",
         description="Calibrate the body against the paper's behaviour statements (CMA-ES).",
     )

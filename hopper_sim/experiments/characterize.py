@@ -4,16 +4,17 @@ tip over the same window. ``python -m hopper_sim.experiments.characterize --out 
 
 from __future__ import annotations
 
-import argparse
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from hopper_sim.analysis.characterization import characterization_row, write_csv
+from hopper_sim.analysis.characterization import characterization_row, parse_omegas, write_csv
 from hopper_sim.analysis.figures import fig_characterization
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Phase
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.nodes.sim_params import sim_config
@@ -58,31 +59,26 @@ def sweep(params: RobotParams, omegas, duration_s=10.0, jobs=2) -> list[dict]:
         return [f.result() for f in futures]
 
 
-def parse_omegas(text: str) -> np.ndarray:
-    """'a:b:step' (inclusive of b, step > 0, a <= b) or a comma list, rad/s
-    (ParameterError otherwise)."""
-    bad = ParameterError(f"--omegas {text}: must be a:b:step (step > 0, a <= b) or a,b,...")
-    try:
-        if ":" in text:
-            a, b, s = (float(x) for x in text.split(":"))
-            if not (s > 0 and a <= b and np.isfinite([a, b, s]).all()):
-                raise bad
-            return np.round(np.arange(a, b + s / 2, s), 6)
-        return np.array([float(x) for x in text.split(",")])
-    except ValueError:
-        raise bad from None
+PROG = "hopper-characterize"
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = OneLineParser(prog=PROG, description=__doc__)
     ap.add_argument("--omegas", default="0:60:2.5")
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--model", default=None, help="robot YAML (default config/robot.yaml)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
+    try:
+        params, omegas = load_robot_params(args.model), parse_omegas(args.omegas)
+        if args.duration < 10.0 or args.jobs < 1:
+            raise ParameterError("--duration must be >= 10 s (statistics over 5-10 s), --jobs >= 1")
+    except ParameterError as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = sweep(load_robot_params(args.model), parse_omegas(args.omegas), args.duration, args.jobs)
+    rows = sweep(params, omegas, args.duration, args.jobs)
     write_csv(rows, args.out / "characterization.csv")
     fig_characterization(rows, args.out)
     print(f"wrote {args.out / 'characterization.csv'} and Figs. 4-6")

@@ -23,6 +23,7 @@ from datetime import datetime
 from pathlib import Path
 
 from hopper_sim.common import contract
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
 
@@ -31,7 +32,7 @@ PROG = "run_demo"
 
 
 def parse_args(argv=None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--sigma", type=float, help="ASM noise std (default: asm_node.yaml, 150)")
@@ -145,6 +146,8 @@ def overrides_from(args) -> dict[str, dict]:
             extra = yaml.safe_load(args.params.read_text()) or {}
         except OSError as e:
             raise ParameterError(f"--params {args.params}: {e.strerror}") from None
+        except UnicodeDecodeError:
+            raise ParameterError(f"--params {args.params}: not a text file") from None
         except yaml.YAMLError as e:
             where = getattr(e, "problem_mark", None)
             at = f" (line {where.line + 1})" if where else ""
@@ -212,8 +215,8 @@ def parse_numbers(text: str, option: str) -> list[float]:
 
 def experiment_jobs(args) -> list:
     """The campaign's jobs of ``--experiment`` (ParameterError for a bad value)."""
+    from hopper_sim.analysis.characterization import parse_omegas
     from hopper_sim.experiments import campaign
-    from hopper_sim.experiments.characterize import parse_omegas
     from hopper_sim.experiments.trial_runner import check_jobs
     from hopper_sim.nodes.sim_params import sim_params
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import yaml
 
 from hopper_sim.common import contract
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
@@ -112,8 +113,11 @@ PROG = "hopper-bag"
 
 
 def info_verb(bag: Path) -> int:
-    """Print topics, types, counts and whether the bag is complete."""
+    """Print topics, types, counts and whether the bag is complete: exit 0 complete, 1
+    readable but damaged (``recover`` it), 2 nothing readable."""
     report, counts = info(bag)
+    if not counts and not report.complete:
+        raise BagError(f"{bag}: no readable message ({report.describe()})")
     for (topic, typ), n in sorted(counts.items()):
         print(f"{n:8d}  {topic}  [{typ}]")
     print(report.describe())
@@ -122,6 +126,8 @@ def info_verb(bag: Path) -> int:
 
 def check_verb(path: Path) -> int:
     """Recorded vs published counts of one run directory or of every run in a campaign."""
+    if not path.is_dir():
+        raise BagError(f"{path}: not a run directory or a campaign directory")
     runs = (
         [path]
         if (path / "params").is_dir()
@@ -148,7 +154,7 @@ def recover_verb(bag: Path, out: Path | None) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=PROG, description="Inspect, check and recover bags.")
+    ap = OneLineParser(prog=PROG, description="Inspect, check and recover bags.")
     sub = ap.add_subparsers(dest="verb", required=True)
     p = sub.add_parser("info", help="topics, counts and whether the bag is complete")
     p.add_argument("bag", type=Path)

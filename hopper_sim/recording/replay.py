@@ -12,7 +12,6 @@ until a subscriber is matched on the ``--wait-for`` topics (default: any replaye
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from dataclasses import dataclass, field
@@ -26,6 +25,7 @@ from rclpy.executors import ExternalShutdownException
 from rosgraph_msgs.msg import Clock
 
 from hopper_sim.common import contract, qos
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.ros_time import to_stamp
 from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
 from hopper_sim.recording.ros_types import message_class, qos_from_dicts
@@ -148,11 +148,11 @@ def replay(bag: Path, opts: PlayOptions) -> int:
     except BagError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
+    if not msgs:
+        print(f"{PROG}: nothing to play ({report.describe()})", file=sys.stderr)
+        return 2
     if not report.complete:
         print(f"{PROG}: warning: {report.describe()}", file=sys.stderr)
-    if not msgs:
-        print(f"{PROG}: nothing to play", file=sys.stderr)
-        return 2
     rclpy.init(args=["--ros-args"])
     node = rclpy.create_node("hopper_replay")
     try:
@@ -179,7 +179,7 @@ def replay(bag: Path, opts: PlayOptions) -> int:
 
 
 def parse_args(argv) -> tuple[Path, PlayOptions]:
-    ap = argparse.ArgumentParser(prog=PROG, description="Replay a recorded bag onto a live graph.")
+    ap = OneLineParser(prog=PROG, description="Replay a recorded bag onto a live graph.")
     ap.add_argument("bag", type=Path)
     ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (> 0)")
     ap.add_argument("--loop", action="store_true", help="play again from the start when done")

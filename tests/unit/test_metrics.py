@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from hopper_sim.analysis.characterization import parse_omegas
 from hopper_sim.analysis.motion import dominant_amplitudes, motion_stats
-from hopper_sim.experiments.characterize import parse_omegas
 
 
 def test_straight_line_motion_stats():
