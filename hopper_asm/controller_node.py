@@ -52,7 +52,7 @@ class ControllerNode(Node):
         omega = self.decide(msg, dt)
         if omega is None:
             return
-        cmd = RotorCommand(omega_rad_s=float(omega))
+        cmd = RotorCommand(omega_rad_s=float(omega), controller=self.get_name())
         cmd.header.stamp, cmd.header.frame_id = msg.header.stamp, "motor"
         self.last_ns, self.last_cmd = ns, cmd
         self.pub_cmd.publish(cmd)

@@ -38,7 +38,7 @@ def main() -> int:
                 state["choice"] = 1 - state["choice"]
             state["last_d"] = msg.distance_m
             state["answered"] = {key: FREQUENCIES_RAD_S[state["choice"]]}
-        cmd = RotorCommand(omega_rad_s=state["answered"][key])
+        cmd = RotorCommand(omega_rad_s=state["answered"][key], controller=node.get_name())
         cmd.header.stamp = msg.header.stamp  # the contract: answer with the reading's stamp
         cmd.header.frame_id = "motor"
         pub.publish(cmd)

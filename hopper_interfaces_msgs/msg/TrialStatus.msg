@@ -15,3 +15,4 @@ uint32 commands_applied                # commands accepted and applied so far
 uint32 rejected_non_finite             # commands rejected: NaN or +-inf
 uint32 rejected_out_of_range           # commands rejected: omega < 0 or above the limit
 uint32 rejected_stale                  # commands rejected: stamp older than the current step
+uint32 rejected_foreign                # commands ignored: from another controller than the graph's

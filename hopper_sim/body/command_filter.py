@@ -24,7 +24,7 @@ class CommandFilter:
         self.lo, self.hi = float(omega_min_rad_s), float(omega_max_rad_s)
         self.log, self.log_period_s = log, log_period_s
         self.applied = 0
-        self.rejected = {"non_finite": 0, "out_of_range": 0, "stale": 0}
+        self.rejected = {"non_finite": 0, "out_of_range": 0, "stale": 0, "foreign": 0}
         self._last_log = {k: -math.inf for k in self.rejected}
 
     def accept(self, omega: float, stamp_ns: int, min_ns: int, max_ns: int | None = None) -> bool:
@@ -40,6 +40,10 @@ class CommandFilter:
             return self._reject("stale", f"stamp {stamp_ns} ns outside {window} ns")
         self.applied += 1
         return True
+
+    def reject_foreign(self, controller: str, ours: str) -> bool:
+        """A command from another controller than the graph's: counted, never applied."""
+        return self._reject("foreign", f"from '{controller}', not this graph's '{ours}'")
 
     def _reject(self, kind: str, why: str) -> bool:
         self.rejected[kind] += 1

@@ -75,18 +75,33 @@ class Stepper:
         command_filter: CommandFilter,
         mode: Mode,
         command_timeout_s: float,
+        controller: str = "",
     ):
+        """``controller``: the node name whose commands apply ("": the first controller
+        whose command is accepted, pinned from then on)."""
         self.sim, self.filter, self.mode = sim, command_filter, mode
+        self.controller = controller
         self.timeout_s = command_timeout_s
         self.pending: float | None = None  # lockstep: the command of the current step
         self.latest_omega = 0.0  # real time: last valid command
         self.newest_ns = 0
         self.last_command_s: float | None = None
         self.timed_out = False
+        self.pinned = False  # the controller was chosen by its first accepted command
         self.wall = WallTime()
 
-    def offer(self, omega_rad_s: float, stamp_ns: int, now_s: float) -> bool:
-        """A command arrived at wall time ``now_s`` (s); True if it will be applied."""
+    def offer(self, omega_rad_s: float, stamp_ns: int, now_s: float, controller: str = "") -> bool:
+        """A command from ``controller`` arrived at wall time ``now_s`` (s); True if it
+        will be applied."""
+        if self.controller and controller != self.controller:
+            return self.filter.reject_foreign(controller, self.controller)
+        accepted = self._offer(omega_rad_s, stamp_ns, now_s)
+        if accepted and not self.controller:
+            self.controller = controller  # pinned: the first controller that answers
+            self.pinned = True
+        return accepted
+
+    def _offer(self, omega_rad_s: float, stamp_ns: int, now_s: float) -> bool:
         if self.mode is Mode.LOCKSTEP:
             current = self.sim.stamp_ns()
             if self.filter.accept(omega_rad_s, stamp_ns, current, current):

@@ -17,6 +17,8 @@ hopper_sim:
     omega_min_rad_s: 0.0        # commands outside [min, max] are rejected (counted, logged)
     omega_max_rad_s: 100.0      # about 2x the paper's unstable range (> 50 rad/s)
     command_timeout_s: 0.5      # realtime mode: watchdog, rotor stops without fresh commands
+    controller_node: ""         # the only controller whose commands apply (run_demo sets
+                                # the one it started); "" = the first that answers, pinned
     wait_for_nodes: []          # start once node wait_for_nodes[i] subscribes to
     wait_for_topics: []         # wait_for_topics[i] ("*": every topic published in the graph)
     startup_timeout_s: 60.0     # give up when the graph is not complete by then

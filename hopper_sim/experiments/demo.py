@@ -185,10 +185,12 @@ def overrides_from(args) -> dict[str, dict]:
     return o
 
 
-def summarize_bag(run_dir: Path) -> None:
-    """The trial's numbers from its bag (the offline analysis), and its figure beside it."""
+def summarize_bag(run_dir: Path) -> str:
+    """The trial's numbers from its bag (the offline analysis), its figure beside it, and
+    the bag check (recorded against published counts); returns the check's verdict."""
     from hopper_sim.analysis.figures import fig_trial
     from hopper_sim.analysis.trials import load_trial, summary_row
+    from hopper_sim.recording.bag import check
 
     trial = load_trial(run_dir)
     r = summary_row(trial)
@@ -203,6 +205,10 @@ def summarize_bag(run_dir: Path) -> None:
     fig = run_dir / "trajectory.png"
     fig_trial(trial, fig)
     print(f"  figure {fig}")
+    verdict, rows = check(run_dir)
+    off = {t: got - n for t, (n, got) in rows.items() if got != n}
+    print(f"  bag check: {verdict}" + (f" (recorded - published: {off})" if off else ""))
+    return verdict
 
 
 def parse_numbers(text: str, option: str) -> list[float]:
@@ -382,9 +388,16 @@ def main(argv=None) -> int:
         )
         return 1
     st = monitor.status
-    print(f"hopper: {outcome}: {st.reason if st else ''}")
+    print(f"hopper: {outcome}" + (f": {st.reason}" if st and st.reason else ""))
+    if st is not None:
+        print(
+            f"  commands applied {st.commands_applied}; rejected: non-finite "
+            f"{st.rejected_non_finite}, out of range {st.rejected_out_of_range}, stale "
+            f"{st.rejected_stale}, from another controller {st.rejected_foreign}"
+        )
+    verdict = "ok"
     if spec.record:
-        summarize_bag(spec.run_dir)
+        verdict = summarize_bag(spec.run_dir)
     else:
         m = monitor.metrics
         print(
@@ -392,4 +405,4 @@ def main(argv=None) -> int:
             f"min distance {m.min_distance_m:.3f} m, final distance {m.distance_m:.3f} m"
         )
     print(f"  logs and parameters in {spec.run_dir}; exit codes {codes}")
-    return 0
+    return 1 if verdict in ("lost", "extra") else 0

@@ -46,6 +46,8 @@ class TrialMonitor(Participant):
         self.metrics.on_status(m.phase, stamp_ns(m.header.stamp))
 
     def line(self) -> str:
+        if self.metrics.readings == 0:
+            return "starting... (the graph is coming up; the first reading is t = 0)"
         wall = time.monotonic() - self.wall0
         rtf = self.sim_time_s / wall if wall > 0 else 0.0
         return (

@@ -105,6 +105,8 @@ class TrialGraph:
             sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), *topics]
         sim = overrides.setdefault("sim", {})
         sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
+        if spec.controller in contract.CONTROLLER_ROLES:  # nobody else drives this robot
+            sim.setdefault("controller_node", ROLES[spec.controller].node_name)
         self.roles.append("sim")
         # Validate everything before anything is written or started: one clear line.
         for role in self.roles:

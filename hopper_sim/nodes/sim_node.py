@@ -62,7 +62,9 @@ class SimNode(Node):
         command_filter = CommandFilter(
             p["omega_min_rad_s"], p["omega_max_rad_s"], log=self.get_logger().warning
         )
-        self.stepper = Stepper(self.sim, command_filter, Mode(p["mode"]), p["command_timeout_s"])
+        self.stepper = Stepper(
+            self.sim, command_filter, Mode(p["mode"]), p["command_timeout_s"], p["controller_node"]
+        )
         self.marker_every = (
             max(1, round(p["tip_rate_hz"] / p["marker_rate_hz"])) if p["marker_rate_hz"] else 0
         )
@@ -93,7 +95,11 @@ class SimNode(Node):
         return self.stepper.filter
 
     def _on_command(self, msg: RotorCommand) -> None:
-        self.stepper.offer(msg.omega_rad_s, stamp_ns(msg.header.stamp), time.monotonic())
+        st = self.stepper
+        pinning = not st.controller
+        st.offer(msg.omega_rad_s, stamp_ns(msg.header.stamp), time.monotonic(), msg.controller)
+        if pinning and st.controller:
+            self.get_logger().info(f"controller '{st.controller}' pinned: others are ignored")
 
     # ------------------------------------------------------------------ publishing
     def _publish_reading(self, r) -> None:
@@ -132,6 +138,7 @@ class SimNode(Node):
             rejected_non_finite=f.rejected["non_finite"],
             rejected_out_of_range=f.rejected["out_of_range"],
             rejected_stale=f.rejected["stale"],
+            rejected_foreign=f.rejected["foreign"],
         )
         s.header.stamp, s.header.frame_id = to_stamp(self.sim.stamp_ns()), "world"
         self.pub_status.publish(s)

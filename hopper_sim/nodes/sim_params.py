@@ -25,6 +25,9 @@ SIM_SPECS = [
     Spec("omega_min_rad_s", float, -1000.0, 1000.0, unit="rad/s"),
     Spec("omega_max_rad_s", float, 0.0, 1000.0, unit="rad/s"),
     Spec("command_timeout_s", float, 0.01, 60.0, unit="s"),
+    # Only this controller's commands apply (RotorCommand.controller); "": the first
+    # controller whose command is accepted is pinned for the rest of the trial.
+    Spec("controller_node", str),
     # The simulator starts only once node wait_for_nodes[i] subscribes to wait_for_topics[i]
     # ("*": every topic published in the graph), so nothing is missed.
     Spec("wait_for_nodes", list, length=(0, 64), item=str),

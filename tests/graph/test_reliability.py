@@ -306,3 +306,49 @@ def test_a_full_disk_is_one_line_and_the_bag_recovers_with_its_custom_data(
     trial = load_trial(out)
     assert trial.custom == {"sigma": "150.0", "seed": "7"} and trial.report.complete
     assert trial.metrics.readings > 10
+
+
+def stranger(ros, omega: float = 99.0):
+    """A stranger on the domain: answers every reading with the reading's own stamp (what
+    the lockstep simulator waits for) and omega 99, under its own name."""
+    pub = ros.publisher(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+
+    def answer(reading):
+        cmd = RotorCommand(omega_rad_s=omega, controller="stranger")
+        cmd.header.stamp = reading.header.stamp
+        pub.publish(cmd)
+
+    ros.node.create_subscription(GoalDistance, contract.GOAL_DISTANCE, answer, qos.CONTROL)
+    return pub
+
+
+@pytest.mark.parametrize("mode", ["lockstep", "realtime"])
+def test_a_stranger_never_drives_the_rotor_and_is_reported(graph, ros, tmp_path, mode):
+    """The graph's controller (constant, 30 rad/s) and a stranger answering every reading
+    (omega 99, and in real time a burst each period): no command of the stranger is ever
+    applied, each is counted in TrialStatus.rejected_foreign."""
+    from test_graph import start
+
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
+    pub = stranger(ros)
+    start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, mode == "lockstep")
+    sim_p = {"duration_s": 4.0, "mode": mode, "controller_node": contract.CONSTANT_NODE}
+    waits = participant_waits(contract.GOAL_DISTANCE, contract.ROTOR_STATE, contract.TRIAL_STATUS)
+    sim = start(graph, "sim", tmp_path, {**sim_p, **waits}, False)
+    if mode == "realtime":  # also a flood of fresh stamps, newer than any the controller sends
+        wait_for(lambda: rotor, 30, "the trial to start")
+        deadline = time.monotonic() + 3.0
+        while sim.returncode() is None and time.monotonic() < deadline:
+            cmd = RotorCommand(omega_rad_s=99.0, controller="stranger")
+            cmd.header.stamp.sec = 10**6
+            pub.publish(cmd)
+            time.sleep(0.001)
+    wait_for(lambda: sim.returncode() is not None, 60, "the trial to end")
+    assert sim.returncode() == 0, sim.log_tail()
+    wait_for(lambda: any(s.phase == TrialStatus.PHASE_FINISHED for s in status), 5, "the end")
+    final = next(s for s in status if s.phase == TrialStatus.PHASE_FINISHED)
+    assert {r.commanded_omega_rad_s for r in rotor} <= {0.0, 30.0}
+    assert any(r.commanded_omega_rad_s == 30.0 for r in rotor)
+    assert final.rejected_foreign >= (40 if mode == "lockstep" else 100)
+    assert "rejected rotor command (foreign" in sim.log_path.read_text()

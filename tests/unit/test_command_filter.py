@@ -16,5 +16,5 @@ def test_rejections_are_counted_by_kind_and_logged_once_per_period():
     assert not f.accept(30.0, 100, 50, 50)  # an answer to another step
     assert f.accept(30.0, 100, 50)  # real time: anything not older than min_ns
     assert f.applied == 2
-    assert f.rejected == {"non_finite": 3, "out_of_range": 2, "stale": 2}
+    assert f.rejected == {"non_finite": 3, "out_of_range": 2, "stale": 2, "foreign": 0}
     assert len(logs) == 3 and all("rejected rotor command" in m for m in logs)

@@ -41,7 +41,7 @@ def test_lockstep_applies_only_the_answer_to_the_current_reading(sim):
     assert sim.omega_rad_s == 31.0 and len(samples) == 5  # 100 Hz over one 0.05 s period
     assert sim.stamp_ns() == now + 50_000_000 and not st.ready  # used once
     assert st.filter.applied == 1
-    assert st.filter.rejected == {"non_finite": 1, "out_of_range": 1, "stale": 2}
+    assert st.filter.rejected == {"non_finite": 1, "out_of_range": 1, "stale": 2, "foreign": 0}
 
 
 def test_realtime_holds_the_newest_command_and_the_watchdog_stops_and_resumes(sim):
@@ -65,3 +65,24 @@ def test_wall_time_report_sums_and_percentiles():
     assert (r["physics_s"], r["publish_s"], r["wait_s"], r["trial_wall_s"]) == (1.5, 0.25, 0.5, 2.5)
     assert r["round_trip_median_ms"] == pytest.approx(1.0)
     assert 1.0 < r["round_trip_p99_ms"] <= 10.0
+
+
+def test_only_the_graphs_controller_drives_the_rotor(sim):
+    st = Stepper(
+        sim, CommandFilter(0.0, 100.0, log=lambda _m: None), Mode.LOCKSTEP, 0.5, "hopper_asm"
+    )
+    now = sim.stamp_ns()
+    assert not st.offer(99.0, now, 0.0, "stranger") and not st.ready
+    assert st.offer(30.0, now, 0.0, "hopper_asm") and st.ready
+    assert st.filter.rejected["foreign"] == 1 and st.filter.applied == 1
+
+
+def test_with_no_controller_named_the_first_that_answers_is_pinned(sim):
+    st = Stepper(sim, CommandFilter(0.0, 100.0, log=lambda _m: None), Mode.REALTIME, 0.5)
+    assert not st.offer(500.0, 1, 0.0, "bad_one")  # rejected: not pinned by it
+    assert st.controller == "" and not st.pinned
+    assert st.offer(30.0, 2, 0.0, "outside_controller") and st.pinned
+    assert st.controller == "outside_controller"
+    assert not st.offer(99.0, 3, 0.1, "stranger")
+    assert st.realtime_command(0.2) == (30.0, Watchdog.QUIET)
+    assert st.filter.rejected["foreign"] == 1
