@@ -21,7 +21,7 @@ import yaml
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
-from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
+from hopper_sim.recording.bag_reader import BagError, ReadReport, bag_files, read_bag
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
 
@@ -66,11 +66,47 @@ def _remove_partial(dst: Path, existed: bool) -> None:
 
 
 def info(path: str | Path) -> tuple[ReadReport, Counter]:
+    report, counts, _extent = _scan(path)
+    return report, counts
+
+
+def _scan(path: str | Path) -> tuple[ReadReport, Counter, dict]:
+    """Counts per (topic, type), the first and last log time (ns) and each topic's QoS."""
     report = ReadReport()
     counts: Counter = Counter()
+    extent: dict = {"start_ns": None, "end_ns": None, "qos": {}}
     for m in read_bag(path, report):
         counts[(m.topic.name, m.topic.type)] += 1
-    return report, counts
+        if extent["start_ns"] is None:
+            extent["start_ns"] = m.log_time_ns
+        extent["end_ns"] = m.log_time_ns
+        extent["qos"].setdefault(m.topic.name, _qos_words(m.topic.offered_qos_profiles))
+    return report, counts, extent
+
+
+def _qos_words(offered: str) -> str:
+    """'reliable, transient_local' from a rosbag2 offered_qos_profiles YAML (the first
+    publisher's; depth is not part of what a publisher offers)."""
+    try:
+        q = (yaml.safe_load(offered) or [{}])[0]
+        return f"{q.get('reliability', '?')}, {q.get('durability', '?')}"
+    except (yaml.YAMLError, IndexError, KeyError, TypeError, AttributeError):
+        return "?"
+
+
+def _chunk_compression(files: list[Path]) -> str:
+    """The chunk compression of a complete MCAP file ('?' where its summary is unreadable)."""
+    from mcap.reader import make_reader
+
+    kinds = set()
+    for f in files:
+        try:
+            with open(f, "rb") as fh:
+                summary = make_reader(fh).get_summary()
+            kinds |= {c.compression or "none" for c in summary.chunk_indexes} if summary else set()
+        except Exception:  # a damaged file: its summary cannot be read
+            kinds.add("?")
+    return ", ".join(sorted(kinds)) or "none"
 
 
 def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
@@ -115,11 +151,22 @@ PROG = "hopper-bag"
 def info_verb(bag: Path) -> int:
     """Print topics, types, counts and whether the bag is complete: exit 0 complete, 1
     readable but damaged (``recover`` it), 2 nothing readable."""
-    report, counts = info(bag)
+    report, counts, extent = _scan(bag)
     if not counts and not report.complete:
         raise BagError(f"{bag}: no readable message ({report.describe()})")
+    files = bag_files(bag)
+    start, end = extent["start_ns"] * 1e-9, extent["end_ns"] * 1e-9
+    print(f"Files:             {', '.join(f.name for f in files)}")
+    print(f"Bag size:          {sum(f.stat().st_size for f in files) / 2**20:.2f} MiB")
+    print("Storage id:        mcap")
+    print(f"Duration:          {end - start:.3f} s")
+    print(f"Start:             {start:.3f} s (log time: sim time)")
+    print(f"End:               {end:.3f} s")
+    print(f"Messages:          {sum(counts.values())}")
+    print(f"Chunk compression: {_chunk_compression(files)}")
+    print("Topics:")
     for (topic, typ), n in sorted(counts.items()):
-        print(f"{n:8d}  {topic}  [{typ}]")
+        print(f"{n:9d}  {topic}  [{typ}]  {extent['qos'][topic]}")
     print(report.describe())
     return 0 if report.complete else 1
 
