@@ -198,3 +198,31 @@ def test_run_demo_bad_parameter_is_one_line(tmp_path):
     )
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0 and "parameter 'sigma'" in out.stderr
+
+
+def test_parameters_are_described_and_read_only(graph, ros, tmp_path):
+    """Every parameter of the simulator is declared with its range and description (any
+    ROS tool can describe it) and refuses a change while the node runs, saying why,
+    instead of reading back a value the node ignores."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+
+    sim = start(graph, "sim", tmp_path, {"duration_s": 5.0, "startup_timeout_s": 60.0}, False)
+    client = AsyncParameterClient(ros.node, contract.SIM_NODE)
+    assert client.wait_for_services(timeout_sec=30.0), sim.log_tail()
+
+    def result(future):
+        wait_for(future.done, 10, "the parameter service to answer")
+        return future.result()
+
+    desc = result(client.describe_parameters(["omega_max_rad_s", "mode"])).descriptors
+    assert desc[0].floating_point_range[0].to_value == 1000.0 and desc[0].read_only
+    assert (
+        "lockstep" in desc[1].additional_constraints
+        and "realtime" in desc[1].additional_constraints
+    )
+    for name, value in (("omega_max_rad_s", 1000.0), ("mode", "nonsense"), ("duration_s", -5.0)):
+        res = result(client.set_parameters([Parameter(name, value=value)])).results[0]
+        assert not res.successful and "read-only" in res.reason, (name, res.reason)
+    got = result(client.get_parameters(["omega_max_rad_s"])).values[0]
+    assert got.double_value == 100.0  # what the node runs with
