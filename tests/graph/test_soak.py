@@ -28,8 +28,9 @@ from hopper_sim.recording.replay import load as replay_load
 TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])
 
 pytestmark = pytest.mark.slow
-CYCLES = int(os.environ.get("HOPPER_SOAK_CYCLES", 50))  # the issue asks for 50 (30 timed)
-KILLS = int(os.environ.get("HOPPER_SOAK_KILLS", 20))
+# The knobs may make a soak longer, never vacuous: at least 10 cycles and 5 kills.
+CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 50)))
+KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 20)))
 DURATION_S = 1.0
 
 
