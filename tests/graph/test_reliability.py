@@ -61,17 +61,21 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
         return zeros[0] if zeros else None
 
     for how in ("SIGSTOP", "SIGKILL"):
-        n = len(rotor)
+        n, n_status = len(rotor), len(status)  # this round's reports, not the previous one's
         t_kill = time.monotonic()
         os.kill(ctl.pid, getattr(signal, how))
         stop = wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
         assert time.monotonic() - t_kill < 5.0, how
         last_cmd_ns = max(stamp_ns(c.header.stamp) for c in cmds)
         delay_s = (stamp_ns(stop.header.stamp) - last_cmd_ns) / 1e9
-        # RotorState is sampled once a period, so the stop shows at most a period late.
-        assert 0.0 < delay_s <= TIMEOUT_S + 2 * PERIOD_S, (how, delay_s)
+        # The watchdog waits its timeout (wall time: under load sim time may lag it, hence
+        # half of it as the floor) and acts within a period; RotorState is sampled once a
+        # period, so the stop may show a period late.
+        assert TIMEOUT_S / 2 <= delay_s <= TIMEOUT_S + 2 * PERIOD_S, (how, delay_s)
         wait_for(
-            lambda: any(s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status),
+            lambda n_status=n_status: any(
+                s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status[n_status:]
+            ),
             5,
             "PHASE_COMMAND_TIMEOUT",
         )
