@@ -23,6 +23,7 @@ from datetime import datetime
 from pathlib import Path
 
 from hopper_sim.common import contract
+from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
 
@@ -31,7 +32,7 @@ PROG = "run_demo"
 
 
 def parse_args(argv=None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--sigma", type=float, help="ASM noise std (default: asm_node.yaml, 150)")
@@ -44,6 +45,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--rtf", type=float, help="real-time factor for --realtime")
     ap.add_argument("--bag", type=Path, help="run directory (default bags/trial_<time>)")
     ap.add_argument("--no-record", action="store_true", help="start no recorder")
+    ap.add_argument(
+        "--record-all",
+        action="store_true",
+        help="record every topic on the domain, not only the graph's own",
+    )
     ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument(
@@ -136,7 +142,18 @@ def overrides_from(args) -> dict[str, dict]:
 
     o: dict[str, dict] = {"sim": {}, "asm": {}, "constant": {}, "recorder": {}}
     if args.params:
-        extra = yaml.safe_load(args.params.read_text()) or {}
+        try:
+            extra = yaml.safe_load(args.params.read_text()) or {}
+        except OSError as e:
+            raise ParameterError(f"--params {args.params}: {e.strerror}") from None
+        except UnicodeDecodeError:
+            raise ParameterError(f"--params {args.params}: not a text file") from None
+        except yaml.YAMLError as e:
+            where = getattr(e, "problem_mark", None)
+            at = f" (line {where.line + 1})" if where else ""
+            raise ParameterError(f"--params {args.params}: not valid YAML{at}") from None
+        if not isinstance(extra, dict):
+            raise ParameterError(f"--params {args.params}: must be a mapping of roles")
         for role, values in extra.items():
             if role not in o or not isinstance(values, dict):
                 raise ParameterError(
@@ -156,6 +173,8 @@ def overrides_from(args) -> dict[str, dict]:
     if args.controller == "none":
         # An outside controller may take a person a while to start.
         o["sim"].setdefault("startup_timeout_s", 3600.0)
+    if args.record_all:
+        o["recorder"]["record_all"] = True
     if args.realtime:
         o["sim"]["mode"] = "realtime"
     if args.rtf is not None:
@@ -166,10 +185,12 @@ def overrides_from(args) -> dict[str, dict]:
     return o
 
 
-def summarize_bag(run_dir: Path) -> None:
-    """The trial's numbers from its bag (the offline analysis), and its figure beside it."""
+def summarize_bag(run_dir: Path) -> str:
+    """The trial's numbers from its bag (the offline analysis), its figure beside it, and
+    the bag check (recorded against published counts); returns the check's verdict."""
     from hopper_sim.analysis.figures import fig_trial
     from hopper_sim.analysis.trials import load_trial, summary_row
+    from hopper_sim.recording.bag import check
 
     trial = load_trial(run_dir)
     r = summary_row(trial)
@@ -184,18 +205,30 @@ def summarize_bag(run_dir: Path) -> None:
     fig = run_dir / "trajectory.png"
     fig_trial(trial, fig)
     print(f"  figure {fig}")
+    verdict, rows = check(run_dir)
+    off = {t: got - n for t, (n, got) in rows.items() if got != n}
+    print(f"  bag check: {verdict}" + (f" (recorded - published: {off})" if off else ""))
+    return verdict
+
+
+def parse_numbers(text: str, option: str) -> list[float]:
+    """'a,b,...' as numbers (ParameterError naming ``option`` otherwise)."""
+    try:
+        return [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ParameterError(f"{option} {text}: must be numbers separated by commas") from None
 
 
 def experiment_jobs(args) -> list:
     """The campaign's jobs of ``--experiment`` (ParameterError for a bad value)."""
+    from hopper_sim.analysis.characterization import parse_omegas
     from hopper_sim.experiments import campaign
-    from hopper_sim.experiments.characterize import parse_omegas
     from hopper_sim.experiments.trial_runner import check_jobs
     from hopper_sim.nodes.sim_params import sim_params
 
     duration = args.duration if args.duration is not None else sim_params()["duration_s"]
     extra = overrides_from(args)
-    sigmas = [float(x) for x in args.sigmas.split(",")]
+    sigmas = parse_numbers(args.sigmas, "--sigmas")
     if args.experiment == "characterize":
         jobs = campaign.characterize_jobs(parse_omegas(args.omegas), duration, extra)
     elif args.experiment == "grid":
@@ -355,9 +388,16 @@ def main(argv=None) -> int:
         )
         return 1
     st = monitor.status
-    print(f"hopper: {outcome}: {st.reason if st else ''}")
+    print(f"hopper: {outcome}" + (f": {st.reason}" if st and st.reason else ""))
+    if st is not None:
+        print(
+            f"  commands applied {st.commands_applied}; rejected: non-finite "
+            f"{st.rejected_non_finite}, out of range {st.rejected_out_of_range}, stale "
+            f"{st.rejected_stale}, from another controller {st.rejected_foreign}"
+        )
+    verdict = "ok"
     if spec.record:
-        summarize_bag(spec.run_dir)
+        verdict = summarize_bag(spec.run_dir)
     else:
         m = monitor.metrics
         print(
@@ -365,4 +405,4 @@ def main(argv=None) -> int:
             f"min distance {m.min_distance_m:.3f} m, final distance {m.distance_m:.3f} m"
         )
     print(f"  logs and parameters in {spec.run_dir}; exit codes {codes}")
-    return 0
+    return 1 if verdict in ("lost", "extra") else 0

@@ -61,17 +61,21 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
         return zeros[0] if zeros else None
 
     for how in ("SIGSTOP", "SIGKILL"):
-        n = len(rotor)
+        n, n_status = len(rotor), len(status)  # this round's reports, not the previous one's
         t_kill = time.monotonic()
         os.kill(ctl.pid, getattr(signal, how))
         stop = wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
         assert time.monotonic() - t_kill < 5.0, how
         last_cmd_ns = max(stamp_ns(c.header.stamp) for c in cmds)
         delay_s = (stamp_ns(stop.header.stamp) - last_cmd_ns) / 1e9
-        # RotorState is sampled once a period, so the stop shows at most a period late.
-        assert 0.0 < delay_s <= TIMEOUT_S + 2 * PERIOD_S, (how, delay_s)
+        # The watchdog waits its timeout (wall time: under load sim time may lag it, hence
+        # half of it as the floor) and acts within a period; RotorState is sampled once a
+        # period, so the stop may show a period late.
+        assert TIMEOUT_S / 2 <= delay_s <= TIMEOUT_S + 2 * PERIOD_S, (how, delay_s)
         wait_for(
-            lambda: any(s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status),
+            lambda n_status=n_status: any(
+                s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status[n_status:]
+            ),
             5,
             "PHASE_COMMAND_TIMEOUT",
         )
@@ -236,3 +240,119 @@ def demo_env(pids) -> list[str]:
         except OSError:
             continue
     return []
+
+
+def test_lockstep_ends_a_trial_whose_every_command_is_rejected(graph, ros, tmp_path):
+    """A controller the simulator refuses (omega 500 against [0, 100]) answers every
+    reading and every re-send with the same rejected command: after three such re-sends
+    the simulator ends the trial, PHASE_FAILED with the reason, exit code 4; sim time
+    never advanced and nothing was applied."""
+    from test_graph import start
+
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
+    start(graph, "constant", tmp_path, {"omega_rad_s": 500.0}, True)
+    sim = start(
+        graph,
+        "sim",
+        tmp_path,
+        {"duration_s": 60.0, **participant_waits(contract.TRIAL_STATUS, contract.ROTOR_STATE)},
+        True,
+    )
+    wait_for(lambda: sim.returncode() is not None, 30, "the simulator to give up")
+    assert sim.returncode() == 4, sim.log_tail()
+    wait_for(lambda: any(s.phase == TrialStatus.PHASE_FAILED for s in status), 5, "FAILED")
+    failed = next(s for s in status if s.phase == TrialStatus.PHASE_FAILED)
+    assert "was rejected" in failed.reason and "out_of_range" in failed.reason
+    assert failed.sim_time_s == 0.0 and failed.commands_applied == 0
+    assert failed.rejected_out_of_range >= 4  # the first answer and three re-sends
+    assert all(r.commanded_omega_rad_s == 0.0 for r in rotor)
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 256 KiB tmpfs (the tests run as root, as CI does): a disk that fills up."""
+    mnt = tmp_path / "tiny"
+    mnt.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], check=True)
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+def test_a_full_disk_is_one_line_and_the_bag_recovers_with_its_custom_data(
+    graph, tmp_path, tiny_disk
+):
+    """The recorder's disk fills up mid-trial: one line saying so (exit 5, no traceback);
+    `hopper-bag recover` onto the same full disk: one line, exit 2, nothing left behind;
+    elsewhere: the flushed part of the bag, with the run's custom data."""
+    from test_graph import start
+
+    bag = tiny_disk / "bag"
+    start(graph, "constant", tmp_path, {"omega_rad_s": 42.5}, True)
+    rec_params = {"bag_path": str(bag), "custom_data": ["sigma=150.0", "seed=7"]}
+    rec = start(graph, "recorder", tmp_path, {**rec_params, "flush_period_s": 0.2}, True)
+    waits = {"wait_for_nodes": [contract.RECORDER_NODE], "wait_for_topics": ["*"]}
+    start(graph, "sim", tmp_path, {"duration_s": 120.0, **waits}, False)
+    wait_for(lambda: rec.returncode() is not None, 120, "the recorder to stop on the full disk")
+    log = rec.log_path.read_text()
+    assert rec.returncode() == 5, log[-2000:]
+    said = [line for line in log.splitlines() if "disk full while recording" in line]
+    assert len(said) == 1 and "hopper-bag recover" in said[0] and "Traceback" not in log
+    cli = [sys.executable, "-m", "hopper_sim.recording.bag", "recover", str(bag)]
+    full = subprocess.run([*cli, "--out", str(tiny_disk / "again")], capture_output=True, text=True)
+    assert full.returncode == 2 and "disk full while recovering" in full.stderr, full.stderr
+    assert len(full.stderr.strip().splitlines()) == 1 and not (tiny_disk / "again").exists()
+    out = tmp_path / "recovered"
+    ok = subprocess.run([*cli, "--out", str(out)], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    trial = load_trial(out)
+    assert trial.custom == {"sigma": "150.0", "seed": "7"} and trial.report.complete
+    assert trial.metrics.readings > 10
+
+
+def stranger(ros, omega: float = 99.0):
+    """A stranger on the domain: answers every reading with the reading's own stamp (what
+    the lockstep simulator waits for) and omega 99, under its own name."""
+    pub = ros.publisher(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+
+    def answer(reading):
+        cmd = RotorCommand(omega_rad_s=omega, controller="stranger")
+        cmd.header.stamp = reading.header.stamp
+        pub.publish(cmd)
+
+    ros.node.create_subscription(GoalDistance, contract.GOAL_DISTANCE, answer, qos.CONTROL)
+    return pub
+
+
+@pytest.mark.parametrize("mode", ["lockstep", "realtime"])
+def test_a_stranger_never_drives_the_rotor_and_is_reported(graph, ros, tmp_path, mode):
+    """The graph's controller (constant, 30 rad/s) and a stranger answering every reading
+    (omega 99, and in real time a burst each period): no command of the stranger is ever
+    applied, each is counted in TrialStatus.rejected_foreign."""
+    from test_graph import start
+
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
+    pub = stranger(ros)
+    start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, mode == "lockstep")
+    sim_p = {"duration_s": 4.0, "mode": mode, "controller_node": contract.CONSTANT_NODE}
+    waits = participant_waits(contract.GOAL_DISTANCE, contract.ROTOR_STATE, contract.TRIAL_STATUS)
+    sim = start(graph, "sim", tmp_path, {**sim_p, **waits}, False)
+    if mode == "realtime":  # also a flood of fresh stamps, newer than any the controller sends
+        wait_for(lambda: rotor, 30, "the trial to start")
+        deadline = time.monotonic() + 3.0
+        while sim.returncode() is None and time.monotonic() < deadline:
+            cmd = RotorCommand(omega_rad_s=99.0, controller="stranger")
+            cmd.header.stamp.sec = 10**6
+            pub.publish(cmd)
+            time.sleep(0.001)
+    wait_for(lambda: sim.returncode() is not None, 60, "the trial to end")
+    assert sim.returncode() == 0, sim.log_tail()
+    wait_for(lambda: any(s.phase == TrialStatus.PHASE_FINISHED for s in status), 5, "the end")
+    final = next(s for s in status if s.phase == TrialStatus.PHASE_FINISHED)
+    assert {r.commanded_omega_rad_s for r in rotor} <= {0.0, 30.0}
+    assert any(r.commanded_omega_rad_s == 30.0 for r in rotor)
+    assert final.rejected_foreign >= (40 if mode == "lockstep" else 100)
+    assert "rejected rotor command (foreign" in sim.log_path.read_text()
