@@ -90,25 +90,29 @@ MONITOR_NODE = "hopper_monitor"
 @dataclass(frozen=True)
 class NodeRole:
     """One node of the graph: its role, the module run as ``python -m``, the ROS node
-    name, and its parameter file (the one source of its defaults)."""
+    name, its parameter file (the one source of its defaults) and the topics it
+    publishes."""
 
     role: str
     module: str
     node_name: str
     params_file: Path
+    publishes: tuple[str, ...] = ()
 
 
+SIM_TOPICS = (CLOCK, POSE, TIP_STATE, ROTOR_STATE, GOAL_DISTANCE, TRIAL_STATUS, MARKERS,
+              ROBOT_DESCRIPTION)  # fmt: skip
 ROLES = {
     r.role: r
     for r in (
         NodeRole("sim", "hopper_sim.nodes.sim_node", SIM_NODE,
-                 _ROOT / "hopper_sim" / "config" / "sim_node.yaml"),
+                 _ROOT / "hopper_sim" / "config" / "sim_node.yaml", SIM_TOPICS),
         NodeRole("asm", "hopper_asm.asm_node", ASM_NODE,
-                 _ROOT / "hopper_asm" / "config" / "asm_node.yaml"),
+                 _ROOT / "hopper_asm" / "config" / "asm_node.yaml", (ROTOR_COMMAND, ASM_STATE)),
         NodeRole("constant", "hopper_asm.constant_node", CONSTANT_NODE,
-                 _ROOT / "hopper_asm" / "config" / "constant_node.yaml"),
+                 _ROOT / "hopper_asm" / "config" / "constant_node.yaml", (ROTOR_COMMAND,)),
         NodeRole("recorder", "hopper_sim.nodes.recorder_node", RECORDER_NODE,
-                 _ROOT / "hopper_sim" / "config" / "recorder_node.yaml"),
+                 _ROOT / "hopper_sim" / "config" / "recorder_node.yaml", (TRIAL_METRICS,)),
     )
 }  # fmt: skip
 CONTROLLER_ROLES = ("asm", "constant")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import signal
+import stat
 import sys
 import threading
 from collections.abc import Callable
@@ -28,7 +29,13 @@ def stop_with_parent() -> None:
     liveness pipe reads EOF when its last writer (the parent) exits, however it exits.
     The signal takes the node's own clean way out (rclpy's handler, the recorder's drain)."""
     fd = os.environ.get(PARENT_FD_ENV)
-    if not fd:
+    if not fd or not fd.isdigit():
+        return
+    try:  # only a pipe handed down by the graph: the variable alone (a process started
+        # with the graph's environment but not by it) names no open pipe
+        if not stat.S_ISFIFO(os.fstat(int(fd)).st_mode):
+            return
+    except OSError:
         return
 
     def watch(fd: int) -> None:

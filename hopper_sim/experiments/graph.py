@@ -109,7 +109,6 @@ class Graph:
         # Parent-liveness pipe: the children get the read end, only we hold the write end.
         self._life_r, self._life_w = os.pipe()
         self.env = ros_env(self.domain_id, env)
-        self.env[PARENT_FD_ENV] = str(self._life_r)
         self.nodes: list[NodeProcess] = []
 
     # -- starting -----------------------------------------------------------------
@@ -119,7 +118,8 @@ class Graph:
         try:
             popen = subprocess.Popen(
                 argv,
-                env=self.env,
+                # only the graph's own children get the pipe (not every user of self.env)
+                env={**self.env, PARENT_FD_ENV: str(self._life_r)},
                 cwd=cwd,
                 stdin=subprocess.DEVNULL,
                 stdout=log,

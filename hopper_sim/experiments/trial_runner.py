@@ -98,8 +98,12 @@ class TrialGraph:
             wanted = TopicFilter.from_params(node_params("recorder", rec))
             if wanted.takes_everything:
                 topics = ["*"]
-            else:  # only the graph's topics the recorder will take
-                topics = [t for t in contract.GRAPH_TOPICS if wanted(t)]
+            else:  # the topics this graph's other nodes publish that the recorder takes
+                publishers = [r for r in ("sim", spec.controller) if r in ROLES]
+                published = [t for r in publishers for t in ROLES[r].publishes]
+                if spec.controller == "none":  # an outside controller's commands
+                    published.append(contract.ROTOR_COMMAND)
+                topics = [t for t in dict.fromkeys(published) if wanted(t)]
             nodes = [contract.RECORDER_NODE] * len(topics)
             sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), *nodes]
             sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), *topics]

@@ -49,7 +49,9 @@ def sim_overrides():
     # The test participant must be subscribed before the first step.
     return {
         "duration_s": DURATION_S,
-        **participant_waits(contract.TIP_STATE, contract.POSE, contract.ASM_STATE),
+        **participant_waits(
+            contract.TIP_STATE, contract.POSE, contract.ASM_STATE, contract.ROTOR_COMMAND
+        ),
     }
 
 
@@ -91,6 +93,9 @@ def test_lockstep_sim_and_asm(graph, ros, tmp_path):
 def test_constant_controller_swaps_in(graph, ros, tmp_path):
     got = collect_all(ros)
     start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
+    # matched with the controller's publisher before the first step (a 2 s trial takes
+    # well under a second here: a late match would see its commands only as history)
+    wait_for(lambda: ros.node.count_publishers(contract.ROTOR_COMMAND) >= 1, 30, "its publisher")
     start(graph, "sim", tmp_path, sim_overrides(), False)
     wait_finished(got, graph)
     assert {c.omega_rad_s for c in got["cmd"]} == {33.0}

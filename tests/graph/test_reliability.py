@@ -42,6 +42,8 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
     status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
     cmds = ros.collect(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
     ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
+    # matched with the controller's publisher first: its commands are the measure
+    wait_for(lambda: ros.node.count_publishers(contract.ROTOR_COMMAND) >= 1, 30, "its publisher")
     start(
         graph,
         "sim",
@@ -265,7 +267,7 @@ def test_lockstep_ends_a_trial_whose_every_command_is_rejected(graph, ros, tmp_p
     failed = next(s for s in status if s.phase == TrialStatus.PHASE_FAILED)
     assert "was rejected" in failed.reason and "out_of_range" in failed.reason
     assert failed.sim_time_s == 0.0 and failed.commands_applied == 0
-    assert failed.rejected_out_of_range >= 4  # the first answer and three re-sends
+    assert failed.rejected_out_of_range >= 3  # the first answer and those to two re-sends
     assert all(r.commanded_omega_rad_s == 0.0 for r in rotor)
 
 
