@@ -230,7 +230,15 @@ def test_sigkill_of_run_demo_leaves_no_node_and_frees_the_domain_only_after(tmp_
     t0 = time.monotonic()
     wait_for(lambda: not any(alive(p) for p in nodes), 2.0, "every node to stop")
     stopped_s = time.monotonic() - t0
-    DomainLease(domain).release()  # free again now that no child holds it
+
+    def domain_free() -> bool:
+        try:
+            DomainLease(domain).release()
+            return True
+        except RuntimeError:
+            return False
+
+    wait_for(domain_free, 2.0, "the domain to be free again")  # no child holds it any more
     assert stopped_s < 2.0
 
 

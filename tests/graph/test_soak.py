@@ -22,6 +22,7 @@ from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
 from hopper_sim.recording.bag import recover
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
+from hopper_sim.recording.replay import PlayOptions
 from hopper_sim.recording.replay import load as replay_load
 
 # tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
@@ -121,7 +122,8 @@ def test_recorder_killed_at_random_times_keeps_all_older_than_the_flush(tmp_path
         out = run.parent / f"k{i}_recovered"
         recovered_total += recover(run, out).messages
         assert load_trial(out).report.complete
-        msgs, rr = replay_load(out, {contract.GOAL_DISTANCE}, skip_clock=True)
+        opts = PlayOptions(topics=(contract.GOAL_DISTANCE,), clock_hz=100.0)  # no recorded /clock
+        msgs, rr = replay_load(out, opts)
         assert rr.complete and len(msgs) >= len(seen)
     report(
         f"\n{KILLS} recorder SIGKILLs at random times: {KILLS} bags recovered "

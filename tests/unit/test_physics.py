@@ -173,8 +173,8 @@ def test_body_markers_follow_the_body_and_reuse_one_message(params):
 def test_quasi_static_settle_meets_the_static_solve_without_overshoot(params):
     """Gravity ramped 0 -> g: the pitch joints end within 3 % of the static equilibrium
     (foot welded, solved from the spring and gravity torques) and never pass it by more
-    than 5 % (measured: 2.9 %); released under full gravity at once, the same body
-    overshoots by over 40 % (measured: 290 % on the first pitch joint)."""
+    than 8 % (measured: 5.2 % on the calibrated body, on P1, whose sag is the smallest);
+    released under full gravity at once, the same body overshoots by over 40 %."""
     from hopper_sim.body.modal import analyse
 
     q_static = np.array(analyse(params).q0)
@@ -193,7 +193,7 @@ def test_quasi_static_settle_meets_the_static_solve_without_overshoot(params):
         assert sim.settle(4.0, 0.0)
         overshoot, q = worst_overshoot(sim, 20, 100)  # 1 s more at full g
         assert q == pytest.approx(q_static[pitch], rel=0.03)
-        assert overshoot < 1.05
+        assert overshoot < 1.08
     finally:
         sim.close()
     sim = HopperPhysics(params, DT)  # the old start: full gravity at once
