@@ -429,10 +429,13 @@ def read_evaluations(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def write_best(rows: list[dict], base: RobotParams, fixed: dict, path: Path) -> dict:
-    """The best row's values as robot.yaml keys (the motor mass as a comment's figure)."""
+def write_best(
+    rows: list[dict], base: RobotParams, fixed: dict, names: list[str], path: Path
+) -> dict:
+    """The best row's values as robot.yaml keys (the motor mass as a comment's figure);
+    ``names``: the values the run searched."""
     best = min(rows, key=lambda r: float(r["total"]))
-    x = {k: float(best[k]) for k in best if k in CONFIG_KEYS and best[k] != ""}
+    x = {k: float(best[k]) for k in names}
     p = body(base, fixed, x)
     keys = [
         "body_mass_kg",
@@ -456,9 +459,6 @@ def write_best(rows: list[dict], base: RobotParams, fixed: dict, path: Path) -> 
     with open(path, "w") as f:
         yaml.safe_dump(doc, f, sort_keys=False)
     return doc
-
-
-CONFIG_KEYS = set(load_config()["search"])
 
 
 def plot_search(rows: list[dict], names: list[str], path: Path) -> None:
@@ -529,7 +529,7 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     cal.run(args.generations, args.jobs)
     rows = read_evaluations(cal.csv_path)
-    best = write_best(rows, base, cal.fixed, args.out / "best.yaml")
+    best = write_best(rows, base, cal.fixed, cal.space.names, args.out / "best.yaml")
     plot_search(rows, cal.space.names, args.out / "search.png")
     values = ", ".join(f"{k}={v}" for k, v in best.items() if k.endswith(("_per_m", "_rad", "_m")))
     print(f"best penalty {best['score']:.3f}: motor {best['motor_mass_kg (derived)']} kg, {values}")

@@ -113,9 +113,8 @@ class TrialGraph:
             sim.setdefault("controller_node", ROLES[spec.controller].node_name)
         self.roles.append("sim")
         # Validate everything before anything is written or started: one clear line.
-        for role in self.roles:
-            node_params(role, overrides.get(role))
-        sim_p = node_params("sim", overrides.get("sim"))
+        checked = {role: node_params(role, overrides.get(role)) for role in self.roles}
+        sim_p = checked["sim"]
         load_robot_params(sim_p["model_file"] or None)
         if spec.controller in contract.CONTROLLER_ROLES:
             check_command_range(spec.controller, overrides.get(spec.controller), sim_p)

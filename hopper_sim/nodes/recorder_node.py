@@ -10,7 +10,6 @@ hold, then finish the bag and metadata.yaml.
 
 from __future__ import annotations
 
-import errno
 import re
 import signal
 import sys
@@ -134,8 +133,9 @@ class RecorderNode(Node):
             fn(*args)
             return True
         except OSError as e:
-            kind = "disk full" if e.errno == errno.ENOSPC else "cannot write"
-            self.write_error = f"{kind} while recording {self.writer.dir}: {e.strerror}"
+            self.write_error = (
+                f"{BagWriter.failure(e)} while recording {self.writer.dir}: {e.strerror}"
+            )
             self.stop_requested = self.stop_requested or time.monotonic()
             return False
 

@@ -11,7 +11,6 @@ from the damaged file itself, not from the installed packages.
 from __future__ import annotations
 
 import argparse
-import errno
 import shutil
 import sys
 from collections import Counter
@@ -48,8 +47,9 @@ def recover(src: str | Path, dst: str | Path) -> ReadReport:
         if writer is not None:
             writer.abandon()
         _remove_partial(dst, existed)
-        kind = "disk full" if e.errno == errno.ENOSPC else "cannot write"
-        msg = f"{kind} while recovering into {dst}: {e.strerror}; nothing left there"
+        msg = (
+            f"{BagWriter.failure(e)} while recovering into {dst}: {e.strerror}; nothing left there"
+        )
         raise BagError(msg) from None
     if writer is None:
         raise BagError(f"{src}: no readable message to recover ({report.describe()})")

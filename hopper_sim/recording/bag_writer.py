@@ -12,6 +12,7 @@ re-serialized; ``log_time`` is the caller's (sim) time, kept monotonic per file.
 
 from __future__ import annotations
 
+import errno
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -149,6 +150,11 @@ class BagWriter:
         """Close the open chunk and push it to the file: readable even after a SIGKILL."""
         if self._writer is not None:
             self._writer.flush()
+
+    @staticmethod
+    def failure(e: OSError) -> str:
+        """What a write error means for a bag: 'disk full' or 'cannot write'."""
+        return "disk full" if e.errno == errno.ENOSPC else "cannot write"
 
     def abandon(self) -> None:
         """Give up the open file as it stands (e.g. the disk is full): no footer, no
