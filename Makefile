@@ -6,7 +6,10 @@ PIP_VERSION := 26.3
 
 DEPS_STAMP := $(VENV)/.hopper-deps
 MSGS_STAMP := $(VENV)/.hopper-msgs
+TF2_STAMP  := $(VENV)/.hopper-tf2-msgs
 MSG_BUILD  := build/hopper_interfaces_msgs
+TF2_SRC    := hopper_interfaces_msgs/upstream/tf2_msgs
+TF2_BUILD  := build/tf2_msgs
 MSG_SRCS   := $(wildcard hopper_interfaces_msgs/msg/*.msg) \
               hopper_interfaces_msgs/CMakeLists.txt hopper_interfaces_msgs/package.xml
 
@@ -20,7 +23,7 @@ TEST_ARGS ?=
 
 .PHONY: setup demo test lint clean distclean
 
-setup: $(MSGS_STAMP)
+setup: $(MSGS_STAMP) $(TF2_STAMP)
 
 $(DEPS_STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -38,6 +41,18 @@ $(MSGS_STAMP): $(DEPS_STAMP) $(MSG_SRCS)
 	$(ROS_BUILD_ENV) cmake --build $(MSG_BUILD) -j2 --target install >> $(VENV)/hopper-msgs-build.log \
 	  || { cat $(VENV)/hopper-msgs-build.log; exit 1; }
 	$(PY) -c "import hopper_interfaces_msgs.msg"
+	@touch $@
+
+# tf2_msgs (/tf, /tf_static) has no wheel on PyPI: rebuilt from its upstream definitions,
+# only when no tf2_msgs is importable already (a ROS install's own wins).
+$(TF2_STAMP): $(DEPS_STAMP) $(wildcard $(TF2_SRC)/msg/*.msg) $(TF2_SRC)/CMakeLists.txt
+	@if $(PY) -c "import tf2_msgs.msg" 2>/dev/null; then echo "tf2_msgs: already importable"; else \
+	  $(ROS_BUILD_ENV) cmake -S $(TF2_SRC) -B $(TF2_BUILD) -Wno-dev \
+	    -DCMAKE_PREFIX_PATH=$(CURDIR)/$(VENV) -DCMAKE_INSTALL_PREFIX=$(CURDIR)/$(VENV) \
+	    -DPython3_EXECUTABLE=$(CURDIR)/$(PY) -DBUILD_TESTING=OFF > $(VENV)/tf2-msgs-build.log \
+	  && $(ROS_BUILD_ENV) cmake --build $(TF2_BUILD) -j2 --target install >> $(VENV)/tf2-msgs-build.log \
+	  || { cat $(VENV)/tf2-msgs-build.log; exit 1; }; fi
+	$(PY) -c "import tf2_msgs.msg"
 	@touch $@
 
 demo: setup

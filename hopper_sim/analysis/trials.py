@@ -70,20 +70,12 @@ def _stamp_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
-def load_trial(bag: str | Path, tip: bool = False) -> Trial:
-    """Read one trial's bag; a damaged bag gives a partial trial (report says so).
-    ``tip`` also decodes the 100 Hz tip states (for the characterization FFT)."""
-    report = ReadReport()
+def decoded_messages(bag: str | Path, wanted: set[str], report: ReadReport):
+    """(topic, message) of every readable message of ``wanted`` topics, in log-time order,
+    decoded with the bag's own schemas; an undecodable payload ends the usable part
+    (``report`` says so)."""
     factory = DecoderFactory()
     decoders: dict[str, object] = {}
-    wanted = {
-        contract.GOAL_DISTANCE,
-        contract.ASM_STATE,
-        contract.TRIAL_STATUS,
-        contract.POSE,
-        contract.ROTOR_COMMAND,
-    } | ({contract.TIP_STATE} if tip else set())
-    trial = Trial(Path(bag), report, {})
     for m in read_bag(bag, report):
         name = m.topic.name
         if name not in wanted:
@@ -102,7 +94,23 @@ def load_trial(bag: str | Path, tip: bool = False) -> Trial:
         except Exception as e:  # a payload that does not decode ends the usable part
             report.complete = False
             report.problems.append(f"{name}: undecodable payload ({type(e).__name__})")
-            break
+            return
+        yield name, msg
+
+
+def load_trial(bag: str | Path, tip: bool = False) -> Trial:
+    """Read one trial's bag; a damaged bag gives a partial trial (report says so).
+    ``tip`` also decodes the 100 Hz tip states (for the characterization FFT)."""
+    report = ReadReport()
+    wanted = {
+        contract.GOAL_DISTANCE,
+        contract.ASM_STATE,
+        contract.TRIAL_STATUS,
+        contract.POSE,
+        contract.ROTOR_COMMAND,
+    } | ({contract.TIP_STATE} if tip else set())
+    trial = Trial(Path(bag), report, {})
+    for name, msg in decoded_messages(bag, wanted, report):
         _feed(trial, name, msg)
     trial.custom = report.custom_data
     return trial

@@ -1,9 +1,8 @@
-"""Render the robot in its rest pose with PyBullet's offscreen renderer:
-``python -m hopper_sim.body.render --out robot.png [--model robot.yaml]``."""
+"""Render the robot in its rest pose with PyBullet's offscreen renderer
+(``hopper-render --rest-pose --out robot.png [--model robot.yaml]``)."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +10,6 @@ import pybullet as pb
 
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.common.cli import OneLineParser
-from hopper_sim.common.param_spec import ParameterError
 
 VIEWS = {  # (yaw, pitch) of the camera, degrees
     "three-quarter": (-135.0, -25.0),
@@ -57,25 +54,3 @@ def render(model: str | None, out: Path, size=(640, 480)) -> None:
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     plt.close(fig)
-
-
-PROG = "hopper-render"
-
-
-def main(argv=None) -> int:
-    ap = OneLineParser(prog=PROG, description=__doc__)
-    ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--model", default=None)
-    args = ap.parse_args(argv)
-    try:
-        load_robot_params(args.model)
-    except ParameterError as e:
-        print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
-    render(args.model, args.out)
-    print(f"wrote {args.out}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

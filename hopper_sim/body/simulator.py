@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopper_sim.body.body_state import BodyFrames, BodyState
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.common.contract import Phase
@@ -27,8 +28,9 @@ class SimConfig:
     sim node's parameter file (``config/sim_node.yaml``, see ``nodes.sim_params.sim_config``).
 
     physics_dt_s (s), control_dt_s (s, Sec. 4.1), duration_s (s), goal_x_m / goal_y_m (m),
-    tip_rate_hz (Hz), gravity_ramp_s and settle_s (s, before t = 0), omega_max_rad_s
-    (rad/s: the largest |omega| the physics is ever given).
+    tip_rate_hz (Hz), state_rate_hz (Hz: joint states and frames, 0 = none; a whole
+    divisor of tip_rate_hz), gravity_ramp_s and settle_s (s, before t = 0),
+    omega_max_rad_s (rad/s: the largest |omega| the physics is ever given).
     """
 
     physics_dt_s: float
@@ -37,6 +39,7 @@ class SimConfig:
     goal_x_m: float
     goal_y_m: float
     tip_rate_hz: float
+    state_rate_hz: float
     gravity_ramp_s: float
     settle_s: float
     omega_max_rad_s: float
@@ -51,12 +54,14 @@ class SimConfig:
             goal_x_m=p["goal_x_m"],
             goal_y_m=p["goal_y_m"],
             tip_rate_hz=p["tip_rate_hz"],
+            state_rate_hz=p["state_rate_hz"],
             gravity_ramp_s=p["gravity_ramp_s"],
             settle_s=p["settle_s"],
             omega_max_rad_s=max(abs(p["omega_min_rad_s"]), abs(p["omega_max_rad_s"])),
         )
         cfg.steps_per_control()
         cfg.steps_per_tip_sample()
+        cfg.tip_samples_per_state()
         return cfg
 
     def steps_per_control(self) -> int:
@@ -64,6 +69,12 @@ class SimConfig:
 
     def steps_per_tip_sample(self) -> int:
         return _whole(1.0 / (self.tip_rate_hz * self.physics_dt_s), "tip_rate_hz", "physics_dt_s")
+
+    def tip_samples_per_state(self) -> int:
+        """Tip samples per body state (0: no body states)."""
+        if not self.state_rate_hz:
+            return 0
+        return _whole(self.tip_rate_hz / self.state_rate_hz, "tip_rate_hz", "state_rate_hz")
 
 
 def _whole(ratio: float, a: str, b: str) -> int:
@@ -92,6 +103,7 @@ class TipSample:
     position: np.ndarray
     velocity: np.ndarray
     acceleration: np.ndarray
+    body: BodyState | None = None  # every tip_samples_per_state()-th sample
 
 
 class HopperSimulator:
@@ -111,6 +123,9 @@ class HopperSimulator:
         if not self.physics.settle(cfg.gravity_ramp_s, cfg.settle_s):
             raise RuntimeError(f"robot unstable while settling: {self.physics.instability}")
         self._t0_steps = self.physics.step_count
+        self.frames = BodyFrames(self.physics)
+        self._state_every = cfg.tip_samples_per_state()
+        self._tip_count = 0
         self.step = 0
         self.omega_rad_s = 0.0
         self._last_tip_v = self.physics.tip_state()[1]
@@ -152,11 +167,13 @@ class HopperSimulator:
         for _ in range(self.n_control // self.n_tip):
             ok = self.physics.step(self.n_tip)
             pos, vel = self.physics.tip_state()
-            samples.append(
-                TipSample(
-                    self.time_s(), self.stamp_ns(), pos, vel, (vel - self._last_tip_v) / dt_sample
-                )
-            )
+            stamp = self.stamp_ns()
+            self._tip_count += 1
+            body = None
+            if self._state_every and self._tip_count % self._state_every == 0:
+                body = self.frames.capture(stamp)
+            acc = (vel - self._last_tip_v) / dt_sample
+            samples.append(TipSample(self.time_s(), stamp, pos, vel, acc, body))
             self._last_tip_v = vel
             if not ok:
                 inst = self.physics.instability

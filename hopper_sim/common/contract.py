@@ -23,6 +23,9 @@ ASM_STATE = "/hopper/asm_state"  # hopper_interfaces_msgs/AsmState, once per con
 TRIAL_METRICS = "/hopper/trial_metrics"  # hopper_interfaces_msgs/TrialMetrics, recorder
 MARKERS = "/hopper/markers"  # visualization_msgs/MarkerArray, ~25 Hz sim time
 ROBOT_DESCRIPTION = "/robot_description"  # std_msgs/String (URDF), transient local
+JOINT_STATES = "/joint_states"  # sensor_msgs/JointState, state_rate_hz (sim time)
+TF = "/tf"  # tf2_msgs/TFMessage: world -> foot and every movable joint, state_rate_hz
+TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage: the fixed joint, once, transient local
 GRAPH_TOPICS = (
     CLOCK,
     POSE,
@@ -35,16 +38,24 @@ GRAPH_TOPICS = (
     TRIAL_METRICS,
     MARKERS,
     ROBOT_DESCRIPTION,
+    JOINT_STATES,
+    TF,
+    TF_STATIC,
 )
 
 
 def expected_counts(
-    duration_s: float, control_dt_s: float, tip_rate_hz: float, marker_rate_hz: float
+    duration_s: float,
+    control_dt_s: float,
+    tip_rate_hz: float,
+    marker_rate_hz: float,
+    state_rate_hz: float = 0.0,
 ) -> dict[str, int]:
     """What the lockstep simulator and its controller publish in a trial that runs its
     whole duration (README "Topic contract"): readings at t_0 .. t_N (N = duration /
     control period) with their clock, pose and rotor state; a command answering each; the
-    tip samples of the N periods and every (tip_rate / marker_rate)-th a marker array.
+    tip samples of the N periods, every (tip_rate / marker_rate)-th a marker array, every
+    (tip_rate / state_rate)-th the joint states and frames, and the static frames once.
     A bag short of these lost messages (``python -m hopper_sim.recording.bag check``)."""
     steps = round(duration_s / control_dt_s)
     tips = steps * round(tip_rate_hz * control_dt_s)
@@ -52,6 +63,9 @@ def expected_counts(
     out[TIP_STATE] = tips
     if marker_rate_hz > 0:
         out[MARKERS] = tips // max(1, round(tip_rate_hz / marker_rate_hz))
+    if state_rate_hz > 0:
+        out[JOINT_STATES] = out[TF] = tips // max(1, round(tip_rate_hz / state_rate_hz))
+        out[TF_STATIC] = 1
     return out
 
 
@@ -85,6 +99,7 @@ ASM_NODE = "hopper_asm"
 CONSTANT_NODE = "hopper_constant"
 RECORDER_NODE = "hopper_recorder"
 MONITOR_NODE = "hopper_monitor"
+FOXGLOVE_NODE = "hopper_foxglove"
 
 
 @dataclass(frozen=True)
@@ -101,7 +116,7 @@ class NodeRole:
 
 
 SIM_TOPICS = (CLOCK, POSE, TIP_STATE, ROTOR_STATE, GOAL_DISTANCE, TRIAL_STATUS, MARKERS,
-              ROBOT_DESCRIPTION)  # fmt: skip
+              ROBOT_DESCRIPTION, JOINT_STATES, TF, TF_STATIC)  # fmt: skip
 ROLES = {
     r.role: r
     for r in (
@@ -113,6 +128,8 @@ ROLES = {
                  _ROOT / "hopper_asm" / "config" / "constant_node.yaml", (ROTOR_COMMAND,)),
         NodeRole("recorder", "hopper_sim.nodes.recorder_node", RECORDER_NODE,
                  _ROOT / "hopper_sim" / "config" / "recorder_node.yaml", (TRIAL_METRICS,)),
+        NodeRole("foxglove", "hopper_sim.nodes.foxglove_bridge", FOXGLOVE_NODE,
+                 _ROOT / "hopper_sim" / "config" / "foxglove_bridge.yaml"),
     )
 }  # fmt: skip
 CONTROLLER_ROLES = ("asm", "constant")

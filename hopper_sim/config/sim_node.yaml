@@ -9,6 +9,9 @@ hopper_sim:
     physics_dt_s: 0.0005        # stable for k_z = 1e5 N/m with this foot (docs/paper.md, "The physics step")
     tip_rate_hz: 100.0          # tip state, >= 100 Hz; Nyquist 50 Hz (314 rad/s) is far above
                                 # the tip's dominant frequencies (omega <= 100 rad/s)
+    state_rate_hz: 50.0         # /joint_states and /tf (sim time): 50 Hz resolves the rotor up to
+                                # omega_max (Nyquist 25 Hz = 157 rad/s) and plays smoothly at
+                                # real time; a whole divisor of tip_rate_hz; 0 = not published
     marker_rate_hz: 25.0        # body markers for viewers (sim time)
     gravity_ramp_s: 4.0         # before t = 0, rotor off: gravity ramped 0 -> g (quasi-static settle)
     settle_s: 2.0               # then held at full g before t = 0

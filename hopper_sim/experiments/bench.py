@@ -121,7 +121,11 @@ def bench_graph(duration_s: float, controller: str, record: bool, tmp: Path) -> 
             size += len(m.data)
         sim = node_params("sim", spec.overrides["sim"])
         expected = expected_counts(
-            duration_s, sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
+            duration_s,
+            sim["control_dt_s"],
+            sim["tip_rate_hz"],
+            sim["marker_rate_hz"],
+            sim.get("state_rate_hz", 0.0),
         )
         out["recorded"] = counts
         out["dropped"] = {

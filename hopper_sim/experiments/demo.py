@@ -50,6 +50,27 @@ def parse_args(argv=None) -> argparse.Namespace:
         action="store_true",
         help="record every topic on the domain, not only the graph's own",
     )
+    ap.add_argument(
+        "--foxglove",
+        type=int,
+        nargs="?",
+        const=-1,
+        metavar="PORT",
+        help="watch live: a Foxglove WebSocket server (default port: foxglove_bridge.yaml, 8765)",
+    )
+    ap.add_argument(
+        "--foxglove-host",
+        metavar="HOST",
+        help="address the Foxglove server listens on (default 127.0.0.1: this machine only)",
+    )
+    ap.add_argument(
+        "--video",
+        nargs="?",
+        type=Path,
+        const=Path("trial.mp4"),
+        metavar="FILE",
+        help="render the trial's video from its bag afterwards (default <run dir>/trial.mp4)",
+    )
     ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument(
@@ -90,6 +111,14 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error(str(e))
     if args.experiment == "grid" and not args.grid:
         ap.error("--experiment grid needs at least one --grid NAME=V1,V2")
+    if args.experiment != "trial" and (args.foxglove is not None or args.video):
+        ap.error("--foxglove and --video watch one trial: not with --experiment")
+    if args.foxglove is not None and not -1 <= args.foxglove <= 65535:
+        ap.error(f"--foxglove {args.foxglove}: a port is 0..65535")
+    if args.foxglove_host and args.foxglove is None:
+        ap.error("--foxglove-host needs --foxglove")
+    if args.video and args.no_record:
+        ap.error("--video renders the trial's bag: not with --no-record")
     return args
 
 
@@ -140,7 +169,7 @@ def resolve_attractors(args) -> list[float] | None:
 def overrides_from(args) -> dict[str, dict]:
     import yaml
 
-    o: dict[str, dict] = {"sim": {}, "asm": {}, "constant": {}, "recorder": {}}
+    o: dict[str, dict] = {"sim": {}, "asm": {}, "constant": {}, "recorder": {}, "foxglove": {}}
     if args.params:
         try:
             extra = yaml.safe_load(args.params.read_text()) or {}
@@ -156,9 +185,7 @@ def overrides_from(args) -> dict[str, dict]:
             raise ParameterError(f"--params {args.params}: must be a mapping of roles")
         for role, values in extra.items():
             if role not in o or not isinstance(values, dict):
-                raise ParameterError(
-                    f"{args.params}: top-level keys must be sim, asm, constant, recorder"
-                )
+                raise ParameterError(f"{args.params}: top-level keys must be {', '.join(o)}")
             o[role].update(values)
     if args.sigma is not None:
         o["asm"]["sigma"] = args.sigma
@@ -179,6 +206,10 @@ def overrides_from(args) -> dict[str, dict]:
         o["sim"]["mode"] = "realtime"
     if args.rtf is not None:
         o["sim"]["real_time_factor"] = args.rtf
+    if getattr(args, "foxglove", None) not in (None, -1):
+        o["foxglove"]["port"] = args.foxglove
+    if getattr(args, "foxglove_host", None):
+        o["foxglove"]["host"] = args.foxglove_host
     attractors = resolve_attractors(args)
     if attractors is not None:
         o["asm"]["attractors_rad_s"] = attractors
@@ -209,6 +240,38 @@ def summarize_bag(run_dir: Path) -> str:
     off = {t: got - n for t, (n, got) in rows.items() if got != n}
     print(f"  bag check: {verdict}" + (f" (recorded - published: {off})" if off else ""))
     return verdict
+
+
+def print_foxglove(spec) -> None:
+    """Where the live view is, and a warning when it is open beyond this machine."""
+    from hopper_sim.experiments.trial_runner import node_params
+    from hopper_sim.viewing.foxglove_relay import LOCAL_HOSTS
+
+    p = node_params("foxglove", spec.overrides.get("foxglove"))
+    port = p["port"] or "<any free port: see logs/foxglove.log>"
+    layout = REPO / "docs" / "foxglove_layout.json"
+    print(
+        f"hopper: live view at ws://{p['host']}:{port} (Foxglove app: Open connection; "
+        f"layout {layout}); the trial starts once the bridge relays it",
+        flush=True,
+    )
+    if p["host"] not in LOCAL_HOSTS:
+        print(
+            f"{PROG}: warning: the Foxglove server listens on {p['host']}: anyone who reaches "
+            "it sees the whole graph (no authentication)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def render_video(run_dir: Path, out: Path, quiet: bool) -> None:
+    """The trial's video from its bag (``hopper-render``); a relative ``out`` goes into
+    the run directory."""
+    from hopper_sim.viewing.video import VideoOptions, render_bag
+
+    path = out if out.is_absolute() else run_dir / out
+    frames = render_bag(run_dir, VideoOptions(out=path), progress=not quiet)
+    print(f"  video {path} ({frames} frames)")
 
 
 def parse_numbers(text: str, option: str) -> list[float]:
@@ -318,6 +381,7 @@ def build_trial(args):
         run_dir=run_dir,
         controller=args.controller,
         record=not args.no_record,
+        foxglove=args.foxglove is not None,
         overrides=overrides_from(args),
     )
     # The demo's progress monitor must see the trial from its first reading.
@@ -370,6 +434,8 @@ def main(argv=None) -> int:
 
     monitor = TrialMonitor(trial.domain_id)
     print(f"hopper: run directory {spec.run_dir} (ROS_DOMAIN_ID={trial.domain_id})", flush=True)
+    if spec.foxglove:
+        print_foxglove(spec)
     if args.controller == "none":
         print(
             f"hopper: no controller started; the simulator waits for a publisher of "
@@ -398,6 +464,8 @@ def main(argv=None) -> int:
     verdict = "ok"
     if spec.record:
         verdict = summarize_bag(spec.run_dir)
+        if args.video:
+            render_video(spec.run_dir, args.video, args.quiet)
     else:
         m = monitor.metrics
         print(

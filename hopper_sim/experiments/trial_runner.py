@@ -21,6 +21,7 @@ from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError, role_params
 from hopper_sim.experiments.graph import Graph
+from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.nodes.sim_params import SIM_SPECS
 
@@ -29,6 +30,7 @@ ROLE_SPECS = {
     "asm": ASM_SPECS,
     "constant": CONSTANT_SPECS,
     "recorder": RECORDER_SPECS,
+    "foxglove": FOXGLOVE_SPECS,
 }
 TIMING_FILE = "sim_timing.yaml"  # in the run's logs/: the sim node's timing report
 # The recorder drains what its subscriptions hold after SIGINT (recorder_node.DRAIN_MAX_S)
@@ -40,6 +42,7 @@ class TrialSpec:
     run_dir: Path
     controller: str = "asm"  # asm | constant | none
     record: bool = True  # the bag is written into run_dir itself (run_dir/<name>_0.mcap)
+    foxglove: bool = False  # a Foxglove bridge beside the graph (overrides["foxglove"])
     labels: dict[str, str] = field(default_factory=dict)  # e.g. trial index, into the bag
     overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
     start_timeout_s: float = 120.0
@@ -86,8 +89,10 @@ class TrialGraph:
     def __init__(self, spec: TrialSpec, domain_id: int | None = None):
         self.spec = spec
         overrides = {role: dict(v) for role, v in spec.overrides.items()}
-        self.roles = (["recorder"] if spec.record else []) + (
-            [spec.controller] if spec.controller != "none" else []
+        self.roles = (
+            (["recorder"] if spec.record else [])
+            + (["foxglove"] if spec.foxglove else [])
+            + ([spec.controller] if spec.controller != "none" else [])
         )
         if spec.record:
             rec = overrides.setdefault("recorder", {})
@@ -108,6 +113,9 @@ class TrialGraph:
             sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), *nodes]
             sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), *topics]
         sim = overrides.setdefault("sim", {})
+        if spec.foxglove:  # the live view shows the trial from its start
+            sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), contract.FOXGLOVE_NODE]
+            sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), contract.TF]
         sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
         if spec.controller in contract.CONTROLLER_ROLES:  # nobody else drives this robot
             sim.setdefault("controller_node", ROLES[spec.controller].node_name)

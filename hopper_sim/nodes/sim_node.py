@@ -20,7 +20,9 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
@@ -35,6 +37,7 @@ from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.ros_time import stamp_ns, to_stamp
 from hopper_sim.nodes.body_markers import BodyMarkers
+from hopper_sim.nodes.body_tf import BodyStateMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
 
 ACK_BUDGET_S = 2.0  # at the end, time for reliable subscribers to acknowledge
@@ -76,10 +79,18 @@ class SimNode(Node):
         self.pub_status = self.create_publisher(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
         self.pub_markers = self.create_publisher(MarkerArray, contract.MARKERS, qos.STREAM)
         self.pub_urdf = self.create_publisher(String, contract.ROBOT_DESCRIPTION, qos.LATCHED)
+        self.pub_joints = self.create_publisher(JointState, contract.JOINT_STATES, qos.STREAM)
+        self.pub_tf = self.create_publisher(TFMessage, contract.TF, qos.STREAM)
+        self.pub_tf_static = self.create_publisher(TFMessage, contract.TF_STATIC, qos.LATCHED)
         self.create_subscription(
             RotorCommand, contract.ROTOR_COMMAND, self._on_command, qos.CONTROL
         )
         self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
+        self.body_msgs = BodyStateMessages(self.sim.frames.joint_names)
+        if p["state_rate_hz"]:
+            self.pub_tf_static.publish(
+                self.body_msgs.static_transforms(self.sim.frames.static_frames(), to_stamp(0))
+            )
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
         self._last_goal: GoalDistance | None = None
@@ -156,6 +167,9 @@ class SimNode(Node):
             vel.x, vel.y, vel.z = s.velocity.tolist()
             acc.x, acc.y, acc.z = s.acceleration.tolist()
             self.pub_tip.publish(m)
+            if s.body is not None:
+                self.pub_joints.publish(self.body_msgs.joint_state(s.body, st))
+                self.pub_tf.publish(self.body_msgs.transforms(s.body, st))
             if self.marker_every and self._sample_count % self.marker_every == 0:
                 self.pub_markers.publish(self.markers.update(st))
 
@@ -300,7 +314,9 @@ class SimNode(Node):
                 yaml.safe_dump(report, f, sort_keys=False)
         # Let reliable subscribers (the recorder) take the last messages: 2 s in all.
         deadline = time.monotonic() + ACK_BUDGET_S
-        for pub in (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock):
+        pubs = (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock,
+                self.pub_joints, self.pub_tf)  # fmt: skip
+        for pub in pubs:
             left = max(0.0, deadline - time.monotonic())
             pub.wait_for_all_acked(timeout=Duration(nanoseconds=int(left * 1e9)))
 

@@ -17,6 +17,7 @@ SIM_SPECS = [
     Spec("control_dt_s", float, 1e-3, 10.0, unit="s"),
     Spec("physics_dt_s", float, 1e-5, 2e-3, unit="s"),
     Spec("tip_rate_hz", float, 1.0, 10000.0, unit="Hz"),
+    Spec("state_rate_hz", float, 0.0, 10000.0, unit="Hz"),
     Spec("marker_rate_hz", float, 0.0, 1000.0, unit="Hz"),
     Spec("gravity_ramp_s", float, 0.0, 60.0, unit="s"),
     Spec("settle_s", float, 0.0, 60.0, unit="s"),

@@ -127,7 +127,11 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
     if sim.get("mode") != "lockstep" or not report.complete or not by_topic[contract.TRIAL_STATUS]:
         return "skipped: not a complete lockstep bag", {}
     want = contract.expected_counts(
-        sim["duration_s"], sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
+        sim["duration_s"],
+        sim["control_dt_s"],
+        sim["tip_rate_hz"],
+        sim["marker_rate_hz"],
+        sim.get("state_rate_hz", 0.0),
     )
     rows = {t: (n, by_topic.get(t, 0)) for t, n in want.items()}
     ended_early = by_topic[contract.GOAL_DISTANCE] < want[contract.GOAL_DISTANCE]

@@ -13,6 +13,7 @@ from hopper_sim.experiments.characterize import main as characterize_main
 from hopper_sim.experiments.demo import main as demo_main
 from hopper_sim.recording.bag import main as bag_main
 from hopper_sim.recording.replay import main as replay_main
+from hopper_sim.viewing.cli import main as render_main
 
 WORDS = st.sampled_from(["-1", "0", "nan", "1e9", "x", "5:1:0", "a,b", "", "*", "--", "-"])
 TEXT = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc", "Zl", "Zp")), max_size=12)
@@ -32,6 +33,11 @@ CLIS = {
         characterize_main,
         ["--omegas", "--duration", "--out"],
         ["--model", "{junk}"],
+    ),
+    "hopper-render": (
+        render_main,
+        ["--speed", "--fps", "--start", "--end"],
+        ["{junk}", "--out", "{work}/trial.mp4"],
     ),
     "hopper-demo": (
         demo_main,

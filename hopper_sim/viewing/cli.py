@@ -1,0 +1,71 @@
+"""``hopper-render``: a video of a recorded trial, or the robot's rest pose.
+
+hopper-render BAG --out trial.mp4 [--speed 10] [--fps 25] [--start S] [--end S]
+hopper-render --rest-pose --out robot.png [--model robot.yaml]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.recording.bag_reader import BagError
+
+PROG = "hopper-render"
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    ap = OneLineParser(
+        prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("bag", nargs="?", type=Path, help="run directory or .mcap of a trial")
+    ap.add_argument(
+        "--out", type=Path, required=True, help=".mp4 or .gif (a bag); .png (rest pose)"
+    )
+    ap.add_argument("--speed", type=float, default=10.0, help="sim seconds per video second")
+    ap.add_argument("--fps", type=int, default=25, help="frames per video second")
+    ap.add_argument("--start", type=float, help="first sim second (default: the trial's start)")
+    ap.add_argument("--end", type=float, help="last sim second (default: the trial's end)")
+    ap.add_argument("--rest-pose", action="store_true", help="the rest pose picture, no bag")
+    ap.add_argument("--model", help="--rest-pose: robot YAML (default: config/robot.yaml)")
+    args = ap.parse_args(argv)
+    if args.rest_pose == (args.bag is not None):
+        ap.error("give a BAG to render, or --rest-pose (not both)")
+    if not 0 < args.speed <= 1e4 or not 1 <= args.fps <= 240:
+        ap.error("--speed must lie in (0, 1e4] and --fps in [1, 240]")
+    if args.start is not None and args.end is not None and args.end < args.start:
+        ap.error(f"--end {args.end:g} lies before --start {args.start:g}")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    if args.rest_pose:
+        from hopper_sim.body.render import render
+        from hopper_sim.body.robot_params import load_robot_params
+
+        try:
+            load_robot_params(args.model)
+        except ParameterError as e:
+            print(f"{PROG}: {e}", file=sys.stderr)
+            return 2
+        render(args.model, args.out)
+        print(f"wrote {args.out}")
+        return 0
+    from hopper_sim.viewing.video import VideoError, VideoOptions, render_bag
+
+    opts = VideoOptions(args.out, args.speed, args.fps, args.start, args.end)
+    try:
+        frames = render_bag(args.bag, opts, progress=True)
+    except (VideoError, BagError) as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out} ({frames} frames)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,105 @@
+"""Foxglove live view, the format side (no rclpy): serialized ROS 2 messages (CDR) relayed
+as they are to Foxglove's WebSocket protocol, one channel per topic with its full
+``ros2msg`` schema (the same text the bags carry), so the Foxglove app decodes them like a
+``ros2 bag``'s; nothing is re-serialized. The server is ``foxglove-sdk``'s.
+
+Time: the server advertises Foxglove's ``time`` capability and broadcasts the graph's sim
+time (``/clock``), and every message is logged at the sim time it arrived at: the app's
+plots and 3D view run in sim time, as a recorded bag of the trial does.
+
+Latched topics (the URDF, the static frames) are sent once by the graph; the relay keeps
+their last message and sends it again when a viewer subscribes, so a viewer that connects
+mid-trial still shows the robot.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import foxglove
+from foxglove import Channel, Schema
+from foxglove.websocket import Capability
+
+from hopper_sim.recording.msg_definitions import full_definition
+
+LOCAL_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
+SERVER_NAME = "hopper"
+
+
+class RelayError(RuntimeError):
+    """The server could not start (the port taken, a bad host)."""
+
+
+class _Subscriptions:
+    """The server's listener: notes which latched topics a viewer just subscribed to (the
+    server calls it on its own thread; the re-send happens on the caller's, in
+    ``FoxgloveRelay.resend_latched``)."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.pending: set[str] = set()
+
+    def on_subscribe(self, client, channel) -> None:
+        with self.lock:
+            self.pending.add(channel.topic)
+
+
+class FoxgloveRelay:
+    """A WebSocket server on ``host``:``port`` (port 0: any free port, see ``port``)."""
+
+    def __init__(self, host: str, port: int):
+        self.listener = _Subscriptions()
+        try:
+            self.server = foxglove.start_server(
+                name=SERVER_NAME,
+                host=host,
+                port=port,
+                capabilities=[Capability.Time],
+                server_listener=self.listener,
+            )
+        except RuntimeError as e:  # FoxgloveError: bind failures and the like
+            raise RelayError(f"cannot serve on {host}:{port}: {e}") from None
+        self.host = host
+        self.channels: dict[str, Channel] = {}
+        self.latched: dict[str, tuple[bytes, int] | None] = {}  # topic -> last (cdr, time)
+
+    @property
+    def port(self) -> int:
+        return self.server.port
+
+    @property
+    def local_only(self) -> bool:
+        return self.host in LOCAL_HOSTS
+
+    def add_topic(self, topic: str, type_name: str, latched: bool = False) -> None:
+        """Advertise ``topic`` (``pkg/msg/Type``); LookupError if its .msg is not installed.
+        ``latched``: keep its last message for viewers that subscribe later."""
+        schema = Schema(
+            name=type_name, encoding="ros2msg", data=full_definition(type_name).encode()
+        )
+        self.channels[topic] = Channel(topic, message_encoding="cdr", schema=schema)
+        if latched:
+            self.latched[topic] = None
+
+    def relay(self, topic: str, cdr: bytes, log_time_ns: int) -> None:
+        data = bytes(cdr)
+        if topic in self.latched:
+            self.latched[topic] = (data, log_time_ns)
+        self.channels[topic].log(data, log_time=log_time_ns)
+
+    def resend_latched(self) -> None:
+        """Send the kept message of each latched topic a viewer subscribed to since."""
+        with self.listener.lock:
+            topics, self.listener.pending = self.listener.pending, set()
+        for topic in topics:
+            kept = self.latched.get(topic)
+            if kept is not None:
+                self.channels[topic].log(kept[0], log_time=kept[1])
+
+    def broadcast_time(self, time_ns: int) -> None:
+        self.server.broadcast_time(time_ns)
+
+    def close(self) -> None:
+        for ch in self.channels.values():
+            ch.close()
+        self.server.stop()

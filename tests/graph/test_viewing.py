@@ -1,0 +1,133 @@
+"""Watching a trial: /joint_states, /tf and /tf_static from the simulator, the Foxglove
+bridge read by a real WebSocket client (live and from a replay), and a video of the bag."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+import yaml
+from conftest import wait_for
+from foxglove_client import decoder, watch
+
+from hopper_sim.common import contract
+from hopper_sim.common.contract import Outcome, Status
+from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, write_params
+from hopper_sim.recording.bag_reader import read_bag
+from hopper_sim.viewing.cli import main as render_main
+
+UPSTREAM_TF_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+MOVING_FRAMES = {"foot", *(f"seg{i}" for i in range(1, 9)), "rotor"}
+JOINTS = ["J_p1", "J_y1", "J_p2", "J_y2", "J_p3", "J_y3", "J_p4", "J_y4", "rotor_joint"]
+VIEWED = [contract.JOINT_STATES, contract.TF, contract.TF_STATIC, contract.ROBOT_DESCRIPTION]
+DURATION_S = 6.0
+
+
+def read_port(path: Path) -> int:
+    return int(wait_for(lambda: path.exists() and path.read_text().strip(), 60, "the port"))
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory):
+    """A real-time trial (constant 42.5 rad/s) with the bridge, watched from its start by a
+    WebSocket client that connects after the URDF was sent; the run directory and what
+    the client saw."""
+    base = tmp_path_factory.mktemp("view")
+    port_file = base / "port"
+    spec = TrialSpec(
+        run_dir=base / "trial",
+        controller="constant",
+        foxglove=True,
+        overrides={
+            "sim": {"duration_s": DURATION_S, "mode": "realtime"},
+            "constant": {"omega_rad_s": 42.5},
+            "foxglove": {"port": 0, "port_file": str(port_file)},
+        },
+    )
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        port = read_port(port_file)
+        want = {contract.JOINT_STATES: 50, contract.TF: 50, contract.ROBOT_DESCRIPTION: 1,
+                contract.TF_STATIC: 1}  # fmt: skip
+        session = watch(port, VIEWED, want, timeout_s=40)
+        assert trial.wait() == Outcome(Status.FINISHED)
+    finally:
+        codes = trial.stop()
+    assert codes == {"recorder": 0, "foxglove": 0, "constant": 0, "sim": 0}, codes
+    return spec.run_dir, session
+
+
+def test_the_live_view_advertises_the_graph_and_decodes_with_its_own_schemas(live):
+    _, s = live
+    assert "time" in s.server_info["capabilities"] and s.times  # sim time broadcast
+    assert set(contract.SIM_TOPICS) <= set(s.channels)
+    assert s.channels[contract.TF]["schemaName"] == "tf2_msgs/msg/TFMessage"
+    joints = [decoder(s.channels[contract.JOINT_STATES])(p) for _, p in s.messages["/joint_states"]]
+    assert len(joints) >= 50 and all(list(j.name) == JOINTS for j in joints)
+    assert all(len(j.position) == len(j.velocity) == len(j.effort) == 9 for j in joints)
+    rotor = [j.position[-1] for j in joints]
+    assert max(rotor) - min(rotor) > 1.0  # the rotor turns at 42.5 rad/s
+    tf = [decoder(s.channels[contract.TF])(p) for _, p in s.messages[contract.TF]]
+    assert all({t.child_frame_id for t in m.transforms} == MOVING_FRAMES for m in tf)
+    world = [t for m in tf for t in m.transforms if t.header.frame_id == "world"]
+    assert {t.child_frame_id for t in world} == {"foot"}
+    static = decoder(s.channels[contract.TF_STATIC])(s.messages[contract.TF_STATIC][0][1])
+    assert [(t.header.frame_id, t.child_frame_id) for t in static.transforms] == [("seg8", "motor")]
+    urdf = decoder(s.channels[contract.ROBOT_DESCRIPTION])(
+        s.messages[contract.ROBOT_DESCRIPTION][0][1]
+    )
+    assert "<robot name=" in urdf.data  # sent again to a viewer that came after it
+    stamps = [t.header.stamp.sec * 10**9 + t.header.stamp.nanosec for m in tf for t in m.transforms]
+    assert max(stamps) <= DURATION_S * 1e9  # sim time, not wall time
+
+
+def test_the_bag_holds_the_state_topics_complete_with_the_upstream_tf_type(live):
+    run_dir, _ = live
+    counts = Counter(m.topic.name for m in read_bag(run_dir))
+    n_states = round(DURATION_S * 50)  # state_rate_hz = 50 (sim_node.yaml), real-time mode
+    assert counts[contract.JOINT_STATES] == counts[contract.TF] == n_states
+    assert counts[contract.TF_STATIC] == counts[contract.ROBOT_DESCRIPTION] == 1
+    meta = yaml.safe_load((run_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    hashes = {
+        t["topic_metadata"]["name"]: t["topic_metadata"]["type_description_hash"]
+        for t in meta["topics_with_message_count"]
+    }
+    assert hashes[contract.TF] == hashes[contract.TF_STATIC] == UPSTREAM_TF_HASH
+
+
+def test_a_replay_drives_the_live_view(live, graph, tmp_path):
+    run_dir, _ = live
+    port_file = tmp_path / "port"
+    params = write_params("foxglove", tmp_path, {"port": 0, "port_file": str(port_file)})
+    graph.start_module(
+        "foxglove", "hopper_sim.nodes.foxglove_bridge", ["--ros-args", "--params-file", str(params)]
+    )
+    port = read_port(port_file)
+    graph.start_module(
+        "replay",
+        "hopper_sim.recording.replay",
+        [str(run_dir), "--rate", "2", "--wait-for", contract.JOINT_STATES, contract.TF],
+    )
+    s = watch(port, VIEWED, {contract.JOINT_STATES: 100, contract.TF: 100}, timeout_s=60)
+    joints = [decoder(s.channels[contract.JOINT_STATES])(p) for _, p in s.messages["/joint_states"]]
+    assert len(joints) >= 100 and list(joints[0].name) == JOINTS
+
+
+def test_a_video_of_the_bag(live, tmp_path, capsys):
+    run_dir, _ = live
+    out = tmp_path / "trial.mp4"
+    assert render_main([str(run_dir), "--out", str(out), "--speed", "2", "--fps", "10"]) == 0
+    frames = [f for f in imageio.get_reader(out)]
+    assert len(frames) == round(DURATION_S / 2 * 10) - 1 + 1  # t = 0, 0.2, .. <= last state
+    view = slice(0, 480)  # the 3D view above the strip
+    first, last = frames[0][view].astype(int), frames[-1][view].astype(int)
+    assert np.abs(first - last).mean() > 2.0  # the robot moved, the camera followed
+    capsys.readouterr()
+    assert render_main([str(tmp_path), "--out", str(tmp_path / "x.mp4")]) == 2  # no bag here
+    err = capsys.readouterr().err
+    assert err.startswith("hopper-render: ") and err.count("\n") == 1, err
+    assert not (tmp_path / "x.mp4").exists()
