@@ -21,7 +21,7 @@ ROS_BUILD_ENV := AMENT_PREFIX_PATH=$(CURDIR)/$(VENV) _ROS_WHEELS_BOOTSTRAP_COMPL
 DEMO_ARGS ?=
 TEST_ARGS ?=
 
-.PHONY: setup demo test lint clean distclean
+.PHONY: setup demo test lint clean distclean foxglove-js check-foxglove
 
 setup: $(MSGS_STAMP) $(TF2_STAMP)
 
@@ -58,15 +58,29 @@ $(TF2_STAMP): $(DEPS_STAMP) $(wildcard $(TF2_SRC)/msg/*.msg) $(TF2_SRC)/CMakeLis
 demo: setup
 	$(PY) run_demo.py $(DEMO_ARGS)
 
-test: setup
+test: setup foxglove-js
 	$(PY) -m pytest $(TEST_ARGS)
+
+# Foxglove's JavaScript readers for the bag check (tests/foxglove_js, locked by its
+# package-lock.json); only where Node.js is installed, as the test says when it is not.
+FOXGLOVE_JS := tests/foxglove_js
+foxglove-js: $(FOXGLOVE_JS)/node_modules/.hopper-stamp
+
+$(FOXGLOVE_JS)/node_modules/.hopper-stamp: $(FOXGLOVE_JS)/package.json $(FOXGLOVE_JS)/package-lock.json
+	@if command -v npm > /dev/null; then \
+	  cd $(FOXGLOVE_JS) && npm ci --no-audit --no-fund --loglevel=error && touch node_modules/.hopper-stamp; \
+	else echo "npm not found: the Foxglove JavaScript bag check will be skipped"; fi
+
+# A short recorded trial read back by Foxglove's own JavaScript libraries.
+check-foxglove: setup foxglove-js
+	$(PY) -m pytest tests/graph/test_viewing.py -k javascript $(TEST_ARGS)
 
 lint: setup
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 
 clean:
-	rm -rf build .pytest_cache .ruff_cache
+	rm -rf build .pytest_cache .ruff_cache $(FOXGLOVE_JS)/node_modules
 
 distclean: clean
 	rm -rf $(VENV)

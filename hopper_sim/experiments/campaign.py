@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import os
 import shutil
+import socket
 import tempfile
 import threading
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -83,6 +86,7 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
         if stop is not None and stop.is_set():
             raise Stopped(job.name)
 
+    started = time.time()
     try:
         trial.start()
         result = trial.wait(poll)
@@ -95,12 +99,26 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
         "exit_codes": codes,
         "labels": job.labels,
         "digest": job_digest(job),
+        # where and when it ran (wall clock, s since the epoch): a campaign's record
+        "ran_on": {"host": socket.gethostname(), "pid": os.getpid(), "worker": _worker()},
+        "wall_start_s": started,
+        "wall_end_s": time.time(),
     }
     if result.status is Status.FAILED:
         node = next(n for n in trial.graph.nodes if n.name == result.node)
         outcome["log_tail"] = node.log_tail(10)
     (run_dir / OUTCOME_FILE).write_text(yaml.safe_dump(outcome, sort_keys=False))
     return outcome
+
+
+def _worker() -> str:
+    """The Dask worker's address when run by one, else "local"."""
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return "local"
 
 
 def _run_remote(job: Job) -> dict:

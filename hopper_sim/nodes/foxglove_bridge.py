@@ -25,7 +25,7 @@ from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
-from hopper_sim.recording.ros_types import message_class, qos_from_dicts, qos_to_dict
+from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
 from hopper_sim.viewing.foxglove_relay import FoxgloveRelay, RelayError
 
 VIEW_DEPTH = 100  # samples a stream subscription holds for the relay
@@ -65,27 +65,21 @@ class FoxgloveBridge(Node):
         return self.p["relay_all"] or topic in contract.GRAPH_TOPICS
 
     def discover(self) -> None:
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self.subs or not self._wanted(topic):
-                continue
-            pubs = self.get_publishers_info_by_topic(topic)
-            if not pubs:
-                continue
-            offered = [qos_to_dict(i.qos_profile) for i in pubs]
+        for topic, type_name, offered, _ in new_topics(self, self.subs, self._wanted):
             # latched: every publisher keeps its one last message for late joiners
             latched = all(o["durability"] == "transient_local" and o["depth"] <= 1 for o in offered)
             q = qos_from_dicts(offered, depth=1) if latched else STREAM_VIEW
             try:
-                cls = message_class(types[0])
-                self.relay.add_topic(topic, types[0], latched)
+                cls = message_class(type_name)
+                self.relay.add_topic(topic, type_name, latched)
             except (LookupError, ImportError, AttributeError) as e:
-                self.log.warning(f"not relaying {topic} ({types[0]}): {e}")
+                self.log.warning(f"not relaying {topic} ({type_name}): {e}")
                 self.subs[topic] = None
                 continue
             self.subs[topic] = self.create_subscription(
                 cls, topic, lambda data, t=topic: self.on_message(t, data), q, raw=True
             )
-            self.log.info(f"relaying {topic} [{types[0]}]")
+            self.log.info(f"relaying {topic} [{type_name}]")
 
     def on_message(self, topic: str, data: bytes) -> None:
         if topic == contract.CLOCK:

@@ -29,7 +29,7 @@ from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.ros_time import stamp_ns, to_stamp
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
-from hopper_sim.recording.ros_types import message_class, qos_from_dicts, qos_to_dict
+from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
 
 
 class RecorderNode(Node):
@@ -75,19 +75,13 @@ class RecorderNode(Node):
 
     # ------------------------------------------------------------------ topics
     def discover(self) -> None:
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self.subs or not self.wanted(topic):
-                continue
-            pubs = self.get_publishers_info_by_topic(topic)
-            if not pubs:
-                continue
-            offered = [qos_to_dict(i.qos_profile) for i in pubs]
-            info = TopicInfo(topic, types[0], offered, str(pubs[0].topic_type_hash))
+        for topic, type_name, offered, type_hash in new_topics(self, self.subs, self.wanted):
+            info = TopicInfo(topic, type_name, offered, type_hash)
             try:
                 self.writer.add_topic(info)
-                cls = message_class(types[0])
+                cls = message_class(type_name)
             except (LookupError, ImportError, AttributeError) as e:
-                self.log.warning(f"not recording {topic} ({types[0]}): {e}")
+                self.log.warning(f"not recording {topic} ({type_name}): {e}")
                 self.subs[topic] = None
                 continue
             self.subs[topic] = self.create_subscription(
@@ -97,7 +91,7 @@ class RecorderNode(Node):
                 qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
-            self.log.info(f"recording {topic} [{types[0]}]")
+            self.log.info(f"recording {topic} [{type_name}]")
 
     # ------------------------------------------------------------------ messages
     def on_message(self, topic: str, data: bytes) -> None:

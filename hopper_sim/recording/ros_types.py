@@ -55,3 +55,18 @@ def qos_from_dicts(profiles: list[dict], depth: int = 1000, keep_all: bool = Fal
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
+
+
+def new_topics(node, known, wanted) -> list[tuple[str, str, list[dict], str]]:
+    """Topics on ``node``'s graph not in ``known`` that ``wanted(topic)`` accepts and that
+    have a publisher now: (topic, type name, each publisher's QoS as a dict, the type
+    hash). The recorder and the Foxglove bridge discover the graph through this."""
+    out = []
+    for topic, types in node.get_topic_names_and_types():
+        if topic in known or not wanted(topic):
+            continue
+        pubs = node.get_publishers_info_by_topic(topic)
+        if pubs:
+            offered = [qos_to_dict(i.qos_profile) for i in pubs]
+            out.append((topic, types[0], offered, str(pubs[0].topic_type_hash)))
+    return out

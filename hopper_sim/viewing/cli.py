@@ -29,6 +29,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--fps", type=int, default=25, help="frames per video second")
     ap.add_argument("--start", type=float, help="first sim second (default: the trial's start)")
     ap.add_argument("--end", type=float, help="last sim second (default: the trial's end)")
+    ap.add_argument("--width", type=int, default=640, help="3D view width (px)")
+    ap.add_argument("--height", type=int, default=480, help="3D view height (px)")
     ap.add_argument("--rest-pose", action="store_true", help="the rest pose picture, no bag")
     ap.add_argument("--model", help="--rest-pose: robot YAML (default: config/robot.yaml)")
     args = ap.parse_args(argv)
@@ -36,6 +38,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error("give a BAG to render, or --rest-pose (not both)")
     if not 0 < args.speed <= 1e4 or not 1 <= args.fps <= 240:
         ap.error("--speed must lie in (0, 1e4] and --fps in [1, 240]")
+    if not (64 <= args.width <= 3840 and 64 <= args.height <= 2160):
+        ap.error("--width must lie in [64, 3840] and --height in [64, 2160]")
     if args.start is not None and args.end is not None and args.end < args.start:
         ap.error(f"--end {args.end:g} lies before --start {args.start:g}")
     return args
@@ -57,7 +61,9 @@ def main(argv=None) -> int:
         return 0
     from hopper_sim.viewing.video import VideoError, VideoOptions, render_bag
 
-    opts = VideoOptions(args.out, args.speed, args.fps, args.start, args.end)
+    opts = VideoOptions(
+        args.out, args.speed, args.fps, args.start, args.end, args.width, args.height
+    )
     try:
         frames = render_bag(args.bag, opts, progress=True)
     except (VideoError, BagError) as e:

@@ -16,6 +16,7 @@ from conftest import wait_for
 from process_helpers import DEMO, alive, children, descendants, finish, start_demo_trial
 
 from hopper_sim.analysis.trials import load_trial
+from hopper_sim.common import contract
 from hopper_sim.experiments.campaign import OUTCOME_FILE, trial_seed
 from hopper_sim.recording.bag_reader import read_bag
 
@@ -69,6 +70,15 @@ def test_noise_sweep_two_by_two_jobs_2_and_resume(tmp_path):
         assert (out_dir / fig).stat().st_size > 10_000
     stamps = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
     assert len(stamps) == 4
+    spans = sorted(
+        (o["wall_start_s"], o["wall_end_s"])
+        for o in (yaml.safe_load(p.read_text()) for p in stamps)
+    )
+    # --jobs 2: two graphs at once (each run overlaps another), not one after the other
+    assert all(
+        any(a0 < b1 and b0 < a1 for j, (b0, b1) in enumerate(spans) if j != i)
+        for i, (a0, a1) in enumerate(spans)
+    ), spans
     again = run_demo(*args)  # resumable: complete trials are not run again
     assert again.returncode == 0, again.stderr
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
@@ -95,11 +105,21 @@ def test_noise_sweep_on_a_dask_local_cluster(tmp_path):
             str(tmp_path / "dask"),
             "--quiet",
         )
+        workers = set(cluster.scheduler_info["workers"])
     assert out.returncode == 0, out.stderr
     rows = read_csv(tmp_path / "dask" / "summary.csv")
     assert sorted(r["trial"] for r in rows) == ["0", "1"]
     for r in rows:
         assert float(r["duration_s"]) == 2.0 and "partial" not in r["bag"]
+    runs = [p for p in (tmp_path / "dask").glob("sigma*") if p.is_dir()]
+    assert len(runs) == 2
+    for run in runs:
+        # proof of work: a worker of this cluster ran it, in its own temporary directory,
+        # and the files came back
+        ran_on = yaml.safe_load((run / OUTCOME_FILE).read_text())["ran_on"]
+        assert ran_on["worker"] in workers, (ran_on, workers)
+        rec = yaml.safe_load((run / "params" / f"{contract.RECORDER_NODE}.yaml").read_text())
+        assert "hopper-trial-" in rec[contract.RECORDER_NODE]["ros__parameters"]["bag_path"]
 
 
 def test_characterize_through_the_graph(tmp_path):
@@ -262,3 +282,27 @@ def test_a_complete_run_with_other_parameters_is_stale(tmp_path):
     )
     moved = Job(job.name, "asm", {**job.overrides, "sim": {"model_file": str(model)}})
     assert not is_complete(run, moved)
+
+
+def test_a_stopped_campaign_resumes_with_the_trials_it_had_not_finished(tmp_path):
+    """SIGINT once the first of three trials (--jobs 1) is complete; the rerun runs the
+    other two and leaves the finished one as it was."""
+    out_dir = tmp_path / "resume"
+    args = ["--experiment", "noise-sweep", "--sigmas", "100", "--trials", "3",
+            "--duration", "3", "--jobs", "1", "--out", str(out_dir), "--quiet"]  # fmt: skip
+    demo = subprocess.Popen(
+        [*DEMO, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        first = wait_for(lambda: list(out_dir.glob(f"*/{OUTCOME_FILE}")), 120, "a finished trial")
+        demo.send_signal(signal.SIGINT)
+    finally:
+        _out, err = finish(demo)
+    assert demo.returncode == 130, err
+    done = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
+    assert first[0] in done and len(done) < 3
+    again = run_demo(*args)
+    assert again.returncode == 0, again.stderr
+    after = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
+    assert len(after) == 3 and all(after[p] == t for p, t in done.items())
+    assert len(read_csv(out_dir / "summary.csv")) == 3

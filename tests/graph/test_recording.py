@@ -4,11 +4,13 @@ independent readers (rosbags, mcap_ros2)."""
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import time
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from conftest import wait_for
@@ -349,3 +351,124 @@ def test_a_strangers_flood_is_not_recorded_and_the_trial_loses_nothing(tmp_path)
     assert verdict == "ok", rows
     topics = {m.topic.name for m in read_bag(run_dir)}
     assert "/flood" not in topics and topics <= set(contract.GRAPH_TOPICS)
+
+
+def copy_without(run_dir: Path, dst: Path, topic: str, index: int) -> None:
+    """A copy of a run directory whose bag lacks the ``index``-th message of ``topic``
+    (rewritten with the mcap library: same schemas, channels, metadata records)."""
+    from mcap.writer import CompressionType, Writer
+
+    shutil.copytree(run_dir, dst, ignore=shutil.ignore_patterns("*.mcap"))
+    (src,) = run_dir.glob("*.mcap")
+    with open(src, "rb") as f, open(dst / f"{dst.name}_0.mcap", "wb") as out:
+        reader = make_reader(f)
+        writer = Writer(out, compression=CompressionType.ZSTD)
+        writer.start(profile="ros2", library="test")
+        summary = reader.get_summary()
+        ids = {}
+        for sid, s in summary.schemas.items():
+            ids[sid] = writer.register_schema(s.name, s.encoding, s.data)
+        chans = {
+            cid: writer.register_channel(c.topic, c.message_encoding, ids[c.schema_id], c.metadata)
+            for cid, c in summary.channels.items()
+        }
+        for m in reader.iter_metadata():
+            writer.add_metadata(m.name, m.metadata)
+        seen = 0
+        for _schema, channel, msg in reader.iter_messages(log_time_order=False):
+            if channel.topic == topic:
+                seen += 1
+                if seen == index:
+                    continue
+            writer.add_message(chans[channel.id], msg.log_time, msg.data, msg.publish_time)
+        writer.finish()
+    meta = yaml.safe_load((run_dir / "metadata.yaml").read_text())
+    meta["rosbag2_bagfile_information"]["relative_file_paths"] = [f"{dst.name}_0.mcap"]
+    (dst / "metadata.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
+
+
+def test_bag_check_finds_one_lost_message_and_checks_a_campaign(recorded, tmp_path, capsys):
+    from hopper_sim.recording.bag import main as bag_main
+
+    campaign = tmp_path / "campaign"
+    shutil.copytree(recorded, campaign / "trial_ok")
+    (campaign / "trial_ok" / f"{recorded.name}_0.mcap").rename(
+        campaign / "trial_ok" / "trial_ok_0.mcap"
+    )
+    meta_ok = yaml.safe_load((campaign / "trial_ok" / "metadata.yaml").read_text())
+    meta_ok["rosbag2_bagfile_information"]["relative_file_paths"] = ["trial_ok_0.mcap"]
+    (campaign / "trial_ok" / "metadata.yaml").write_text(yaml.safe_dump(meta_ok))
+    copy_without(recorded, campaign / "trial_lossy", contract.TIP_STATE, 100)
+    capsys.readouterr()
+    assert bag_main(["check", str(campaign / "trial_ok")]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == "trial_ok: ok"
+    assert bag_main(["check", str(campaign / "trial_lossy")]) == 1
+    assert f"trial_lossy: lost lost {{'{contract.TIP_STATE}': 1}}" in capsys.readouterr().out
+    assert bag_main(["check", str(campaign)]) == 1  # one lost run fails the campaign
+    out = capsys.readouterr().out.splitlines()
+    assert out == [
+        "trial_lossy: lost lost {'/hopper/tip_state': 1}",
+        "trial_ok: ok",
+        "1 lost, 1 ok",
+    ]
+
+
+def test_bag_info_and_recover_command_lines(recorded, tmp_path, capsys):
+    from hopper_sim.recording.bag import main as bag_main
+
+    capsys.readouterr()
+    assert bag_main(["info", str(recorded)]) == 0
+    out = capsys.readouterr().out
+    total = sum(1 for _ in read_bag(recorded))
+    assert f"Messages:          {total}" in out and "complete" in out.splitlines()[-1]
+    assert f"  {contract.TF}  [tf2_msgs/msg/TFMessage]  reliable, volatile" in out
+    cut = tmp_path / "cut"
+    shutil.copytree(recorded, cut)
+    (mcap,) = cut.glob("*.mcap")
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 2 // 3])  # a crash mid-write
+    assert bag_main(["info", str(cut)]) == 1  # readable but damaged
+    capsys.readouterr()
+    assert bag_main(["recover", str(cut), "--out", str(tmp_path / "fixed")]) == 0
+    got = int(capsys.readouterr().out.split()[1])
+    assert 0 < got < total
+    assert bag_main(["info", str(tmp_path / "fixed")]) == 0
+    assert f"Messages:          {got}" in capsys.readouterr().out
+    assert bag_main(["recover", str(cut), "--out", str(tmp_path / "fixed")]) == 2  # exists
+
+
+def test_replay_paces_by_rate_publishes_clock_and_keeps_the_recorded_qos(recorded, graph, ros):
+    """--rate 2 plays the 3 s bag in ~1.5 s of wall time; --clock 50 publishes the bag's
+    time at least 50 times a wall second (and at each message's time); each topic is
+    offered with the QoS it was recorded with."""
+    from rosgraph_msgs.msg import Clock
+
+    arrivals: list[tuple[float, int]] = []  # (wall time of receipt, reading stamp)
+    clocks = ros.collect(Clock, contract.CLOCK, 100)
+
+    def on_goal(msg):
+        arrivals.append((time.monotonic(), stamp_ns(msg.header.stamp)))
+
+    ros.node.create_subscription(GoalDistance, contract.GOAL_DISTANCE, on_goal, qos.CONTROL)
+    replay = graph.start_module(
+        "replay",
+        "hopper_sim.recording.replay",
+        [str(recorded), "--topics", contract.GOAL_DISTANCE, contract.TRIAL_STATUS, "--rate", "2",
+         "--clock", "50", "--wait-for", contract.GOAL_DISTANCE],
+    )  # fmt: skip
+    offered = wait_for(
+        lambda: ros.node.get_publishers_info_by_topic(contract.TRIAL_STATUS), 30, "the replay"
+    )
+    assert offered[0].qos_profile.durability.name == "TRANSIENT_LOCAL"  # as recorded
+    wait_for(lambda: replay.returncode() is not None, 60, "the replay to end")
+    assert replay.returncode() == 0, replay.log_tail()
+    n = round(DURATION_S / 0.05) + 1
+    wait_for(lambda: len(arrivals) >= n, 10, "every reading")
+    (t0, s0), (t1, s1) = arrivals[0], arrivals[n - 1]
+    assert (s1 - s0) * 1e-9 == pytest.approx(DURATION_S)
+    assert t1 - t0 == pytest.approx(DURATION_S / 2, abs=0.3)  # bag time / rate, paced
+    ticks = [stamp_ns(c.clock) for c in clocks if c.clock.sec or c.clock.nanosec]
+    assert ticks == sorted(ticks) and ticks[-1] - ticks[0] >= 0.9 * DURATION_S * 1e9
+    steps = np.diff(ticks) * 1e-9
+    # at least 50 ticks a wall second (2 / 50 s of bag time at rate 2), and one at each
+    # played message's own time besides
+    assert np.percentile(steps, 99) <= 1.5 * 2 / 50, np.max(steps)

@@ -3,6 +3,7 @@ graphs."""
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -366,3 +367,99 @@ def test_a_stranger_never_drives_the_rotor_and_is_reported(graph, ros, tmp_path,
     assert any(r.commanded_omega_rad_s == 30.0 for r in rotor)
     assert final.rejected_foreign >= (40 if mode == "lockstep" else 100)
     assert "rejected rotor command (foreign" in sim.log_path.read_text()
+
+
+def test_bad_commands_at_the_simulator_node_are_never_applied_and_are_counted(graph, ros, tmp_path):
+    """A lockstep simulator with no controller; the test sends NaN, +-inf, -1, 150 and a
+    wrong stamp for step 0, then valid commands: no bad value ever reaches the rotor,
+    sim time waits for the valid one, and the counts in TrialStatus are exact."""
+    from test_graph import start
+
+    steps = 4
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
+    goals = ros.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+    pub = ros.publisher(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+    sim = start(
+        graph,
+        "sim",
+        tmp_path,
+        {
+            "duration_s": steps * PERIOD_S,
+            **participant_waits(
+                contract.TRIAL_STATUS, contract.ROTOR_STATE, contract.GOAL_DISTANCE
+            ),
+        },  # fmt: skip
+        True,
+    )
+    ros.wait_matched(pub)
+
+    def send(omega: float, stamp: int) -> None:
+        cmd = RotorCommand(omega_rad_s=omega, controller="test_participant")
+        cmd.header.stamp.sec, cmd.header.stamp.nanosec = divmod(stamp, 10**9)
+        pub.publish(cmd)
+
+    wait_for(lambda: goals, 30, "the first reading")
+    for bad in (math.nan, math.inf, -math.inf, -1.0, 150.0):
+        send(bad, 0)
+    send(30.0, 12_345)  # a valid value for a step that does not exist
+    wait_for(
+        lambda: status and status[-1].rejected_stale == 1 or sim.returncode() is not None,
+        5.0,  # counts go out with the re-sent reading, once a second
+        "the wrong stamp to be counted",
+        poll_s=0.005,
+    )
+    last = status[-1]
+    assert (last.rejected_non_finite, last.rejected_out_of_range, last.rejected_stale) == (3, 2, 1)
+    assert last.commands_applied == 0 and all(stamp_ns(g.header.stamp) == 0 for g in goals)
+    answered = set()
+    while sim.returncode() is None:
+        pending = {stamp_ns(g.header.stamp) for g in list(goals)} - answered
+        for stamp in sorted(pending):
+            send(30.0, stamp)
+            answered.add(stamp)
+        time.sleep(0.005)
+    assert sim.returncode() == 0, sim.log_tail()
+    final = wait_for(lambda: [s for s in status if s.phase == TrialStatus.PHASE_FINISHED], 5, "end")
+    end = final[-1]
+    assert end.commands_applied == steps and end.sim_time_s == pytest.approx(steps * PERIOD_S)
+    assert (end.rejected_non_finite, end.rejected_out_of_range, end.rejected_stale) == (3, 2, 1)
+    assert {r.commanded_omega_rad_s for r in rotor} <= {0.0, 30.0}
+
+
+def test_run_demo_with_an_outside_controller_and_no_recorder(tmp_path):
+    """``--controller none --no-record``: run_demo starts the simulator only and prints
+    the domain; the outside example (messages only) drives the trial to its end; nothing
+    is recorded, the parameters and logs are kept."""
+    import re
+
+    from process_helpers import DEMO
+
+    run = tmp_path / "run"
+    demo = subprocess.Popen(
+        [*DEMO, "--controller", "none", "--no-record", "--duration", "1", "--bag", str(run),
+         "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    outside = None
+    try:
+        line = wait_for(lambda: demo.stdout.readline(), 60, "run_demo's first line")
+        domain = re.search(r"ROS_DOMAIN_ID=(\d+)", line).group(1)
+        env = {**os.environ, "ROS_DOMAIN_ID": domain, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+        outside = subprocess.Popen(
+            [sys.executable, str(REPO / "hopper_asm" / "examples" / "outside_controller.py")],
+            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        )  # fmt: skip
+        out, err = finish(demo, timeout_s=120)
+    finally:
+        if demo.poll() is None:
+            finish(demo, timeout_s=0)
+        if outside is not None:
+            outside.send_signal(signal.SIGINT)
+            outside.wait(timeout=30)
+    assert demo.returncode == 0, err
+    assert "commands applied 20; rejected: non-finite 0, out of range 0, stale 0" in out
+    assert "readings 21," in out  # the monitor's live metrics (no bag to read)
+    assert not list(run.glob("*.mcap")) and not (run / "metadata.yaml").exists()
+    assert (run / "params" / f"{contract.SIM_NODE}.yaml").exists()
+    assert sorted(p.name for p in (run / "logs").glob("*.log")) == ["sim.log"]

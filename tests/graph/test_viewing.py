@@ -3,6 +3,9 @@ bridge read by a real WebSocket client (live and from a replay), and a video of 
 
 from __future__ import annotations
 
+import json
+import shutil
+import subprocess
 from collections import Counter
 from pathlib import Path
 
@@ -131,3 +134,30 @@ def test_a_video_of_the_bag(live, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("hopper-render: ") and err.count("\n") == 1, err
     assert not (tmp_path / "x.mp4").exists()
+
+
+JS_DIR = Path(__file__).resolve().parents[1] / "foxglove_js"
+
+
+def test_foxglove_javascript_readers_decode_every_message(live):
+    """Foxglove's own readers (@mcap/core indexed and stream, @foxglove/rosmsg,
+    @foxglove/rosmsg2-serialization) against metadata.yaml's counts."""
+    if shutil.which("node") is None:
+        pytest.skip("Node.js is not installed (README: make check-foxglove)")
+    assert (JS_DIR / "node_modules").is_dir(), "run: make foxglove-js (npm ci in tests/foxglove_js)"
+    run_dir, _ = live
+    files = sorted(str(p) for p in run_dir.glob("*.mcap"))
+    out = subprocess.run(
+        ["node", str(JS_DIR / "check_bag.mjs"), *files], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    seen = json.loads(out.stdout)
+    assert seen["errors"] == []
+    meta = yaml.safe_load((run_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    want = {
+        t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
+    }
+    assert seen["indexed"] == seen["stream"] == want
+    tf = seen["sample"][contract.TF]["transforms"]
+    assert {t["child_frame_id"] for t in tf} == MOVING_FRAMES
+    assert seen["sample"][contract.JOINT_STATES]["name"] == JOINTS

@@ -89,3 +89,18 @@ def test_random_arguments_and_files_never_end_in_a_traceback(name, data, junk, t
     assert code == 2, (argv, code, err)
     assert len(err.strip().splitlines()) == 1, (argv, err)
     assert sorted(p.name for p in work.rglob("*")) == before, argv
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--foxglove-host", "0.0.0.0"],  # a host with no server
+        ["--foxglove", "70000"],  # not a port
+        ["--video", "--no-record"],  # nothing to render from
+        ["--experiment", "noise-sweep", "--out", "x", "--foxglove"],  # one trial only
+    ],
+)
+def test_viewing_options_that_cannot_work_are_refused_before_anything_runs(argv, tmp_path, capsys):
+    code, err = run_cli(demo_main, [*argv, "--bag", str(tmp_path / "run")], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "run").exists()

@@ -1,0 +1,127 @@
+"""Steering of the two gaits over long runs, on the physics core alone.
+
+The characterization's statistics span t = 5..10 s (Sec. 3.2); a heading that turns by a
+degree a second hides in 5 s of a slow gait. The goal approach of Sec. 4 needs the slow
+gait to turn the heading (so fast runs start in new directions) and the fast gait to hold
+it (docs/calibration.md). This probe runs each body at the ASM's attractors for
+``duration_s`` (default 60 s) from several rotor start angles and fits, over t >= 10 s:
+
+- heading_rate_deg_s: the slope of the unwrapped foot heading (a line fit),
+- speed_mm_s: the path length of J over the window / its length,
+- travel_deg: the direction of the net displacement in the robot's start frame
+  (0 = forward, +-180 = backward).
+
+``python -m hopper_sim.experiments.steering --out DIR [--duration 60] [--grid NAME=A,B ...]``
+writes ``steering.csv``: one row per body, omega and start angle.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from hopper_sim.body.robot_params import RobotParams, load_robot_params
+from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.experiments.calibrate import body
+from hopper_sim.experiments.characterize import run_constant
+
+OMEGAS_RAD_S = (27.5, 42.5)  # Eq. 13's attractors
+START_ANGLES_RAD = (0.0, math.pi / 2, math.pi)
+FIT_FROM_S = 10.0
+COLUMNS = ["body", "omega_rad_s", "start_angle_rad", "heading_rate_deg_s", "speed_mm_s",
+           "travel_deg", "net_m", "unstable"]  # fmt: skip
+
+
+def turning(row: dict) -> dict:
+    """Heading rate (deg/s), speed (mm/s) and travel direction of one run, t >= 10 s."""
+    t, xy, heading = row["times_s"], row["trajectory"], row["heading_rad"]
+    keep = t >= FIT_FROM_S
+    if row["unstable"] or keep.sum() < 10:
+        return dict.fromkeys(("heading_rate_deg_s", "speed_mm_s", "travel_deg", "net_m"), math.nan)
+    t, xy, heading = t[keep], xy[keep], heading[keep]
+    rate = np.polyfit(t, heading, 1)[0]
+    path = np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1))
+    net = xy[-1] - xy[0]
+    return {
+        "heading_rate_deg_s": math.degrees(rate),
+        "speed_mm_s": 1e3 * path / (t[-1] - t[0]),
+        "travel_deg": math.degrees(math.atan2(net[1], net[0])),
+        "net_m": float(np.linalg.norm(net)),
+    }
+
+
+def _one(args) -> dict:
+    label, params, omega, angle, duration_s = args
+    row = run_constant(params, omega, duration_s, rotor_start_angle_rad=angle)
+    return {"body": label, "omega_rad_s": omega, "start_angle_rad": angle,
+            "unstable": int(row["unstable"]), **turning(row)}  # fmt: skip
+
+
+def bodies(base: RobotParams, grid: dict[str, list[float]]) -> list[tuple[str, RobotParams]]:
+    """Every combination of the grid's values (calibration names: motor_mass_kg and the
+    robot.yaml values), the chosen body first."""
+    out = [("chosen", base)]
+    names = list(grid)
+    for values in itertools.product(*(grid[n] for n in names)):
+        x = dict(zip(names, values, strict=True))
+        out.append((",".join(f"{n}={v:g}" for n, v in x.items()), body(base, {}, x)))
+    return out
+
+
+def run(base: RobotParams, grid, duration_s: float, jobs: int) -> list[dict]:
+    tasks = [(label, p, w, a, duration_s) for label, p in bodies(base, grid)
+             for w in OMEGAS_RAD_S for a in START_ANGLES_RAD]  # fmt: skip
+    with ProcessPoolExecutor(jobs) as ex:
+        return list(ex.map(_one, tasks))
+
+
+def parse_grid(items: list[str]) -> dict[str, list[float]]:
+    grid = {}
+    for item in items:
+        name, _, values = item.partition("=")
+        try:
+            grid[name] = [float(v) for v in values.split(",")]
+        except ValueError:
+            raise ParameterError(f"--grid {item}: NAME=V1,V2,... with numbers") from None
+    return grid
+
+
+PROG = "hopper-steering"
+
+
+def main(argv=None) -> int:
+    ap = OneLineParser(prog=PROG, description=__doc__)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--duration", type=float, default=60.0, help="sim s per run (>= 20)")
+    ap.add_argument("--grid", action="append", default=[], metavar="NAME=V1,V2")
+    ap.add_argument("--model", help="robot YAML (default config/robot.yaml)")
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args(argv)
+    try:
+        if args.duration < 2 * FIT_FROM_S or args.jobs < 1:
+            raise ParameterError("--duration must be >= 20 s and --jobs >= 1")
+        base = load_robot_params(args.model)
+        grid = parse_grid(args.grid)
+        bodies(base, grid)  # every grid value checked before anything runs
+    except (ParameterError, ValueError, TypeError) as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+    rows = run(base, grid, args.duration, args.jobs)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with open(args.out / "steering.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {args.out / 'steering.csv'} ({len(rows)} runs)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
