@@ -80,7 +80,8 @@ def _scan(path: str | Path) -> tuple[ReadReport, Counter, dict]:
         if extent["start_ns"] is None:
             extent["start_ns"] = m.log_time_ns
         extent["end_ns"] = m.log_time_ns
-        extent["qos"].setdefault(m.topic.name, _qos_words(m.topic.offered_qos_profiles))
+        if m.topic.name not in extent["qos"]:  # parsed once per topic, not per message
+            extent["qos"][m.topic.name] = _qos_words(m.topic.offered_qos_profiles)
     return report, counts, extent
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import signal
 import subprocess
 import time
@@ -306,3 +307,49 @@ def test_a_stopped_campaign_resumes_with_the_trials_it_had_not_finished(tmp_path
     after = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
     assert len(after) == 3 and all(after[p] == t for p, t in done.items())
     assert len(read_csv(out_dir / "summary.csv")) == 3
+
+
+UNSTABLE_BODY = Path(__file__).resolve().parents[1] / "data" / "unstable_robot.yaml"
+
+
+def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
+    """A body whose motor strikes the ground at 10 rad/s (tests/data/unstable_robot.yaml):
+    PHASE_UNSTABLE naming the link, the trial ends early, the live metrics, the offline
+    summary and the bag check all say so."""
+    from hopper_sim.analysis.trials import summary_row
+    from hopper_sim.common.contract import Outcome, Status
+    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+    from hopper_sim.recording.bag import check
+
+    spec = TrialSpec(
+        run_dir=tmp_path / "run",
+        controller="constant",
+        overrides={
+            "sim": {"duration_s": 60.0, "model_file": str(UNSTABLE_BODY)},
+            "constant": {"omega_rad_s": 10.0},
+        },  # fmt: skip
+    )
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        assert trial.wait() == Outcome(Status.FINISHED)
+    finally:
+        codes = trial.stop()
+    assert codes == {"recorder": 0, "constant": 0, "sim": 0}, codes
+    t = load_trial(spec.run_dir)
+    row = summary_row(t)
+    assert row["unstable"] and 0 < row["unstable_time_s"] < 60.0
+    assert t.metrics.readings < round(60.0 / 0.05)  # ended early
+    msgs = {m.topic.name: m for m in read_bag(spec.run_dir)}  # the last of each topic
+    from rclpy.serialization import deserialize_message
+
+    from hopper_interfaces_msgs.msg import TrialMetrics, TrialStatus
+
+    status = deserialize_message(msgs[contract.TRIAL_STATUS].data, TrialStatus)
+    assert status.phase == TrialStatus.PHASE_UNSTABLE
+    assert re.search(r"(motor|rotor|seg\d) touched the ground at t = [\d.]+ s", status.reason)
+    assert status.sim_time_s == pytest.approx(row["unstable_time_s"], abs=0.05)
+    live = deserialize_message(msgs[contract.TRIAL_METRICS].data, TrialMetrics)
+    assert live.unstable
+    verdict, _rows = check(spec.run_dir)
+    assert verdict == "skipped: the trial ended before its duration"

@@ -131,30 +131,39 @@ def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
     ros.wait_matched(pub)
     wait_for(lambda: ros.node.count_publishers(contract.ASM_STATE) >= 1, 30, "ASM state publisher")
     distances = np.linspace(1.4, 0.6, 60)
+    resent = set(range(5, 60, 10))  # the lockstep simulator re-sends a reading it waits on
     for k, d in enumerate(distances):
         m = GD(distance_m=float(d))
         m.header.stamp = to_stamp(k * 50_000_000)
-        pub.publish(m)
-        wait_for(lambda k=k: len(cmds) > k, 20, f"the command for reading {k}")
+        for _ in range(2 if k in resent else 1):
+            n = len(cmds)
+            pub.publish(m)
+            wait_for(lambda n=n: len(cmds) > n, 20, f"the command for reading {k}")
     bad = GD(distance_m=float("nan"))
     bad.header.stamp = to_stamp(60 * 50_000_000)
     pub.publish(bad)  # an invalid reading is not answered ...
     after = GD(distance_m=0.6)
     after.header.stamp = to_stamp(61 * 50_000_000)
     pub.publish(after)  # ... and the next valid one still is
-    wait_for(lambda: len(cmds) >= 61, 20, "the command after the invalid reading")
+    total = 60 + len(resent) + 1
+    wait_for(lambda: len(cmds) >= total, 20, "the command after the invalid reading")
     wait_for(lambda: len(states) >= 61, 20, "61 AsmState messages")
-    core = Asm(asm_config(sigma=200.0), rng=9)
+    # a repeated reading gets one identical extra command, and no step of its own
+    by_stamp: dict[int, list[float]] = {}
+    for c in cmds:
+        by_stamp.setdefault(stamp_ns(c.header.stamp), []).append(c.omega_rad_s)
+    assert {t for t, v in by_stamp.items() if len(v) == 2} == {k * 50_000_000 for k in resent}
+    assert all(len(set(v)) == 1 for v in by_stamp.values())
+    firsts = [v[0] for t, v in sorted(by_stamp.items()) if t < 60 * 50_000_000]
+    core = Asm(asm_config(sigma=200.0), rng=9)  # the same seed: no extra random draw
     expected = [core.step(float(d), 0.05) for d in distances]
-    assert [c.omega_rad_s for c in cmds[:60]] == [
-        min(max(e.omega_rad_s, 0.0), 100.0) for e in expected
-    ]
+    assert firsts == [min(max(e.omega_rad_s, 0.0), 100.0) for e in expected]
+    assert len(states) == 61  # one AsmState a step, none for a repeated reading
     assert [s.omega_rad_s for s in states[:60]] == [e.omega_rad_s for e in expected]
     assert [s.noise_rad_s2 for s in states[:60]] == [e.noise for e in expected]
     assert [s.nearest_attractor for s in states[:60]] == [e.basin for e in expected]
-    assert [stamp_ns(c.header.stamp) for c in cmds[:60]] == [k * 50_000_000 for k in range(60)]
-    assert stamp_ns(cmds[60].header.stamp) == 61 * 50_000_000  # no answer to the NaN
-    assert len(cmds) == 61 and graph.alive()
+    assert sorted(by_stamp) == [k * 50_000_000 for k in range(60)] + [61 * 50_000_000]
+    assert len(cmds) == total and graph.alive()  # no answer to the NaN
 
 
 def test_bad_parameter_stops_node_naming_it(graph, tmp_path):
@@ -231,3 +240,30 @@ def test_parameters_are_described_and_read_only(graph, ros, tmp_path):
         assert not res.successful and "read-only" in res.reason, (name, res.reason)
     got = result(client.get_parameters(["omega_max_rad_s"])).values[0]
     assert got.double_value == 100.0  # what the node runs with
+
+
+def test_the_simulators_topics_are_offered_with_the_contracts_qos(graph, ros, tmp_path):
+    """Every topic of the simulator is offered as README's topic contract says (one QoS
+    per kind, common/qos.py); the latched ones reach a subscriber that comes late."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from std_msgs.msg import String
+    from tf2_msgs.msg import TFMessage
+
+    start(graph, "sim", tmp_path, {"duration_s": 5.0, "startup_timeout_s": 60.0}, False)
+    kinds = {contract.GOAL_DISTANCE: qos.CONTROL, contract.TRIAL_STATUS: qos.CONTROL,
+             contract.ROBOT_DESCRIPTION: qos.LATCHED, contract.TF_STATIC: qos.LATCHED}  # fmt: skip
+    for topic in contract.SIM_TOPICS:
+        pubs = wait_for(
+            lambda t=topic: ros.node.get_publishers_info_by_topic(t), 30, f"a publisher of {topic}"
+        )
+        want, got = kinds.get(topic, qos.STREAM), pubs[0].qos_profile
+        assert got.reliability == want.reliability == ReliabilityPolicy.RELIABLE, topic
+        assert got.durability == want.durability, topic
+    late = {
+        contract.ROBOT_DESCRIPTION: ros.collect(String, contract.ROBOT_DESCRIPTION, qos.LATCHED),
+        contract.TF_STATIC: ros.collect(TFMessage, contract.TF_STATIC, qos.LATCHED),
+    }
+    wait_for(lambda: all(late.values()), 20, "the latched messages")
+    assert "<robot name=" in late[contract.ROBOT_DESCRIPTION][0].data
+    assert late[contract.TF_STATIC][0].transforms[0].child_frame_id == "motor"
+    assert qos.LATCHED.durability == DurabilityPolicy.TRANSIENT_LOCAL

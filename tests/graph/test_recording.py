@@ -17,7 +17,7 @@ from conftest import wait_for
 from mcap.reader import make_reader
 from ros_helpers import participant_waits
 
-from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState
+from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState, TrialStatus
 from hopper_sim.analysis.trials import load_trial, summary_row
 from hopper_sim.common import contract, qos
 from hopper_sim.common.contract import Outcome, Status
@@ -472,3 +472,62 @@ def test_replay_paces_by_rate_publishes_clock_and_keeps_the_recorded_qos(recorde
     # at least 50 ticks a wall second (2 / 50 s of bag time at rate 2), and one at each
     # played message's own time besides
     assert np.percentile(steps, 99) <= 1.5 * 2 / 50, np.max(steps)
+
+
+def raw_messages(bag) -> dict[str, list]:
+    """Every message of the bag decoded by rosbags from the bag's own schemas (an
+    independent reader: none of hopper's code), by topic, in log-time order."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store, out = get_typestore(Stores.EMPTY), defaultdict(list)
+    with Reader(bag) as r:
+        types = {}
+        for c in r.connections:
+            types.update(get_types_from_msg(c.msgdef.data, c.msgtype))
+        store.register(types)
+        for c, _t, raw in r.messages():
+            out[c.topic].append(store.deserialize_cdr(raw, c.msgtype))
+    return out
+
+
+def _ns(msg) -> int:
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+def test_live_metrics_against_an_oracle_from_the_raw_bag(recorded):
+    """The recorder's last TrialMetrics against numbers recomputed here from the raw
+    GoalDistance and AsmState messages (a re-sent reading counted once, nothing after the
+    trial's end), not through hopper's TrialMetrics."""
+    raw = raw_messages(recorded)
+    end = next(_ns(s) for s in raw[contract.TRIAL_STATUS] if s.phase == TrialStatus.PHASE_FINISHED)
+    readings = {}
+    for g in raw[contract.GOAL_DISTANCE]:
+        readings.setdefault(_ns(g), g.distance_m)
+    d = [readings[t] for t in sorted(readings) if t <= end]
+    basins = {}
+    for a in raw[contract.ASM_STATE]:
+        basins.setdefault(_ns(a), a.nearest_attractor)
+    seq = [basins[t] for t in sorted(basins) if t < end]
+    switches = sum(1 for a, b in zip(seq, seq[1:], strict=False) if a != b)
+    live = raw[contract.TRIAL_METRICS][-1]
+    assert live.readings == len(d) == round(DURATION_S / 0.05) + 1
+    assert live.mean_distance_m == pytest.approx(sum(d) / len(d), rel=1e-12)
+    assert live.min_distance_m == min(d) and live.distance_m == d[-1]
+    assert live.switches == switches and not live.unstable
+
+
+def test_lockstep_applies_each_command_over_the_period_it_answers(recorded):
+    """RotorState at t_k+1 shows the command stamped t_k, for every step; every reading
+    the simulator acted on got exactly one command, stamped with it."""
+    raw = raw_messages(recorded)
+    commands = {_ns(c): c.omega_rad_s for c in raw[contract.ROTOR_COMMAND]}
+    rotor = {_ns(r): r.commanded_omega_rad_s for r in raw[contract.ROTOR_STATE]}
+    readings = sorted({_ns(g) for g in raw[contract.GOAL_DISTANCE]})
+    period = 50_000_000
+    stamps = [_ns(c) for c in raw[contract.ROTOR_COMMAND]]
+    assert len(stamps) == len(set(stamps))  # one command a reading (none was re-sent)
+    assert set(readings[:-1]) <= set(stamps) <= set(readings)  # the last may come after the end
+    assert rotor[0] == 0.0  # nothing applied before the first command
+    for t in readings[:-1]:
+        assert rotor[t + period] == commands[t], t

@@ -463,3 +463,46 @@ def test_run_demo_with_an_outside_controller_and_no_recorder(tmp_path):
     assert not list(run.glob("*.mcap")) and not (run / "metadata.yaml").exists()
     assert (run / "params" / f"{contract.SIM_NODE}.yaml").exists()
     assert sorted(p.name for p in (run / "logs").glob("*.log")) == ["sim.log"]
+
+
+def test_bad_commands_in_real_time_mode_are_never_applied_and_are_counted(graph, ros, tmp_path):
+    """Real time: the simulator holds the newest valid command; NaN, +-inf, -1, 150 and a
+    command older than the newest applied are refused and counted, the rotor never shows
+    them."""
+    from test_graph import start
+
+    status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+    rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
+    pub = ros.publisher(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
+    sim = start(
+        graph,
+        "sim",
+        tmp_path,
+        {
+            "mode": "realtime",
+            "duration_s": 3.0,
+            "command_timeout_s": 5.0,
+            **participant_waits(contract.TRIAL_STATUS, contract.ROTOR_STATE),
+        },  # fmt: skip
+        False,
+    )
+    ros.wait_matched(pub)
+
+    def send(omega: float, stamp: int) -> None:
+        cmd = RotorCommand(omega_rad_s=omega, controller="test_participant")
+        cmd.header.stamp.sec, cmd.header.stamp.nanosec = divmod(stamp, 10**9)
+        pub.publish(cmd)
+
+    wait_for(lambda: status, 30, "the trial to start")
+    send(30.0, 2_000_000_000)  # applied: the newest command
+    for bad in (math.nan, math.inf, -math.inf, -1.0, 150.0):
+        send(bad, 2_100_000_000)
+    send(20.0, 1_000_000_000)  # valid, but older than the one applied
+    wait_for(lambda: sim.returncode() is not None, 30, "the trial to end")
+    assert sim.returncode() == 0, sim.log_tail()
+    end = wait_for(lambda: [s for s in status if s.phase == TrialStatus.PHASE_FINISHED], 5, "end")
+    last = end[-1]
+    assert last.commands_applied == 1
+    assert (last.rejected_non_finite, last.rejected_out_of_range, last.rejected_stale) == (3, 2, 1)
+    assert {r.commanded_omega_rad_s for r in rotor} <= {0.0, 30.0}
+    assert any(r.commanded_omega_rad_s == 30.0 for r in rotor)

@@ -123,10 +123,11 @@ def test_a_replay_drives_the_live_view(live, graph, tmp_path):
 def test_a_video_of_the_bag(live, tmp_path, capsys):
     run_dir, _ = live
     out = tmp_path / "trial.mp4"
-    assert render_main([str(run_dir), "--out", str(out), "--speed", "2", "--fps", "10"]) == 0
+    assert render_main([str(run_dir), "--out", str(out), "--speed", "2", "--fps", "10",
+                        "--width", "320", "--height", "240"]) == 0  # fmt: skip
     frames = [f for f in imageio.get_reader(out)]
     assert len(frames) == round(DURATION_S / 2 * 10) - 1 + 1  # t = 0, 0.2, .. <= last state
-    view = slice(0, 480)  # the 3D view above the strip
+    view = slice(0, 240)  # the 3D view above the strip
     first, last = frames[0][view].astype(int), frames[-1][view].astype(int)
     assert np.abs(first - last).mean() > 2.0  # the robot moved, the camera followed
     capsys.readouterr()
