@@ -99,7 +99,10 @@ def test_constant_controller_swaps_in(graph, ros, tmp_path):
     start(graph, "sim", tmp_path, sim_overrides(), False)
     wait_finished(got, graph)
     assert {c.omega_rad_s for c in got["cmd"]} == {33.0}
-    assert not got["asm"]
+    # every reading answered, by the constant controller alone
+    assert {c.controller for c in got["cmd"]} == {contract.CONSTANT_NODE}
+    readings = {stamp_ns(g.header.stamp) for g in got["goal"]}
+    assert readings <= {stamp_ns(c.header.stamp) for c in got["cmd"]}
 
 
 def test_outside_controller_example_drives_the_simulator(graph, ros, tmp_path):

@@ -89,8 +89,17 @@ def test_same_seed_same_sequence_and_generator_injection():
 @pytest.mark.parametrize("sigma", [50.0, 100.0, 150.0, 200.0])
 @pytest.mark.parametrize("noise_model", ["held", "white"])
 def test_integrator_bounded(sigma, noise_model):
+    """Close to the goal (d = 0.05 m, A = 20) the well is steep: held noise stays within
+    0.25 rad/s of the first attractor (measured <= 0.08); white noise, a jump of
+    sigma * sqrt(dt) per step, stays within six of them of the attractors' span."""
     w, _ = run(sigma, steps=2000, noise_model=noise_model, d=0.05)
-    assert np.all(np.isfinite(w)) and np.max(np.abs(w)) < 400
+    assert np.all(np.isfinite(w))
+    if noise_model == "held":
+        assert np.max(np.abs(w - 27.5)) < 0.25
+    else:
+        jump = sigma * np.sqrt(0.05)
+        assert 27.5 - 6 * jump < np.min(w) and np.max(w) < 42.5 + 6 * jump
+        assert np.std(w) > 0.5 * jump  # the noise is really there
 
 
 def test_white_noise_switches_more_than_held():
@@ -98,7 +107,9 @@ def test_white_noise_switches_more_than_held():
     held, _ = run(100.0, steps=2000)
     white, _ = run(100.0, steps=2000, noise_model="white")
     sw = [int(np.sum(np.diff([p.basin(x) for x in w]) != 0)) for w in (held, white)]
-    assert sw[1] > sw[0]
+    # at the start distance, sigma 100: held noise never leaves the well (README), white
+    # noise crosses the barrier hundreds of times in 100 s (measured 846)
+    assert sw[0] == 0 and sw[1] >= 200, sw
 
 
 def test_initial_random_picks_an_attractor_from_the_seed():

@@ -153,6 +153,8 @@ def test_truncations_give_a_clear_error_or_a_labelled_partial_result(small_bag, 
 
 def test_bit_flips_never_hang_or_crash(small_bag, tmp_path):
     data = bytearray((small_bag / "bag_0.mcap").read_bytes())
+    original = [(m.topic.name, m.log_time_ns, bytes(m.data)) for m in read_bag(small_bag)]
+    original_set = set(original)
     rng = random.Random(2)
     outcomes = {"complete": 0, "partial": 0, "error": 0}
     for _ in range(100):
@@ -162,14 +164,17 @@ def test_bit_flips_never_hang_or_crash(small_bag, tmp_path):
         f = tmp_path / "flip.mcap"
         f.write_bytes(bytes(flipped))
         try:
-            n, report = read_all(f)
+            report = ReadReport()
+            got = [(m.topic.name, m.log_time_ns, bytes(m.data)) for m in read_bag(f, report)]
         except BagError:
             outcomes["error"] += 1
             continue
         outcomes["complete" if report.complete else "partial"] += 1
-        assert n <= 3300
-        if not report.complete:
+        if report.complete:  # the flip hit nothing a message depends on: all intact
+            assert got == original
+        else:  # what is read is what was written, up to where the damage begins
             assert report.problems and "PARTIAL" in report.describe()
+            assert all(m in original_set for m in got)
     assert outcomes["partial"] > 0
 
 
