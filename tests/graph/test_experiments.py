@@ -8,6 +8,7 @@ import math
 import re
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -353,3 +354,22 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
     assert live.unstable
     verdict, _rows = check(spec.run_dir)
     assert verdict == "skipped: the trial ended before its duration"
+
+
+def test_bench_smoke_prints_every_row_and_loses_nothing():
+    """hopper-bench on a tiny input (2 s runs, no campaign): the four real-time factors,
+    their ratios and the recorder's counts, nothing dropped."""
+    out = subprocess.run(
+        [sys.executable, "-m", "hopper_sim.experiments.bench", "--duration", "2", "--campaign", ""],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    rtf = {}
+    for line in out.stdout.splitlines():
+        m = re.match(r"(\d) (.+?)\s{2,}([\d.]+)$", line)
+        if m:
+            rtf[int(m.group(1))] = float(m.group(3))
+    assert sorted(rtf) == [1, 2, 3, 4] and all(v > 0 for v in rtf.values()), out.stdout
+    assert rtf[1] > rtf[2]  # stepSimulation alone is the floor of the core's cost
+    assert "ratios: 2/1 = " in out.stdout
+    assert "dropped vs expected: none" in out.stdout

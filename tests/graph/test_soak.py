@@ -29,9 +29,11 @@ from hopper_sim.recording.replay import load as replay_load
 TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])
 
 pytestmark = pytest.mark.slow
-# The knobs may make a soak longer, never vacuous: at least 10 cycles and 5 kills.
-CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 50)))
-KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 20)))
+# The knobs may make a soak longer, never vacuous: at least 10 cycles and 5 kills. The
+# defaults keep the whole suite under ~12 min on CI's 2 cores (measured: 50 cycles took
+# 248 s and 20 kills 129 s, half the suite); HOPPER_SOAK_CYCLES=200 for a long soak.
+CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 35)))
+KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 14)))
 DURATION_S = 1.0
 
 
