@@ -87,13 +87,31 @@ class RecorderNode(Node):
             self.subs[topic] = self.create_subscription(
                 cls,
                 topic,
-                lambda data, t=topic: self.on_message(t, data),
+                lambda data, t=topic: self.on_wake(t, data),
                 qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
             self.log.info(f"recording {topic} [{type_name}]")
 
     # ------------------------------------------------------------------ messages
+    def on_wake(self, topic: str, data: bytes) -> None:
+        """The executor's callback: this message, then every message any subscription
+        already holds. One executor round costs ~0.2 ms a message here (a wait set built
+        and waited on per message); a take from a ready subscription is a fraction of it,
+        so a recorder behind its publishers catches up in one wake-up."""
+        self.on_message(topic, data)
+        progress = True
+        while progress and not self.write_error:
+            progress = False
+            for name, sub in list(self.subs.items()):
+                if sub is None:
+                    continue
+                with sub.handle:  # rclpy's executor takes the same way (_take_subscription)
+                    got = sub.handle.take_message(sub.msg_type, True)
+                if got is not None:
+                    self.on_message(name, got[0])
+                    progress = True
+
     def on_message(self, topic: str, data: bytes) -> None:
         if len(data) % 4:
             # Only our own /hopper/trial_metrics arrives like this (intra-process, unpadded):
