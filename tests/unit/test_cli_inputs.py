@@ -11,6 +11,7 @@ from hopper_sim.analysis.cli import main as analyze_main
 from hopper_sim.experiments.calibrate import main as calibrate_main
 from hopper_sim.experiments.characterize import main as characterize_main
 from hopper_sim.experiments.demo import main as demo_main
+from hopper_sim.experiments.steering import main as steering_main
 from hopper_sim.recording.bag import main as bag_main
 from hopper_sim.recording.replay import main as replay_main
 from hopper_sim.viewing.cli import main as render_main
@@ -32,6 +33,11 @@ CLIS = {
     "hopper-characterize": (
         characterize_main,
         ["--omegas", "--duration", "--out"],
+        ["--model", "{junk}"],
+    ),
+    "hopper-steering": (
+        steering_main,
+        ["--duration", "--grid", "--jobs", "--out"],
         ["--model", "{junk}"],
     ),
     "hopper-render": (
@@ -67,7 +73,7 @@ def test_random_arguments_and_files_never_end_in_a_traceback(name, data, junk, t
     junk_file = work / "junk.yaml"
     # hopper-demo must never find a valid run in it (it would start one): a NUL byte is
     # never valid YAML, whatever follows
-    junk_file.write_bytes(b"\0" + junk if name == "hopper-demo" else junk)
+    junk_file.write_bytes(b"\0" + junk if name in ("hopper-demo", "hopper-steering") else junk)
     before = sorted(p.name for p in work.rglob("*"))
     tokens = data.draw(
         st.lists(
