@@ -67,7 +67,7 @@ def test_noise_sweep_two_by_two_jobs_2_and_resume(tmp_path):
     assert len(rows) == 4
     for r in rows:
         assert int(r["seed"]) == trial_seed(float(r["sigma"]), int(r["trial"]))
-        assert float(r["duration_s"]) == 3.0 and r["unstable"] in ("0", "1")
+        assert float(r["duration_s"]) == 3.0 and r["unstable"] == "0"  # no strike in 3 s
     for fig in ("fig9_noise.png", "fig10_density.png"):
         assert (out_dir / fig).stat().st_size > 10_000
     stamps = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
@@ -139,8 +139,17 @@ def test_characterize_through_the_graph(tmp_path):
     assert out.returncode == 0, out.stderr
     rows = read_csv(tmp_path / "char" / "characterization.csv")
     assert [float(r["omega_rad_s"]) for r in rows] == [10.0, 45.0]
+    # through the graph (lockstep, recorded, analysed from the bags) as on the physics
+    # core alone: the same numbers
+    from hopper_sim.body.robot_params import load_robot_params
+    from hopper_sim.experiments.characterize import run_constant
+
     for r in rows:
-        assert r["unstable"] == "1" or float(r["amp_z_m"]) > 0
+        core = run_constant(load_robot_params(), float(r["omega_rad_s"]), 10.0)
+        assert r["unstable"] == "0" and not core["unstable"]
+        for key in ("amp_x_m", "amp_z_m", "D_m_m", "sigma_theta_rad", "heading_rate_rad_s"):
+            assert float(r[key]) == pytest.approx(core[key], rel=1e-6, abs=1e-12), key
+    assert float(rows[1]["D_m_m"]) > 100 * float(rows[0]["D_m_m"])  # still vs fast band
     for fig in ("fig4_tip_amplitudes.png", "fig5_trajectories.png", "fig6_motion.png"):
         assert (tmp_path / "char" / fig).exists()
 
