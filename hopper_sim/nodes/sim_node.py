@@ -40,7 +40,11 @@ from hopper_sim.nodes.body_markers import BodyMarkers
 from hopper_sim.nodes.body_tf import BodyStateMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
 
-ACK_BUDGET_S = 2.0  # at the end, time for reliable subscribers to acknowledge
+# At the end, time for reliable subscribers (the recorder) to acknowledge everything sent:
+# a writer's unacknowledged samples die with it. 2 s lost the last 0.8 s of the stream
+# topics in 1 of 80 campaign trials (two graphs at once: the recorder ~3 s behind); the
+# wait ends as soon as all is acknowledged.
+ACK_BUDGET_S = 15.0
 RESEND_PERIOD_S = 1.0  # lockstep: the reading is sent again while its answer is missing
 # Lockstep: this many re-sent readings answered only by rejected commands end the trial
 # (a controller whose range the simulator refuses would otherwise be waited on for ever).
@@ -312,11 +316,9 @@ class SimNode(Node):
         if self.p["timing_file"]:
             with open(self.p["timing_file"], "w") as f:
                 yaml.safe_dump(report, f, sort_keys=False)
-        # Let reliable subscribers (the recorder) take the last messages: 2 s in all.
+        # Let reliable subscribers (the recorder) take the last messages of every topic.
         deadline = time.monotonic() + ACK_BUDGET_S
-        pubs = (self.pub_status, self.pub_goal, self.pub_tip, self.pub_pose, self.pub_clock,
-                self.pub_joints, self.pub_tf)  # fmt: skip
-        for pub in pubs:
+        for pub in self.publishers:
             left = max(0.0, deadline - time.monotonic())
             pub.wait_for_all_acked(timeout=Duration(nanoseconds=int(left * 1e9)))
 
