@@ -148,7 +148,8 @@ def test_characterize_through_the_graph(tmp_path):
         core = run_constant(load_robot_params(), float(r["omega_rad_s"]), 10.0)
         assert r["unstable"] == "0" and not core["unstable"]
         for key in ("amp_x_m", "amp_z_m", "D_m_m", "sigma_theta_rad", "heading_rate_rad_s"):
-            assert float(r[key]) == pytest.approx(core[key], rel=1e-6, abs=1e-12), key
+            # the CSV keeps 6 significant digits
+            assert float(r[key]) == pytest.approx(core[key], rel=1e-5, abs=1e-12), key
     assert float(rows[1]["D_m_m"]) > 100 * float(rows[0]["D_m_m"])  # still vs fast band
     for fig in ("fig4_tip_amplitudes.png", "fig5_trajectories.png", "fig6_motion.png"):
         assert (tmp_path / "char" / fig).exists()

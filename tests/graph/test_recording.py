@@ -353,16 +353,19 @@ def test_a_strangers_flood_is_not_recorded_and_the_trial_loses_nothing(tmp_path)
     assert "/flood" not in topics and topics <= set(contract.GRAPH_TOPICS)
 
 
-def copy_without(run_dir: Path, dst: Path, topic: str, index: int) -> None:
+def copy_without(
+    run_dir: Path, dst: Path, topic: str = "", index: int = 0, chunk_size: int = 1 << 20
+) -> None:
     """A copy of a run directory whose bag lacks the ``index``-th message of ``topic``
-    (rewritten with the mcap library: same schemas, channels, metadata records)."""
+    (none if ``index`` is 0), rewritten with the mcap library: same schemas, channels,
+    metadata records, in chunks of ``chunk_size`` bytes."""
     from mcap.writer import CompressionType, Writer
 
     shutil.copytree(run_dir, dst, ignore=shutil.ignore_patterns("*.mcap"))
     (src,) = run_dir.glob("*.mcap")
     with open(src, "rb") as f, open(dst / f"{dst.name}_0.mcap", "wb") as out:
         reader = make_reader(f)
-        writer = Writer(out, compression=CompressionType.ZSTD)
+        writer = Writer(out, compression=CompressionType.ZSTD, chunk_size=chunk_size)
         writer.start(profile="ros2", library="test")
         summary = reader.get_summary()
         ids = {}
@@ -423,9 +426,13 @@ def test_bag_info_and_recover_command_lines(recorded, tmp_path, capsys):
     assert f"Messages:          {total}" in out and "complete" in out.splitlines()[-1]
     assert f"  {contract.TF}  [tf2_msgs/msg/TFMessage]  reliable, volatile" in out
     cut = tmp_path / "cut"
-    shutil.copytree(recorded, cut)
+    copy_without(recorded, cut, chunk_size=32 * 1024)  # many chunks, whatever the flushes
     (mcap,) = cut.glob("*.mcap")
-    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 2 // 3])  # a crash mid-write
+    with open(mcap, "rb") as f:  # a crash in the middle of writing the last chunk
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) >= 3
+    last = max(chunks, key=lambda c: c.chunk_start_offset)
+    mcap.write_bytes(mcap.read_bytes()[: last.chunk_start_offset + last.chunk_length // 2])
     assert bag_main(["info", str(cut)]) == 1  # readable but damaged
     capsys.readouterr()
     assert bag_main(["recover", str(cut), "--out", str(tmp_path / "fixed")]) == 0
