@@ -100,6 +100,9 @@ def test_the_bag_holds_the_state_topics_complete_with_the_upstream_tf_type(live)
         for t in meta["topics_with_message_count"]
     }
     assert hashes[contract.TF] == hashes[contract.TF_STATIC] == UPSTREAM_TF_HASH
+    # real-time mode paced the trial by the wall clock (real_time_factor 1)
+    timing = yaml.safe_load((run_dir / "logs" / "sim_timing.yaml").read_text())
+    assert timing["trial_wall_s"] == pytest.approx(DURATION_S, abs=0.5)
 
 
 def test_a_replay_drives_the_live_view(live, graph, tmp_path):
