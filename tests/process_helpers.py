@@ -93,3 +93,21 @@ def finish(proc: subprocess.Popen, timeout_s: float = 30.0) -> tuple[str, str]:
                     os.kill(pid, signal.SIGKILL)
                 except ProcessLookupError:
                     pass
+
+
+def run_to_end(spec, during=None):
+    """Run the trial graph of ``spec`` (a TrialSpec) until the simulator ends it, stopping
+    every node whatever happens; ``during()`` runs while the trial does. Asserts the trial
+    finished; returns (each node's exit code, what ``during`` returned)."""
+    from hopper_sim.common.contract import Outcome, Status
+    from hopper_sim.experiments.trial_runner import TrialGraph
+
+    trial = TrialGraph(spec)
+    seen = None
+    try:
+        trial.start()
+        seen = during() if during else None
+        assert trial.wait() == Outcome(Status.FINISHED)
+    finally:
+        codes = trial.stop()
+    return codes, seen

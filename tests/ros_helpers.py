@@ -50,3 +50,12 @@ class TestParticipant(Participant):
 def participant_waits(*topics: str, node: str = "test_participant") -> dict:
     """Sim parameters that hold the trial until ``node`` subscribes to each of ``topics``."""
     return {"wait_for_nodes": [node] * len(topics), "wait_for_topics": list(topics)}
+
+
+def send_command(pub, omega_rad_s: float, stamp_ns: int, controller: str = "test_participant"):
+    """Publish a RotorCommand of ``omega_rad_s`` stamped ``stamp_ns`` (ns) on ``pub``."""
+    from hopper_interfaces_msgs.msg import RotorCommand
+
+    cmd = RotorCommand(omega_rad_s=omega_rad_s, controller=controller)
+    cmd.header.stamp.sec, cmd.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+    pub.publish(cmd)

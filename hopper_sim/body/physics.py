@@ -75,6 +75,8 @@ class HopperPhysics:
         # Contact points relative to the base's centre of mass (PyBullet's base frame).
         dyn = pb.getDynamicsInfo(self.body, -1, physicsClientId=c)
         com_local = np.array(dyn[3])
+        # the base's inertial offset is fixed: link_poses (50 + 25 Hz) composes with it
+        self._com_to_base = pb.invertTransform(dyn[3], dyn[4])
         self.g_rel = [tuple(g - com_local) for g in contact_points_foot_frame(self.params)]
         self.j_rel = connection_point_foot_frame(self.params) - com_local
         self.contact = GroundContact(self.params.ground, 4)
@@ -275,10 +277,8 @@ class HopperPhysics:
     def link_poses(self) -> list[tuple[str, tuple, tuple]]:
         """(link name, world position, quaternion) of every link frame, base first."""
         pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
-        dyn = pb.getDynamicsInfo(self.body, -1, physicsClientId=self.cid)
         # base frame = COM frame composed with the inverse of the inertial offset
-        inv = pb.invertTransform(dyn[3], dyn[4])
-        bpos, born = pb.multiplyTransforms(pos, orn, *inv)
+        bpos, born = pb.multiplyTransforms(pos, orn, *self._com_to_base)
         out = [("foot", bpos, born)]
         n = pb.getNumJoints(self.body, physicsClientId=self.cid)
         states = pb.getLinkStates(

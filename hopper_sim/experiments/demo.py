@@ -206,9 +206,9 @@ def overrides_from(args) -> dict[str, dict]:
         o["sim"]["mode"] = "realtime"
     if args.rtf is not None:
         o["sim"]["real_time_factor"] = args.rtf
-    if getattr(args, "foxglove", None) not in (None, -1):
+    if args.foxglove not in (None, -1):  # -1: --foxglove without a port
         o["foxglove"]["port"] = args.foxglove
-    if getattr(args, "foxglove_host", None):
+    if args.foxglove_host:
         o["foxglove"]["host"] = args.foxglove_host
     attractors = resolve_attractors(args)
     if attractors is not None:
@@ -374,7 +374,7 @@ def report_experiment(args, wall_s: float) -> None:
 
 def build_trial(args):
     """The trial's spec and graph, every parameter checked; nothing started yet."""
-    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, wait_for_subscriber
 
     run_dir = args.bag or REPO / "bags" / datetime.now().strftime("trial_%Y%m%d_%H%M%S")
     spec = TrialSpec(
@@ -386,8 +386,7 @@ def build_trial(args):
     )
     # The demo's progress monitor must see the trial from its first reading.
     sim = spec.overrides["sim"]
-    sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), contract.MONITOR_NODE]
-    sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), contract.GOAL_DISTANCE]
+    wait_for_subscriber(sim, contract.MONITOR_NODE, [contract.GOAL_DISTANCE])
     return spec, TrialGraph(spec)
 
 

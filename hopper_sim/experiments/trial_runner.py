@@ -53,6 +53,13 @@ def node_params(role: str, overrides: dict | None = None) -> dict:
     return role_params(role, ROLE_SPECS[role], overrides)
 
 
+def wait_for_subscriber(sim: dict, node: str, topics: list[str]) -> None:
+    """Hold the trial (the sim node's overrides ``sim``) until ``node`` subscribes to each
+    of ``topics`` ("*": every topic published in the graph)."""
+    sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), *[node] * len(topics)]
+    sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), *topics]
+
+
 def write_params(role: str, run_dir: Path, overrides: dict | None) -> Path:
     node_name = ROLES[role].node_name
     values = node_params(role, overrides)
@@ -109,13 +116,10 @@ class TrialGraph:
                 if spec.controller == "none":  # an outside controller's commands
                     published.append(contract.ROTOR_COMMAND)
                 topics = [t for t in dict.fromkeys(published) if wanted(t)]
-            nodes = [contract.RECORDER_NODE] * len(topics)
-            sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), *nodes]
-            sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), *topics]
+            wait_for_subscriber(sim, contract.RECORDER_NODE, topics)
         sim = overrides.setdefault("sim", {})
         if spec.foxglove:  # the live view shows the trial from its start
-            sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), contract.FOXGLOVE_NODE]
-            sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), contract.TF]
+            wait_for_subscriber(sim, contract.FOXGLOVE_NODE, [contract.TF])
         sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
         if spec.controller in contract.CONTROLLER_ROLES:  # nobody else drives this robot
             sim.setdefault("controller_node", ROLES[spec.controller].node_name)

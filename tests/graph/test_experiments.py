@@ -15,7 +15,15 @@ from pathlib import Path
 import pytest
 import yaml
 from conftest import wait_for
-from process_helpers import DEMO, alive, children, descendants, finish, start_demo_trial
+from process_helpers import (
+    DEMO,
+    alive,
+    children,
+    descendants,
+    finish,
+    run_to_end,
+    start_demo_trial,
+)
 
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
@@ -328,8 +336,7 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
     PHASE_UNSTABLE naming the link, the trial ends early, the live metrics, the offline
     summary and the bag check all say so."""
     from hopper_sim.analysis.trials import summary_row
-    from hopper_sim.common.contract import Outcome, Status
-    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+    from hopper_sim.experiments.trial_runner import TrialSpec
     from hopper_sim.recording.bag import check
 
     spec = TrialSpec(
@@ -340,12 +347,7 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
             "constant": {"omega_rad_s": 10.0},
         },  # fmt: skip
     )
-    trial = TrialGraph(spec)
-    try:
-        trial.start()
-        assert trial.wait() == Outcome(Status.FINISHED)
-    finally:
-        codes = trial.stop()
+    codes, _ = run_to_end(spec)
     assert codes == {"recorder": 0, "constant": 0, "sim": 0}, codes
     t = load_trial(spec.run_dir)
     row = summary_row(t)

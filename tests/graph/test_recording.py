@@ -15,6 +15,7 @@ import pytest
 import yaml
 from conftest import wait_for
 from mcap.reader import make_reader
+from process_helpers import run_to_end
 from ros_helpers import participant_waits
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState, TrialStatus
@@ -32,20 +33,14 @@ TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["
 DURATION_S = 3.0
 
 
-def run_trial(run_dir: Path, duration_s: float = DURATION_S, **asm) -> TrialGraph:
+def run_trial(run_dir: Path, duration_s: float = DURATION_S, **asm) -> None:
     spec = TrialSpec(
         run_dir=run_dir,
         overrides={"sim": {"duration_s": duration_s}, "asm": {"sigma": 200.0, "seed": 5, **asm}},
         labels={"trial": "0"},
     )
-    trial = TrialGraph(spec)
-    try:
-        trial.start()
-        assert trial.wait() == Outcome(Status.FINISHED)
-    finally:
-        codes = trial.stop()
+    codes, _ = run_to_end(spec)
     assert codes == {"recorder": 0, "asm": 0, "sim": 0}, codes
-    return trial
 
 
 @pytest.fixture(scope="module")
@@ -267,12 +262,7 @@ def test_recorder_options_exclude_no_compression_and_split(tmp_path):
             },
         },
     )
-    trial = TrialGraph(spec)
-    try:
-        trial.start()
-        assert trial.wait() == Outcome(Status.FINISHED)
-    finally:
-        trial.stop()
+    run_to_end(spec)
     files = sorted(run_dir.glob("*.mcap"))
     assert len(files) >= 3  # 3 s of sim time split every 1 s
     meta = yaml.safe_load((run_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]

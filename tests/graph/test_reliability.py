@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from conftest import REPO, wait_for
 from process_helpers import alive, children, finish, start_demo_trial
-from ros_helpers import participant_waits
+from ros_helpers import participant_waits, send_command
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TrialStatus
 from hopper_sim.analysis.trials import load_trial
@@ -395,9 +395,7 @@ def test_bad_commands_at_the_simulator_node_are_never_applied_and_are_counted(gr
     ros.wait_matched(pub)
 
     def send(omega: float, stamp: int) -> None:
-        cmd = RotorCommand(omega_rad_s=omega, controller="test_participant")
-        cmd.header.stamp.sec, cmd.header.stamp.nanosec = divmod(stamp, 10**9)
-        pub.publish(cmd)
+        send_command(pub, omega, stamp)
 
     wait_for(lambda: goals, 30, "the first reading")
     for bad in (math.nan, math.inf, -math.inf, -1.0, 150.0):
@@ -489,9 +487,7 @@ def test_bad_commands_in_real_time_mode_are_never_applied_and_are_counted(graph,
     ros.wait_matched(pub)
 
     def send(omega: float, stamp: int) -> None:
-        cmd = RotorCommand(omega_rad_s=omega, controller="test_participant")
-        cmd.header.stamp.sec, cmd.header.stamp.nanosec = divmod(stamp, 10**9)
-        pub.publish(cmd)
+        send_command(pub, omega, stamp)
 
     wait_for(lambda: status, 30, "the trial to start")
     send(30.0, 2_000_000_000)  # applied: the newest command

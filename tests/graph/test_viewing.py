@@ -15,10 +15,10 @@ import pytest
 import yaml
 from conftest import wait_for
 from foxglove_client import decoder, watch
+from process_helpers import run_to_end
 
 from hopper_sim.common import contract
-from hopper_sim.common.contract import Outcome, Status
-from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, write_params
+from hopper_sim.experiments.trial_runner import TrialSpec, write_params
 from hopper_sim.recording.bag_reader import read_bag
 from hopper_sim.viewing.cli import main as render_main
 
@@ -50,16 +50,11 @@ def live(tmp_path_factory):
             "foxglove": {"port": 0, "port_file": str(port_file)},
         },
     )
-    trial = TrialGraph(spec)
-    try:
-        trial.start()
-        port = read_port(port_file)
-        want = {contract.JOINT_STATES: 50, contract.TF: 50, contract.ROBOT_DESCRIPTION: 1,
-                contract.TF_STATIC: 1}  # fmt: skip
-        session = watch(port, VIEWED, want, timeout_s=40)
-        assert trial.wait() == Outcome(Status.FINISHED)
-    finally:
-        codes = trial.stop()
+    want = {contract.JOINT_STATES: 50, contract.TF: 50, contract.ROBOT_DESCRIPTION: 1,
+            contract.TF_STATIC: 1}  # fmt: skip
+    codes, session = run_to_end(
+        spec, during=lambda: watch(read_port(port_file), VIEWED, want, timeout_s=40)
+    )
     assert codes == {"recorder": 0, "foxglove": 0, "constant": 0, "sim": 0}, codes
     return spec.run_dir, session
 
