@@ -3,6 +3,7 @@ graphs."""
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import signal
@@ -394,9 +395,7 @@ def test_bad_commands_at_the_simulator_node_are_never_applied_and_are_counted(gr
     )
     ros.wait_matched(pub)
 
-    def send(omega: float, stamp: int) -> None:
-        send_command(pub, omega, stamp)
-
+    send = functools.partial(send_command, pub)  # (omega rad/s, stamp ns)
     wait_for(lambda: goals, 30, "the first reading")
     for bad in (math.nan, math.inf, -math.inf, -1.0, 150.0):
         send(bad, 0)
@@ -486,9 +485,7 @@ def test_bad_commands_in_real_time_mode_are_never_applied_and_are_counted(graph,
     )
     ros.wait_matched(pub)
 
-    def send(omega: float, stamp: int) -> None:
-        send_command(pub, omega, stamp)
-
+    send = functools.partial(send_command, pub)  # (omega rad/s, stamp ns)
     wait_for(lambda: status, 30, "the trial to start")
     send(30.0, 2_000_000_000)  # applied: the newest command
     for bad in (math.nan, math.inf, -math.inf, -1.0, 150.0):
