@@ -7,6 +7,8 @@ PIP_VERSION := 26.3
 DEPS_STAMP := $(VENV)/.hopper-deps
 MSGS_STAMP := $(VENV)/.hopper-msgs
 TF2_STAMP  := $(VENV)/.hopper-tf2-msgs
+STEP_LIB   := $(VENV)/lib/hopper/hopper_step_plugin.so
+STEP_SRC   := hopper_sim/body/native/hopper_step_plugin.cpp
 MSG_BUILD  := build/hopper_interfaces_msgs
 TF2_SRC    := hopper_interfaces_msgs/upstream/tf2_msgs
 TF2_BUILD  := build/tf2_msgs
@@ -23,7 +25,7 @@ TEST_ARGS ?=
 
 .PHONY: setup demo test lint clean distclean foxglove-js check-foxglove
 
-setup: $(MSGS_STAMP) $(TF2_STAMP)
+setup: $(MSGS_STAMP) $(TF2_STAMP) $(STEP_LIB)
 
 $(DEPS_STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -54,6 +56,11 @@ $(TF2_STAMP): $(DEPS_STAMP) $(wildcard $(TF2_SRC)/msg/*.msg) $(TF2_SRC)/CMakeLis
 	  || { cat $(VENV)/tf2-msgs-build.log; exit 1; }; fi
 	$(PY) -c "import tf2_msgs.msg"
 	@touch $@
+
+# The native physics step: a PyBullet plugin, built against the installed pybullet with
+# the plugin headers of its own source distribution (downloaded once into build/).
+$(STEP_LIB): $(DEPS_STAMP) $(STEP_SRC) hopper_sim/body/native_step.py
+	$(PY) -m hopper_sim.body.native_step build --force --work build/native_step
 
 demo: setup
 	$(PY) run_demo.py $(DEMO_ARGS)

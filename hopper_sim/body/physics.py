@@ -9,6 +9,10 @@ body does collide with a ground plane: any such contact is the paper's instabili
 ("the tip of the beam will hit the ground") and ends the trial.
 PyBullet behaviour this relies on: positions after stepSimulation need forward kinematics, default
 damping is removed, joint motors are disabled before torque control.
+
+The springs and the contact are computed either by the native step (``native_step``: a
+PyBullet plugin inside stepSimulation, the default) or by ``_step_python`` below, the
+readable reference. Both give bit-identical trajectories (tests/unit/test_native_step.py).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import numpy as np
 import pybullet as pb
 
 from hopper_sim.body.contact import GroundContact
+from hopper_sim.body.native_step import NativeStep, PhysicsStep
 from hopper_sim.body.robot_description import (
     connection_point_foot_frame,
     contact_points_foot_frame,
@@ -50,8 +55,10 @@ class HopperPhysics:
         instability_check_every: int = 8,
         fixed_foot: bool = False,
         rotor_start_angle_rad: float = 0.0,
+        physics_step: PhysicsStep = PhysicsStep.NATIVE,
     ):
         self.params = params
+        self.physics_step = PhysicsStep(physics_step)
         self.dt = float(physics_dt_s)
         self.check_every = int(instability_check_every)
         self.fixed_foot = fixed_foot  # tests and modal analysis: foot welded to the world
@@ -80,6 +87,7 @@ class HopperPhysics:
         self.g_rel = [tuple(g - com_local) for g in contact_points_foot_frame(self.params)]
         self.j_rel = connection_point_foot_frame(self.params) - com_local
         self.contact = GroundContact(self.params.ground, 4)
+        self.native = self._attach_native() if self.physics_step is PhysicsStep.NATIVE else None
         self.step_count = 0
         self.omega_cmd = 0.0
         self.instability: Instability | None = None
@@ -139,6 +147,12 @@ class HopperPhysics:
         )
         pb.setCollisionFilterPair(self.body, self.plane, -1, -1, 0, physicsClientId=c)
 
+    def _attach_native(self) -> NativeStep:
+        c, g = self.cid, self.contact
+        q_u = [pb.getJointInfo(self.body, j, physicsClientId=c)[3:5] for j in self.spring_idx]
+        ground = (g.kx, g.ky, g.kz, g.dx, g.dy, g.dz)
+        return NativeStep(c, self.body, q_u, self.spring_k, self.damping, ground, self.g_rel)
+
     def close(self) -> None:
         if self.cid is not None and pb.isConnected(self.cid):
             pb.disconnect(self.cid)
@@ -186,6 +200,20 @@ class HopperPhysics:
     # ------------------------------------------------------------------ stepping
     def step(self, n: int = 1) -> bool:
         """Advance ``n`` physics steps; stop early and return False on instability."""
+        if self.native is None:
+            return self._step_python(n)
+        c, stepsim = self.cid, pb.stepSimulation
+        for _ in range(n):
+            if self.instability is not None:
+                return False
+            stepsim(physicsClientId=c)  # the plugin applies the springs and the contact
+            self.step_count += 1
+            if not self.fixed_foot and self.step_count % self.check_every == 0:
+                self._check_instability()
+        return self.instability is None
+
+    def _step_python(self, n: int) -> bool:
+        """The reference step: the springs and Eqs. 2-7 computed here, then stepSimulation."""
         c, body, contact, g_rel = self.cid, self.body, self.contact, self.g_rel
         getpos, getvel = pb.getBasePositionAndOrientation, pb.getBaseVelocity
         matrix, apply_force = pb.getMatrixFromQuaternion, pb.applyExternalForce

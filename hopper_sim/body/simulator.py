@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopper_sim.body.body_state import BodyFrames, BodyState
+from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.common.contract import Phase
@@ -30,7 +31,9 @@ class SimConfig:
     physics_dt_s (s), control_dt_s (s, Sec. 4.1), duration_s (s), goal_x_m / goal_y_m (m),
     tip_rate_hz (Hz), state_rate_hz (Hz: joint states and frames, 0 = none; a whole
     divisor of tip_rate_hz), gravity_ramp_s and settle_s (s, before t = 0),
-    omega_max_rad_s (rad/s: the largest |omega| the physics is ever given).
+    omega_max_rad_s (rad/s: the largest |omega| the physics is ever given),
+    physics_step ("native" or "python": where a step's forces are computed; the same
+    trajectory bit for bit, see ``body.native_step``).
     """
 
     physics_dt_s: float
@@ -43,6 +46,7 @@ class SimConfig:
     gravity_ramp_s: float
     settle_s: float
     omega_max_rad_s: float
+    physics_step: str = PhysicsStep.NATIVE.value
 
     @classmethod
     def from_params(cls, p: dict) -> SimConfig:
@@ -58,6 +62,7 @@ class SimConfig:
             gravity_ramp_s=p["gravity_ramp_s"],
             settle_s=p["settle_s"],
             omega_max_rad_s=max(abs(p["omega_min_rad_s"]), abs(p["omega_max_rad_s"])),
+            physics_step=p["physics_step"],
         )
         cfg.steps_per_control()
         cfg.steps_per_tip_sample()
@@ -118,7 +123,10 @@ class HopperSimulator:
                 "parameter 'tip_rate_hz' must give a whole number of tip samples per control period"
             )
         self.physics = HopperPhysics(
-            params, cfg.physics_dt_s, rotor_start_angle_rad=rotor_start_angle_rad
+            params,
+            cfg.physics_dt_s,
+            rotor_start_angle_rad=rotor_start_angle_rad,
+            physics_step=PhysicsStep(cfg.physics_step),
         )
         if not self.physics.settle(cfg.gravity_ramp_s, cfg.settle_s):
             raise RuntimeError(f"robot unstable while settling: {self.physics.instability}")

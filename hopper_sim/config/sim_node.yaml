@@ -7,6 +7,8 @@ hopper_sim:
     duration_s: 250.0           # Sec. 4.1: simulation time 250 s
     control_dt_s: 0.05          # Sec. 4.1: Simmechanics' average sample time ~0.05 s
     physics_dt_s: 0.0005        # stable for k_z = 1e5 N/m with this foot (docs/paper.md, "The physics step")
+    physics_step: "native"      # native | python: the springs and Eqs. 2-7 inside PyBullet's step
+                                # (a plugin, ~2.5x faster) or in Python; bit-identical trajectories
     tip_rate_hz: 100.0          # tip state, >= 100 Hz; Nyquist 50 Hz (314 rad/s) is far above
                                 # the tip's dominant frequencies (omega <= 100 rad/s)
     state_rate_hz: 50.0         # /joint_states and /tf (sim time): 50 Hz resolves the rotor up to

@@ -3,8 +3,10 @@
     python -m hopper_sim.experiments.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
 
 Prints a table (real-time factor = sim s / wall s), then the ratios. Rows:
- 1. stepSimulation alone (time inside it during a run of the core: the engine's floor)
- 2. the bare physics core (HopperSimulator: springs, Eqs. 2-7, tip sampling)
+ 1. stepSimulation alone (time inside it during a run of the Python-step core, where
+    the forces are computed outside it: the engine's floor)
+ 2. the bare physics core (HopperSimulator: springs, Eqs. 2-7, tip sampling), native step
+ 2p the same core with the Python step (the reference; bit-identical trajectories)
  3. sim node + constant controller, lockstep, no recorder (the sim node's own cost)
  4. the full lockstep graph: sim + ASM + recorder, separate processes
  5. control-loop round trip per period (reading out -> command in), median and p99
@@ -28,6 +30,7 @@ import pybullet as pb
 import yaml
 
 from hopper_sim.body import physics as physics_mod
+from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.cli import OneLineParser
@@ -38,7 +41,9 @@ from hopper_sim.nodes.sim_params import sim_config
 from hopper_sim.recording.bag_reader import read_bag
 
 
-def bench_core(duration_s: float, omega: float = 42.5) -> tuple[float, float]:
+def bench_core(
+    duration_s: float, physics_step: PhysicsStep, omega: float = 42.5
+) -> tuple[float, float]:
     """RTF of the bare core, and of stepSimulation alone inside the same run."""
     inside = [0.0]
     real_step = pb.stepSimulation
@@ -48,7 +53,8 @@ def bench_core(duration_s: float, omega: float = 42.5) -> tuple[float, float]:
         real_step(physicsClientId=physicsClientId)
         inside[0] += time.perf_counter() - t
 
-    sim = HopperSimulator(load_robot_params(), sim_config(duration_s=duration_s))
+    cfg = sim_config(duration_s=duration_s, physics_step=physics_step.value)
+    sim = HopperSimulator(load_robot_params(), cfg)
     physics_mod.pb.stepSimulation = timed
     try:
         inside[0] = 0.0
@@ -158,7 +164,8 @@ def main(argv=None) -> int:
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
         f", pybullet {pb.getAPIVersion()}, physics dt 1/2000 s, control period 0.05 s"
     )
-    core, floor = bench_core(args.duration)
+    py_core, floor = bench_core(args.duration, PhysicsStep.PYTHON)
+    core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
     with tempfile.TemporaryDirectory(prefix="hopper-bench-") as tmp:
         tmp = Path(tmp)
         node = bench_graph(args.duration, "constant", False, tmp)
@@ -167,7 +174,8 @@ def main(argv=None) -> int:
         camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
     rows = [
         ("1 stepSimulation alone", floor),
-        ("2 bare physics core", core),
+        ("2 bare physics core (native step)", core),
+        ("2p bare physics core (Python step)", py_core),
         ("3 sim node + constant controller", node["rtf"]),
         ("4 full graph: sim + ASM + recorder", full["rtf"]),
     ]
@@ -175,8 +183,8 @@ def main(argv=None) -> int:
     for name, rtf in rows:
         print(f"{name:42s} {rtf:16.2f}")
     print(
-        f"\nratios: 2/1 = {core / floor:.2f}, 4/2 = {full['rtf'] / core:.2f}, "
-        f"3/2 = {node['rtf'] / core:.2f}"
+        f"\nratios: 2/1 = {core / floor:.2f}, 2/2p = {core / py_core:.2f}, "
+        f"4/2 = {full['rtf'] / core:.2f}, 3/2 = {node['rtf'] / core:.2f}"
     )
     for label, r in (("sim node + constant", node), ("full graph", full)):
         ph, pub, wait = r["split"]

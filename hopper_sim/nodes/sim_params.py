@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.common.param_spec import Spec, role_params
 
 if TYPE_CHECKING:
@@ -16,6 +17,7 @@ SIM_SPECS = [
     Spec("duration_s", float, 0.05, 1e6, unit="s"),
     Spec("control_dt_s", float, 1e-3, 10.0, unit="s"),
     Spec("physics_dt_s", float, 1e-5, 2e-3, unit="s"),
+    Spec("physics_step", str, choices=tuple(k.value for k in PhysicsStep)),
     Spec("tip_rate_hz", float, 1.0, 10000.0, unit="Hz"),
     Spec("state_rate_hz", float, 0.0, 10000.0, unit="Hz"),
     Spec("marker_rate_hz", float, 0.0, 1000.0, unit="Hz"),
