@@ -2,7 +2,7 @@
 ``/joint_states`` and ``tf2_msgs/TFMessage`` on ``/tf`` and ``/tf_static``, so the URDF
 on ``/robot_description`` is shown moving (Foxglove's 3D panel, RViz), live or from a bag.
 
-Messages are built once and updated in place (as ``BodyMarkers`` does): only the stamps
+The high-rate messages are built once as CDR bytes and patched in place: only the stamps
 and numbers change between samples.
 """
 
@@ -10,10 +10,10 @@ from __future__ import annotations
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TransformStamped
-from sensor_msgs.msg import JointState
 from tf2_msgs.msg import TFMessage
 
 from hopper_sim.body.body_state import BodyState, Frame
+from hopper_sim.recording.cdr import JointStateCdr, TFMessageCdr
 
 
 def _transform(frame: Frame) -> TransformStamped:
@@ -30,25 +30,22 @@ def _set(t: TransformStamped, frame: Frame) -> None:
 
 
 class BodyStateMessages:
-    """JointState and TFMessage for the body's states, in the joint order ``joint_names``."""
+    """JointState and TFMessage for the body's states, in the joint order ``joint_names``,
+    as CDR bytes to publish (``recording.cdr``: the names and frame pairs never change, so
+    only the numbers are written; byte for byte what rclpy would serialize)."""
 
     def __init__(self, joint_names: list[str]):
-        self.joints = JointState(name=list(joint_names))
-        self.tf = TFMessage()
+        self.joints = JointStateCdr(joint_names)
+        self.tf: TFMessageCdr | None = None
 
-    def joint_state(self, state: BodyState, stamp: Time) -> JointState:
-        m = self.joints
-        m.header.stamp = stamp
-        m.position, m.velocity, m.effort = state.position, state.velocity, state.effort
-        return m
+    def joint_state(self, state: BodyState) -> bytes:
+        return self.joints.encode(state.stamp_ns, state.position, state.velocity, state.effort)
 
-    def transforms(self, state: BodyState, stamp: Time) -> TFMessage:
-        if len(self.tf.transforms) != len(state.frames):
-            self.tf.transforms = [_transform(f) for f in state.frames]
-        for t, f in zip(self.tf.transforms, state.frames, strict=True):
-            t.header.stamp = stamp
-            _set(t, f)
-        return self.tf
+    def transforms(self, state: BodyState) -> bytes:
+        pairs = [(f.parent, f.child) for f in state.frames]
+        if self.tf is None or self.tf.pairs != tuple(pairs):
+            self.tf = TFMessageCdr(pairs)
+        return self.tf.encode(state.stamp_ns, [(f.xyz, f.quat) for f in state.frames])
 
     @staticmethod
     def static_transforms(frames: list[Frame], stamp: Time) -> TFMessage:

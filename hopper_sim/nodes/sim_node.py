@@ -39,6 +39,7 @@ from hopper_sim.common.ros_time import stamp_ns, to_stamp
 from hopper_sim.nodes.body_markers import BodyMarkers
 from hopper_sim.nodes.body_tf import BodyStateMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
+from hopper_sim.recording.cdr import TipStateCdr
 
 # At the end, time for reliable subscribers (the recorder) to acknowledge everything sent:
 # a writer's unacknowledged samples die with it. 2 s lost the last 0.8 s of the stream
@@ -99,8 +100,7 @@ class SimNode(Node):
         self.executor_.add_node(self)
         self._last_goal: GoalDistance | None = None
         self._sample_count = 0
-        self._tip_msg = TipState()
-        self._tip_msg.header.frame_id = "world"
+        self._tip_cdr = TipStateCdr("world")
         self.markers = BodyMarkers(robot, self.sim.physics)
         self._trial_wall_s = 0.0
         self.failure = ""  # why the trial could not go on (Phase.FAILED)
@@ -159,23 +159,17 @@ class SimNode(Node):
         self.pub_status.publish(s)
 
     def _publish_samples(self, samples) -> None:
-        # One TipState reused: publish() serializes at once, and building a fresh message
-        # (nested Point/Vector3 constructors) cost more than publishing it.
-        m = self._tip_msg
-        pos, vel, acc = m.position, m.velocity, m.acceleration
+        # The stream topics go out as CDR bytes patched in place (recording.cdr): rclpy's
+        # conversion of a message to C costs more than the sample itself.
+        tip = self._tip_cdr
         for s in samples:
             self._sample_count += 1
-            st = to_stamp(s.stamp_ns)
-            m.header.stamp = st
-            pos.x, pos.y, pos.z = s.position.tolist()
-            vel.x, vel.y, vel.z = s.velocity.tolist()
-            acc.x, acc.y, acc.z = s.acceleration.tolist()
-            self.pub_tip.publish(m)
+            self.pub_tip.publish(tip.encode(s.stamp_ns, s.position, s.velocity, s.acceleration))
             if s.body is not None:
-                self.pub_joints.publish(self.body_msgs.joint_state(s.body, st))
-                self.pub_tf.publish(self.body_msgs.transforms(s.body, st))
+                self.pub_joints.publish(self.body_msgs.joint_state(s.body))
+                self.pub_tf.publish(self.body_msgs.transforms(s.body))
             if self.marker_every and self._sample_count % self.marker_every == 0:
-                self.pub_markers.publish(self.markers.update(st))
+                self.pub_markers.publish(self.markers.update(to_stamp(s.stamp_ns)))
 
     # ------------------------------------------------------------------ start-up
     def _graph_ready(self) -> tuple[bool, str]:

@@ -7,6 +7,7 @@ import random
 import sys
 from pathlib import Path
 
+import pytest
 from conftest import REPO, wait_for
 from helpers.msg_echo import TYPES
 from ros_helpers import LATCHED
@@ -74,3 +75,71 @@ def test_every_custom_type_round_trips_between_processes(graph, ros):
     for name in TYPES:
         assert got[name] == sent[name], name
         assert got[name][0] != getattr(hm, name)(), f"{name} arrived with default fields"
+
+
+def test_cdr_templates_are_what_rclpy_serializes():
+    """The simulator's stream topics are published as CDR bytes built by recording.cdr:
+    for random values, names of every length (each string's padding differs) and large
+    stamps, they have rclpy's own serialization's length and bytes everywhere but the
+    alignment padding (zeros here, left unset by rclpy), and rclpy reads every field back."""
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+
+    from hopper_sim.recording.cdr import JointStateCdr, TFMessageCdr, TipStateCdr
+
+    rng = random.Random(7)
+
+    def stamp(ns):
+        m = hm.TipState().header.stamp
+        m.sec, m.nanosec = divmod(ns, 10**9)
+        return m
+
+    def same(encoder, ours: bytes, msg) -> None:
+        theirs = bytearray(serialize_message(msg))
+        assert len(ours) == len(theirs)
+        assert all(ours[i] == 0 for i in encoder.padding)
+        for i in encoder.padding:
+            theirs[i] = 0
+        assert ours == bytes(theirs)
+        assert deserialize_message(ours, type(msg)) == msg
+
+    for trial in range(40):
+        ns = rng.randint(0, 2**31 * 10**9 - 1)
+        vals = [rng.uniform(-1e3, 1e3) for _ in range(9)]
+        frame = "w" * rng.randint(0, 9)
+        tip = hm.TipState()
+        tip.header.stamp, tip.header.frame_id = stamp(ns), frame
+        p, v, a = tip.position, tip.velocity, tip.acceleration
+        p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z = vals
+        enc = TipStateCdr(frame)
+        same(enc, enc.encode(ns, vals[:3], vals[3:6], vals[6:]), tip)
+
+        names = [f"J{'x' * rng.randint(0, 7)}{i}" for i in range(rng.randint(1, 10))]
+        q, qd, tau = ([rng.uniform(-5, 5) for _ in names] for _ in range(3))
+        js = JointState(name=names, position=q, velocity=qd, effort=tau)
+        js.header.stamp, js.header.frame_id = stamp(ns), frame
+        enc = JointStateCdr(names, frame)
+        same(enc, enc.encode(ns, q, qd, tau), js)
+
+        pairs = [("p" * rng.randint(1, 6), "c" * rng.randint(1, 6)) for _ in range(trial % 12)]
+        poses = [
+            (
+                tuple(rng.uniform(-2, 2) for _ in range(3)),
+                tuple(rng.uniform(-1, 1) for _ in range(4)),
+            )
+            for _ in pairs
+        ]
+        tf = TFMessage()
+        for (parent, child), (xyz, quat) in zip(pairs, poses, strict=True):
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp(ns), parent, child
+            tr, rot = t.transform.translation, t.transform.rotation
+            tr.x, tr.y, tr.z = xyz
+            rot.x, rot.y, rot.z, rot.w = quat
+            tf.transforms.append(t)
+        enc = TFMessageCdr(pairs)
+        same(enc, enc.encode(ns, poses), tf)
+    with pytest.raises(ValueError):
+        JointStateCdr([])

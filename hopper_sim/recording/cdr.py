@@ -1,0 +1,141 @@
+"""Serialized messages built once and patched in place (no rclpy): the simulator's
+high-rate topics published as CDR bytes.
+
+rclpy's ``publish(msg)`` converts the Python message to C and serializes it at every
+call; for a ``TFMessage`` of ten transforms that costs more than computing the frames.
+Where a message's strings and sequence lengths never change (the tip's frame, the body's
+joint names and frame pairs), its CDR bytes have a fixed layout: written once here, with
+only the stamps and numbers patched (``struct.pack_into``), and published as bytes
+(``Publisher.publish(bytes)``, which rclpy passes to the middleware unchanged).
+
+Encoding: ROS 2's CDR, little endian (encapsulation 00 01 00 00), each primitive aligned
+to its size from the start of the payload after those four bytes; strings as a uint32
+length (NUL included) and their bytes with a NUL. Alignment padding is written as zeros
+(rclpy's serializer leaves whatever its buffer held there; readers skip it). Tested against
+``rclpy.serialization.serialize_message`` of the same message: the same length and the
+same bytes everywhere but the padding, and rclpy reads back every field.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+
+_HEADER = b"\x00\x01\x00\x00"
+_STAMP = struct.Struct("<iI")
+_U32 = struct.Struct("<I")
+
+
+class CdrTemplate:
+    """A CDR payload grown field by field; offsets returned for the parts to patch."""
+
+    def __init__(self):
+        self.buf = bytearray(_HEADER)
+        self.padding: list[int] = []  # offsets of the alignment bytes
+
+    def _align(self, n: int) -> None:
+        pad = -(len(self.buf) - len(_HEADER)) % n
+        self.padding.extend(range(len(self.buf), len(self.buf) + pad))
+        self.buf += bytes(pad)
+
+    def stamp(self) -> int:
+        """A builtin_interfaces/Time (int32 sec, uint32 nanosec): its offset."""
+        self._align(4)
+        off = len(self.buf)
+        self.buf += bytes(_STAMP.size)
+        return off
+
+    def uint32(self, value: int) -> None:
+        self._align(4)
+        self.buf += _U32.pack(value)
+
+    def string(self, text: str) -> None:
+        data = text.encode() + b"\x00"
+        self.uint32(len(data))
+        self.buf += data
+
+    def float64s(self, n: int) -> int:
+        """``n`` >= 1 consecutive float64 (one or more structs of doubles): their offset.
+        (Empty sequences are not supported: ROS 2's serializer pads around them in a way
+        these templates do not reproduce, and nothing here publishes one.)"""
+        if n < 1:
+            raise ValueError("CDR templates hold no empty float64 sequences")
+        self._align(8)
+        off = len(self.buf)
+        self.buf += bytes(8 * n)
+        return off
+
+    def float64_sequence(self, n: int) -> int:
+        self.uint32(n)
+        return self.float64s(n)
+
+
+def _set_stamp(buf: bytearray, off: int, stamp_ns: int) -> None:
+    _STAMP.pack_into(buf, off, *divmod(stamp_ns, 1_000_000_000))
+
+
+class TipStateCdr:
+    """hopper_interfaces_msgs/TipState: header (frame ``frame_id``), position, velocity,
+    acceleration (m, m/s, m/s^2)."""
+
+    def __init__(self, frame_id: str):
+        t = CdrTemplate()
+        self._stamp = t.stamp()
+        t.string(frame_id)
+        self._values = t.float64s(9)
+        self._pack = struct.Struct("<9d").pack_into
+        self.buf, self.padding = t.buf, t.padding
+
+    def encode(self, stamp_ns: int, position, velocity, acceleration) -> bytes:
+        _set_stamp(self.buf, self._stamp, stamp_ns)
+        self._pack(self.buf, self._values, *position, *velocity, *acceleration)
+        return bytes(self.buf)
+
+
+class JointStateCdr:
+    """sensor_msgs/JointState with fixed joint ``names`` (position rad, velocity rad/s,
+    effort N m)."""
+
+    def __init__(self, names: Sequence[str], frame_id: str = ""):
+        t = CdrTemplate()
+        self._stamp = t.stamp()
+        t.string(frame_id)
+        t.uint32(len(names))
+        for name in names:
+            t.string(name)
+        self._offsets = [t.float64_sequence(len(names)) for _ in range(3)]
+        self._pack = struct.Struct(f"<{len(names)}d").pack_into
+        self.buf, self.padding = t.buf, t.padding
+
+    def encode(self, stamp_ns: int, position, velocity, effort) -> bytes:
+        _set_stamp(self.buf, self._stamp, stamp_ns)
+        for off, values in zip(self._offsets, (position, velocity, effort), strict=True):
+            self._pack(self.buf, off, *values)
+        return bytes(self.buf)
+
+
+class TFMessageCdr:
+    """tf2_msgs/TFMessage of fixed (parent, child) frame pairs; each transform's
+    translation (m) and rotation (quaternion x, y, z, w) patched."""
+
+    def __init__(self, pairs: Sequence[tuple[str, str]]):
+        t = CdrTemplate()
+        t.uint32(len(pairs))
+        self._offsets = []
+        for parent, child in pairs:
+            stamp = t.stamp()
+            t.string(parent)
+            t.string(child)
+            self._offsets.append((stamp, t.float64s(7)))
+        self._pack = struct.Struct("<7d").pack_into
+        self.pairs = tuple(pairs)
+        self.buf, self.padding = t.buf, t.padding
+
+    def encode(self, stamp_ns: int, transforms) -> bytes:
+        """``transforms``: per pair, (xyz, quat) in the pairs' order."""
+        buf, pack = self.buf, self._pack
+        sec_nsec = divmod(stamp_ns, 1_000_000_000)
+        for (stamp, values), (xyz, quat) in zip(self._offsets, transforms, strict=True):
+            _STAMP.pack_into(buf, stamp, *sec_nsec)
+            pack(buf, values, *xyz, *quat)
+        return bytes(buf)
