@@ -26,6 +26,7 @@ import csv
 import math
 import pickle
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -354,18 +355,20 @@ class Calibration:
             )
         self.cma, self.generation = state["cma"], state["generation"]
 
-    def run(self, generations: int, jobs: int) -> None:
+    def run(self, generations: int, jobs: int) -> int:
         """``generations`` CMA-ES generations in all (resumed ones count); 0: score the
-        start alone (how a given body fares under this reading)."""
+        start alone (how a given body fares under this reading). Returns the number of
+        bodies evaluated."""
         if generations == 0:
             probes: list[dict] = []
             with ProcessPoolExecutor(jobs) as pool, tqdm(desc="evaluation", unit="run") as bar:
                 rows = evaluate(pool, self.base, self.fixed, [self.start], self.cfg, bar, probes)
             self._append([self.start], rows)
             write_probes(probes, self.out / "probes.csv")
-            return
+            return 1
         per_gen = self.cma.population_size * len(run_list(self.cfg))
         todo = max(0, generations - self.generation)
+        bodies = todo * self.cma.population_size
         bar = tqdm(total=todo * per_gen, desc=f"calibration {self.reading}", unit="run")
         with ProcessPoolExecutor(jobs) as pool, bar:
             while self.generation < generations:
@@ -376,6 +379,7 @@ class Calibration:
                 self._append(cands, rows)
                 self.generation += 1
                 self._save_state()
+        return bodies
 
     def _append(self, cands: list[dict], rows: list[dict]) -> None:
         new = not self.csv_path.exists()
@@ -527,7 +531,14 @@ def main(argv=None) -> int:
         print(f"hopper-calibrate: {e}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    cal.run(args.generations, args.jobs)
+    t0 = time.perf_counter()
+    bodies = cal.run(args.generations, args.jobs)
+    minutes = (time.perf_counter() - t0) / 60
+    runs = bodies * len(run_list(cfg))
+    print(
+        f"throughput: {bodies} bodies ({runs} runs) in {minutes:.1f} min on {args.jobs} "
+        f"workers: {bodies / minutes:.1f} body evaluations per minute"
+    )
     rows = read_evaluations(cal.csv_path)
     best = write_best(rows, base, cal.fixed, cal.space.names, args.out / "best.yaml")
     plot_search(rows, cal.space.names, args.out / "search.png")
