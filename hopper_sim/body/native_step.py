@@ -50,6 +50,7 @@ HEADERS = (
 # No fused multiply-adds: the plugin must round exactly as Python does.
 CXXFLAGS = ("-O2", "-std=c++17", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
 
+PLUGIN_ENV = "HOPPER_STEP_PLUGIN"
 _CONFIGURE, _ENABLE, _TICKS, _RESET_CONTACT = 1, 2, 3, 4
 
 
@@ -65,8 +66,10 @@ class NativeStepUnavailable(RuntimeError):
 
 
 def library_path() -> Path:
-    """Where ``build`` puts the plugin: inside the venv (it links against its pybullet)."""
-    return Path(sys.prefix) / "lib" / "hopper" / "hopper_step_plugin.so"
+    """Where ``build`` puts the plugin: inside the venv (it links against its pybullet);
+    ``HOPPER_STEP_PLUGIN`` names another one."""
+    default = Path(sys.prefix) / "lib" / "hopper" / "hopper_step_plugin.so"
+    return Path(os.environ.get(PLUGIN_ENV) or default)
 
 
 def _pybullet_version() -> str:

@@ -42,6 +42,7 @@ class WallTime:
     physics_s: float = 0.0
     publish_s: float = 0.0
     wait_s: float = 0.0
+    recorder_wait_s: float = 0.0  # lockstep: held for a recorder behind its publishers
     round_trips_s: list[float] = field(default_factory=list)
 
     def report(self, sim_time_s: float, trial_wall_s: float) -> dict:
@@ -52,6 +53,7 @@ class WallTime:
             "physics_s": self.physics_s,
             "publish_s": self.publish_s,
             "wait_s": self.wait_s,
+            "recorder_wait_s": self.recorder_wait_s,
         }
         if self.round_trips_s:
             p50, p99 = np.percentile(self.round_trips_s, [50, 99]) * 1e3

@@ -27,5 +27,9 @@ hopper_sim:
     wait_for_nodes: []          # start once node wait_for_nodes[i] subscribes to
     wait_for_topics: []         # wait_for_topics[i] ("*": every topic published in the graph)
     startup_timeout_s: 60.0     # give up when the graph is not complete by then
+    recorder_max_lag_s: 2.0     # lockstep: hold the trial while the recorder's live metrics (the
+                                # last reading it took) are more than this behind, sim s: its
+                                # backlog stays within the middleware's queues (a reader holds
+                                # 5,000 samples, the streams' writers 1,000); 0 = never hold
     timing_file: ""             # YAML timing report written at the end ("" = none): wall
                                 # time in physics, publishing, waiting; round-trip percentiles

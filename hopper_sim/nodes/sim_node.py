@@ -25,8 +25,16 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
-from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TipState, TrialStatus
+from hopper_interfaces_msgs.msg import (
+    GoalDistance,
+    RotorCommand,
+    RotorState,
+    TipState,
+    TrialMetrics,
+    TrialStatus,
+)
 from hopper_sim.body.command_filter import CommandFilter
+from hopper_sim.body.native_step import NativeStepUnavailable
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator, SimConfig
 from hopper_sim.body.stepper import Mode, Stepper, Watchdog
@@ -46,6 +54,7 @@ from hopper_sim.recording.cdr import TipStateCdr
 # topics in 1 of 80 campaign trials (two graphs at once: the recorder ~3 s behind); the
 # wait ends as soon as all is acknowledged.
 ACK_BUDGET_S = 15.0
+RECORDER_STALL_S = 30.0  # wall s without the recorder's progress before it is not waited for
 RESEND_PERIOD_S = 1.0  # lockstep: the reading is sent again while its answer is missing
 # Lockstep: this many re-sent readings answered only by rejected commands end the trial
 # (a controller whose range the simulator refuses would otherwise be waited on for ever).
@@ -66,7 +75,10 @@ class SimNode(Node):
             cfg = SimConfig.from_params(p)
         except ParameterError as e:
             fail_parameter(self, str(e))
-        self.sim = HopperSimulator(robot, cfg)
+        try:
+            self.sim = HopperSimulator(robot, cfg)
+        except NativeStepUnavailable as e:
+            fail_parameter(self, f"parameter 'physics_step' = native: {e}")
         command_filter = CommandFilter(
             p["omega_min_rad_s"], p["omega_max_rad_s"], log=self.get_logger().warning
         )
@@ -90,6 +102,12 @@ class SimNode(Node):
         self.create_subscription(
             RotorCommand, contract.ROTOR_COMMAND, self._on_command, qos.CONTROL
         )
+        # The recorder's live metrics say how far it has taken the trial (backpressure).
+        self.create_subscription(
+            TrialMetrics, contract.TRIAL_METRICS, self._on_recorder, qos.STREAM
+        )
+        self._recorder_ns = -1
+        self._hold_for_recorder = False
         self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
         self.body_msgs = BodyStateMessages(self.sim.frames.joint_names)
         if p["state_rate_hz"]:
@@ -115,6 +133,30 @@ class SimNode(Node):
         st.offer(msg.omega_rad_s, stamp_ns(msg.header.stamp), time.monotonic(), msg.controller)
         if pinning and st.controller:
             self.get_logger().info(f"controller '{st.controller}' pinned: others are ignored")
+
+    def _on_recorder(self, msg: TrialMetrics) -> None:
+        self._recorder_ns = max(self._recorder_ns, stamp_ns(msg.header.stamp))
+
+    def _wait_for_recorder(self, until_ns: int, limit_s: float = RECORDER_STALL_S) -> None:
+        """Lockstep: hold the trial until the recorder has taken the reading stamped
+        ``until_ns``. Why: a lockstep simulator waits for its controller only; a recorder
+        slower than the graph (two graphs on two cores) fell behind by more than the
+        middleware keeps (a reader's 5,000 samples, a writer's history) and lost
+        messages in 7 of 80 campaign trials. A recorder that makes no progress for
+        ``limit_s`` (wall s) is not waited for again."""
+        if not self._hold_for_recorder or self._recorder_ns >= until_ns:
+            return
+        t0 = time.monotonic()
+        while self._recorder_ns < until_ns and rclpy.ok():
+            if time.monotonic() - t0 > limit_s:
+                self.get_logger().warning(
+                    f"the recorder took nothing past t = {self._recorder_ns / 1e9:.2f} s for "
+                    f"{limit_s:g} s: not holding the trial for it any more"
+                )
+                self._hold_for_recorder = False
+                break
+            self.executor_.spin_once(timeout_sec=0.05)
+        self.stepper.wall.recorder_wait_s += time.monotonic() - t0
 
     # ------------------------------------------------------------------ publishing
     def _publish_reading(self, r) -> None:
@@ -212,6 +254,13 @@ class SimNode(Node):
     # ------------------------------------------------------------------ main loops
     def run(self) -> int:
         self.wait_for_graph()
+        lag = self.p["recorder_max_lag_s"]
+        self._hold_for_recorder = bool(
+            lag
+            and self.stepper.mode is Mode.LOCKSTEP
+            and self.count_publishers(contract.TRIAL_METRICS)
+        )
+        self._lag_ns = round(lag * 1e9)
         self.get_logger().info(f"starting trial: mode {self.p['mode']}, {self.p['duration_s']:g} s")
         t0 = time.monotonic()
         if self.stepper.mode is Mode.LOCKSTEP:
@@ -226,6 +275,7 @@ class SimNode(Node):
         clock, wall = time.perf_counter, self.stepper.wall
         samples = []
         while rclpy.ok():
+            self._wait_for_recorder(self.sim.stamp_ns() - self._lag_ns)
             t0 = clock()
             r = self.sim.reading()
             self._publish_reading(r)
@@ -303,6 +353,8 @@ class SimNode(Node):
             (Phase.FAILED, self.failure) if self.failure else (self.sim.phase, self.sim.reason)
         )
         self._publish_status(phase, reason)
+        # the recorder takes the trial's end before the simulator's writers go away
+        self._wait_for_recorder(self.sim.stamp_ns(), limit_s=ACK_BUDGET_S)
         log = self.get_logger().error if self.failure else self.get_logger().info
         log(f"trial over: {phase.name.lower()}: {reason}")
         report = self.stepper.wall.report(self.sim.time_s(), self._trial_wall_s)

@@ -38,6 +38,7 @@ SIM_SPECS = [
     Spec("startup_timeout_s", float, 0.1, 3600.0, unit="s"),
     # Where the node writes its timing report at the end (YAML); "" = none.
     Spec("timing_file", str),
+    Spec("recorder_max_lag_s", float, 0.0, 3600.0, unit="s"),
 ]
 
 

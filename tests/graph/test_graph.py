@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 from conftest import REPO, wait_for
 from geometry_msgs.msg import PoseStamped
@@ -169,19 +170,32 @@ def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
     assert len(cmds) == total and graph.alive()  # no answer to the NaN
 
 
-def test_bad_parameter_stops_node_naming_it(graph, tmp_path):
-    params = tmp_path / "bad.yaml"
-    params.write_text("hopper_asm:\n  ros__parameters:\n    sigma: -1.0\n")
-    out = subprocess.run(
-        [sys.executable, "-m", "hopper_asm.asm_node", "--ros-args", "--params-file", str(params)],
-        env=graph.env,
+def run_node_to_exit(module: str, params: Path, env: dict) -> subprocess.CompletedProcess:
+    """One node process with a parameter file, run until it exits (60 s at most)."""
+    return subprocess.run(
+        [sys.executable, "-m", module, "--ros-args", "--params-file", str(params)],
+        env=env,
         capture_output=True,
         text=True,
         timeout=60,
         cwd=REPO,
     )
+
+
+def test_bad_parameter_stops_node_naming_it(graph, tmp_path):
+    params = tmp_path / "bad.yaml"
+    params.write_text("hopper_asm:\n  ros__parameters:\n    sigma: -1.0\n")
+    out = run_node_to_exit("hopper_asm.asm_node", params, graph.env)
     assert out.returncode == 2
     assert "parameter 'sigma'" in out.stderr and "[0, 10000]" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_sim_node_without_its_native_step_is_one_line(graph, tmp_path):
+    env = {**graph.env, "HOPPER_STEP_PLUGIN": str(tmp_path / "absent.so")}
+    out = run_node_to_exit("hopper_sim.nodes.sim_node", write_params("sim", tmp_path, {}), env)
+    assert out.returncode == 2
+    assert "physics_step" in out.stderr and "make setup" in out.stderr
     assert "Traceback" not in out.stderr
 
 

@@ -499,3 +499,51 @@ def test_bad_commands_in_real_time_mode_are_never_applied_and_are_counted(graph,
     assert (last.rejected_non_finite, last.rejected_out_of_range, last.rejected_stale) == (3, 2, 1)
     assert {r.commanded_omega_rad_s for r in rotor} <= {0.0, 30.0}
     assert any(r.commanded_omega_rad_s == 30.0 for r in rotor)
+
+
+def test_a_lockstep_trial_is_held_for_a_recorder_behind_it(graph, ros, tmp_path):
+    """The test plays a slow recorder: it publishes TrialMetrics stamped with each reading
+    only 0.1 s of wall time after the reading came. With recorder_max_lag_s = 0.1 s (two
+    control periods) the simulator must never publish a reading more than that ahead of
+    the metrics, hold the trial for it (recorder_wait_s), and still finish."""
+    import threading
+
+    from test_graph import start
+
+    from hopper_interfaces_msgs.msg import TrialMetrics
+
+    lag_s, delay_s, duration_s = 0.1, 0.1, 3.0
+    metrics_pub = ros.publisher(TrialMetrics, contract.TRIAL_METRICS, qos.STREAM)
+    published = [-1]  # stamp of the newest metrics sent, ns
+    ahead_ns = []  # per reading: how far it was ahead of the metrics sent before it
+
+    def send(stamp):
+        m = TrialMetrics()
+        m.header.stamp = stamp
+        metrics_pub.publish(m)
+        published[0] = max(published[0], stamp_ns(stamp))
+
+    def on_goal(msg):
+        ahead_ns.append(stamp_ns(msg.header.stamp) - published[0])
+        threading.Timer(delay_s, send, args=(msg.header.stamp,)).start()
+
+    ros.node.create_subscription(GoalDistance, contract.GOAL_DISTANCE, on_goal, qos.CONTROL)
+    start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, True)
+    timing = tmp_path / "timing.yaml"
+    sim_p = {
+        "duration_s": duration_s,
+        "recorder_max_lag_s": lag_s,
+        "timing_file": str(timing),
+        **participant_waits(contract.GOAL_DISTANCE),
+    }
+    sim = start(graph, "sim", tmp_path, sim_p, False)
+    wait_for(lambda: sim.returncode() is not None, 120, "the trial to end")
+    assert sim.returncode() == 0, sim.log_tail()
+    import yaml
+
+    report = yaml.safe_load(timing.read_text())
+    periods = round(duration_s / 0.05)
+    assert len(ahead_ns) >= periods
+    # the metrics of reading k - 2 have come before reading k goes out
+    assert max(ahead_ns[3:]) <= round(lag_s * 1e9) + 50_000_000
+    assert report["recorder_wait_s"] >= 0.5 * delay_s * (periods - 2) / 2

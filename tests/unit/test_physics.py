@@ -97,10 +97,14 @@ def test_control_period_must_be_whole_multiple(params):
 
 def test_contact_wrench_equals_the_four_point_forces(params):
     """One step applying the contacts as a wrench at the centre of mass gives the same
-    state as applying each contact force at its point (the straightforward reading)."""
+    state as applying each contact force at its point (the straightforward reading).
+    On the Python step, whose state this test steps by hand (the native step is the same
+    bit for bit: test_native_step.py)."""
     import copy
 
-    sim = HopperPhysics(params, DT)
+    from hopper_sim.body.native_step import PhysicsStep
+
+    sim = HopperPhysics(params, DT, physics_step=PhysicsStep.PYTHON)
     try:
         sim.set_rotor_omega(42.5)
         assert sim.step(3000)
