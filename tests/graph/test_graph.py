@@ -99,11 +99,13 @@ def test_constant_controller_swaps_in(graph, ros, tmp_path):
     wait_for(lambda: ros.node.count_publishers(contract.ROTOR_COMMAND) >= 1, 30, "its publisher")
     start(graph, "sim", tmp_path, sim_overrides(), False)
     wait_finished(got, graph)
-    assert {c.omega_rad_s for c in got["cmd"]} == {33.0}
-    # every reading answered, by the constant controller alone
-    assert {c.controller for c in got["cmd"]} == {contract.CONSTANT_NODE}
+    # every reading answered (the answer to the final one may come after the final
+    # status), by the constant controller alone
     readings = {stamp_ns(g.header.stamp) for g in got["goal"]}
-    assert readings <= {stamp_ns(c.header.stamp) for c in got["cmd"]}
+    answered = lambda: readings <= {stamp_ns(c.header.stamp) for c in list(got["cmd"])}  # noqa: E731
+    wait_for(answered, 10, "an answer to every reading")
+    assert {c.omega_rad_s for c in got["cmd"]} == {33.0}
+    assert {c.controller for c in got["cmd"]} == {contract.CONSTANT_NODE}
 
 
 def test_outside_controller_example_drives_the_simulator(graph, ros, tmp_path):
