@@ -51,7 +51,7 @@ HEADERS = (
 CXXFLAGS = ("-O2", "-std=c++17", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
 
 PLUGIN_ENV = "HOPPER_STEP_PLUGIN"
-_CONFIGURE, _ENABLE, _TICKS, _RESET_CONTACT = 1, 2, 3, 4
+_CONFIGURE, _ENABLE, _TICKS = 1, 2, 3
 
 
 class PhysicsStep(enum.Enum):
@@ -159,9 +159,6 @@ class NativeStep:
     def steps_applied(self) -> int:
         """Physics steps the plugin has applied forces to (modulo 2^31)."""
         return self._command([_TICKS])
-
-    def reset_contact(self) -> None:
-        self._command([_RESET_CONTACT])
 
 
 def main(argv: list[str] | None = None) -> int:

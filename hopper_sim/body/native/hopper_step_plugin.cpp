@@ -23,7 +23,6 @@
 //                for bit-identical steps, so the doubles travel as their bits.)
 //   2 enable:    ints [2, 0|1]  (a configured plugin starts disabled)
 //   3 ticks:     returns the number of steps it applied forces to (modulo 2^31)
-//   4 reset the contact anchors
 // Returns 0 on success, a negative number for a malformed command.
 
 #include "plugins/b3PluginAPI.h"
@@ -38,7 +37,7 @@ namespace {
 constexpr int kMaxSprings = 16;
 constexpr int kPoints = 4;
 
-enum Command { kConfigure = 1, kEnable = 2, kTicks = 3, kResetContact = 4 };
+enum Command { kConfigure = 1, kEnable = 2, kTicks = 3 };
 
 struct HopperStep {
   bool configured = false;
@@ -221,9 +220,6 @@ B3_SHARED_API int executePluginCommand_hopper_step(struct b3PluginContext* conte
       return 0;
     case kTicks:
       return static_cast<int>(s->ticks & 0x7fffffff);
-    case kResetContact:
-      s->reset_contact();
-      return 0;
     default:
       return -1;
   }
