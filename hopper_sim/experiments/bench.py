@@ -9,6 +9,7 @@ Prints a table (real-time factor = sim s / wall s), then the ratios. Rows:
  2p the same core with the Python step (the reference; bit-identical trajectories)
  3. sim node + constant controller, lockstep, no recorder (the sim node's own cost)
  4. the full lockstep graph: sim + ASM + recorder, separate processes
+ 4l the same graph with ``--streams lean`` (no viewer topics, the tip at the control rate)
  5. control-loop round trip per period (reading out -> command in), median and p99
  6. recorder: messages and MB recorded per wall second, expected vs recorded counts
  7. peak RSS of each node
@@ -36,6 +37,7 @@ from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Phase, expected_counts
 from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
+from hopper_sim.experiments.overrides import lean_overrides
 from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
 from hopper_sim.nodes.sim_params import sim_config
 from hopper_sim.recording.bag_reader import read_bag
@@ -93,14 +95,13 @@ class RssWatch:
         self.thread.join()
 
 
-def bench_graph(duration_s: float, controller: str, record: bool, tmp: Path) -> dict:
-    run_dir = tmp / f"{controller}_{'rec' if record else 'norec'}"
-    spec = TrialSpec(
-        run_dir=run_dir,
-        controller=controller,
-        record=record,
-        overrides={"sim": {"duration_s": duration_s}},
-    )
+def bench_graph(
+    duration_s: float, controller: str, record: bool, tmp: Path, lean: bool = False
+) -> dict:
+    run_dir = tmp / f"{controller}_{'rec' if record else 'norec'}{'_lean' if lean else ''}"
+    overrides = lean_overrides() if lean else {"sim": {}}
+    overrides["sim"]["duration_s"] = duration_s
+    spec = TrialSpec(run_dir=run_dir, controller=controller, record=record, overrides=overrides)
     trial = TrialGraph(spec)
     rss = RssWatch(trial.graph)
     try:
@@ -170,6 +171,7 @@ def main(argv=None) -> int:
         tmp = Path(tmp)
         node = bench_graph(args.duration, "constant", False, tmp)
         full = bench_graph(args.duration, "asm", True, tmp)
+        lean = bench_graph(args.duration, "asm", True, tmp, lean=True)
         sizes = [int(x) for x in args.campaign.split(",") if x.strip()]
         camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
     rows = [
@@ -178,25 +180,28 @@ def main(argv=None) -> int:
         ("2p bare physics core (Python step)", py_core),
         ("3 sim node + constant controller", node["rtf"]),
         ("4 full graph: sim + ASM + recorder", full["rtf"]),
+        ("4l the same, --streams lean", lean["rtf"]),
     ]
     print(f"\n{'path':42s} {'real-time factor':>16s}")
     for name, rtf in rows:
         print(f"{name:42s} {rtf:16.2f}")
     print(
         f"\nratios: 2/1 = {core / floor:.2f}, 2/2p = {core / py_core:.2f}, "
-        f"4/2 = {full['rtf'] / core:.2f}, 3/2 = {node['rtf'] / core:.2f}"
+        f"4/2 = {full['rtf'] / core:.2f}, 4l/2 = {lean['rtf'] / core:.2f}, "
+        f"3/2 = {node['rtf'] / core:.2f}"
     )
-    for label, r in (("sim node + constant", node), ("full graph", full)):
+    for label, r in (("sim node + constant", node), ("full graph", full), ("lean", lean)):
         ph, pub, wait = r["split"]
         print(
             f"{label}: sim node wall split physics {ph:.2f} s / publishing {pub:.2f} s / "
             f"waiting {wait:.2f} s; round trip median {r['rt_median_ms']:.2f} ms, "
             f"p99 {r['rt_p99_ms']:.2f} ms"
         )
-    print(
-        f"recorder: {full['msgs_per_s']:.0f} messages/s, {full['mb_per_s']:.2f} MB/s sustained; "
-        f"dropped vs expected: {full['dropped'] or 'none'}"
-    )
+    for label, r in (("full", full), ("lean", lean)):
+        print(
+            f"recorder ({label}): {r['msgs_per_s']:.0f} messages/s, {r['mb_per_s']:.2f} MB/s "
+            f"sustained; dropped vs expected: {r['dropped'] or 'none'}"
+        )
     print("peak RSS (MB): " + ", ".join(f"{k} {v / 1024:.0f}" for k, v in full["rss_kb"].items()))
     for n in sizes:
         one, two = camp[(n, 1)], camp[(n, 2)]

@@ -9,7 +9,8 @@ Experiments (each run its own recorded graph on its own ROS domain):
   --experiment grid --sigmas 100,150 --grid k=0.5,1,2 [--grid NAME=...] --trials 5 --out DIR
                                            (the sweep at every ASM setting; the best one)
 add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS.
---attractors auto places the ASM attractors from a characterization.csv (--characterization)."""
+--attractors auto places the ASM attractors from a characterization.csv (--characterization).
+--streams lean publishes only what the analysis needs (no viewer topics; bags ~8x smaller)."""
 
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
 
 REPO = contract.REPO_ROOT
 PROG = "run_demo"
@@ -72,6 +74,14 @@ def parse_args(argv=None) -> argparse.Namespace:
         help="render the trial's video from its bag afterwards (default <run dir>/trial.mp4)",
     )
     ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
+    ap.add_argument(
+        "--streams",
+        type=Streams,
+        choices=list(Streams),
+        default=Streams.FULL,
+        help="full: every topic of the contract; lean: no viewer topics, the tip once per "
+        "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 % faster)",
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument(
         "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
@@ -119,6 +129,10 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error("--foxglove-host needs --foxglove")
     if args.video and args.no_record:
         ap.error("--video renders the trial's bag: not with --no-record")
+    if args.streams is Streams.LEAN and (args.foxglove is not None or args.video):
+        ap.error("--streams lean publishes no frames or markers: not with --foxglove or --video")
+    if args.streams is Streams.LEAN and args.experiment == "characterize":
+        ap.error("--streams lean samples the tip at the control rate; Fig. 4 needs it at 100 Hz")
     return args
 
 
@@ -167,26 +181,11 @@ def resolve_attractors(args) -> list[float] | None:
 
 
 def overrides_from(args) -> dict[str, dict]:
-    import yaml
-
-    o: dict[str, dict] = {"sim": {}, "asm": {}, "constant": {}, "recorder": {}, "foxglove": {}}
+    o: dict[str, dict] = {role: {} for role in ROLES}
+    if args.streams is Streams.LEAN:
+        read_overrides(LEAN_STREAMS, o)
     if args.params:
-        try:
-            extra = yaml.safe_load(args.params.read_text()) or {}
-        except OSError as e:
-            raise ParameterError(f"--params {args.params}: {e.strerror}") from None
-        except UnicodeDecodeError:
-            raise ParameterError(f"--params {args.params}: not a text file") from None
-        except yaml.YAMLError as e:
-            where = getattr(e, "problem_mark", None)
-            at = f" (line {where.line + 1})" if where else ""
-            raise ParameterError(f"--params {args.params}: not valid YAML{at}") from None
-        if not isinstance(extra, dict):
-            raise ParameterError(f"--params {args.params}: must be a mapping of roles")
-        for role, values in extra.items():
-            if role not in o or not isinstance(values, dict):
-                raise ParameterError(f"{args.params}: top-level keys must be {', '.join(o)}")
-            o[role].update(values)
+        read_overrides(args.params, o)
     if args.sigma is not None:
         o["asm"]["sigma"] = args.sigma
     if args.seed is not None:

@@ -52,6 +52,35 @@ def test_short_trial_end_to_end(tmp_path):
     assert len(trial.omega) >= 400 and trial.xy
 
 
+def test_lean_streams_record_the_same_trial_without_the_viewer_topics(tmp_path):
+    """--streams lean: the same readings byte for byte (the tip sample and the viewers'
+    topics only read the body), one tip state per control period, no frames or markers,
+    and the bag check holds the lean bag to its own counts."""
+    runs = {}
+    for streams in ("full", "lean"):
+        runs[streams] = tmp_path / streams
+        args = ("--duration", "5", "--seed", "3", "--streams", streams, "--quiet")
+        out = run_demo(*args, "--bag", str(runs[streams]))
+        assert out.returncode == 0, out.stderr
+        assert "bag check: ok" in out.stdout, out.stdout
+    topics = {}
+    for streams, run in runs.items():
+        topics[streams] = {}
+        for m in read_bag(run):
+            topics[streams].setdefault(m.topic.name, []).append(m.data)
+    full, lean = topics["full"], topics["lean"]
+    for name in (contract.POSE, contract.GOAL_DISTANCE, contract.ASM_STATE, contract.ROTOR_STATE):
+        assert lean[name] == full[name], name
+    assert len(lean[contract.TIP_STATE]) == 100 and len(full[contract.TIP_STATE]) == 500
+    viewers = {contract.MARKERS, contract.JOINT_STATES, contract.TF, contract.TF_STATIC}
+    assert viewers <= set(full) and not viewers & set(lean)
+    bad = run_demo(
+        "--streams", "lean", "--experiment", "characterize", "--out", str(tmp_path / "c")
+    )
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "Fig. 4" in bad.stderr and not (tmp_path / "c").exists()
+
+
 def test_noise_sweep_two_by_two_jobs_2_and_resume(tmp_path):
     out_dir = tmp_path / "sweep"
     args = (
@@ -369,8 +398,8 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
 
 
 def test_bench_smoke_prints_every_row_and_loses_nothing():
-    """hopper-bench on a tiny input (2 s runs, no campaign): the four real-time factors,
-    their ratios and the recorder's counts, nothing dropped."""
+    """hopper-bench on a tiny input (2 s runs, no campaign): every real-time factor, their
+    ratios and the recorder's counts, nothing dropped with the full or the lean streams."""
     out = subprocess.run(
         [sys.executable, "-m", "hopper_sim.experiments.bench", "--duration", "2", "--campaign", ""],
         capture_output=True, text=True, timeout=300,
@@ -378,10 +407,11 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     assert out.returncode == 0, out.stderr
     rtf = {}
     for line in out.stdout.splitlines():
-        m = re.match(r"(\d) (.+?)\s{2,}([\d.]+)$", line)
+        m = re.match(r"(\d[a-z]?) (.+?)\s{2,}([\d.]+)$", line)
         if m:
-            rtf[int(m.group(1))] = float(m.group(3))
-    assert sorted(rtf) == [1, 2, 3, 4] and all(v > 0 for v in rtf.values()), out.stdout
-    assert rtf[1] > rtf[2]  # stepSimulation alone is the floor of the core's cost
-    assert "ratios: 2/1 = " in out.stdout
-    assert "dropped vs expected: none" in out.stdout
+            rtf[m.group(1)] = float(m.group(3))
+    assert sorted(rtf) == ["1", "2", "2p", "3", "4", "4l"], out.stdout
+    assert all(v > 0 for v in rtf.values()), out.stdout
+    assert rtf["1"] > rtf["2"]  # stepSimulation alone is the floor of the core's cost
+    assert "ratios: 2/1 = " in out.stdout and "4l/2 = " in out.stdout
+    assert out.stdout.count("dropped vs expected: none") == 2, out.stdout
