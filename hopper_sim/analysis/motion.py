@@ -53,3 +53,15 @@ def dominant_amplitudes(samples: np.ndarray, dt_s: float) -> tuple[np.ndarray, n
     idx = spec[1:].argmax(axis=0) + 1
     cols = np.arange(x.shape[1])
     return spec[idx, cols], w[idx]
+
+
+def heading_rate_fit(times_s, heading_rad, from_s: float) -> float:
+    """Long-run heading rate (rad/s): the slope of a line through the unwrapped heading
+    over t >= ``from_s`` s (NaN with fewer than 10 samples there). Over 5 s a heading
+    that turns a degree a second hides in a slow gait's wobble; over tens of seconds it
+    is what decides whether a gait walks a line or an arc."""
+    t, h = np.asarray(times_s), np.unwrap(np.asarray(heading_rad))
+    keep = t >= from_s
+    if keep.sum() < 10:
+        return math.nan
+    return float(np.polyfit(t[keep], h[keep], 1)[0])

@@ -8,7 +8,7 @@
 # It decides the slow attractor: at 27.5 rad/s the foot sits at its lift-off threshold,
 # and 0.057 / 0.049 / 0.040 / 0.031 kg gave 0.04 / 0.15 / 3.7 / 24.8 mm/s there.
 search:
-  motor_mass_kg: [0.025, 0.060]                # a small DC motor and its mount
+  motor_mass_kg: [0.015, 0.060]                # a small DC motor and its mount
   beam_linear_density_kg_per_m: [0.12, 0.26]   # 1.5-3 mm aluminium strip, 30 mm wide
   joint_damping_n_m_s_per_rad: [0.015, 0.06]   # lightly damped metal beam
   rotor_offset_y_m: [-0.08, -0.02]             # "one rotating object on the right side"
@@ -42,6 +42,10 @@ probes:
   fast: 42.5
   fast_neighbours: [40.0, 45.0]
 duration_s: 10.0                  # Sec. 3.2: 10 s runs, statistics over t = 5..10 s
+# The attractors run longer: their heading rate is fitted over t >= 10 s of these runs.
+# Over 5 s a heading turning 1 deg/s hides in the slow gait's wobble (the 5 s figure of the
+# previous body said 0.7 deg/s at 42.5 where 60 s runs showed 1.6).
+attractor_duration_s: 40.0
 
 # Robustness: a candidate's attractor score is the worst over these variants (a body
 # that shows the gaits only at one exact motor mass is a knife edge, not a robot).
@@ -58,11 +62,14 @@ targets:
   still_max_speed_m_s: 0.0005        # "barely move" at <= 15 rad/s: under 0.5 mm/s
   slow_speed_m_s: [0.001, 0.010]     # "low travelling speed": 1-10 mm/s
   slow_min_sigma_theta_rad: 0.4      # "changing its direction": scattered travel (Fig. 6b)
-  slow_min_turn_rad_s: 0.0175        # ... and a heading that turns, >= 1 deg/s
+  slow_min_turn_rad_s: 0.035         # ... and a heading that turns, >= 2 deg/s: Fig. 8a's
+                                     # arrows, 50 s apart, point different ways at sigma 50
+                                     # (2 deg/s turns the heading 100 deg in 50 s)
   fast_speed_ratio: 3.0              # "higher travelling speed": >= 3x the slow attractor
   fast_max_sigma_theta_rad: 0.3      # "keep going in the same direction"
-  fast_max_turn_rad_s: 0.0175        # ... a heading that holds: <= 1 deg/s (turn radius
-                                     # >= 1.4 m, the start distance, at ~25 mm/s)
+  fast_min_turn_radius_m: 1.4        # ... a heading that holds: the arc it walks (speed /
+                                     # long-run turn rate) no tighter than the 1.4 m start
+                                     # distance, so a fast run can carry it to the goal
 
 # CMA-ES (cmaes) over the ranges scaled to [0, 1].
 optimizer:

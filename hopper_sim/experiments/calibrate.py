@@ -3,10 +3,12 @@
 
 Each candidate body is run on the physics core at constant omega (10 s after the settle,
 the characterization's statistics over t = 5..10 s) at the probe frequencies of
-``config/calibration.yaml``. The ASM's attractors (27.5 and 42.5 rad/s) are scored under
-every perturbation of the config (motor mass +-10 %, damping x0.7 / x1.3, a second start
-state) and the worst variant counts; their neighbours and the still band are scored on
-the nominal body. Penalties are >= 0, 0 where the paper's words hold.
+``config/calibration.yaml``. The ASM's attractors (27.5 and 42.5 rad/s) run
+``attractor_duration_s`` (default ``duration_s``); from 20 s on, their heading rate is the
+long-run one (a line through the heading over t >= 10 s) instead of the 5 s window's. They
+are scored under every perturbation of the config (motor mass +-10 %, damping x0.7 /
+x1.3, a second start state) and the worst variant counts; their neighbours and the still
+band are scored on the nominal body. Penalties are >= 0, 0 where the paper's words hold.
 
 Writes to ``--out``: ``evaluations.csv`` (every candidate and its figures, appended as it
 goes), ``cma_state.pkl`` (the optimiser after each generation: ``--resume`` goes on from
@@ -36,6 +38,7 @@ import yaml
 from cmaes import CMA
 from tqdm import tqdm
 
+from hopper_sim.analysis.motion import heading_rate_fit
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.param_spec import ParameterError
@@ -44,6 +47,7 @@ from hopper_sim.experiments.characterize import run_constant
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "calibration.yaml"
 PENALTY_CAP = 3.0  # one criterion can cost at most this much (keeps the landscape smooth)
 UNSTABLE_PENALTY = 10.0
+LONG_RUN_FROM_S = 10.0  # a long run's heading rate is fitted from here on (s)
 
 
 @dataclass(frozen=True)
@@ -128,11 +132,14 @@ def probe(params: RobotParams, omega: float, duration_s: float, rotor_angle: flo
         return Probe(omega, True)
     if row["unstable"]:
         return Probe(omega, True)
+    turn = row["heading_rate_rad_s"]  # over the 5..10 s window
+    if duration_s >= 2 * LONG_RUN_FROM_S:
+        turn = heading_rate_fit(row["times_s"], row["heading_rad"], LONG_RUN_FROM_S)
     return Probe(
         omega,
         False,
         speed_m_s=row["D_m_m"],  # Eq. 11 over 1 s intervals: m per s
-        turn_rad_s=abs(row["heading_rate_rad_s"]),
+        turn_rad_s=abs(turn),
         sigma_theta_rad=row["sigma_theta_rad"],
         amp_xy_m=max(row["amp_x_m"], row["amp_y_m"]),
         amp_z_m=row["amp_z_m"],
@@ -164,13 +171,20 @@ def slow_penalty(p: Probe, tg: dict) -> float:
 
 
 def fast_penalty(p: Probe, slow_speed_m_s: float, tg: dict) -> float:
-    """Fast attractor: >= ratio x the slow speed, straight, heading held, x/y-heavy tip."""
+    """Fast attractor: >= ratio x the slow speed, straight, an arc of >= the minimum turn
+    radius, x/y-heavy tip."""
     if p.unstable:
         return UNSTABLE_PENALTY
+    if "fast_min_turn_radius_m" in tg:
+        # the path's curvature (turn rate / speed), not the turn rate alone: a slower gait
+        # turning as fast walks a tighter arc
+        held = tg["fast_min_turn_radius_m"] * p.turn_rad_s / max(p.speed_m_s, 1e-6) - 1.0
+    else:  # the earlier target, a turn rate (results/calibration/long_run_turn_rate/)
+        held = p.turn_rad_s / tg["fast_max_turn_rad_s"] - 1.0
     return (
         _cap(1.0 - p.speed_m_s / (tg["fast_speed_ratio"] * max(slow_speed_m_s, 1e-4)))
         + _cap(p.sigma_theta_rad / tg["fast_max_sigma_theta_rad"] - 1.0)
-        + _cap(p.turn_rad_s / tg["fast_max_turn_rad_s"] - 1.0)
+        + _cap(held)
         + _cap(1.0 - p.amp_xy_m / p.amp_z_m)
     )
 
@@ -208,6 +222,14 @@ def run_list(cfg: dict) -> list[tuple[str, float]]:
     return runs + [("nominal", w) for w in nominal if w not in robust]
 
 
+def run_duration_s(cfg: dict, omega: float) -> float:
+    """Sim seconds of a probe run at ``omega``: the attractors' long runs, else 10 s."""
+    pr = cfg["probes"]
+    if omega in (pr["slow"], pr["fast"]):
+        return float(cfg.get("attractor_duration_s", cfg["duration_s"]))
+    return float(cfg["duration_s"])
+
+
 def figures(runs: dict[tuple[str, float], Probe], cfg: dict) -> dict[str, float]:
     """The nominal attractor figures and the speed range over the variants, for the CSV."""
     out = {}
@@ -223,6 +245,7 @@ def figures(runs: dict[tuple[str, float], Probe], cfg: dict) -> dict[str, float]
                 f"{tag}_tip_z_over_xy": p.amp_z_m / p.amp_xy_m,
                 f"{tag}_speed_min_mm_s": min(speeds, key=_nan_last),
                 f"{tag}_speed_max_mm_s": max(speeds, key=_nan_first),
+                f"{tag}_turn_radius_m": p.speed_m_s / max(p.turn_rad_s, 1e-9),
             }
         )
     return out
@@ -250,12 +273,14 @@ CSV_TAIL = [
     "slow_sigma_theta_rad",
     "slow_turn_deg_s",
     "slow_tip_z_over_xy",
+    "slow_turn_radius_m",
     "fast_speed_mm_s",
     "fast_speed_min_mm_s",
     "fast_speed_max_mm_s",
     "fast_sigma_theta_rad",
     "fast_turn_deg_s",
     "fast_tip_z_over_xy",
+    "fast_turn_radius_m",
     "note",
 ]
 INVALID_SCORE = 100.0  # a body the model refuses (e.g. no mass left for the foot)
@@ -299,7 +324,7 @@ def evaluate(pool, base, fixed, cands: list[dict], cfg: dict, bar, probes_out=No
     for i, p in bodies.items():
         for name, w in run_list(cfg):
             pv, angle = variant(p, cfg["perturbations"][name])
-            futs[pool.submit(probe, pv, w, cfg["duration_s"], angle)] = (i, name, w)
+            futs[pool.submit(probe, pv, w, run_duration_s(cfg, w), angle)] = (i, name, w)
     runs: dict[int, dict] = {i: {} for i in bodies}
     for fut in as_completed(futs):
         i, name, w = futs[fut]
@@ -492,6 +517,37 @@ def plot_search(rows: list[dict], names: list[str], path: Path) -> None:
     plt.close(fig)
 
 
+def plot_tradeoff(rows: list[dict], cfg: dict, path: Path) -> None:
+    """The steering trade-off of every candidate: the slow gait's long-run heading rate
+    (deg/s) against the fast gait's turn radius (m, its speed over its heading rate),
+    coloured by the slow gait's speed; the targets as lines, the best candidate ringed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    def col(name):
+        return np.array([float(r[name]) if r.get(name) not in (None, "") else np.nan for r in rows])
+
+    slow_turn, slow_v = col("slow_turn_deg_s"), col("slow_speed_mm_s")
+    radius = 1e-3 * col("fast_speed_mm_s") / np.radians(np.maximum(col("fast_turn_deg_s"), 1e-6))
+    tg = cfg["targets"]
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    sc = ax.scatter(slow_turn, radius, c=np.log10(np.maximum(slow_v, 1e-3)), s=12, cmap="viridis")
+    fig.colorbar(sc, ax=ax, label="log10 slow speed (mm/s)")
+    best = int(np.nanargmin(col("total")))
+    ax.scatter(slow_turn[best], radius[best], s=90, facecolors="none", edgecolors="C3")
+    ax.axvline(math.degrees(tg["slow_min_turn_rad_s"]), color="C3", lw=0.8, ls="--")
+    ax.axhline(tg["fast_min_turn_radius_m"], color="C3", lw=0.8, ls="--")
+    ax.set_yscale("log")
+    ax.set_xlabel("slow attractor: long-run heading rate (deg/s, nominal body)")
+    ax.set_ylabel("fast attractor: turn radius (m)")
+    ax.set_title("wanted: right of and above the dashed lines", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     ap = OneLineParser(
         prog="hopper-calibrate",
@@ -542,9 +598,10 @@ def main(argv=None) -> int:
     rows = read_evaluations(cal.csv_path)
     best = write_best(rows, base, cal.fixed, cal.space.names, args.out / "best.yaml")
     plot_search(rows, cal.space.names, args.out / "search.png")
+    plot_tradeoff(rows, cfg, args.out / "tradeoff.png")
     values = ", ".join(f"{k}={v}" for k, v in best.items() if k.endswith(("_per_m", "_rad", "_m")))
     print(f"best penalty {best['score']:.3f}: motor {best['motor_mass_kg (derived)']} kg, {values}")
-    print(f"wrote {cal.csv_path}, {args.out / 'best.yaml'}, {args.out / 'search.png'}")
+    print(f"wrote {cal.csv_path}, best.yaml, search.png and tradeoff.png in {args.out}")
     return 0
 
 

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hopper_sim.analysis.motion import heading_rate_fit
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.param_spec import ParameterError
@@ -45,8 +46,8 @@ def turning(row: dict) -> dict:
     keep = t >= FIT_FROM_S
     if row["unstable"] or keep.sum() < 10:
         return dict.fromkeys(("heading_rate_deg_s", "speed_mm_s", "travel_deg", "net_m"), math.nan)
-    t, xy, heading = t[keep], xy[keep], heading[keep]
-    rate = np.polyfit(t, heading, 1)[0]
+    rate = heading_rate_fit(t, heading, FIT_FROM_S)
+    t, xy = t[keep], xy[keep]
     path = np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1))
     net = xy[-1] - xy[0]
     return {
@@ -69,6 +70,8 @@ def bodies(base: RobotParams, grid: dict[str, list[float]]) -> list[tuple[str, R
     robot.yaml values), the chosen body first."""
     out = [("chosen", base)]
     names = list(grid)
+    if not names:  # the body alone (the product of no values is one empty combination)
+        return out
     for values in itertools.product(*(grid[n] for n in names)):
         x = dict(zip(names, values, strict=True))
         out.append((",".join(f"{n}={v:g}" for n, v in x.items()), body(base, {}, x)))

@@ -23,7 +23,7 @@ targets:
   slow_min_turn_rad_s: 0.0175
   fast_speed_ratio: 3.0
   fast_max_sigma_theta_rad: 0.3
-  fast_max_turn_rad_s: 0.0175
+  fast_min_turn_radius_m: 1.4
 optimizer:
   population: 4
   sigma0: 0.25

@@ -35,7 +35,7 @@ def test_calibration_scores_every_candidate_and_resumes(tmp_path, capsys):
     best = yaml.safe_load((out / "best.yaml").read_text())
     assert best["score"] == min(float(r["total"]) for r in first)
     assert 0.035 <= best["motor_mass_kg (derived)"] <= 0.045  # the foot took the rest of M
-    assert (out / "search.png").stat().st_size > 0
+    assert (out / "search.png").stat().st_size > 0 and (out / "tradeoff.png").stat().st_size > 0
     # the same --out again without --resume is refused, before anything runs
     assert main(["--config", str(TINY), "--out", str(out)]) == 2
     assert "pass --resume" in capsys.readouterr().err
@@ -71,3 +71,25 @@ def test_a_candidate_scores_as_its_worst_variant():
     s = score(runs, cfg)
     assert s["worst_variant"] == "motor_plus_10pc"
     assert s["total"] == pytest.approx(math.log10(1e-3 / 4e-5))  # 1.4 decades below 1 mm/s
+
+
+def test_the_attractors_run_long_and_their_heading_rate_is_the_long_run_fit():
+    """A heading that turns 1 deg/s under a wobble of 3 deg: the fit over t >= 10 s finds
+    the turn. The attractor probes run ``attractor_duration_s``, the others ``duration_s``."""
+    import numpy as np
+
+    from hopper_sim.analysis.motion import heading_rate_fit
+    from hopper_sim.experiments.calibrate import load_config, run_duration_s
+
+    t = np.arange(0.0, 40.0, 0.05)
+    heading = np.radians(1.0) * t + 0.05 * np.sin(2 * np.pi * t / 3.0 + 1.0)
+    assert math.degrees(heading_rate_fit(t, heading, 10.0)) == pytest.approx(1.0, abs=0.05)
+    # wrapped headings are unwrapped first
+    wrapped = np.angle(np.exp(1j * (np.radians(30.0) * t)))
+    assert math.degrees(heading_rate_fit(t, wrapped, 10.0)) == pytest.approx(30.0, rel=1e-6)
+    assert math.isnan(heading_rate_fit(t[:100], heading[:100], 10.0))  # nothing after 10 s
+    cfg = load_config()
+    assert run_duration_s(cfg, cfg["probes"]["slow"]) == cfg["attractor_duration_s"] >= 20.0
+    assert run_duration_s(cfg, cfg["probes"]["fast"]) == cfg["attractor_duration_s"]
+    assert run_duration_s(cfg, cfg["probes"]["still"][0]) == cfg["duration_s"]
+    assert run_duration_s(load_config(TINY), 27.5) == 10.0  # no attractor_duration_s: 10 s
