@@ -378,6 +378,14 @@ class Calibration:
                 f"{self.state_path} is a run of reading '{state['reading']}' seed "
                 f"{state['seed']}: resume it with those"
             )
+        if self.csv_path.exists():
+            with open(self.csv_path, newline="") as f:
+                header = next(csv.reader(f), [])
+            if header != self.columns:
+                raise ParameterError(
+                    f"{self.csv_path} has other columns than this calibration writes "
+                    "(another version or configuration): start a new --out"
+                )
         self.cma, self.generation = state["cma"], state["generation"]
 
     def run(self, generations: int, jobs: int) -> int:
@@ -538,7 +546,8 @@ def plot_tradeoff(rows: list[dict], cfg: dict, path: Path) -> None:
     best = int(np.nanargmin(col("total")))
     ax.scatter(slow_turn[best], radius[best], s=90, facecolors="none", edgecolors="C3")
     ax.axvline(math.degrees(tg["slow_min_turn_rad_s"]), color="C3", lw=0.8, ls="--")
-    ax.axhline(tg["fast_min_turn_radius_m"], color="C3", lw=0.8, ls="--")
+    if "fast_min_turn_radius_m" in tg:  # the earlier configuration judged a turn rate
+        ax.axhline(tg["fast_min_turn_radius_m"], color="C3", lw=0.8, ls="--")
     ax.set_yscale("log")
     ax.set_xlabel("slow attractor: long-run heading rate (deg/s, nominal body)")
     ax.set_ylabel("fast attractor: turn radius (m)")

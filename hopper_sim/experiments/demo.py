@@ -76,9 +76,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
     ap.add_argument(
         "--streams",
-        type=Streams,
-        choices=list(Streams),
-        default=Streams.FULL,
+        choices=[s.value for s in Streams],
+        default=Streams.FULL.value,
         help="full: every topic of the contract; lean: no viewer topics, the tip once per "
         "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 % faster)",
     )
@@ -111,6 +110,13 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--dask-scheduler", metavar="ADDRESS", help="run trials on a Dask cluster")
     ap.add_argument("--out", type=Path, help="experiment output directory")
     args = ap.parse_args(argv)
+    args.streams = Streams(args.streams)
+    check_args(ap, args)
+    return args
+
+
+def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """The combinations of options that cannot work: one line (``ap.error``, exit 2)."""
     if args.experiment != "trial" and args.out is None:
         ap.error(f"--experiment {args.experiment} needs --out DIR")
     if args.jobs < 1 or args.trials < 1:
@@ -133,7 +139,6 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error("--streams lean publishes no frames or markers: not with --foxglove or --video")
     if args.streams is Streams.LEAN and args.experiment == "characterize":
         ap.error("--streams lean samples the tip at the control rate; Fig. 4 needs it at 100 Hz")
-    return args
 
 
 def parse_grid(items: list[str]) -> dict[str, list[float]]:
@@ -183,7 +188,7 @@ def resolve_attractors(args) -> list[float] | None:
 def overrides_from(args) -> dict[str, dict]:
     o: dict[str, dict] = {role: {} for role in ROLES}
     if args.streams is Streams.LEAN:
-        read_overrides(LEAN_STREAMS, o)
+        read_overrides(LEAN_STREAMS, o, "--streams lean")
     if args.params:
         read_overrides(args.params, o)
     if args.sigma is not None:

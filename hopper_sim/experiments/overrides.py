@@ -26,28 +26,29 @@ class Streams(enum.Enum):
 LEAN_STREAMS = Path(__file__).resolve().parents[1] / "config" / "streams_lean.yaml"
 
 
-def read_overrides(path: Path, o: dict[str, dict]) -> None:
-    """Merge a ``--params``-shaped YAML file (``{role: {name: value}}``) into ``o``."""
+def read_overrides(path: Path, o: dict[str, dict], option: str = "--params") -> None:
+    """Merge a ``--params``-shaped YAML file (``{role: {name: value}}``) into ``o``;
+    ``option`` names the file's origin in the error (ParameterError, one line)."""
     try:
         extra = yaml.safe_load(path.read_text()) or {}
     except OSError as e:
-        raise ParameterError(f"--params {path}: {e.strerror}") from None
+        raise ParameterError(f"{option} {path}: {e.strerror}") from None
     except UnicodeDecodeError:
-        raise ParameterError(f"--params {path}: not a text file") from None
+        raise ParameterError(f"{option} {path}: not a text file") from None
     except yaml.YAMLError as e:
         where = getattr(e, "problem_mark", None)
         at = f" (line {where.line + 1})" if where else ""
-        raise ParameterError(f"--params {path}: not valid YAML{at}") from None
+        raise ParameterError(f"{option} {path}: not valid YAML{at}") from None
     if not isinstance(extra, dict):
-        raise ParameterError(f"--params {path}: must be a mapping of roles")
+        raise ParameterError(f"{option} {path}: must be a mapping of roles")
     for role, values in extra.items():
         if role not in o or not isinstance(values, dict):
-            raise ParameterError(f"{path}: top-level keys must be {', '.join(o)}")
+            raise ParameterError(f"{option} {path}: top-level keys must be {', '.join(o)}")
         o[role].update(values)
 
 
 def lean_overrides() -> dict[str, dict]:
     """The ``--streams lean`` overrides (config/streams_lean.yaml)."""
     o: dict[str, dict] = {role: {} for role in ROLES}
-    read_overrides(LEAN_STREAMS, o)
+    read_overrides(LEAN_STREAMS, o, "--streams lean")
     return o

@@ -43,6 +43,14 @@ def test_calibration_scores_every_candidate_and_resumes(tmp_path, capsys):
     assert main([*again, "--out", str(out)]) == 0
     second = rows(out)
     assert second[:4] == first and [r["generation"] for r in second[4:]] == ["1"] * 4
+    # a file of another version (a column fewer) is not appended to with shifted columns
+    csv_path = out / "evaluations.csv"
+    lines = csv_path.read_text().splitlines()
+    csv_path.write_text("\n".join([lines[0].replace(",note", "")] + lines[1:]) + "\n")
+    capsys.readouterr()  # the resumed run's progress bar
+    assert main([*again[:3], "3", *again[4:], "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "other columns" in err[0]
 
 
 def test_bad_reading_is_one_line_and_writes_nothing(tmp_path, capsys):

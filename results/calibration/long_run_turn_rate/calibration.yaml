@@ -44,9 +44,9 @@ probes:
   fast: 42.5
   fast_neighbours: [40.0, 45.0]
 duration_s: 10.0                  # Sec. 3.2: 10 s runs, statistics over t = 5..10 s
-# The attractors run longer: their heading rate is fitted over t >= 10 s of these runs.
-# Over 5 s a heading turning 1 deg/s hides in the slow gait's wobble (the 5 s figure of the
-# previous body said 0.7 deg/s at 42.5 where 60 s runs showed 1.6).
+# The attractors run longer: their heading rate is fitted over t >= 10 s of these runs
+# (from 20 s on; shorter runs keep the 5 s window's). A fast run acts over tens of
+# seconds, and a 5 s figure of a scattered slow gait is one sample of its wobble.
 attractor_duration_s: 40.0
 
 # Robustness: a candidate's attractor score is the worst over these variants (a body
