@@ -11,6 +11,7 @@ from geometry_msgs.msg import PoseStamped
 from ros_helpers import participant_waits
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
+from hopper_sim.body.native_step import PLUGIN_ENV
 from hopper_sim.common import contract, qos
 from hopper_sim.common.contract import ROLES
 from hopper_sim.common.ros_time import stamp_ns
@@ -194,7 +195,7 @@ def test_bad_parameter_stops_node_naming_it(graph, tmp_path):
 
 
 def test_sim_node_without_its_native_step_is_one_line(graph, tmp_path):
-    env = {**graph.env, "HOPPER_STEP_PLUGIN": str(tmp_path / "absent.so")}
+    env = {**graph.env, PLUGIN_ENV: str(tmp_path / "absent.so")}
     out = run_node_to_exit("hopper_sim.nodes.sim_node", write_params("sim", tmp_path, {}), env)
     assert out.returncode == 2
     assert "physics_step" in out.stderr and "make setup" in out.stderr
