@@ -412,6 +412,9 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
             rtf[m.group(1)] = float(m.group(3))
     assert sorted(rtf) == ["1", "2", "2p", "3", "4", "4l"], out.stdout
     assert all(v > 0 for v in rtf.values()), out.stdout
-    assert rtf["1"] > rtf["2"]  # stepSimulation alone is the floor of the core's cost
+    # Row 1 times stepSimulation inside the Python-step core's run (row 2p), so it bounds
+    # that core; the native core computes its forces inside its own stepSimulation, and on
+    # 2 s runs the two come within noise of each other (26.9 vs 28.9 seen), no bound there.
+    assert rtf["1"] > rtf["2p"]
     assert "ratios: 2/1 = " in out.stdout and "4l/2 = " in out.stdout
     assert out.stdout.count("dropped vs expected: none") == 2, out.stdout
