@@ -8,24 +8,24 @@ command again; a reading older than the last one answered is ignored.
 from __future__ import annotations
 
 import rclpy
-from rclpy.node import Node
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim.common import contract, qos
+from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import node_parameters
 from hopper_sim.common.param_spec import Spec
 from hopper_sim.common.ros_time import stamp_ns
 
 
-class ControllerNode(Node):
+class ControllerNode(ComposableNode):
     """Subclasses set ``name``/``specs`` and implement ``decide(reading, dt) -> omega``."""
 
     name = "controller"
     specs: list[Spec] = []
 
-    def __init__(self):
-        super().__init__(self.name)
+    def __init__(self, intra: IntraProcess | None = None):
+        super().__init__(self.name, intra=intra)
         self.log = self.get_logger()
         self.p = node_parameters(self, self.specs)
         self.setup()

@@ -54,23 +54,30 @@ def recorded_readings(run: Path) -> int:
         return 0
 
 
-def start_demo_trial(run: Path, duration_s: float = 250.0) -> subprocess.Popen:
+# the processes of one trial's graph, and the one whose log says the trial started
+GRAPH_PROCESSES = {"processes": (3, "sim"), "composed": (1, "composed")}
+
+
+def start_demo_trial(
+    run: Path, duration_s: float = 250.0, composition: str = "processes"
+) -> subprocess.Popen:
     """Start ``run_demo.py`` for one trial; return once its simulator has started and the
     recorder has flushed a chunk holding a reading (so a stop now has data to keep)."""
     demo = subprocess.Popen(
-        [*DEMO, "--duration", str(duration_s), "--bag", str(run)],
+        [*DEMO, "--duration", str(duration_s), "--bag", str(run), "--composition", composition],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    sim_log = run / "logs" / "sim.log"
+    n_processes, clock = GRAPH_PROCESSES[composition]
+    sim_log = run / "logs" / f"{clock}.log"
     try:
         wait_for(
             lambda: sim_log.exists() and "starting trial" in sim_log.read_text(),
             90,
             "the trial to start",
         )
-        wait_for(lambda: len(children(demo.pid)) == 3, 10, "three node processes")
+        wait_for(lambda: len(children(demo.pid)) == n_processes, 10, f"{n_processes} processes")
         wait_for(lambda: recorded_readings(run) > 0, 30, "a recorded reading", poll_s=0.2)
     except BaseException:
         finish(demo)

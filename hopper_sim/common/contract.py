@@ -133,6 +133,21 @@ ROLES = {
     )
 }  # fmt: skip
 CONTROLLER_ROLES = ("asm", "constant")
+# A trial's nodes in one process (hopper_sim.nodes.composed): the roles it can hold and
+# the name of its process in a graph.
+COMPOSABLE_ROLES = ("sim", *CONTROLLER_ROLES, "recorder")
+COMPOSED_MODULE = "hopper_sim.nodes.composed"
+COMPOSED_PROCESS = "composed"
+
+
+class Composition(enum.Enum):
+    """How a trial's nodes run: one process each (the graph a user watches and swaps
+    nodes of), or composed into one process with intra-process delivery (campaigns)."""
+
+    PROCESSES = "processes"
+    COMPOSED = "composed"
+
+
 # Environment variable naming a node's end of its graph's parent-liveness pipe.
 PARENT_FD_ENV = "HOPPER_PARENT_FD"
 

@@ -10,10 +10,13 @@ Prints a table (real-time factor = sim s / wall s), then the ratios. Rows:
  3. sim node + constant controller, lockstep, no recorder (the sim node's own cost)
  4. the full lockstep graph: sim + ASM + recorder, separate processes
  4l the same graph with ``--streams lean`` (no viewer topics, the tip at the control rate)
+ 4c the same nodes composed into one process (``--composition composed``; the same bag)
+ 4cl composed, lean streams
  5. control-loop round trip per period (reading out -> command in), median and p99
  6. recorder: messages and MB recorded per wall second, expected vs recorded counts
  7. peak RSS of each node
- 8. campaign scaling: wall time of N short trials with --jobs 1 and --jobs 2
+ 8. campaign scaling: wall time of N short trials with --jobs 1 and --jobs 2, composed
+    and as processes
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.cli import OneLineParser
-from hopper_sim.common.contract import Phase, expected_counts
+from hopper_sim.common.contract import Composition, Phase, expected_counts
 from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.experiments.overrides import lean_overrides
 from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
@@ -96,12 +99,25 @@ class RssWatch:
 
 
 def bench_graph(
-    duration_s: float, controller: str, record: bool, tmp: Path, lean: bool = False
+    duration_s: float,
+    controller: str,
+    record: bool,
+    tmp: Path,
+    lean: bool = False,
+    composition: Composition = Composition.PROCESSES,
 ) -> dict:
-    run_dir = tmp / f"{controller}_{'rec' if record else 'norec'}{'_lean' if lean else ''}"
+    run_dir = tmp / (
+        f"{controller}_{'rec' if record else 'norec'}{'_lean' if lean else ''}_{composition.value}"
+    )
     overrides = lean_overrides() if lean else {"sim": {}}
     overrides["sim"]["duration_s"] = duration_s
-    spec = TrialSpec(run_dir=run_dir, controller=controller, record=record, overrides=overrides)
+    spec = TrialSpec(
+        run_dir=run_dir,
+        controller=controller,
+        record=record,
+        overrides=overrides,
+        composition=composition,
+    )
     trial = TrialGraph(spec)
     rss = RssWatch(trial.graph)
     try:
@@ -144,12 +160,17 @@ def bench_graph(
 
 
 def bench_campaign(sizes: list[int], duration_s: float, tmp: Path) -> dict:
+    """Wall s of each campaign size with --jobs 1 and 2, composed and as processes."""
     out = {}
     for n in sizes:
-        for jobs in (1, 2):
-            t0 = time.perf_counter()
-            run_campaign(noise_sweep_jobs([150.0], n, duration_s), tmp / f"c{n}_{jobs}", jobs)
-            out[(n, jobs)] = time.perf_counter() - t0
+        for comp in Composition:
+            for jobs in (1, 2):
+                trials = noise_sweep_jobs([150.0], n, duration_s)
+                for job in trials:
+                    job.composition = comp
+                t0 = time.perf_counter()
+                run_campaign(trials, tmp / f"c{n}_{jobs}_{comp.value}", jobs)
+                out[(n, comp, jobs)] = time.perf_counter() - t0
     return out
 
 
@@ -167,49 +188,74 @@ def main(argv=None) -> int:
     )
     py_core, floor = bench_core(args.duration, PhysicsStep.PYTHON)
     core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
+    d, composed = args.duration, Composition.COMPOSED
     with tempfile.TemporaryDirectory(prefix="hopper-bench-") as tmp:
         tmp = Path(tmp)
-        node = bench_graph(args.duration, "constant", False, tmp)
-        full = bench_graph(args.duration, "asm", True, tmp)
-        lean = bench_graph(args.duration, "asm", True, tmp, lean=True)
+        graphs = {
+            "3": bench_graph(d, "constant", False, tmp),
+            "4": bench_graph(d, "asm", True, tmp),
+            "4l": bench_graph(d, "asm", True, tmp, lean=True),
+            "4c": bench_graph(d, "asm", True, tmp, composition=composed),
+            "4cl": bench_graph(d, "asm", True, tmp, lean=True, composition=composed),
+        }
         sizes = [int(x) for x in args.campaign.split(",") if x.strip()]
         camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
+    print_table(floor, core, py_core, graphs)
+    print_graphs(graphs)
+    for n in sizes:
+        for comp in Composition:
+            one, two = camp[(n, comp, 1)], camp[(n, comp, 2)]
+            print(
+                f"campaign of {n} x {args.campaign_duration:g} s trials, {comp.value}: --jobs 1 "
+                f"{one:.1f} s, --jobs 2 {two:.1f} s, speed-up {one / two:.2f}"
+            )
+    return 0
+
+
+GRAPH_ROWS = {
+    "3": "sim node + constant controller",
+    "4": "full graph: sim + ASM + recorder",
+    "4l": "the same, --streams lean",
+    "4c": "the same nodes composed, one process",
+    "4cl": "composed, --streams lean",
+}
+
+
+def print_table(floor: float, core: float, py_core: float, graphs: dict) -> None:
     rows = [
         ("1 stepSimulation alone", floor),
         ("2 bare physics core (native step)", core),
         ("2p bare physics core (Python step)", py_core),
-        ("3 sim node + constant controller", node["rtf"]),
-        ("4 full graph: sim + ASM + recorder", full["rtf"]),
-        ("4l the same, --streams lean", lean["rtf"]),
+        *((f"{k} {name}", graphs[k]["rtf"]) for k, name in GRAPH_ROWS.items()),
     ]
     print(f"\n{'path':42s} {'real-time factor':>16s}")
     for name, rtf in rows:
         print(f"{name:42s} {rtf:16.2f}")
+    ratios = ", ".join(f"{k}/2 = {graphs[k]['rtf'] / core:.2f}" for k in ("4", "4l", "4c", "4cl"))
     print(
-        f"\nratios: 2/1 = {core / floor:.2f}, 2/2p = {core / py_core:.2f}, "
-        f"4/2 = {full['rtf'] / core:.2f}, 4l/2 = {lean['rtf'] / core:.2f}, "
-        f"3/2 = {node['rtf'] / core:.2f}"
+        f"\nratios: 2/1 = {core / floor:.2f}, 2/2p = {core / py_core:.2f}, {ratios}, "
+        f"3/2 = {graphs['3']['rtf'] / core:.2f}"
     )
-    for label, r in (("sim node + constant", node), ("full graph", full), ("lean", lean)):
+
+
+def print_graphs(graphs: dict) -> None:
+    """Where each graph's wall time went, the recorders' rates and losses, memory."""
+    for key, r in graphs.items():
         ph, pub, wait = r["split"]
         print(
-            f"{label}: sim node wall split physics {ph:.2f} s / publishing {pub:.2f} s / "
-            f"waiting {wait:.2f} s; round trip median {r['rt_median_ms']:.2f} ms, "
+            f"{GRAPH_ROWS[key]}: sim node wall split physics {ph:.2f} s / publishing "
+            f"{pub:.2f} s / waiting {wait:.2f} s; round trip median {r['rt_median_ms']:.2f} ms, "
             f"p99 {r['rt_p99_ms']:.2f} ms"
         )
-    for label, r in (("full", full), ("lean", lean)):
+    for key in ("4", "4l", "4c", "4cl"):
+        r = graphs[key]
         print(
-            f"recorder ({label}): {r['msgs_per_s']:.0f} messages/s, {r['mb_per_s']:.2f} MB/s "
+            f"recorder ({key}): {r['msgs_per_s']:.0f} messages/s, {r['mb_per_s']:.2f} MB/s "
             f"sustained; dropped vs expected: {r['dropped'] or 'none'}"
         )
-    print("peak RSS (MB): " + ", ".join(f"{k} {v / 1024:.0f}" for k, v in full["rss_kb"].items()))
-    for n in sizes:
-        one, two = camp[(n, 1)], camp[(n, 2)]
-        print(
-            f"campaign of {n} x {args.campaign_duration:g} s trials: --jobs 1 {one:.1f} s, "
-            f"--jobs 2 {two:.1f} s, speed-up {one / two:.2f}"
-        )
-    return 0
+    for key in ("4", "4c"):
+        rss = ", ".join(f"{k} {v / 1024:.0f}" for k, v in graphs[key]["rss_kb"].items())
+        print(f"peak RSS (MB), {key}: {rss}")
 
 
 if __name__ == "__main__":

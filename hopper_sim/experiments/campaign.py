@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
-from hopper_sim.common.contract import Status
+from hopper_sim.common.contract import Composition, Status
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
 
 OUTCOME_FILE = "outcome.yaml"
@@ -47,6 +47,8 @@ class Job:
     controller: str = "asm"
     overrides: dict[str, dict] = field(default_factory=dict)
     labels: dict[str, str] = field(default_factory=dict)
+    # How the trial's nodes run; not part of the digest: both give the same bag contents.
+    composition: Composition = Composition.COMPOSED
 
 
 def job_digest(job: Job) -> str:
@@ -78,7 +80,11 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
     if run_dir.exists():
         shutil.rmtree(run_dir)  # an incomplete earlier attempt
     spec = TrialSpec(
-        run_dir=run_dir, controller=job.controller, overrides=job.overrides, labels=job.labels
+        run_dir=run_dir,
+        controller=job.controller,
+        overrides=job.overrides,
+        labels=job.labels,
+        composition=job.composition,
     )
     trial = TrialGraph(spec)
 
@@ -98,6 +104,7 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
         "failed_node": result.node,
         "exit_codes": codes,
         "labels": job.labels,
+        "composition": job.composition.value,
         "digest": job_digest(job),
         # where and when it ran (wall clock, s since the epoch): a campaign's record
         "ran_on": {"host": socket.gethostname(), "pid": os.getpid(), "worker": _worker()},

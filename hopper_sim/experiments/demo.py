@@ -10,7 +10,9 @@ Experiments (each run its own recorded graph on its own ROS domain):
                                            (the sweep at every ASM setting; the best one)
 add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS.
 --attractors auto places the ASM attractors from a characterization.csv (--characterization).
---streams lean publishes only what the analysis needs (no viewer topics; bags ~8x smaller)."""
+--streams lean publishes only what the analysis needs (no viewer topics; bags ~8x smaller).
+--composition composed runs a trial's nodes in one process (the same bags, ~2x faster; the
+default of the experiments), processes one process per node (the default of a trial)."""
 
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ from pathlib import Path
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
-from hopper_sim.common.contract import Outcome, Status
+from hopper_sim.common.contract import Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
 
@@ -81,6 +83,13 @@ def parse_args(argv=None) -> argparse.Namespace:
         help="full: every topic of the contract; lean: no viewer topics, the tip once per "
         "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 % faster)",
     )
+    ap.add_argument(
+        "--composition",
+        choices=[c.value for c in Composition],
+        help="processes: one process per node (default for a trial); composed: the trial's "
+        "nodes in one process with intra-process delivery, the same bag contents "
+        "(default for --experiment)",
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument(
         "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
@@ -111,6 +120,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--out", type=Path, help="experiment output directory")
     args = ap.parse_args(argv)
     args.streams = Streams(args.streams)
+    default = Composition.PROCESSES if args.experiment == "trial" else Composition.COMPOSED
+    args.composition = Composition(args.composition) if args.composition else default
     check_args(ap, args)
     return args
 
@@ -137,6 +148,13 @@ def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         ap.error("--video renders the trial's bag: not with --no-record")
     if args.streams is Streams.LEAN and (args.foxglove is not None or args.video):
         ap.error("--streams lean publishes no frames or markers: not with --foxglove or --video")
+    if args.composition is Composition.COMPOSED and (
+        args.controller == "none" or args.foxglove is not None
+    ):
+        ap.error(
+            "--composition composed runs the trial's own nodes only: not with "
+            "--controller none or --foxglove"
+        )
     if args.streams is Streams.LEAN and args.experiment == "characterize":
         ap.error("--streams lean samples the tip at the control rate; Fig. 4 needs it at 100 Hz")
 
@@ -302,6 +320,8 @@ def experiment_jobs(args) -> list:
         jobs = campaign.grid_jobs(sigmas, args.grid, args.trials, duration, extra)
     else:
         jobs = campaign.noise_sweep_jobs(sigmas, args.trials, duration, extra)
+    for job in jobs:
+        job.composition = args.composition
     check_jobs(jobs)
     return jobs
 
@@ -387,6 +407,7 @@ def build_trial(args):
         record=not args.no_record,
         foxglove=args.foxglove is not None,
         overrides=overrides_from(args),
+        composition=args.composition,
     )
     # The demo's progress monitor must see the trial from its first reading.
     sim = spec.overrides["sim"]

@@ -18,7 +18,7 @@ import yaml
 from hopper_asm.asm_params import ASM_SPECS, CONSTANT_SPECS
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
-from hopper_sim.common.contract import ROLES, Outcome, Status
+from hopper_sim.common.contract import ROLES, Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError, role_params
 from hopper_sim.experiments.graph import Graph
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
@@ -46,6 +46,7 @@ class TrialSpec:
     labels: dict[str, str] = field(default_factory=dict)  # e.g. trial index, into the bag
     overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
     start_timeout_s: float = 120.0
+    composition: Composition = Composition.PROCESSES  # composed: one process (nodes.composed)
 
 
 def node_params(role: str, overrides: dict | None = None) -> dict:
@@ -95,6 +96,12 @@ class TrialGraph:
 
     def __init__(self, spec: TrialSpec, domain_id: int | None = None):
         self.spec = spec
+        self.composed = spec.composition is Composition.COMPOSED
+        if self.composed and (spec.controller == "none" or spec.foxglove):
+            raise ParameterError(
+                "a composed trial holds its own nodes only: its controller must be "
+                f"{' or '.join(contract.CONTROLLER_ROLES)}, and no Foxglove bridge"
+            )
         overrides = {role: dict(v) for role, v in spec.overrides.items()}
         self.roles = (
             (["recorder"] if spec.record else [])
@@ -116,7 +123,8 @@ class TrialGraph:
                 if spec.controller == "none":  # an outside controller's commands
                     published.append(contract.ROTOR_COMMAND)
                 topics = [t for t in dict.fromkeys(published) if wanted(t)]
-            wait_for_subscriber(sim, contract.RECORDER_NODE, topics)
+            if not self.composed:  # the composed process waits for its recorder itself
+                wait_for_subscriber(sim, contract.RECORDER_NODE, topics)
         sim = overrides.setdefault("sim", {})
         if spec.foxglove:  # the live view shows the trial from its start
             wait_for_subscriber(sim, contract.FOXGLOVE_NODE, [contract.TF])
@@ -140,10 +148,28 @@ class TrialGraph:
     def domain_id(self) -> int:
         return self.graph.domain_id
 
+    @property
+    def clock_process(self) -> str:
+        """The process whose exit ends the trial: the simulator's."""
+        return contract.COMPOSED_PROCESS if self.composed else "sim"
+
     def start(self) -> None:
-        """Recorder first, then the controller, the simulator (the clock) last."""
+        """Recorder first, then the controller, the simulator (the clock) last; or the
+        composed process holding them all."""
+        if self.composed:
+            self._start_composed()
+            return
         for role in self.roles:
             self._start(role, use_sim_time=role != "sim")
+
+    def _start_composed(self) -> None:
+        args = ["--nodes", ",".join(self.roles), "--ros-args"]
+        for role in self.roles:
+            args += ["--params-file", str(self.param_files[role])]
+        for role in self.roles:
+            if role != "sim":  # the simulator is the clock; the others follow /clock
+                args += ["-p", f"{ROLES[role].node_name}:use_sim_time:=true"]
+        self.graph.start_module(contract.COMPOSED_PROCESS, contract.COMPOSED_MODULE, args)
 
     def _start(self, role: str, use_sim_time: bool) -> None:
         module = ROLES[role].module
@@ -158,12 +184,12 @@ class TrialGraph:
 
     def wait(self, poll: Callable[[], None] | None = None, poll_s: float = 0.2) -> Outcome:
         """Until the simulator ends (finished) or another node exits (failed)."""
-        sim = next(n for n in self.graph.nodes if n.name == "sim")
+        sim = next(n for n in self.graph.nodes if n.name == self.clock_process)
         while True:
             failed = self.graph.failed()
             if failed:
                 return Outcome(Status.FAILED, failed[0].name)
-            others_exited = [n for n in self.graph.exited() if n.name != "sim"]
+            others_exited = [n for n in self.graph.exited() if n is not sim]
             if sim.returncode() == 0:
                 return Outcome(Status.FINISHED)
             if others_exited:
@@ -176,7 +202,7 @@ class TrialGraph:
         """Simulator first, recorder last, so that it records everything sent."""
         return self.graph.stop(
             order=["sim", *[r for r in self.roles if r != "recorder"]],
-            timeouts={"recorder": RECORDER_STOP_S},
+            timeouts={"recorder": RECORDER_STOP_S, contract.COMPOSED_PROCESS: RECORDER_STOP_S},
         )
 
 

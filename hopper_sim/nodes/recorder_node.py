@@ -18,12 +18,12 @@ import time
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
 from hopper_sim.common import contract, qos
+from hopper_sim.common.intra_process import ComposableNode, IntraProcess, IntraSubscription
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.ros_time import stamp_ns, to_stamp
@@ -32,9 +32,9 @@ from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
 
 
-class RecorderNode(Node):
-    def __init__(self):
-        super().__init__(contract.RECORDER_NODE)
+class RecorderNode(ComposableNode):
+    def __init__(self, intra: IntraProcess | None = None):
+        super().__init__(contract.RECORDER_NODE, intra=intra)
         self.log = self.get_logger()
         p = self.p = node_parameters(self, RECORDER_SPECS)
         try:
@@ -104,8 +104,8 @@ class RecorderNode(Node):
         while progress and not self.write_error:
             progress = False
             for name, sub in list(self.subs.items()):
-                if sub is None:
-                    continue
+                if sub is None or isinstance(sub, IntraSubscription):
+                    continue  # delivered in the process as it is published
                 with sub.handle:  # rclpy's executor takes the same way (_take_subscription)
                     got = sub.handle.take_message(sub.msg_type, True)
                 if got is not None:

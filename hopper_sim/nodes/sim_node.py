@@ -18,7 +18,6 @@ import yaml
 from geometry_msgs.msg import Point, PoseStamped
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -40,6 +39,7 @@ from hopper_sim.body.simulator import HopperSimulator, SimConfig
 from hopper_sim.body.stepper import Mode, Stepper, Watchdog
 from hopper_sim.common import contract, qos
 from hopper_sim.common.contract import Phase
+from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.param_spec import ParameterError
@@ -60,11 +60,15 @@ RESEND_PERIOD_S = 1.0  # lockstep: the reading is sent again while its answer is
 # (a controller whose range the simulator refuses would otherwise be waited on for ever).
 REJECTED_RESENDS_LIMIT = 3
 EXIT_TRIAL_FAILED = 4
+# Composed (one process, intra-process delivery): the command is there as soon as the
+# reading has been delivered, so the loop never waits in the executor; it serves the other
+# nodes' timers (the recorder's flush and discovery) and services this often in wall s.
+SERVE_PERIOD_S = 0.05
 
 
-class SimNode(Node):
-    def __init__(self):
-        super().__init__(contract.SIM_NODE)
+class SimNode(ComposableNode):
+    def __init__(self, intra: IntraProcess | None = None):
+        super().__init__(contract.SIM_NODE, intra=intra)
         p = self.p = node_parameters(self, SIM_SPECS)
         if p["omega_min_rad_s"] > p["omega_max_rad_s"]:
             fail_parameter(self, "parameter 'omega_min_rad_s' must not exceed 'omega_max_rad_s'")
@@ -122,10 +126,22 @@ class SimNode(Node):
         self.markers = BodyMarkers(robot, self.sim.physics)
         self._trial_wall_s = 0.0
         self.failure = ""  # why the trial could not go on (Phase.FAILED)
+        self.intra = intra  # composed: messages to the other nodes wait in it until _deliver
 
     @property
     def filter(self) -> CommandFilter:
         return self.stepper.filter
+
+    def _deliver(self) -> None:
+        """Composed: hand what was published to the other nodes now, as the middleware
+        would while this node waits (so a reading's status never counts its own answer)."""
+        if self.intra is not None:
+            self.intra.flush()
+
+    def _spin(self, timeout_s: float) -> None:
+        self._deliver()
+        self.executor_.spin_once(timeout_sec=timeout_s)
+        self._deliver()
 
     def _on_command(self, msg: RotorCommand) -> None:
         st = self.stepper
@@ -144,6 +160,7 @@ class SimNode(Node):
         middleware keeps (a reader's 5,000 samples, a writer's history) and lost
         messages in 7 of 80 campaign trials. A recorder that makes no progress for
         ``limit_s`` (wall s) is not waited for again."""
+        self._deliver()
         if not self._hold_for_recorder or self._recorder_ns >= until_ns:
             return
         t0 = time.monotonic()
@@ -155,7 +172,7 @@ class SimNode(Node):
                 )
                 self._hold_for_recorder = False
                 break
-            self.executor_.spin_once(timeout_sec=0.05)
+            self._spin(0.05)
         self.stepper.wall.recorder_wait_s += time.monotonic() - t0
 
     # ------------------------------------------------------------------ publishing
@@ -249,7 +266,7 @@ class SimNode(Node):
             if time.monotonic() - last_log > 2.0:
                 self.get_logger().info(f"waiting for {what}")
                 last_log = time.monotonic()
-            self.executor_.spin_once(timeout_sec=0.05)
+            self._spin(0.05)
 
     # ------------------------------------------------------------------ main loops
     def run(self) -> int:
@@ -274,6 +291,7 @@ class SimNode(Node):
     def _run_lockstep(self) -> None:
         clock, wall = time.perf_counter, self.stepper.wall
         samples = []
+        served = clock()
         while rclpy.ok():
             self._wait_for_recorder(self.sim.stamp_ns() - self._lag_ns)
             t0 = clock()
@@ -294,13 +312,17 @@ class SimNode(Node):
             wall.wait_s += t2 - t1
             wall.round_trips_s.append(t2 - sent)
             wall.physics_s += clock() - t2
+            if self.intra is not None and clock() - served > SERVE_PERIOD_S:
+                self._spin(0.0)
+                served = clock()
 
     def _wait_for_command(self, r) -> bool:
         """Spin until the command answering reading ``r`` came (False: shut down)."""
+        self._deliver()
         waited_since = last_note = time.monotonic()
         rejected, rejected_resends = sum(self.filter.rejected.values()), 0
         while not self.stepper.ready:
-            self.executor_.spin_once(timeout_sec=0.5)
+            self._spin(0.5)
             now = time.monotonic()
             if not self.stepper.ready and now - last_note >= RESEND_PERIOD_S:
                 last_note = now
@@ -336,7 +358,7 @@ class SimNode(Node):
                 return
             target = wall0 + (r.time_s + self.p["control_dt_s"]) / rtf
             while (remaining := target - time.monotonic()) > 0:
-                self.executor_.spin_once(timeout_sec=min(remaining, 0.01))
+                self._spin(min(remaining, 0.01))
             omega, event = self.stepper.realtime_command(time.monotonic())
             if event is Watchdog.TIMED_OUT:
                 timeout = self.p["command_timeout_s"]
@@ -363,6 +385,7 @@ class SimNode(Node):
             with open(self.p["timing_file"], "w") as f:
                 yaml.safe_dump(report, f, sort_keys=False)
         # Let reliable subscribers (the recorder) take the last messages of every topic.
+        self._deliver()
         deadline = time.monotonic() + ACK_BUDGET_S
         for pub in self.publishers:
             left = max(0.0, deadline - time.monotonic())

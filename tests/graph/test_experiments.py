@@ -17,6 +17,7 @@ import yaml
 from conftest import wait_for
 from process_helpers import (
     DEMO,
+    GRAPH_PROCESSES,
     alive,
     children,
     descendants,
@@ -250,10 +251,13 @@ def test_attractors_auto_from_a_characterization(tmp_path):
     assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
+@pytest.mark.parametrize(
+    "sig, composition",
+    [(signal.SIGINT, "processes"), (signal.SIGTERM, "processes"), (signal.SIGINT, "composed")],
+)
+def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, composition):
     run = tmp_path / "stopped"
-    demo = start_demo_trial(run)
+    demo = start_demo_trial(run, composition=composition)
     kids = children(demo.pid)
     t0 = time.monotonic()
     demo.send_signal(sig)
@@ -276,7 +280,8 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig):
     assert counts == {t: actual.get(t, 0) for t in counts}
 
 
-def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
+@pytest.mark.parametrize("composition", ["processes", "composed"])
+def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path, composition):
     out_dir = tmp_path / "stopped"
     demo = subprocess.Popen(
         [
@@ -293,14 +298,17 @@ def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path):
             "2",
             "--out",
             str(out_dir),
+            "--composition",
+            composition,
             "--quiet",
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+    per_graph = GRAPH_PROCESSES[composition][0]
     try:
-        wait_for(lambda: len(descendants(demo.pid)) >= 6, 90, "two graphs of three nodes")
+        wait_for(lambda: len(descendants(demo.pid)) >= 2 * per_graph, 90, "two graphs")
         kids = descendants(demo.pid)
         demo.send_signal(signal.SIGINT)
     finally:
@@ -399,7 +407,8 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
 
 def test_bench_smoke_prints_every_row_and_loses_nothing():
     """hopper-bench on a tiny input (2 s runs, no campaign): every real-time factor, their
-    ratios and the recorder's counts, nothing dropped with the full or the lean streams."""
+    ratios and the recorder's counts, nothing dropped with the full or the lean streams,
+    as processes or composed."""
     out = subprocess.run(
         [sys.executable, "-m", "hopper_sim.experiments.bench", "--duration", "2", "--campaign", ""],
         capture_output=True, text=True, timeout=300,
@@ -407,14 +416,14 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     assert out.returncode == 0, out.stderr
     rtf = {}
     for line in out.stdout.splitlines():
-        m = re.match(r"(\d[a-z]?) (.+?)\s{2,}([\d.]+)$", line)
+        m = re.match(r"(\d[a-z]*) (.+?)\s{2,}([\d.]+)$", line)
         if m:
             rtf[m.group(1)] = float(m.group(3))
-    assert sorted(rtf) == ["1", "2", "2p", "3", "4", "4l"], out.stdout
+    assert sorted(rtf) == ["1", "2", "2p", "3", "4", "4c", "4cl", "4l"], out.stdout
     assert all(v > 0 for v in rtf.values()), out.stdout
     # Row 1 times stepSimulation inside the Python-step core's run (row 2p), so it bounds
     # that core; the native core computes its forces inside its own stepSimulation, and on
     # 2 s runs the two come within noise of each other (26.9 vs 28.9 seen), no bound there.
     assert rtf["1"] > rtf["2p"]
-    assert "ratios: 2/1 = " in out.stdout and "4l/2 = " in out.stdout
-    assert out.stdout.count("dropped vs expected: none") == 2, out.stdout
+    assert "ratios: 2/1 = " in out.stdout and "4cl/2 = " in out.stdout
+    assert out.stdout.count("dropped vs expected: none") == 4, out.stdout

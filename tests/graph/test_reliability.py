@@ -215,14 +215,15 @@ def test_run_demo_reports_a_bad_model_file_in_one_line(tmp_path):
     assert not (tmp_path / "r" / "logs").exists()  # nothing was started
 
 
-def test_sigkill_of_run_demo_leaves_no_node_and_frees_the_domain_only_after(tmp_path):
+@pytest.mark.parametrize("composition", ["processes", "composed"])
+def test_sigkill_of_run_demo_leaves_no_node_and_frees_the_domain_only_after(tmp_path, composition):
     """run_demo killed with SIGKILL: its nodes see their parent's pipe close and stop
     within 2 s, and the domain is free again once they are gone (a new graph may take it:
     no old node is left to answer it or to record into the old bag)."""
     from hopper_sim.experiments.graph import DomainLease
 
     run = tmp_path / "run"
-    demo = start_demo_trial(run)
+    demo = start_demo_trial(run, composition=composition)
     nodes = children(demo.pid)
     domain = int(
         next(line for line in demo_env(nodes) if line.startswith("ROS_DOMAIN_ID=")).split("=")[1]

@@ -1,0 +1,160 @@
+"""Intra-process delivery for nodes composed into one process (``nodes.composed``).
+
+What rclcpp's ``use_intra_process_comms`` does for composed C++ nodes, which rclpy has
+not: a message published on one of the composition's topics goes straight to the
+subscriptions of the other nodes in the process, not through the middleware. Why: a
+trial's graph costs its time per control period (six messages out, a command back, a
+wake-up in three processes; docs/performance.md); composed in one process over Fast DDS
+the same trial ran 2.84 s against 3.02 s for 30 s, since every message still went through
+serialization, the middleware and an executor round.
+
+- Publishers stay real rclpy publishers: the topics are in the ROS graph with their types
+  and QoS (the recorder's discovery and ``ros2 topic list`` see them), and a subscriber
+  outside the process (a monitor, ``ros2 topic echo``, a Foxglove bridge) gets each message
+  over the middleware as before.
+- Subscriptions inside the process are not middleware entities: a node outside cannot
+  drive a composed topic (no outside controller in a composed trial).
+- Delivery is deferred to ``flush()``, which the simulator calls where a node of the
+  multi-process graph would be waiting for its peers (before it waits for the command,
+  around each executor round): what was published by then reaches its subscribers in
+  publishing order, what the callbacks publish meanwhile after it, until nothing is left.
+  So a reading's messages say what they say in the multi-process graph (its status does
+  not yet count the command that answers it), and every run delivers in the same order.
+  A message goes to the subscriptions that existed when it was published.
+- A raw subscription (the recorder) gets the CDR bytes the middleware would carry: a
+  message object is serialized with rclpy's ``serialize_message`` and made canonical
+  (``recording.cdr.canonical``: its padding zeroed, its length the message's, as Fast DDS
+  sends it), bytes are passed as they are; a typed one gets the object (bytes are
+  deserialized).
+- Transient-local publishers keep their last ``depth`` messages for subscriptions
+  created later (the robot description, sent before the recorder exists).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict, deque
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+
+from hopper_sim.recording.cdr import canonical
+
+
+@dataclass
+class IntraSubscription:
+    """A subscription inside the process; ``raw``: the callback takes CDR bytes."""
+
+    topic: str
+    msg_type: type
+    callback: Callable
+    raw: bool
+
+    def deliver(self, msg, data: bytes | None) -> None:
+        """``msg`` as published (a message or bytes), ``data`` its CDR bytes if made."""
+        if self.raw:
+            self.callback(data)
+        else:
+            self.callback(
+                deserialize_message(msg, self.msg_type) if isinstance(msg, bytes) else msg
+            )
+
+
+def _cdr(msg) -> bytes:
+    return msg if isinstance(msg, bytes) else canonical(serialize_message(msg), type(msg))
+
+
+class IntraPublisher:
+    """Wraps a real publisher: in-process subscribers first, the middleware only when a
+    subscriber outside the process has matched."""
+
+    def __init__(self, bus: IntraProcess, publisher):
+        self.bus, self.publisher = bus, publisher
+        self.topic = publisher.topic_name
+        qos = publisher.qos_profile
+        latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        self.kept: deque | None = deque(maxlen=max(1, qos.depth)) if latched else None
+
+    def publish(self, msg) -> None:
+        self.bus.enqueue(self, msg)
+        if self.publisher.get_subscription_count():  # middleware subscribers: outside only
+            self.publisher.publish(msg)
+
+    def __getattr__(self, name):  # topic_name, handle, wait_for_all_acked, ...
+        return getattr(self.publisher, name)
+
+
+class IntraProcess:
+    """The composition's topics and their in-process subscriptions."""
+
+    def __init__(self, topics: Iterable[str]):
+        self.topics = frozenset(topics)
+        self.subscriptions: dict[str, list[IntraSubscription]] = defaultdict(list)
+        self.publishers: dict[str, list[IntraPublisher]] = defaultdict(list)
+        self._queue: deque = deque()
+        self._delivering = False
+        self.delivered = 0
+
+    def wires(self, topic: str) -> bool:
+        return topic in self.topics
+
+    def publisher(self, publisher) -> IntraPublisher:
+        pub = IntraPublisher(self, publisher)
+        self.publishers[pub.topic].append(pub)
+        return pub
+
+    def subscribe(self, topic: str, msg_type, callback: Callable, raw: bool) -> IntraSubscription:
+        sub = IntraSubscription(topic, msg_type, callback, raw)
+        self.subscriptions[topic].append(sub)
+        for pub in self.publishers[topic]:  # what transient-local publishers kept
+            for msg, data in pub.kept or ():
+                sub.deliver(msg, data)
+        return sub
+
+    def enqueue(self, pub: IntraPublisher, msg) -> None:
+        """A message published: its bytes made now (a publisher may reuse the object, the
+        body markers do), delivered at the next ``flush``."""
+        subs = tuple(self.subscriptions.get(pub.topic, ()))
+        data = _cdr(msg) if pub.kept is not None or any(s.raw for s in subs) else None
+        if pub.kept is not None:
+            pub.kept.append((msg, data))
+        if subs:
+            self._queue.append((subs, msg, data))
+
+    def flush(self) -> None:
+        """Deliver everything published so far, and what that publishes, in order."""
+        if self._delivering:
+            return  # called from a callback: the outer flush goes on
+        self._delivering = True
+        try:
+            while self._queue:
+                subs, msg, data = self._queue.popleft()
+                for sub in subs:
+                    sub.deliver(msg, data)
+                    self.delivered += 1
+        finally:
+            self._delivering = False
+
+
+class ComposableNode(Node):
+    """A ``Node`` whose publishers and subscriptions on the composition's topics go
+    through ``intra`` (``IntraProcess``) when it is given; without it, a plain ``Node``."""
+
+    def __init__(self, node_name: str, *, intra: IntraProcess | None = None, **kwargs):
+        self._intra = intra  # before Node.__init__: it creates publishers already
+        super().__init__(node_name, **kwargs)
+
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        intra = getattr(self, "_intra", None)
+        return intra.publisher(pub) if intra is not None and intra.wires(topic) else pub
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw=False, **kwargs):
+        intra = getattr(self, "_intra", None)
+        if intra is not None and intra.wires(self.resolve_topic_name(topic)):
+            return intra.subscribe(self.resolve_topic_name(topic), msg_type, callback, raw)
+        return super().create_subscription(
+            msg_type, topic, callback, qos_profile, raw=raw, **kwargs
+        )

@@ -1,0 +1,137 @@
+"""One trial's nodes composed into one process and one executor, as ROS 2 composition
+does, with intra-process delivery between them (``common.intra_process``).
+
+    python -m hopper_sim.nodes.composed --nodes sim,asm,recorder --ros-args \\
+        --params-file <each node's file> ... -p hopper_asm:use_sim_time:=true ...
+
+The nodes are the same classes as in the multi-process graph, with the same parameter
+files; the same seeds give the same messages, byte for byte (tests/graph). The simulator
+is built first (its publishers exist when the others look for them), the recorder last;
+the trial starts once the recorder has subscribed to every topic the composition
+publishes that it records. Exit codes as the nodes': 0, 2 a bad parameter, 3 an
+incomplete graph at start, 4 the trial failed, 5 the bag could not be written. SIGINT /
+SIGTERM end the trial; everything delivered is in the bag (nothing is queued in the
+middleware between the composed nodes).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.utilities import remove_ros_args
+
+from hopper_sim.common import contract
+from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.intra_process import IntraProcess
+from hopper_sim.common.node_main import EXIT_GRAPH_INCOMPLETE, stop_with_parent
+from hopper_sim.common.node_params import ParameterExit
+
+PROG = "hopper-composed"
+
+
+def node_classes() -> dict:
+    """The composable roles and their node classes (imported here: they import rclpy)."""
+    from hopper_asm.asm_node import AsmNode
+    from hopper_asm.constant_node import ConstantNode
+    from hopper_sim.nodes.recorder_node import RecorderNode
+    from hopper_sim.nodes.sim_node import SimNode
+
+    return {"sim": SimNode, "asm": AsmNode, "constant": ConstantNode, "recorder": RecorderNode}
+
+
+def parse_roles(argv: list[str]) -> list[str]:
+    ap = OneLineParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--nodes", required=True, help="comma list of roles, sim among them")
+    roles = [r.strip() for r in ap.parse_args(argv).nodes.split(",") if r.strip()]
+    known = set(contract.COMPOSABLE_ROLES)
+    controllers = [r for r in roles if r in contract.CONTROLLER_ROLES]
+    if (
+        "sim" not in roles
+        or not set(roles) <= known
+        or len(controllers) > 1
+        or len(set(roles)) != len(roles)
+    ):
+        ap.error(
+            f"--nodes {','.join(roles)}: sim, at most one controller "
+            f"({', '.join(contract.CONTROLLER_ROLES)}) and the recorder, each once"
+        )
+    return roles
+
+
+def wait_for_recorder(sim, recorder, intra: IntraProcess, timeout_s: float) -> None:
+    """Until the recorder has subscribed to every composed topic it records (its
+    discovery runs on a timer of the shared executor)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        missing = sorted(
+            t for t in intra.publishers if recorder.wanted(t) and t not in recorder.subs
+        )
+        if not missing:
+            return
+        if not rclpy.ok():
+            raise ExternalShutdownException
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the recorder did not subscribe to {', '.join(missing)}")
+        sim.executor_.spin_once(timeout_sec=0.05)
+
+
+def run(roles: list[str]) -> int:
+    intra = IntraProcess(contract.GRAPH_TOPICS)
+    classes = node_classes()
+    order = ["sim", *[r for r in roles if r not in ("sim", "recorder")]]
+    order += ["recorder"] if "recorder" in roles else []
+    nodes: dict = {}
+    code = 0
+    try:
+        for role in order:
+            nodes[role] = classes[role](intra=intra)
+        sim = nodes["sim"]
+        for role in order[1:]:
+            sim.executor_.add_node(nodes[role])
+        if "recorder" in nodes:
+            wait_for_recorder(sim, nodes["recorder"], intra, sim.p["startup_timeout_s"])
+        code = sim.run() or 0
+    except ParameterExit as e:
+        code = e.code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except TimeoutError as e:
+        print(f"{contract.COMPOSED_PROCESS}: {e}", file=sys.stderr, flush=True)
+        code = EXIT_GRAPH_INCOMPLETE
+    finally:
+        code = close(nodes, code)
+    return code
+
+
+def close(nodes: dict, code: int) -> int:
+    """The simulator first, the recorder last (it closes the bag); the exit code."""
+    from hopper_sim.nodes.recorder_node import EXIT_WRITE_FAILED
+
+    recorder = nodes.pop("recorder", None)
+    sim = nodes.pop("sim", None)
+    for node in nodes.values():
+        node.destroy_node()
+    if sim is not None:
+        sim.close()
+    if recorder is not None:
+        failed = bool(recorder.write_error)
+        recorder.close()
+        code = code or (EXIT_WRITE_FAILED if failed else 0)
+    rclpy.try_shutdown()
+    return code
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``argv``: the arguments after the program's name (default: the command line's)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    roles = parse_roles(remove_ros_args([PROG, *argv])[1:])
+    rclpy.init(args=[PROG, *argv])
+    stop_with_parent()
+    return run(roles)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,227 @@
+"""A trial's nodes composed into one process (hopper_sim.nodes.composed): the same bag as
+the multi-process graph, byte for byte; the intra-process delivery it rests on; the
+canonical CDR form the recorder stores."""
+
+from __future__ import annotations
+
+import random
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+from conftest import wait_for
+
+from hopper_sim.common import contract
+from hopper_sim.common.contract import Composition, Outcome, Status
+from hopper_sim.recording.bag import check
+from hopper_sim.recording.bag_reader import read_bag
+
+
+def _run(tmp_path, composition: Composition, overrides: dict) -> dict:
+    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+
+    run = tmp_path / composition.value
+    spec = TrialSpec(run_dir=run, controller="asm", overrides=overrides, composition=composition)
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        assert trial.wait() == Outcome(Status.FINISHED)
+    finally:
+        codes = trial.stop()
+    assert set(codes.values()) == {0}, codes
+    assert check(run)[0] == "ok"
+    topics: dict[str, list[bytes]] = {}
+    for m in read_bag(run):
+        topics.setdefault(m.topic.name, []).append(m.data)
+    meta = yaml.safe_load((run / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    described = {
+        t["topic_metadata"]["name"]: (t["topic_metadata"]["type"], t["message_count"])
+        for t in meta["topics_with_message_count"]
+    }
+    return {"codes": codes, "topics": topics, "described": described}
+
+
+def test_a_composed_trial_records_the_multi_process_bag_byte_for_byte(tmp_path):
+    """The same seed in both compositions: every topic of the contract, the same messages
+    in the same order, the same bytes (padding included), the same types and counts."""
+    overrides = {"sim": {"duration_s": 5.0}, "asm": {"seed": 3, "sigma": 150.0}}
+    apart = _run(tmp_path, Composition.PROCESSES, overrides)
+    together = _run(tmp_path, Composition.COMPOSED, overrides)
+    assert set(apart["codes"]) == {"sim", "asm", "recorder"}
+    assert set(together["codes"]) == {contract.COMPOSED_PROCESS}
+    assert set(apart["topics"]) == set(contract.GRAPH_TOPICS)
+    assert together["described"] == apart["described"]
+    for topic, messages in apart["topics"].items():
+        assert together["topics"][topic] == messages, topic
+    assert len(apart["topics"][contract.TIP_STATE]) == 500  # the streams are in it too
+
+
+def test_bad_node_lists_are_one_line():
+    for nodes in ("asm,recorder", "sim,asm,constant", "sim,sim", "sim,foxglove"):
+        out = subprocess.run(
+            [sys.executable, "-m", contract.COMPOSED_MODULE, "--nodes", nodes],
+            capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+        assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1, out.stderr
+        assert "Traceback" not in out.stderr and "--nodes" in out.stderr
+
+
+# ---------------------------------------------------------------- intra-process delivery
+@pytest.fixture
+def context(graph):
+    """An rclpy context of this process on the test graph's leased domain."""
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=graph.domain_id)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def _pose(frame: str, x: float):
+    from geometry_msgs.msg import PoseStamped
+
+    m = PoseStamped()
+    m.header.frame_id = frame
+    m.pose.position.x = x
+    return m
+
+
+def test_intra_process_delivery_is_deferred_ordered_and_canonical(context):
+    """Nothing arrives before ``flush``; then in publishing order, what a callback publishes
+    after what was queued; a typed subscription gets the published object itself (as with
+    rclcpp's intra-process delivery, a message is not changed once published), a raw one
+    the canonical bytes of the message as it was when published, even if its publisher
+    reuses it; a subscription made later gets nothing sent before it."""
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import serialize_message
+
+    from hopper_sim.common.intra_process import ComposableNode, IntraProcess
+    from hopper_sim.recording.cdr import canonical
+
+    intra = IntraProcess(["/a", "/b"])
+    a = ComposableNode("a", intra=intra, context=context)
+    b = ComposableNode("b", intra=intra, context=context)
+    got = []
+    pub_a = a.create_publisher(PoseStamped, "/a", 10)
+    pub_b = b.create_publisher(PoseStamped, "/b", 10)
+
+    def relay(m):
+        got.append(("b<-a", m.pose.position.x))
+        pub_b.publish(_pose("relay", m.pose.position.x + 100))
+
+    b.create_subscription(PoseStamped, "/a", relay, 10)
+    b.create_subscription(PoseStamped, "/a", lambda d: got.append(("raw", d)), 10, raw=True)
+    a.create_subscription(PoseStamped, "/b", lambda m: got.append(("a<-b", m.pose.position.x)), 10)
+    first, second = _pose("world", 1.0), _pose("world", 2.0)
+    pub_a.publish(first)
+    pub_a.publish(second)
+    assert got == []
+    intra.flush()
+    assert [g for g in got if g[0] != "raw"] == [
+        ("b<-a", 1.0), ("b<-a", 2.0), ("a<-b", 101.0), ("a<-b", 102.0)
+    ]  # fmt: skip
+    raws = [g[1] for g in got if g[0] == "raw"]
+    assert raws == [canonical(serialize_message(m), PoseStamped) for m in (first, second)]
+    got.clear()
+    reused = _pose("world", 3.0)
+    expected_raw = canonical(serialize_message(reused), PoseStamped)
+    pub_a.publish(reused)
+    reused.pose.position.x = 4.0  # a publisher reusing its message (the body markers do)
+    intra.flush()
+    assert [g[1] for g in got if g[0] == "raw"] == [expected_raw]
+    got.clear()
+    b.create_subscription(PoseStamped, "/a", lambda m: got.append(("late", m)), 10)
+    intra.flush()
+    assert got == []  # volatile: the late subscription has nothing from before it
+    for node in (a, b):
+        node.destroy_node()
+
+
+def test_latched_topics_reach_later_subscriptions_and_outside_nodes_get_copies(context):
+    """A transient-local publisher's last message reaches a subscription made after it, once;
+    a node outside the composition receives the topic over the middleware, and the
+    composition's own subscription gets no second copy."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    from hopper_sim.common import qos
+    from hopper_sim.common.intra_process import ComposableNode, IntraProcess
+
+    intra = IntraProcess([contract.ROBOT_DESCRIPTION, contract.POSE])
+    sim = ComposableNode("composed_sim", intra=intra, context=context)
+    inside = ComposableNode("composed_peer", intra=intra, context=context)
+    outside = Node("outsider", context=context)  # a plain node: a middleware subscriber
+    urdf = sim.create_publisher(String, contract.ROBOT_DESCRIPTION, qos.LATCHED)
+    urdf.publish(String(data="<robot/>"))
+    seen, heard = [], []
+    inside.create_subscription(String, contract.ROBOT_DESCRIPTION, seen.append, qos.LATCHED)
+    assert [m.data for m in seen] == ["<robot/>"]
+    intra.flush()
+    assert len(seen) == 1
+    from geometry_msgs.msg import PoseStamped
+
+    pose_pub = sim.create_publisher(PoseStamped, contract.POSE, qos.STREAM)
+    inner = []
+    inside.create_subscription(PoseStamped, contract.POSE, inner.append, qos.STREAM)
+    outside.create_subscription(PoseStamped, contract.POSE, heard.append, qos.STREAM)
+    wait_for(lambda: pose_pub.get_subscription_count() == 1, 20, "the outside subscriber")
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(outside)
+    for i in range(5):
+        pose_pub.publish(_pose("world", float(i)))
+    intra.flush()
+    deadline = time.monotonic() + 20
+    while len(heard) < 5 and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)
+    assert [m.pose.position.x for m in heard] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    assert [m.pose.position.x for m in inner] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    ex.shutdown()
+    for node in (sim, inside, outside):
+        node.destroy_node()
+
+
+# ---------------------------------------------------------------- canonical CDR
+def test_canonical_cdr_is_what_the_middleware_carries():
+    """rclpy's serialization made canonical: a known layout (an empty sequence of doubles
+    holds its count only, where rclpy's size estimate gives it 8 bytes more), the CDR
+    templates' zero padding, any message read back as it was, a length that is a multiple
+    of 4, idempotent."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    import hopper_interfaces_msgs.msg as hm
+    from hopper_sim.recording.cdr import TipStateCdr, canonical
+
+    js = JointState(name=["a"], position=[1.0])
+    js.header.frame_id = "ab"
+    raw = serialize_message(js)
+    assert len(raw) == 60  # the estimate: 8 bytes for each empty sequence of doubles
+    assert canonical(raw, JointState).hex() == (
+        "00010000" "0000000000000000" "03000000" "61620000" "01000000" "02000000" "61000000"
+        "01000000" "000000000000f03f" "00000000" "00000000"
+    )  # fmt: skip
+    enc = TipStateCdr("world")
+    ours = enc.encode(123_456_789_012, (1.0, 2.0, 3.0), (4.0, 5.0, 6.0), (7.0, 8.0, 9.0))
+    tip = deserialize_message(ours, hm.TipState)
+    assert canonical(serialize_message(tip), hm.TipState) == ours + bytes(-len(ours) % 4)
+    rng = random.Random(11)
+    for _ in range(30):
+        marker = Marker(
+            ns="n" * rng.randint(0, 9), id=rng.randint(-5, 5), text="t" * rng.randint(0, 5)
+        )
+        marker.points = [hm.TipState().position for _ in range(rng.randint(0, 4))]
+        marker.header.frame_id = "f" * rng.randint(0, 7)
+        asm = hm.AsmState(attractors_rad_s=[rng.uniform(0, 60) for _ in range(rng.randint(0, 4))])
+        asm.header.frame_id = "m" * rng.randint(0, 7)
+        for msg in (MarkerArray(markers=[marker] * rng.randint(0, 3)), asm):
+            c = canonical(serialize_message(msg), type(msg))
+            assert len(c) % 4 == 0 and canonical(c, type(msg)) == c
+            assert deserialize_message(c, type(msg)) == msg
