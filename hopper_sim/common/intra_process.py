@@ -26,8 +26,8 @@ serialization, the middleware and an executor round.
   (``recording.cdr.canonical``: its padding zeroed, its length the message's, as Fast DDS
   sends it), bytes are passed as they are; a typed one gets the object (bytes are
   deserialized).
-- Transient-local publishers keep their last ``depth`` messages for subscriptions
-  created later (the robot description, sent before the recorder exists).
+- Transient-local publishers keep their last ``depth`` messages for transient-local
+  subscriptions created later (the robot description, sent before the recorder exists).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 
 from hopper_sim.recording.cdr import canonical
@@ -45,12 +45,14 @@ from hopper_sim.recording.cdr import canonical
 
 @dataclass
 class IntraSubscription:
-    """A subscription inside the process; ``raw``: the callback takes CDR bytes."""
+    """A subscription inside the process; ``raw``: the callback takes CDR bytes;
+    ``durable``: transient local (it gets what such publishers kept from before it)."""
 
     topic: str
     msg_type: type
     callback: Callable
     raw: bool
+    durable: bool = False
 
     def deliver(self, msg, data: bytes | None) -> None:
         """``msg`` as published (a message or bytes), ``data`` its CDR bytes if made."""
@@ -60,6 +62,10 @@ class IntraSubscription:
             self.callback(
                 deserialize_message(msg, self.msg_type) if isinstance(msg, bytes) else msg
             )
+
+
+def _durable(qos) -> bool:
+    return isinstance(qos, QoSProfile) and qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
 
 
 def _cdr(msg) -> bytes:
@@ -74,8 +80,7 @@ class IntraPublisher:
         self.bus, self.publisher = bus, publisher
         self.topic = publisher.topic_name
         qos = publisher.qos_profile
-        latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
-        self.kept: deque | None = deque(maxlen=max(1, qos.depth)) if latched else None
+        self.kept: deque | None = deque(maxlen=max(1, qos.depth)) if _durable(qos) else None
 
     def publish(self, msg) -> None:
         self.bus.enqueue(self, msg)
@@ -105,11 +110,13 @@ class IntraProcess:
         self.publishers[pub.topic].append(pub)
         return pub
 
-    def subscribe(self, topic: str, msg_type, callback: Callable, raw: bool) -> IntraSubscription:
-        sub = IntraSubscription(topic, msg_type, callback, raw)
+    def subscribe(
+        self, topic: str, msg_type, callback: Callable, raw: bool, qos=None
+    ) -> IntraSubscription:
+        sub = IntraSubscription(topic, msg_type, callback, raw, _durable(qos))
         self.subscriptions[topic].append(sub)
-        for pub in self.publishers[topic]:  # what transient-local publishers kept
-            for msg, data in pub.kept or ():
+        for pub in self.publishers[topic] if sub.durable else ():
+            for msg, data in pub.kept or ():  # what transient-local publishers kept
                 sub.deliver(msg, data)
         return sub
 
@@ -154,7 +161,8 @@ class ComposableNode(Node):
     def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw=False, **kwargs):
         intra = getattr(self, "_intra", None)
         if intra is not None and intra.wires(self.resolve_topic_name(topic)):
-            return intra.subscribe(self.resolve_topic_name(topic), msg_type, callback, raw)
+            name = self.resolve_topic_name(topic)
+            return intra.subscribe(name, msg_type, callback, raw, qos_profile)
         return super().create_subscription(
             msg_type, topic, callback, qos_profile, raw=raw, **kwargs
         )

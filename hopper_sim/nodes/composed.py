@@ -92,7 +92,11 @@ def run(roles: list[str]) -> int:
         for role in order[1:]:
             sim.executor_.add_node(nodes[role])
         if "recorder" in nodes:
-            wait_for_recorder(sim, nodes["recorder"], intra, sim.p["startup_timeout_s"])
+            recorder = nodes["recorder"]
+            wait_for_recorder(sim, recorder, intra, sim.p["startup_timeout_s"])
+            sim.halt = lambda: (
+                "the recorder could not write the bag" if recorder.write_error else ""
+            )
         code = sim.run() or 0
     except ParameterExit as e:
         code = e.code
@@ -118,8 +122,8 @@ def close(nodes: dict, code: int) -> int:
         sim.close()
     if recorder is not None:
         failed = bool(recorder.write_error)
-        recorder.close()
-        code = code or (EXIT_WRITE_FAILED if failed else 0)
+        recorder.close()  # on a write error: its one line on stderr
+        code = EXIT_WRITE_FAILED if failed else code
     rclpy.try_shutdown()
     return code
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable
 
 import rclpy
 import yaml
@@ -127,6 +128,9 @@ class SimNode(ComposableNode):
         self._trial_wall_s = 0.0
         self.failure = ""  # why the trial could not go on (Phase.FAILED)
         self.intra = intra  # composed: messages to the other nodes wait in it until _deliver
+        # Composed: why the trial cannot go on because of another node in the process (its
+        # recorder cannot write), or "" (checked once per control period).
+        self.halt: Callable[[], str] | None = None
 
     @property
     def filter(self) -> CommandFilter:
@@ -137,6 +141,11 @@ class SimNode(ComposableNode):
         would while this node waits (so a reading's status never counts its own answer)."""
         if self.intra is not None:
             self.intra.flush()
+
+    def _halted(self) -> bool:
+        if self.halt is not None and not self.failure:
+            self.failure = self.halt()
+        return bool(self.failure)
 
     def _spin(self, timeout_s: float) -> None:
         self._deliver()
@@ -292,7 +301,7 @@ class SimNode(ComposableNode):
         clock, wall = time.perf_counter, self.stepper.wall
         samples = []
         served = clock()
-        while rclpy.ok():
+        while rclpy.ok() and not self._halted():
             self._wait_for_recorder(self.sim.stamp_ns() - self._lag_ns)
             t0 = clock()
             r = self.sim.reading()
@@ -351,7 +360,7 @@ class SimNode(ComposableNode):
         rtf = self.p["real_time_factor"]
         wall0 = time.monotonic()
         self.stepper.start_realtime(wall0)
-        while rclpy.ok():
+        while rclpy.ok() and not self._halted():
             r = self.sim.reading()
             self._publish_reading(r)
             if self.sim.phase is not Phase.RUNNING:

@@ -165,6 +165,10 @@ def test_latched_topics_reach_later_subscriptions_and_outside_nodes_get_copies(c
     assert [m.data for m in seen] == ["<robot/>"]
     intra.flush()
     assert len(seen) == 1
+    volatile = []  # a volatile subscription gets nothing of before it, as in DDS
+    inside.create_subscription(String, contract.ROBOT_DESCRIPTION, volatile.append, 10)
+    intra.flush()
+    assert volatile == []
     from geometry_msgs.msg import PoseStamped
 
     pose_pub = sim.create_publisher(PoseStamped, contract.POSE, qos.STREAM)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -323,6 +324,40 @@ def test_a_full_disk_is_one_line_and_the_bag_recovers_with_its_custom_data(
     trial = load_trial(out)
     assert trial.custom == {"sigma": "150.0", "seed": "7"} and trial.report.complete
     assert trial.metrics.readings > 10
+
+
+def test_a_full_disk_ends_a_composed_trial_in_one_line(graph, tmp_path, tiny_disk):
+    """Composed, the recorder's full disk ends the whole trial at once (the simulator is in
+    its process): exit 5, the recorder's one line, no traceback; the trial stopped long
+    before its 600 s, and the flushed part of the bag recovers."""
+    from hopper_sim.experiments.trial_runner import write_params
+
+    bag = tiny_disk / "bag"
+    files = {
+        "sim": write_params("sim", tmp_path, {"duration_s": 600.0}),
+        "constant": write_params("constant", tmp_path, {"omega_rad_s": 42.5}),
+        "recorder": write_params(
+            "recorder", tmp_path, {"bag_path": str(bag), "flush_period_s": 0.2}
+        ),
+    }
+    args = ["--nodes", ",".join(files), "--ros-args"]
+    for path in files.values():
+        args += ["--params-file", str(path)]
+    for node in (contract.CONSTANT_NODE, contract.RECORDER_NODE):
+        args += ["-p", f"{node}:use_sim_time:=true"]
+    proc = graph.start_module(contract.COMPOSED_PROCESS, contract.COMPOSED_MODULE, args)
+    wait_for(lambda: proc.returncode() is not None, 120, "the composed trial to stop")
+    log = proc.log_path.read_text()
+    assert proc.returncode() == 5, log[-2000:]
+    said = [line for line in log.splitlines() if "disk full while recording" in line]
+    assert len(said) == 1 and "hopper-bag recover" in said[0] and "Traceback" not in log
+    over = re.search(r"trial over: failed: the recorder could not write the bag", log)
+    assert over, log[-2000:]
+    out = tmp_path / "recovered"
+    cli = [sys.executable, "-m", "hopper_sim.recording.bag", "recover", str(bag), "--out", str(out)]
+    assert subprocess.run(cli, capture_output=True, text=True).returncode == 0
+    trial = load_trial(out)
+    assert trial.report.complete and 10 < trial.metrics.readings < 600 / 0.05
 
 
 def stranger(ros, omega: float = 99.0):
