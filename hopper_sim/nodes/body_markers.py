@@ -3,10 +3,14 @@ mass) so a viewer shows it moving, live or from a bag, without TF.
 
 The message is built once and updated in place: a Jazzy ``Marker`` carries a texture,
 a mesh file and a dozen more nested fields, and constructing four of them cost ~0.4 ms
-per array here, more than the publishing; only stamps and points change.
+per array here, more than the publishing; only stamps and points change. The simulator
+publishes its CDR bytes (``encode``): serializing the array took ~157 us a message (rclpy,
+made canonical), patching its stamps and 18 points into a template a few us.
 """
 
 from __future__ import annotations
+
+import struct
 
 import pybullet as pb
 from builtin_interfaces.msg import Time
@@ -43,9 +47,56 @@ class BodyMarkers:
             markers.append(m)
         self.msg.markers = markers
         self._points = [m.points for m in markers]
+        self._template()
+
+    def _template(self) -> None:
+        """The array's canonical CDR bytes and where its stamps and points are in them: each
+        stamp and point set to a value of its own, serialized, and looked up (once each)."""
+        from rclpy.serialization import serialize_message
+
+        from hopper_sim.recording.cdr import canonical
+
+        stamps, points = [], []
+        for i, m in enumerate(self.msg.markers):
+            m.header.stamp = Time(sec=2_000_000_000 + i, nanosec=999_000_000 + i)
+            stamps.append(struct.pack("<iI", m.header.stamp.sec, m.header.stamp.nanosec))
+            for p in m.points:
+                k = len(points) + 1
+                p.x, p.y, p.z = 1e300 / k, -1e299 / k, 3e298 / k
+                points.append(struct.pack("<3d", p.x, p.y, p.z))
+        data = canonical(serialize_message(self.msg), MarkerArray)
+
+        def offset(pattern: bytes) -> int:
+            at = data.find(pattern)
+            if at < 0 or data.find(pattern, at + 1) >= 0:
+                raise RuntimeError("marker template: a patched field is not where it is unique")
+            return at
+
+        self._stamp_at = [offset(st) for st in stamps]
+        self._point_at = [offset(pt) for pt in points]
+        self._buf = bytearray(data)
+
+    def encode(self, stamp_ns: int) -> bytes:
+        """The array for the body's pose now as CDR bytes, stamped ``stamp_ns`` (ns)."""
+        buf, pack = self._buf, struct.pack_into
+        sec_nsec = divmod(stamp_ns, 1_000_000_000)
+        for at in self._stamp_at:
+            pack("<iI", buf, at, *sec_nsec)
+        xyz = (p for points in self._coords() for p in points)
+        for at, (x, y, z) in zip(self._point_at, xyz, strict=True):
+            pack("<3d", buf, at, x, y, z)
+        return bytes(buf)
 
     def update(self, stamp: Time) -> MarkerArray:
         """The array for the body's pose now, stamped ``stamp``."""
+        for m, points, xyz in zip(self.msg.markers, self._points, self._coords(), strict=True):
+            m.header.stamp = stamp
+            for p, (x, y, z) in zip(points, xyz, strict=True):
+                p.x, p.y, p.z = float(x), float(y), float(z)
+        return self.msg
+
+    def _coords(self) -> tuple[list, ...]:
+        """Each marker's points (m, world frame) for the body's pose now."""
         poses = self.physics.link_poses()
         foot_pos, foot_orn = poses[0][1], poses[0][2]
         g = [pb.multiplyTransforms(foot_pos, foot_orn, p, _IDENTITY)[0] for p in self.g_foot]
@@ -60,14 +111,9 @@ class BodyMarkers:
         )[0]
         mid_front = [(a + b) / 2 for a, b in zip(g[0], g[1], strict=True)]
         mid_back = [(a + b) / 2 for a, b in zip(g[2], g[3], strict=True)]
-        coords = (
+        return (
             [g[0], g[1], g[2], g[3], mid_front, mid_back],
             [*beam, motor[1], motor_body],
             [motor_body],
             [rotor_mass],
         )
-        for m, points, xyz in zip(self.msg.markers, self._points, coords, strict=True):
-            m.header.stamp = stamp
-            for p, (x, y, z) in zip(points, xyz, strict=True):
-                p.x, p.y, p.z = float(x), float(y), float(z)
-        return self.msg

@@ -237,7 +237,7 @@ class SimNode(ComposableNode):
                 self.pub_joints.publish(self.body_msgs.joint_state(s.body))
                 self.pub_tf.publish(self.body_msgs.transforms(s.body))
             if self.marker_every and self._sample_count % self.marker_every == 0:
-                self.pub_markers.publish(self.markers.update(to_stamp(s.stamp_ns)))
+                self.pub_markers.publish(self.markers.encode(s.stamp_ns))
 
     # ------------------------------------------------------------------ start-up
     def _graph_ready(self) -> tuple[bool, str]:

@@ -170,6 +170,22 @@ def test_body_markers_follow_the_body_and_reuse_one_message(params):
         beam_after = [(p.x, p.y, p.z) for p in again.markers[1].points]
         assert not np.allclose(beam_before, beam_after)
         assert np.allclose(beam_after[-2], sim.physics.tip_state()[0])
+        # what the simulator publishes: the same array as CDR bytes from its template
+        from rclpy.serialization import deserialize_message, serialize_message
+        from visualization_msgs.msg import MarkerArray
+
+        from hopper_sim.recording.cdr import canonical
+
+        for _ in range(3):
+            sim.advance(45.0)
+            ns = 123_456_789_012
+            data = markers.encode(ns)
+            msg = markers.update(Time(sec=123, nanosec=456_789_012))
+            assert data == canonical(serialize_message(msg), MarkerArray)
+            back = deserialize_message(data, MarkerArray)
+            assert [(p.x, p.y, p.z) for p in back.markers[1].points] == [
+                (p.x, p.y, p.z) for p in msg.markers[1].points
+            ]
     finally:
         sim.close()
 
