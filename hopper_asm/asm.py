@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from hopper_asm.activity import KOverD, Progress
 from hopper_asm.potential import Potential
@@ -157,10 +158,6 @@ class Asm:
 
         def rate(x: float) -> float:
             return -self.potential.gradient(x) * a + eps
-
-        # Imported here: scipy.optimize takes 0.5-0.9 s to import, which every trial's
-        # start paid; the rest point is needed only at a large activity (near the goal).
-        from scipy.optimize import brentq
 
         r0 = rate(w)
         if r0 == 0.0:

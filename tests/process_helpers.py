@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import ast
 import os
+import re
 import signal
 import subprocess
 import sys
 from pathlib import Path
 
 from conftest import REPO, wait_for
+
+from hopper_sim.common.contract import COMPOSED_PROCESS, Composition
 
 DEMO = [sys.executable, str(REPO / "run_demo.py")]
 
@@ -55,7 +59,15 @@ def recorded_readings(run: Path) -> int:
 
 
 # the processes of one trial's graph, and the one whose log says the trial started
-GRAPH_PROCESSES = {"processes": (3, "sim"), "composed": (1, "composed")}
+GRAPH_PROCESSES = {
+    Composition.PROCESSES.value: (3, "sim"),
+    Composition.COMPOSED.value: (1, COMPOSED_PROCESS),
+}
+
+
+def exit_codes(stdout: str) -> dict[str, int]:
+    """The graph's exit codes from run_demo's summary line ("exit codes {...}")."""
+    return ast.literal_eval(re.search(r"exit codes (\{.*\})", stdout).group(1))
 
 
 def start_demo_trial(

@@ -10,8 +10,13 @@ serialization, the middleware and an executor round.
 
 - Publishers stay real rclpy publishers: the topics are in the ROS graph with their types
   and QoS (the recorder's discovery and ``ros2 topic list`` see them), and a subscriber
-  outside the process (a monitor, ``ros2 topic echo``, a Foxglove bridge) gets each message
-  over the middleware as before.
+  outside the process (a monitor, ``ros2 topic echo``, a Foxglove bridge) gets the
+  messages over the middleware. Only while one is matched: sending every message to a
+  middleware nobody outside reads cost ~10 % (RTF 15.1-16.0 against 17.3-17.4, a 30 s
+  trial). A transient-local publisher keeps what it published unmatched (its last
+  ``depth`` messages) and sends it when an outside subscriber matches (its matched event,
+  served by the executor), so a late joiner outside gets the history it would get from
+  the middleware (the robot description, published before anyone could match).
 - Subscriptions inside the process are not middleware entities: a node outside cannot
   drive a composed topic (no outside controller in a composed trial).
 - Delivery is deferred to ``flush()``, which the simulator calls where a node of the
@@ -36,6 +41,7 @@ from collections import defaultdict, deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
@@ -80,12 +86,25 @@ class IntraPublisher:
         self.bus, self.publisher = bus, publisher
         self.topic = publisher.topic_name
         qos = publisher.qos_profile
-        self.kept: deque | None = deque(maxlen=max(1, qos.depth)) if _durable(qos) else None
+        durable = _durable(qos)
+        self.kept: deque | None = deque(maxlen=max(1, qos.depth)) if durable else None
+        # transient local: the CDR bytes published while no outside subscriber matched
+        self.unsent: deque | None = deque(maxlen=max(1, qos.depth)) if durable else None
 
     def publish(self, msg) -> None:
-        self.bus.enqueue(self, msg)
+        data = self.bus.enqueue(self, msg)
+        if self.bus.closed:
+            return
         if self.publisher.get_subscription_count():  # middleware subscribers: outside only
+            self.on_matched()
             self.publisher.publish(msg)
+        elif self.unsent is not None:
+            self.unsent.append(data)
+
+    def on_matched(self, _status=None) -> None:
+        """An outside subscriber matched (or left): it gets what was published before."""
+        while self.unsent and not self.bus.closed and self.publisher.get_subscription_count():
+            self.publisher.publish(self.unsent.popleft())
 
     def __getattr__(self, name):  # topic_name, handle, wait_for_all_acked, ...
         return getattr(self.publisher, name)
@@ -101,6 +120,9 @@ class IntraProcess:
         self._queue: deque = deque()
         self._delivering = False
         self.delivered = 0
+        # Set once the process is stopping (the context may be gone): the last flush still
+        # delivers inside the process, nothing goes to the middleware any more.
+        self.closed = False
 
     def wires(self, topic: str) -> bool:
         return topic in self.topics
@@ -115,20 +137,21 @@ class IntraProcess:
     ) -> IntraSubscription:
         sub = IntraSubscription(topic, msg_type, callback, raw, _durable(qos))
         self.subscriptions[topic].append(sub)
-        for pub in self.publishers[topic] if sub.durable else ():
+        for pub in self.publishers.get(topic, ()) if sub.durable else ():
             for msg, data in pub.kept or ():  # what transient-local publishers kept
                 sub.deliver(msg, data)
         return sub
 
-    def enqueue(self, pub: IntraPublisher, msg) -> None:
+    def enqueue(self, pub: IntraPublisher, msg) -> bytes | None:
         """A message published: its bytes made now (a publisher may reuse the object, the
-        body markers do), delivered at the next ``flush``."""
+        body markers do), delivered at the next ``flush``; returns the bytes if made."""
         subs = tuple(self.subscriptions.get(pub.topic, ()))
         data = _cdr(msg) if pub.kept is not None or any(s.raw for s in subs) else None
         if pub.kept is not None:
             pub.kept.append((msg, data))
         if subs:
             self._queue.append((subs, msg, data))
+        return data
 
     def flush(self) -> None:
         """Deliver everything published so far, and what that publishes, in order."""
@@ -154,9 +177,18 @@ class ComposableNode(Node):
         super().__init__(node_name, **kwargs)
 
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
-        pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
         intra = getattr(self, "_intra", None)
-        return intra.publisher(pub) if intra is not None and intra.wires(topic) else pub
+        composed = intra is not None and intra.wires(self.resolve_topic_name(topic))
+        made: list[IntraPublisher] = []
+        if composed and _durable(qos_profile) and "event_callbacks" not in kwargs:
+            kwargs["event_callbacks"] = PublisherEventCallbacks(
+                matched=lambda status: made[0].on_matched(status) if made else None
+            )
+        pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        if not composed:
+            return pub
+        made.append(intra.publisher(pub))
+        return made[0]
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw=False, **kwargs):
         intra = getattr(self, "_intra", None)

@@ -47,8 +47,9 @@ class Job:
     controller: str = "asm"
     overrides: dict[str, dict] = field(default_factory=dict)
     labels: dict[str, str] = field(default_factory=dict)
-    # How the trial's nodes run; not part of the digest: both give the same bag contents.
-    composition: Composition = Composition.COMPOSED
+    # How the trial's nodes run (run_demo's experiments: composed); not part of the digest:
+    # both record the same messages.
+    composition: Composition = Composition.PROCESSES
 
 
 def job_digest(job: Job) -> str:

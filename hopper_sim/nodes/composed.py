@@ -48,15 +48,16 @@ def parse_roles(argv: list[str]) -> list[str]:
     roles = [r.strip() for r in ap.parse_args(argv).nodes.split(",") if r.strip()]
     known = set(contract.COMPOSABLE_ROLES)
     controllers = [r for r in roles if r in contract.CONTROLLER_ROLES]
+    # Exactly one controller: nothing outside the process can drive a composed topic.
     if (
         "sim" not in roles
         or not set(roles) <= known
-        or len(controllers) > 1
+        or len(controllers) != 1
         or len(set(roles)) != len(roles)
     ):
         ap.error(
-            f"--nodes {','.join(roles)}: sim, at most one controller "
-            f"({', '.join(contract.CONTROLLER_ROLES)}) and the recorder, each once"
+            f"--nodes {','.join(roles)}: sim, one controller "
+            f"({' or '.join(contract.CONTROLLER_ROLES)}) and optionally the recorder, each once"
         )
     return roles
 
@@ -105,26 +106,35 @@ def run(roles: list[str]) -> int:
     except TimeoutError as e:
         print(f"{contract.COMPOSED_PROCESS}: {e}", file=sys.stderr, flush=True)
         code = EXIT_GRAPH_INCOMPLETE
+    except Exception:
+        if rclpy.ok():
+            raise
+        code = 0  # a signal shut the context down while a message was on its way out
     finally:
-        code = close(nodes, code)
+        code = close(nodes, code, intra)
     return code
 
 
-def close(nodes: dict, code: int) -> int:
-    """The simulator first, the recorder last (it closes the bag); the exit code."""
+def close(nodes: dict, code: int, intra: IntraProcess) -> int:
+    """What was published before the stop into the bag, then the simulator, the
+    controller, the recorder last (it closes the bag); the exit code."""
     from hopper_sim.nodes.recorder_node import EXIT_WRITE_FAILED
 
+    intra.closed = True
     recorder = nodes.pop("recorder", None)
-    sim = nodes.pop("sim", None)
-    for node in nodes.values():
-        node.destroy_node()
-    if sim is not None:
-        sim.close()
-    if recorder is not None:
-        failed = bool(recorder.write_error)
-        recorder.close()  # on a write error: its one line on stderr
-        code = EXIT_WRITE_FAILED if failed else code
-    rclpy.try_shutdown()
+    try:
+        intra.flush()
+        sim = nodes.pop("sim", None)
+        for node in nodes.values():
+            node.destroy_node()
+        if sim is not None:
+            sim.close()
+    finally:
+        if recorder is not None:
+            failed = bool(recorder.write_error)
+            recorder.close()  # on a write error: its one line on stderr
+            code = EXIT_WRITE_FAILED if failed else code
+        rclpy.try_shutdown()
     return code
 
 

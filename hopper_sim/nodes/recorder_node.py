@@ -114,9 +114,10 @@ class RecorderNode(ComposableNode):
 
     def on_message(self, topic: str, data: bytes) -> None:
         if len(data) % 4:
-            # Only our own /hopper/trial_metrics arrives like this (intra-process, unpadded):
-            # between processes Fast DDS pads every payload with zeros to a multiple of 4.
-            # Store the wire form, so a replay recorded again gives the same bytes.
+            # Between processes Fast DDS pads every payload with zeros to a multiple of 4;
+            # our own /hopper/trial_metrics (Fast DDS in one process) and, composed, the
+            # simulator's CDR templates arrive unpadded. Store the wire form, so that a
+            # replay recorded again, or the same trial composed, gives the same bytes.
             data = bytes(data) + b"\0" * (-len(data) % 4)
         if not self._writing(self.writer.write, topic, data, self.get_clock().now().nanoseconds):
             return

@@ -170,7 +170,7 @@ class SimNode(ComposableNode):
         messages in 7 of 80 campaign trials. A recorder that makes no progress for
         ``limit_s`` (wall s) is not waited for again."""
         self._deliver()
-        if not self._hold_for_recorder or self._recorder_ns >= until_ns:
+        if not self._hold_for_recorder or self._recorder_ns >= until_ns or self._halted():
             return
         t0 = time.monotonic()
         while self._recorder_ns < until_ns and rclpy.ok():
@@ -365,6 +365,7 @@ class SimNode(ComposableNode):
             self._publish_reading(r)
             if self.sim.phase is not Phase.RUNNING:
                 return
+            self._deliver()  # composed: now, even in a period that runs late
             target = wall0 + (r.time_s + self.p["control_dt_s"]) / rtf
             while (remaining := target - time.monotonic()) > 0:
                 self._spin(min(remaining, 0.01))
@@ -376,6 +377,7 @@ class SimNode(ComposableNode):
             elif event is Watchdog.RESUMED:
                 self.get_logger().info("fresh rotor commands: resuming")
             self._publish_samples(self.sim.advance(omega))
+            self._deliver()
 
     def _finish(self) -> None:
         if not rclpy.ok():  # stopped by a signal: the context is gone, nothing to send

@@ -149,11 +149,20 @@ class TFMessageCdr:
 # message's own length, zero-padded to a multiple of 4. ``canonical`` turns the first into
 # the second by walking the payload with the type's layout (rosidl's SLOT_TYPES).
 _BASIC_SIZE = {
-    "boolean": 1, "octet": 1, "char": 1, "int8": 1, "uint8": 1,
-    "int16": 2, "uint16": 2, "wchar": 2,
-    "int32": 4, "uint32": 4, "float": 4,
-    "int64": 8, "uint64": 8, "double": 8,
-}  # fmt: skip
+    "boolean": 1,
+    "octet": 1,
+    "char": 1,
+    "int8": 1,
+    "uint8": 1,
+    "int16": 2,
+    "uint16": 2,
+    "int32": 4,
+    "uint32": 4,
+    "float": 4,
+    "int64": 8,
+    "uint64": 8,
+    "double": 8,
+}  # fmt: skip  (wchar, wstring, long double: no layout here; no graph type has them)
 _ZEROS = bytes(8)
 
 
@@ -168,15 +177,14 @@ def _walker(slot_type):
     """fn(buf, pos) -> pos after the value of ``slot_type`` at ``pos``, its gaps zeroed."""
     from rosidl_parser import definition as d
 
-    if isinstance(slot_type, d.BasicType):
+    if isinstance(slot_type, d.BasicType) and slot_type.typename in _BASIC_SIZE:
         size = _BASIC_SIZE[slot_type.typename]
         return lambda buf, pos: _align(buf, pos, size) + size
-    if isinstance(slot_type, d.AbstractString | d.AbstractWString):
-        unit = 2 if isinstance(slot_type, d.AbstractWString) else 1
+    if isinstance(slot_type, d.AbstractString):
 
         def string(buf, pos):
             pos = _align(buf, pos, 4)
-            return pos + 4 + unit * _U32.unpack_from(buf, pos)[0]
+            return pos + 4 + _U32.unpack_from(buf, pos)[0]
 
         return string
     if isinstance(slot_type, d.NamespacedType):
@@ -191,7 +199,7 @@ def _sequence_walker(slot_type, fixed: bool):
 
     value = slot_type.value_type
     size = _BASIC_SIZE.get(value.typename) if isinstance(value, d.BasicType) else None
-    each = None if size else _walker(value)
+    each = None if size else _walker(value)  # TypeError for a type with no layout here
 
     def sequence(buf, pos):
         if fixed:
@@ -236,6 +244,8 @@ def canonical(data: bytes, msg_type) -> bytes:
     gaps zeroed, cut at the message's end and zero-padded to a multiple of 4."""
     buf = bytearray(data)
     end = _message_walker(msg_type)(buf, len(_HEADER))
+    if end > len(buf):
+        raise ValueError(f"not a CDR payload of {msg_type.__name__}: it ends early")
     del buf[end:]
     buf += bytes(-len(buf) % 4)
     return bytes(buf)

@@ -5,6 +5,7 @@ canonical CDR form the recorder stores."""
 from __future__ import annotations
 
 import random
+import re
 import subprocess
 import sys
 import time
@@ -12,6 +13,7 @@ import time
 import pytest
 import yaml
 from conftest import wait_for
+from process_helpers import DEMO, exit_codes
 
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Composition, Outcome, Status
@@ -43,7 +45,7 @@ def _run(tmp_path, composition: Composition, overrides: dict) -> dict:
     return {"codes": codes, "topics": topics, "described": described}
 
 
-def test_a_composed_trial_records_the_multi_process_bag_byte_for_byte(tmp_path):
+def test_a_composed_trial_records_the_same_messages_byte_for_byte(tmp_path):
     """The same seed in both compositions: every topic of the contract, the same messages
     in the same order, the same bytes (padding included), the same types and counts."""
     overrides = {"sim": {"duration_s": 5.0}, "asm": {"seed": 3, "sigma": 150.0}}
@@ -59,7 +61,8 @@ def test_a_composed_trial_records_the_multi_process_bag_byte_for_byte(tmp_path):
 
 
 def test_bad_node_lists_are_one_line():
-    for nodes in ("asm,recorder", "sim,asm,constant", "sim,sim", "sim,foxglove"):
+    bad = ("asm,recorder", "sim,asm,constant", "sim,sim,asm", "sim,foxglove,asm", "sim,recorder")
+    for nodes in bad:
         out = subprocess.run(
             [sys.executable, "-m", contract.COMPOSED_MODULE, "--nodes", nodes],
             capture_output=True, text=True, timeout=60,
@@ -90,6 +93,20 @@ def _pose(frame: str, x: float):
     m.header.frame_id = frame
     m.pose.position.x = x
     return m
+
+
+def test_a_composed_trial_in_real_time(tmp_path):
+    """--realtime composed: the controller answers every period, paced by the wall clock."""
+    run = tmp_path / "rt"
+    out = subprocess.run(
+        [*DEMO, "--realtime", "--rtf", "4", "--duration", "4", "--composition", "composed",
+         "--bag", str(run), "--quiet"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    applied = int(re.search(r"commands applied (\d+)", out.stdout).group(1))
+    assert applied >= 70, out.stdout  # 80 periods of 0.05 s; a late first one or two
+    assert exit_codes(out.stdout) == {contract.COMPOSED_PROCESS: 0}
 
 
 def test_intra_process_delivery_is_deferred_ordered_and_canonical(context):
@@ -145,8 +162,9 @@ def test_intra_process_delivery_is_deferred_ordered_and_canonical(context):
 
 def test_latched_topics_reach_later_subscriptions_and_outside_nodes_get_copies(context):
     """A transient-local publisher's last message reaches a subscription made after it, once;
-    a node outside the composition receives the topic over the middleware, and the
-    composition's own subscription gets no second copy."""
+    a node outside the composition receives the topic over the middleware, the latched
+    message too, published before it existed; the composition's own subscription gets no
+    second copy."""
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from std_msgs.msg import String
@@ -176,16 +194,20 @@ def test_latched_topics_reach_later_subscriptions_and_outside_nodes_get_copies(c
     inside.create_subscription(PoseStamped, contract.POSE, inner.append, qos.STREAM)
     outside.create_subscription(PoseStamped, contract.POSE, heard.append, qos.STREAM)
     wait_for(lambda: pose_pub.get_subscription_count() == 1, 20, "the outside subscriber")
+    late = []  # outside, after the robot description went out: its matched event sends it
+    outside.create_subscription(String, contract.ROBOT_DESCRIPTION, late.append, qos.LATCHED)
     ex = SingleThreadedExecutor(context=context)
-    ex.add_node(outside)
+    for node in (outside, sim):
+        ex.add_node(node)
     for i in range(5):
         pose_pub.publish(_pose("world", float(i)))
     intra.flush()
     deadline = time.monotonic() + 20
-    while len(heard) < 5 and time.monotonic() < deadline:
+    while (len(heard) < 5 or not late) and time.monotonic() < deadline:
         ex.spin_once(timeout_sec=0.05)
     assert [m.pose.position.x for m in heard] == [0.0, 1.0, 2.0, 3.0, 4.0]
     assert [m.pose.position.x for m in inner] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    assert [m.data for m in late] == ["<robot/>"] and len(seen) == 1
     ex.shutdown()
     for node in (sim, inside, outside):
         node.destroy_node()

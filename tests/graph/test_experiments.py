@@ -21,6 +21,7 @@ from process_helpers import (
     alive,
     children,
     descendants,
+    exit_codes,
     finish,
     run_to_end,
     start_demo_trial,
@@ -251,10 +252,8 @@ def test_attractors_auto_from_a_characterization(tmp_path):
     assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize(
-    "sig, composition",
-    [(signal.SIGINT, "processes"), (signal.SIGTERM, "processes"), (signal.SIGINT, "composed")],
-)
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("composition", ["processes", "composed"])
 def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, composition):
     run = tmp_path / "stopped"
     demo = start_demo_trial(run, composition=composition)
@@ -263,9 +262,10 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, compos
     demo.send_signal(sig)
     wait_for(lambda: not any(alive(k) for k in kids), 5.0, "every node to stop within 5 s")
     stopped_s = time.monotonic() - t0
-    _out, err = finish(demo, 30)  # then run_demo summarises the bag and draws its figure
+    out, err = finish(demo, 30)  # then run_demo summarises the bag and draws its figure
     assert demo.returncode == 0, err
     assert stopped_s < 5.0
+    assert set(exit_codes(out).values()) == {0}, out  # every node closed cleanly
     trial = load_trial(run)
     assert trial.report.complete and trial.metrics.readings > 0  # MCAP footer: complete
     meta = yaml.safe_load((run / "metadata.yaml").read_text())["rosbag2_bagfile_information"]

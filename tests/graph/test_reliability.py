@@ -351,6 +351,7 @@ def test_a_full_disk_ends_a_composed_trial_in_one_line(graph, tmp_path, tiny_dis
     assert proc.returncode() == 5, log[-2000:]
     said = [line for line in log.splitlines() if "disk full while recording" in line]
     assert len(said) == 1 and "hopper-bag recover" in said[0] and "Traceback" not in log
+    assert "took nothing past" not in log  # not held for a recorder that has stopped
     over = re.search(r"trial over: failed: the recorder could not write the bag", log)
     assert over, log[-2000:]
     out = tmp_path / "recovered"
