@@ -60,20 +60,30 @@ def run_node(
     options = SignalHandlerOptions.ALL if signal_handlers else SignalHandlerOptions.NO
     rclpy.init(args=sys.argv, signal_handler_options=options)
     stop_with_parent()
-    obj = None
-    code = 0
+    made = []
+
+    def body():
+        made.append(make())
+        return run(made[0])
+
     try:
-        obj = make()
-        code = run(obj) or 0
+        return exit_code(name, body)
+    finally:
+        if made:
+            close(made[0])
+        rclpy.try_shutdown()
+
+
+def exit_code(name: str, body: Callable[[], int | None]) -> int:
+    """``body()``'s exit code (None: 0), and the ends every node shares as codes: a bad
+    parameter its code, Ctrl-C or SIGTERM 0, an incomplete graph at start 3 with one
+    line on stderr naming ``name``."""
+    try:
+        return body() or 0
     except ParameterExit as e:
-        code = e.code
+        return e.code
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
+        return 0
     except TimeoutError as e:
         print(f"{name}: {e}", file=sys.stderr, flush=True)
-        code = EXIT_GRAPH_INCOMPLETE
-    finally:
-        if obj is not None:
-            close(obj)
-        rclpy.try_shutdown()
-    return code
+        return EXIT_GRAPH_INCOMPLETE

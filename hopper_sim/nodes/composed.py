@@ -26,8 +26,7 @@ from rclpy.utilities import remove_ros_args
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.intra_process import IntraProcess
-from hopper_sim.common.node_main import EXIT_GRAPH_INCOMPLETE, stop_with_parent
-from hopper_sim.common.node_params import ParameterExit
+from hopper_sim.common.node_main import exit_code, stop_with_parent
 
 PROG = "hopper-composed"
 
@@ -81,38 +80,40 @@ def wait_for_recorder(sim, recorder, intra: IntraProcess, timeout_s: float) -> N
 
 def run(roles: list[str]) -> int:
     intra = IntraProcess(contract.GRAPH_TOPICS)
-    classes = node_classes()
-    order = ["sim", *[r for r in roles if r not in ("sim", "recorder")]]
-    order += ["recorder"] if "recorder" in roles else []
     nodes: dict = {}
-    code = 0
+
+    def body() -> int:
+        try:
+            return build_and_run(roles, intra, nodes)
+        except Exception:
+            if rclpy.ok():
+                raise
+            return 0  # a signal shut the context down while a message was on its way out
+
+    code = 1  # an unexpected error: its traceback, after the bag is closed
     try:
-        for role in order:
-            nodes[role] = classes[role](intra=intra)
-        sim = nodes["sim"]
-        for role in order[1:]:
-            sim.executor_.add_node(nodes[role])
-        if "recorder" in nodes:
-            recorder = nodes["recorder"]
-            wait_for_recorder(sim, recorder, intra, sim.p["startup_timeout_s"])
-            sim.halt = lambda: (
-                "the recorder could not write the bag" if recorder.write_error else ""
-            )
-        code = sim.run() or 0
-    except ParameterExit as e:
-        code = e.code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
-    except TimeoutError as e:
-        print(f"{contract.COMPOSED_PROCESS}: {e}", file=sys.stderr, flush=True)
-        code = EXIT_GRAPH_INCOMPLETE
-    except Exception:
-        if rclpy.ok():
-            raise
-        code = 0  # a signal shut the context down while a message was on its way out
+        code = exit_code(contract.COMPOSED_PROCESS, body)
     finally:
         code = close(nodes, code, intra)
     return code
+
+
+def build_and_run(roles: list[str], intra: IntraProcess, nodes: dict) -> int:
+    """Make the nodes into ``nodes`` (the simulator first, the recorder last), share the
+    simulator's executor, wait for the recorder, run the trial: its exit code."""
+    classes = node_classes()
+    order = ["sim", *[r for r in roles if r not in ("sim", "recorder")]]
+    order += ["recorder"] if "recorder" in roles else []
+    for role in order:
+        nodes[role] = classes[role](intra=intra)
+    sim = nodes["sim"]
+    for role in order[1:]:
+        sim.executor_.add_node(nodes[role])
+    if "recorder" in nodes:
+        recorder = nodes["recorder"]
+        wait_for_recorder(sim, recorder, intra, sim.p["startup_timeout_s"])
+        sim.halt = lambda: "the recorder could not write the bag" if recorder.write_error else ""
+    return sim.run() or 0
 
 
 def close(nodes: dict, code: int, intra: IntraProcess) -> int:
