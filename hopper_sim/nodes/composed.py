@@ -16,6 +16,7 @@ middleware between the composed nodes).
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 
@@ -121,6 +122,9 @@ def close(nodes: dict, code: int, intra: IntraProcess) -> int:
     controller, the recorder last (it closes the bag); the exit code."""
     from hopper_sim.nodes.recorder_node import EXIT_WRITE_FAILED
 
+    # A stop signal may still be pending as a KeyboardInterrupt (rclpy hands SIGINT on to
+    # Python's handler); raised in here it would cut the bag's closing short: ignored now.
+    signal.signal(signal.SIGINT, lambda *_: None)
     intra.closed = True
     recorder = nodes.pop("recorder", None)
     try:

@@ -88,13 +88,16 @@ class FoxgloveRelay:
         self.channels[topic].log(data, log_time=log_time_ns)
 
     def resend_latched(self) -> None:
-        """Send the kept message of each latched topic a viewer subscribed to since."""
+        """Send the kept message of each latched topic a viewer subscribed to since; a
+        topic whose message has not come yet stays pending until it has (a viewer that
+        subscribed first would otherwise depend on the order of the two)."""
         with self.listener.lock:
-            topics, self.listener.pending = self.listener.pending, set()
+            pending = {t for t in self.listener.pending if t in self.latched}
+            topics = {t for t in pending if self.latched[t] is not None}
+            self.listener.pending = pending - topics
         for topic in topics:
-            kept = self.latched.get(topic)
-            if kept is not None:
-                self.channels[topic].log(kept[0], log_time=kept[1])
+            kept = self.latched[topic]
+            self.channels[topic].log(kept[0], log_time=kept[1])
 
     def broadcast_time(self, time_ns: int) -> None:
         self.server.broadcast_time(time_ns)

@@ -265,7 +265,8 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, compos
     out, err = finish(demo, 30)  # then run_demo summarises the bag and draws its figure
     assert demo.returncode == 0, err
     assert stopped_s < 5.0
-    assert set(exit_codes(out).values()) == {0}, out  # every node closed cleanly
+    logs = "\n".join(p.read_text()[-1500:] for p in (run / "logs").glob("*.log"))
+    assert set(exit_codes(out).values()) == {0}, out + logs  # every node closed cleanly
     trial = load_trial(run)
     assert trial.report.complete and trial.metrics.readings > 0  # MCAP footer: complete
     meta = yaml.safe_load((run / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
