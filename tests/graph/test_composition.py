@@ -47,7 +47,10 @@ def _run(tmp_path, composition: Composition, overrides: dict) -> dict:
 
 def test_a_composed_trial_records_the_same_messages_byte_for_byte(tmp_path):
     """The same seed in both compositions: every topic of the contract, the same messages
-    in the same order, the same bytes (padding included), the same types and counts."""
+    in the same order, the same bytes (padding included), the same types and counts. But
+    the recorder's own live metrics: as processes, which of a reading's goal distance and
+    final status reaches the recorder first varies from run to run (two writers), and its
+    last metrics count that reading or not; composed, the order is fixed."""
     overrides = {"sim": {"duration_s": 5.0}, "asm": {"seed": 3, "sigma": 150.0}}
     apart = _run(tmp_path, Composition.PROCESSES, overrides)
     together = _run(tmp_path, Composition.COMPOSED, overrides)
@@ -56,6 +59,9 @@ def test_a_composed_trial_records_the_same_messages_byte_for_byte(tmp_path):
     assert set(apart["topics"]) == set(contract.GRAPH_TOPICS)
     assert together["described"] == apart["described"]
     for topic, messages in apart["topics"].items():
+        if topic == contract.TRIAL_METRICS:
+            assert len(together["topics"][topic]) == len(messages)
+            continue
         assert together["topics"][topic] == messages, topic
     assert len(apart["topics"][contract.TIP_STATE]) == 500  # the streams are in it too
 
