@@ -30,9 +30,8 @@ serialization, the middleware and an executor round.
   message object is serialized with rclpy's ``serialize_message`` and made canonical
   (``recording.cdr.canonical``: its padding zeroed, its length the message's, as Fast DDS
   sends it), bytes are passed as they are; a typed one gets the object (bytes are
-  deserialized).
-- Transient-local publishers keep their last ``depth`` messages for transient-local
-  subscriptions created later (the robot description, sent before the recorder exists).
+  deserialized). Transient-local publishers also keep their last ``depth`` messages for
+  transient-local subscriptions created later in the process (the recorder's).
 """
 
 from __future__ import annotations
@@ -119,7 +118,6 @@ class IntraProcess:
         self.publishers: dict[str, list[IntraPublisher]] = defaultdict(list)
         self._queue: deque = deque()
         self._delivering = False
-        self.delivered = 0
         # Set once the process is stopping (the context may be gone): the last flush still
         # delivers inside the process, nothing goes to the middleware any more.
         self.closed = False
@@ -163,7 +161,6 @@ class IntraProcess:
                 subs, msg, data = self._queue.popleft()
                 for sub in subs:
                     sub.deliver(msg, data)
-                    self.delivered += 1
         finally:
             self._delivering = False
 
@@ -192,8 +189,8 @@ class ComposableNode(Node):
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw=False, **kwargs):
         intra = getattr(self, "_intra", None)
-        if intra is not None and intra.wires(self.resolve_topic_name(topic)):
-            name = self.resolve_topic_name(topic)
+        name = self.resolve_topic_name(topic) if intra is not None else topic
+        if intra is not None and intra.wires(name):
             return intra.subscribe(name, msg_type, callback, raw, qos_profile)
         return super().create_subscription(
             msg_type, topic, callback, qos_profile, raw=raw, **kwargs

@@ -212,6 +212,7 @@ def main(argv=None) -> int:
     return 0
 
 
+RECORDED = ("4", "4l", "4c", "4cl")  # the rows with a recorder
 GRAPH_ROWS = {
     "3": "sim node + constant controller",
     "4": "full graph: sim + ASM + recorder",
@@ -231,7 +232,7 @@ def print_table(floor: float, core: float, py_core: float, graphs: dict) -> None
     print(f"\n{'path':42s} {'real-time factor':>16s}")
     for name, rtf in rows:
         print(f"{name:42s} {rtf:16.2f}")
-    ratios = ", ".join(f"{k}/2 = {graphs[k]['rtf'] / core:.2f}" for k in ("4", "4l", "4c", "4cl"))
+    ratios = ", ".join(f"{k}/2 = {graphs[k]['rtf'] / core:.2f}" for k in RECORDED)
     print(
         f"\nratios: 2/1 = {core / floor:.2f}, 2/2p = {core / py_core:.2f}, {ratios}, "
         f"3/2 = {graphs['3']['rtf'] / core:.2f}"
@@ -247,7 +248,7 @@ def print_graphs(graphs: dict) -> None:
             f"{pub:.2f} s / waiting {wait:.2f} s; round trip median {r['rt_median_ms']:.2f} ms, "
             f"p99 {r['rt_p99_ms']:.2f} ms"
         )
-    for key in ("4", "4l", "4c", "4cl"):
+    for key in RECORDED:
         r = graphs[key]
         print(
             f"recorder ({key}): {r['msgs_per_s']:.0f} messages/s, {r['mb_per_s']:.2f} MB/s "

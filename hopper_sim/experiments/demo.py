@@ -11,8 +11,8 @@ Experiments (each run its own recorded graph on its own ROS domain):
 add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS.
 --attractors auto places the ASM attractors from a characterization.csv (--characterization).
 --streams lean publishes only what the analysis needs (no viewer topics; bags ~8x smaller).
---composition composed runs a trial's nodes in one process (the same bags, ~2x faster; the
-default of the experiments), processes one process per node (the default of a trial)."""
+--composition composed runs a trial's nodes in one process (the same messages, 1.4-2.3x
+faster; the default of the experiments), processes one process per node (of a trial)."""
 
 from __future__ import annotations
 
@@ -87,8 +87,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         "--composition",
         choices=[c.value for c in Composition],
         help="processes: one process per node (default for a trial); composed: the trial's "
-        "nodes in one process with intra-process delivery, the same bag contents "
-        "(default for --experiment)",
+        "nodes in one process with intra-process delivery, the same messages "
+        "(default for --experiment; not with --controller none or --foxglove)",
     )
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     ap.add_argument(
@@ -148,13 +148,6 @@ def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         ap.error("--video renders the trial's bag: not with --no-record")
     if args.streams is Streams.LEAN and (args.foxglove is not None or args.video):
         ap.error("--streams lean publishes no frames or markers: not with --foxglove or --video")
-    if args.composition is Composition.COMPOSED and (
-        args.controller == "none" or args.foxglove is not None
-    ):
-        ap.error(
-            "--composition composed runs the trial's own nodes only: not with "
-            "--controller none or --foxglove"
-        )
     if args.streams is Streams.LEAN and args.experiment == "characterize":
         ap.error("--streams lean samples the tip at the control rate; Fig. 4 needs it at 100 Hz")
 

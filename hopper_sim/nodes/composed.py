@@ -5,7 +5,8 @@ does, with intra-process delivery between them (``common.intra_process``).
         --params-file <each node's file> ... -p hopper_asm:use_sim_time:=true ...
 
 The nodes are the same classes as in the multi-process graph, with the same parameter
-files; the same seeds give the same messages, byte for byte (tests/graph). The simulator
+files; the same seeds give the same messages, byte for byte, but the recorder's live
+metrics (tests/graph/test_composition.py). The simulator
 is built first (its publishers exist when the others look for them), the recorder last;
 the trial starts once the recorder has subscribed to every topic the composition
 publishes that it records. Exit codes as the nodes': 0, 2 a bad parameter, 3 an

@@ -148,21 +148,11 @@ class TFMessageCdr:
 # per such sequence, and alignment gaps keep whatever the buffer held. Fast DDS sends the
 # message's own length, zero-padded to a multiple of 4. ``canonical`` turns the first into
 # the second by walking the payload with the type's layout (rosidl's SLOT_TYPES).
+# (wchar, wstring, long double: no layout here; no type of the graph has them)
 _BASIC_SIZE = {
-    "boolean": 1,
-    "octet": 1,
-    "char": 1,
-    "int8": 1,
-    "uint8": 1,
-    "int16": 2,
-    "uint16": 2,
-    "int32": 4,
-    "uint32": 4,
-    "float": 4,
-    "int64": 8,
-    "uint64": 8,
-    "double": 8,
-}  # fmt: skip  (wchar, wstring, long double: no layout here; no graph type has them)
+    "boolean": 1, "octet": 1, "char": 1, "int8": 1, "uint8": 1, "int16": 2, "uint16": 2,
+    "int32": 4, "uint32": 4, "float": 4, "int64": 8, "uint64": 8, "double": 8,
+}  # fmt: skip
 _ZEROS = bytes(8)
 
 

@@ -13,25 +13,20 @@ import time
 import pytest
 import yaml
 from conftest import wait_for
-from process_helpers import DEMO, exit_codes
+from process_helpers import DEMO, exit_codes, run_to_end
 
 from hopper_sim.common import contract
-from hopper_sim.common.contract import Composition, Outcome, Status
+from hopper_sim.common.contract import Composition
 from hopper_sim.recording.bag import check
 from hopper_sim.recording.bag_reader import read_bag
 
 
 def _run(tmp_path, composition: Composition, overrides: dict) -> dict:
-    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+    from hopper_sim.experiments.trial_runner import TrialSpec
 
     run = tmp_path / composition.value
     spec = TrialSpec(run_dir=run, controller="asm", overrides=overrides, composition=composition)
-    trial = TrialGraph(spec)
-    try:
-        trial.start()
-        assert trial.wait() == Outcome(Status.FINISHED)
-    finally:
-        codes = trial.stop()
+    codes, _ = run_to_end(spec)  # asserts the trial finished
     assert set(codes.values()) == {0}, codes
     assert check(run)[0] == "ok"
     topics: dict[str, list[bytes]] = {}

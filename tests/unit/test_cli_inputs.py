@@ -104,6 +104,8 @@ def test_random_arguments_and_files_never_end_in_a_traceback(name, data, junk, t
         ["--foxglove", "70000"],  # not a port
         ["--video", "--no-record"],  # nothing to render from
         ["--experiment", "noise-sweep", "--out", "x", "--foxglove"],  # one trial only
+        ["--composition", "composed", "--foxglove"],  # nothing outside drives a composed trial
+        ["--composition", "composed", "--controller", "none"],
     ],
 )
 def test_viewing_options_that_cannot_work_are_refused_before_anything_runs(argv, tmp_path, capsys):
