@@ -23,6 +23,7 @@ import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from hopper_sim.common import contract
@@ -123,9 +124,6 @@ def close(nodes: dict, code: int, intra: IntraProcess) -> int:
     controller, the recorder last (it closes the bag); the exit code."""
     from hopper_sim.nodes.recorder_node import EXIT_WRITE_FAILED
 
-    # A stop signal may still be pending as a KeyboardInterrupt (rclpy hands SIGINT on to
-    # Python's handler); raised in here it would cut the bag's closing short: ignored now.
-    signal.signal(signal.SIGINT, lambda *_: None)
     intra.closed = True
     recorder = nodes.pop("recorder", None)
     try:
@@ -148,7 +146,13 @@ def main(argv: list[str] | None = None) -> int:
     """``argv``: the arguments after the program's name (default: the command line's)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     roles = parse_roles(remove_ros_args([PROG, *argv])[1:])
-    rclpy.init(args=[PROG, *argv])
+    # Our own handlers, not rclpy's: rclpy hands SIGINT on to Python's, whose
+    # KeyboardInterrupt, raised inside a pybind11 call of a delivery, came out as a
+    # TypeError while the context still looked alive (exit 1, seen in a fresh clone).
+    # Shutting the context down here, between two bytecodes, ends the trial the same way.
+    rclpy.init(args=[PROG, *argv], signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: rclpy.try_shutdown())
     stop_with_parent()
     return run(roles)
 
