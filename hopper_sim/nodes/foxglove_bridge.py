@@ -79,7 +79,8 @@ class FoxgloveBridge(Node):
             self.subs[topic] = self.create_subscription(
                 cls, topic, lambda data, t=topic: self.on_message(t, data), q, raw=True
             )
-            self.log.info(f"relaying {topic} [{type_name}]")
+            kind = "latched" if latched else "stream"
+            self.log.info(f"relaying {topic} [{type_name}] ({kind}, offered {offered})")
 
     def on_message(self, topic: str, data: bytes) -> None:
         if topic == contract.CLOCK:

@@ -27,6 +27,8 @@ MOVING_FRAMES = {"foot", *(f"seg{i}" for i in range(1, 9)), "rotor"}
 JOINTS = ["J_p1", "J_y1", "J_p2", "J_y2", "J_p3", "J_y3", "J_p4", "J_y4", "rotor_joint"]
 VIEWED = [contract.JOINT_STATES, contract.TF, contract.TF_STATIC, contract.ROBOT_DESCRIPTION]
 DURATION_S = 6.0
+WANT = {contract.JOINT_STATES: 50, contract.TF: 50, contract.ROBOT_DESCRIPTION: 1,
+        contract.TF_STATIC: 1}  # fmt: skip  # what the live client waits for
 
 
 def read_port(path: Path) -> int:
@@ -50,17 +52,24 @@ def live(tmp_path_factory):
             "foxglove": {"port": 0, "port_file": str(port_file)},
         },
     )
-    want = {contract.JOINT_STATES: 50, contract.TF: 50, contract.ROBOT_DESCRIPTION: 1,
-            contract.TF_STATIC: 1}  # fmt: skip
     codes, session = run_to_end(
-        spec, during=lambda: watch(read_port(port_file), VIEWED, want, timeout_s=40)
+        spec, during=lambda: watch(read_port(port_file), VIEWED, WANT, timeout_s=40)
     )
     assert codes == {"recorder": 0, "foxglove": 0, "constant": 0, "sim": 0}, codes
     return spec.run_dir, session
 
 
+def seen(run_dir: Path, s) -> str:
+    """What the client got and the bridge's log, for a failure's message."""
+    counts = {t: len(m) for t, m in s.messages.items()}
+    log = (run_dir / "logs" / "foxglove.log").read_text(errors="replace")
+    return f"client saw {counts}, channels {sorted(s.channels)}\nbridge log:\n{log}"
+
+
 def test_the_live_view_advertises_the_graph_and_decodes_with_its_own_schemas(live):
-    _, s = live
+    run_dir, s = live
+    got = {t: len(s.messages[t]) for t in VIEWED}
+    assert all(got[t] >= n for t, n in WANT.items()), seen(run_dir, s)
     assert "time" in s.server_info["capabilities"] and s.times  # sim time broadcast
     assert set(contract.SIM_TOPICS) <= set(s.channels)
     assert s.channels[contract.TF]["schemaName"] == "tf2_msgs/msg/TFMessage"
