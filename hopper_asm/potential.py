@@ -3,6 +3,8 @@ U(omega) = prod_i (omega - a_i)^2, minima (attractors) at a_i, maxima between th
 
 from __future__ import annotations
 
+from bisect import bisect_left
+
 import numpy as np
 from numpy.polynomial import polynomial as P
 
@@ -22,12 +24,17 @@ class Potential:
         # Highest power first, as plain floats, for Horner in the integrator's inner loop.
         self._du_desc = [float(c) for c in self.du[::-1]]
         self._d2u_desc = [float(c) for c in self.d2u[::-1]]
-        # Basin boundaries: the maxima of U between neighbouring attractors (roots of U'
-        # that are not attractors), sorted.
+        # Basin boundaries: the maxima of U between neighbouring attractors, sorted. The
+        # roots of U' include the attractors themselves, found a little off (10.0000000000002
+        # for 10), so the maximum is the root between two attractors where U is highest.
         crit = np.sort(np.real(P.polyroots(self.du)))
         self.boundaries = np.array(
-            [next(c for c in crit if lo < c < hi) for lo, hi in zip(a[:-1], a[1:], strict=True)]
+            [
+                max((c for c in crit if lo < c < hi), key=self.value)
+                for lo, hi in zip(a[:-1], a[1:], strict=True)
+            ]
         )
+        self._boundaries = [float(b) for b in self.boundaries]
 
     def value(self, w: float) -> float:
         return float(P.polyval(w, self.u))
@@ -46,5 +53,6 @@ class Potential:
         return acc
 
     def basin(self, w: float) -> int:
-        """Index of the attractor whose basin holds ``w``."""
-        return int(np.searchsorted(self.boundaries, w))
+        """Index of the attractor whose basin holds ``w`` (``np.searchsorted``'s answer,
+        from a list: ~0.2 us against ~2 us a control period)."""
+        return bisect_left(self._boundaries, w)

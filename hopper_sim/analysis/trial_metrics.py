@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from dataclasses import dataclass, field
 from itertools import pairwise
 
@@ -31,6 +32,10 @@ class TrialMetrics:
     end_ns: int | None = None  # stamp of the terminal TrialStatus
     last_reading_ns: int = -1
     _basins: dict[int, int] = field(default_factory=dict)  # reading stamp -> basin
+    # the basins in stamp order: their stamps, and the switches up to each one (a metric
+    # is published per reading: counting from the start each time cost O(n) a reading)
+    _times: list[int] = field(default_factory=list)
+    _prefix: list[int] = field(default_factory=list)
 
     @property
     def mean_distance_m(self) -> float:
@@ -43,9 +48,8 @@ class TrialMetrics:
     @property
     def switches(self) -> int:
         # the answer to the final reading is never applied
-        cutoff = self.end_ns if self.ended else math.inf
-        seq = [b for t, b in sorted(self._basins.items()) if t < cutoff]
-        return sum(1 for a, b in pairwise(seq) if a != b)
+        n = bisect_left(self._times, self.end_ns) if self.ended else len(self._times)
+        return self._prefix[n - 1] if n else 0
 
     def on_distance(self, stamp_ns: int, distance_m: float) -> bool:
         """A GoalDistance reading; True if it was new and counted."""
@@ -60,7 +64,19 @@ class TrialMetrics:
 
     def on_basin(self, stamp_ns: int, basin: int) -> None:
         """The ASM's basin index after the step answering the reading at ``stamp_ns``."""
-        self._basins.setdefault(stamp_ns, basin)
+        if stamp_ns in self._basins:
+            return
+        self._basins[stamp_ns] = basin
+        if self._times and stamp_ns < self._times[-1]:  # out of stamp order: count again
+            self._times = sorted(self._basins)
+            seq = [self._basins[t] for t in self._times]
+            self._prefix = [0]
+            for a, b in pairwise(seq):
+                self._prefix.append(self._prefix[-1] + (a != b))
+            return
+        last = self._basins[self._times[-1]] if self._times else basin
+        self._times.append(stamp_ns)
+        self._prefix.append((self._prefix[-1] if self._prefix else 0) + (basin != last))
 
     def on_status(self, phase: int, stamp_ns: int) -> None:
         if self.ended or phase not in TERMINAL_PHASES:

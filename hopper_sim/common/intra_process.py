@@ -11,9 +11,10 @@ serialization, the middleware and an executor round.
 - Publishers stay real rclpy publishers: the topics are in the ROS graph with their types
   and QoS (the recorder's discovery and ``ros2 topic list`` see them), and a subscriber
   outside the process (a monitor, ``ros2 topic echo``, a Foxglove bridge) gets the
-  messages over the middleware. Only while one is matched: sending every message to a
-  middleware nobody outside reads cost ~10 % (RTF 15.1-16.0 against 17.3-17.4, a 30 s
-  trial). A transient-local publisher keeps what it published unmatched (its last
+  messages over the middleware. Only while one is matched (the publisher's matched
+  events, served by the executor, keep the count): sending every message to a middleware
+  nobody outside reads cost ~10 % (RTF 15.1-16.0 against 17.3-17.4, a 30 s trial). A
+  transient-local publisher keeps what it published unmatched (its last
   ``depth`` messages) and sends it when an outside subscriber matches (its matched event,
   served by the executor), so a late joiner outside gets the history it would get from
   the middleware (the robot description, published before anyone could match).
@@ -27,9 +28,10 @@ serialization, the middleware and an executor round.
   not yet count the command that answers it), and every run delivers in the same order.
   A message goes to the subscriptions that existed when it was published.
 - A raw subscription (the recorder) gets the CDR bytes the middleware would carry: a
-  message object is serialized with rclpy's ``serialize_message`` and made canonical
-  (``recording.cdr.canonical``: its padding zeroed, its length the message's, as Fast DDS
-  sends it), bytes are passed as they are; a typed one gets the object (bytes are
+  message object is packed by ``recording.cdr.encoder`` (its padding zeroed, its length
+  the message's, as Fast DDS sends it), or for a type it cannot pack serialized with
+  rclpy's ``serialize_message`` and made canonical (``recording.cdr.canonical``); bytes
+  are passed as they are; a typed one gets the object (bytes are
   deserialized). Transient-local publishers also keep their last ``depth`` messages for
   transient-local subscriptions created later in the process (the recorder's).
 """
@@ -45,7 +47,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 
-from hopper_sim.recording.cdr import canonical
+from hopper_sim.recording.cdr import canonical, encoder
 
 
 @dataclass
@@ -74,7 +76,10 @@ def _durable(qos) -> bool:
 
 
 def _cdr(msg) -> bytes:
-    return msg if isinstance(msg, bytes) else canonical(serialize_message(msg), type(msg))
+    if isinstance(msg, bytes):
+        return msg
+    fast = encoder(type(msg))  # the same bytes, ~1-2 us against ~10 (recording.cdr)
+    return fast(msg) if fast else canonical(serialize_message(msg), type(msg))
 
 
 class IntraPublisher:
@@ -89,19 +94,23 @@ class IntraPublisher:
         self.kept: deque | None = deque(maxlen=max(1, qos.depth)) if durable else None
         # transient local: the CDR bytes published while no outside subscriber matched
         self.unsent: deque | None = deque(maxlen=max(1, qos.depth)) if durable else None
+        # middleware subscribers (outside the process only), as the matched events say:
+        # asking the publisher at every message cost ~1.4 % of a composed trial
+        self.outside = publisher.get_subscription_count()
 
     def publish(self, msg) -> None:
         data = self.bus.enqueue(self, msg)
         if self.bus.closed:
             return
-        if self.publisher.get_subscription_count():  # middleware subscribers: outside only
-            self.on_matched()
+        if self.outside:
             self.publisher.publish(msg)
         elif self.unsent is not None:
             self.unsent.append(data)
 
-    def on_matched(self, _status=None) -> None:
+    def on_matched(self, status=None) -> None:
         """An outside subscriber matched (or left): it gets what was published before."""
+        if status is not None:
+            self.outside = status.current_count
         while self.unsent and not self.bus.closed and self.publisher.get_subscription_count():
             self.publisher.publish(self.unsent.popleft())
 
@@ -177,7 +186,7 @@ class ComposableNode(Node):
         intra = getattr(self, "_intra", None)
         composed = intra is not None and intra.wires(self.resolve_topic_name(topic))
         made: list[IntraPublisher] = []
-        if composed and _durable(qos_profile) and "event_callbacks" not in kwargs:
+        if composed and "event_callbacks" not in kwargs:
             kwargs["event_callbacks"] = PublisherEventCallbacks(
                 matched=lambda status: made[0].on_matched(status) if made else None
             )

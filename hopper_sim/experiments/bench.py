@@ -2,7 +2,8 @@
 
     python -m hopper_sim.experiments.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
 
-Prints a table (real-time factor = sim s / wall s), then the ratios. Rows:
+Prints a table (real-time factor = sim s / wall s), then the ratios: each graph row against
+the bare core (row 2's path) run just before and just after it. Rows:
  1. stepSimulation alone (time inside it during a run of the Python-step core, where
     the forces are computed outside it: the engine's floor)
  2. the bare physics core (HopperSimulator: springs, Eqs. 2-7, tip sampling), native step
@@ -12,6 +13,8 @@ Prints a table (real-time factor = sim s / wall s), then the ratios. Rows:
  4l the same graph with ``--streams lean`` (no viewer topics, the tip at the control rate)
  4c the same nodes composed into one process (``--composition composed``; the same bag)
  4cl composed, lean streams
+ 4ci composed, the recorder's bag written on its own thread (``bag_writer: inline``), not
+    in its writer process
  5. control-loop round trip per period (reading out -> command in), median and p99
  6. recorder: messages and MB recorded per wall second, expected vs recorded counts
  7. peak RSS of each node
@@ -25,6 +28,7 @@ import argparse
 import os
 import platform
 import re
+import statistics
 import tempfile
 import threading
 import time
@@ -98,6 +102,27 @@ class RssWatch:
         self.thread.join()
 
 
+def bench_row(duration_s: float, tmp: Path, repeats: int = 3, **kw) -> dict:
+    """One graph row, run ``repeats`` times between runs of the bare core: this VM's
+    speed wanders by up to ~2x between runs seconds apart (the same 30 s of the graph's
+    own physics seen taking 0.92-2.14 s), so each run of the graph is compared with the
+    core just before and just after it and the row keeps the medians: ``rtf``, the ratio
+    to the core (``core_ratio``) and the share of its wall time the graph spent in its own
+    physics (``physics_share``: the graph's cost over the core within one run)."""
+    cores = [bench_core(duration_s, PhysicsStep.NATIVE)[0]]
+    runs = []
+    for i in range(repeats):
+        (tmp / str(i)).mkdir(parents=True)
+        runs.append(bench_graph(duration_s, tmp=tmp / str(i), **kw))
+        cores.append(bench_core(duration_s, PhysicsStep.NATIVE)[0])
+    ratios = [r["rtf"] / ((a + b) / 2) for r, a, b in zip(runs, cores, cores[1:], strict=False)]
+    row = sorted(runs, key=lambda r: r["rtf"])[len(runs) // 2]  # the median run
+    row["core_ratio"] = statistics.median(ratios)
+    row["core_rtf"] = statistics.median(cores)
+    row["physics_share"] = statistics.median(r["split"][0] / r["wall_s"] for r in runs)
+    return row
+
+
 def bench_graph(
     duration_s: float,
     controller: str,
@@ -105,12 +130,17 @@ def bench_graph(
     tmp: Path,
     lean: bool = False,
     composition: Composition = Composition.PROCESSES,
+    bag_writer: str | None = None,
 ) -> dict:
+    """One trial of the graph; ``bag_writer``: the recorder's (its YAML's if None)."""
     run_dir = tmp / (
         f"{controller}_{'rec' if record else 'norec'}{'_lean' if lean else ''}_{composition.value}"
+        f"{'_' + bag_writer if bag_writer else ''}"
     )
     overrides = lean_overrides() if lean else {"sim": {}}
     overrides["sim"]["duration_s"] = duration_s
+    if bag_writer:
+        overrides["recorder"] = {"bag_writer": bag_writer}
     spec = TrialSpec(
         run_dir=run_dir,
         controller=controller,
@@ -181,22 +211,21 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=30.0, help="sim seconds per measured run")
     ap.add_argument("--campaign", default="4,8,16", help="campaign sizes ('' to skip)")
     ap.add_argument("--campaign-duration", type=float, default=5.0)
+    ap.add_argument("--repeats", type=int, default=3, help="runs of each graph row (medians)")
     args = ap.parse_args(argv)
+    if args.repeats < 1:
+        ap.error(f"--repeats {args.repeats}: at least 1")
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
         f", pybullet {pb.getAPIVersion()}, physics dt 1/2000 s, control period 0.05 s"
     )
     py_core, floor = bench_core(args.duration, PhysicsStep.PYTHON)
     core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
-    d, composed = args.duration, Composition.COMPOSED
     with tempfile.TemporaryDirectory(prefix="hopper-bench-") as tmp:
         tmp = Path(tmp)
         graphs = {
-            "3": bench_graph(d, "constant", False, tmp),
-            "4": bench_graph(d, "asm", True, tmp),
-            "4l": bench_graph(d, "asm", True, tmp, lean=True),
-            "4c": bench_graph(d, "asm", True, tmp, composition=composed),
-            "4cl": bench_graph(d, "asm", True, tmp, lean=True, composition=composed),
+            key: bench_row(args.duration, tmp / key, args.repeats, **kw)
+            for key, kw in GRAPH_RUNS.items()
         }
         sizes = [int(x) for x in args.campaign.split(",") if x.strip()]
         camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
@@ -212,13 +241,23 @@ def main(argv=None) -> int:
     return 0
 
 
-RECORDED = ("4", "4l", "4c", "4cl")  # the rows with a recorder
+_COMPOSED = Composition.COMPOSED
+GRAPH_RUNS = {  # row -> bench_graph's arguments
+    "3": {"controller": "constant", "record": False},
+    "4": {"controller": "asm", "record": True},
+    "4l": {"controller": "asm", "record": True, "lean": True},
+    "4c": {"controller": "asm", "record": True, "composition": _COMPOSED},
+    "4cl": {"controller": "asm", "record": True, "lean": True, "composition": _COMPOSED},
+    "4ci": {"controller": "asm", "record": True, "composition": _COMPOSED, "bag_writer": "inline"},
+}
+RECORDED = ("4", "4l", "4c", "4cl", "4ci")  # the rows with a recorder
 GRAPH_ROWS = {
     "3": "sim node + constant controller",
     "4": "full graph: sim + ASM + recorder",
     "4l": "the same, --streams lean",
     "4c": "the same nodes composed, one process",
     "4cl": "composed, --streams lean",
+    "4ci": "composed, the bag written inline",
 }
 
 
@@ -232,10 +271,16 @@ def print_table(floor: float, core: float, py_core: float, graphs: dict) -> None
     print(f"\n{'path':42s} {'real-time factor':>16s}")
     for name, rtf in rows:
         print(f"{name:42s} {rtf:16.2f}")
-    ratios = ", ".join(f"{k}/2 = {graphs[k]['rtf'] / core:.2f}" for k in RECORDED)
+    ratios = ", ".join(f"{k}/2 = {graphs[k]['core_ratio']:.2f}" for k in RECORDED)
+    cores = [r["core_rtf"] for r in graphs.values()]
+    shares = ", ".join(f"{k} {graphs[k]['physics_share']:.2f}" for k in GRAPH_ROWS)
     print(
         f"\nratios: 2/1 = {core / floor:.2f}, 2/2p = {core / py_core:.2f}, {ratios}, "
-        f"3/2 = {graphs['3']['rtf'] / core:.2f}"
+        f"3/2 = {graphs['3']['core_ratio']:.2f}\n"
+        f"(a graph row: the median of its runs, each against the core just before and "
+        f"after it, the core's medians {min(cores):.1f}-{max(cores):.1f}x)\n"
+        f"physics share of each graph's wall time (its cost over the core within a run): "
+        f"{shares}"
     )
 
 

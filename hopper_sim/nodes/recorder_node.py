@@ -18,7 +18,6 @@ import time
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.serialization import deserialize_message
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
@@ -26,10 +25,19 @@ from hopper_sim.common import contract, qos
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess, IntraSubscription
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
-from hopper_sim.common.ros_time import stamp_ns, to_stamp
+from hopper_sim.common.ros_time import to_stamp
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
+from hopper_sim.recording.cdr import reader
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
+from hopper_sim.recording.writer_process import BagWriterProcess
+
+# The live metrics' fields, read from the bytes (~1 us; deserialize_message ~10-17 us)
+_STAMP = ("header.stamp.sec", "header.stamp.nanosec")
+READ_GOAL = reader(GoalDistance, [*_STAMP, "distance_m"])
+READ_BASIN = reader(AsmState, [*_STAMP, "nearest_attractor"])
+READ_PHASE = reader(TrialStatus, [*_STAMP, "phase"])
+NS = 1_000_000_000
 
 
 class RecorderNode(ComposableNode):
@@ -47,8 +55,9 @@ class RecorderNode(ComposableNode):
             if not sep or not key:
                 fail_parameter(self, f"parameter 'custom_data': '{item}' is not key=value")
             custom[key.strip()] = value.strip()
+        writer = BagWriterProcess if p["bag_writer"] == "process" else BagWriter
         try:
-            self.writer = BagWriter(
+            self.writer = writer(
                 p["bag_path"],
                 compression=p["compression"],
                 max_file_bytes=p["max_bag_size_bytes"],
@@ -119,23 +128,30 @@ class RecorderNode(ComposableNode):
             # simulator's CDR templates arrive unpadded. Store the wire form, so that a
             # replay recorded again, or the same trial composed, gives the same bytes.
             data = bytes(data) + b"\0" * (-len(data) % 4)
-        if not self._writing(self.writer.write, topic, data, self.get_clock().now().nanoseconds):
+        if not self._writing(self.writer.write, topic, data, self._now_ns()):
             return
         self.received += 1
         self.last_message = time.monotonic()
         if topic == contract.GOAL_DISTANCE:
-            m = deserialize_message(data, GoalDistance)
-            if self.metrics.on_distance(stamp_ns(m.header.stamp), m.distance_m):
-                self.publish_metrics(m.header.stamp)
+            sec, nsec, distance_m = READ_GOAL(data)
+            if self.metrics.on_distance(sec * NS + nsec, distance_m):
+                self.publish_metrics(to_stamp(sec * NS + nsec))
         elif topic == contract.ASM_STATE:
-            m = deserialize_message(data, AsmState)
-            self.metrics.on_basin(stamp_ns(m.header.stamp), m.nearest_attractor)
+            sec, nsec, basin = READ_BASIN(data)
+            self.metrics.on_basin(sec * NS + nsec, basin)
         elif topic == contract.TRIAL_STATUS:
-            m = deserialize_message(data, TrialStatus)
+            sec, nsec, phase = READ_PHASE(data)
             was = self.metrics.ended
-            self.metrics.on_status(m.phase, stamp_ns(m.header.stamp))
+            self.metrics.on_status(phase, sec * NS + nsec)
             if self.metrics.ended and not was:
                 self.publish_metrics(to_stamp(self.metrics.end_ns))
+
+    def _now_ns(self) -> int:
+        """The node's clock (sim time in the graph), ns: what ``get_clock().now()`` reads,
+        without building a ``Time`` object (1.8 us against 4.0 us, ~20 times a period)."""
+        handle = self.get_clock().handle
+        with handle:
+            return handle.get_now().nanoseconds
 
     def _writing(self, fn, *args) -> bool:
         """Run a write of the bag; on an OS error (a full disk) note one line and stop:

@@ -239,3 +239,183 @@ def canonical(data: bytes, msg_type) -> bytes:
     del buf[end:]
     buf += bytes(-len(buf) % 4)
     return bytes(buf)
+
+
+# ---------------------------------------------------------------- fast canonical encoding
+# ``canonical(serialize_message(msg))`` costs ~10-30 us a message here (rclpy converts the
+# message to C field by field, then the walker above runs in Python): ~0.1 ms a control
+# period composed, for messages whose layout is fixed but for their strings' and
+# sequences' lengths. ``encoder(cls)`` packs such a message with one ``struct`` call: a
+# function generated from the type's fields reads them, and a ``struct.Struct`` per
+# combination of those lengths (cached) writes the canonical bytes, padding zeroed.
+_STRUCT_CHAR = {
+    "boolean": "?", "int8": "b", "uint8": "B", "int16": "h", "uint16": "H", "int32": "i",
+    "uint32": "I", "float": "f", "int64": "q", "uint64": "Q", "double": "d",
+}  # fmt: skip
+
+
+def _leaves(cls, expr: str) -> list[tuple]:
+    """The fields of ``cls`` in wire order, flattened: (kind, expression, detail)."""
+    from rosidl_parser import definition as d
+
+    out = []
+    for name, slot in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES, strict=True):
+        e = f"{expr}.{name}"
+        if isinstance(slot, d.BasicType) and slot.typename in _STRUCT_CHAR:
+            out.append(("basic", e, _STRUCT_CHAR[slot.typename]))
+        elif isinstance(slot, d.UnboundedString | d.BoundedString):
+            out.append(("string", e, None))
+        elif isinstance(slot, d.NamespacedType):
+            out += _leaves(_message_class(slot), e)
+        elif isinstance(slot, d.Array | d.AbstractSequence) and (
+            isinstance(slot.value_type, d.BasicType) and slot.value_type.typename in _STRUCT_CHAR
+        ):
+            char = _STRUCT_CHAR[slot.value_type.typename]
+            if isinstance(slot, d.Array):
+                out.append(("array", e, (char, slot.size)))
+            else:
+                out.append(("sequence", e, (char, None)))
+        else:
+            raise TypeError(f"no fast encoding for {slot!r}")
+    return out
+
+
+def _layout(leaves, lengths) -> struct.Struct:
+    """The ``struct`` of a message whose strings (NUL included) and sequences have
+    ``lengths``, in the order they come."""
+    fmt, pos, it = ["<4s"], 0, iter(lengths)
+
+    def put(char: str, count: int = 1) -> None:
+        nonlocal pos
+        size = struct.calcsize("<" + char)
+        pad = -pos % size
+        fmt.append(f"{pad}x{count}{char}" if pad else f"{count}{char}")
+        pos += pad + count * size
+
+    for kind, _e, detail in leaves:
+        if kind == "basic":
+            put(detail)
+        elif kind == "string":
+            n = next(it)
+            put("I")
+            fmt.append(f"{n}s")
+            pos += n
+        elif kind == "array":
+            put(detail[0], detail[1])
+        else:
+            n = next(it)
+            put("I")
+            if n:
+                put(detail[0], n)
+    fmt.append(f"{-pos % 4}x")
+    return struct.Struct("".join(fmt))
+
+
+def _encoder_source(leaves) -> str:
+    """Python source of ``encode(m)``: reads the fields, looks up the layout, packs."""
+    lines, args, keys = ["def encode(m):"], ["_HEADER"], []
+    for i, (kind, e, _detail) in enumerate(leaves):
+        if kind == "basic":
+            args.append(e)
+        elif kind == "string":
+            lines.append(f"    s{i} = {e}.encode()")
+            keys.append(f"len(s{i}) + 1")
+            args += [f"len(s{i}) + 1", f"s{i}"]  # struct pads the NUL
+        elif kind == "array":
+            args.append(f"*{e}")
+        else:
+            lines.append(f"    q{i} = {e}")
+            keys.append(f"len(q{i})")
+            args += [f"len(q{i})", f"*q{i}"]
+    key = f"({', '.join(keys)},)" if keys else "()"
+    lines += [
+        f"    key = {key}",
+        "    s = _cache.get(key)",
+        "    if s is None:",
+        "        s = _cache[key] = _layout(_leaves_of, key)",
+        f"    return s.pack({', '.join(args)})",
+    ]
+    return "\n".join(lines)
+
+
+_ENCODERS: dict[type, object] = {}
+
+
+def encoder(cls):
+    """``encode(msg) -> bytes``: the canonical CDR of a ``cls`` message, or None if its
+    type has fields this does not pack (sequences of messages, wide strings, bytes):
+    those go through ``canonical(serialize_message(msg), cls)``."""
+    if cls not in _ENCODERS:
+        try:
+            leaves = _leaves(cls, "m")
+        except TypeError:
+            _ENCODERS[cls] = None
+            return None
+        scope = {"_HEADER": _HEADER, "_cache": {}, "_layout": _layout, "_leaves_of": leaves}
+        exec(_encoder_source(leaves), scope)  # noqa: S102 - source built from the type's fields
+        _ENCODERS[cls] = scope["encode"]
+    return _ENCODERS[cls]
+
+
+def _reader_source(leaves, wanted: list[str]) -> str:
+    """Python source of ``read(d)``: walks the payload up to the last wanted field."""
+    where = {e.removeprefix("m."): i for i, (_k, e, _d) in enumerate(leaves)}
+    missing = [w for w in wanted if w not in where]
+    if missing:
+        raise KeyError(f"no field(s) {missing}")
+    last = max(where[w] for w in wanted)
+    lines = ["def read(d):", "    pos = 4"]
+    names = {where[w]: f"v{where[w]}" for w in wanted}
+
+    def align(size: int) -> None:
+        if size > 1:
+            lines.append(f"    pos += -(pos - 4) % {size}")
+
+    for i, (kind, _e, detail) in enumerate(leaves[: last + 1]):
+        if kind == "basic":
+            size = struct.calcsize("<" + detail)
+            align(size)
+            if i in names:
+                lines.append(f"    {names[i]} = _unpack('<{detail}', d, pos)[0]")
+            lines.append(f"    pos += {size}")
+        elif kind == "string":
+            align(4)
+            lines.append("    n = _unpack('<I', d, pos)[0]")
+            if i in names:
+                lines.append(f"    {names[i]} = bytes(d[pos + 4 : pos + 3 + n]).decode()")
+            lines.append("    pos += 4 + n")
+        elif kind == "array":
+            char, n = detail
+            size = struct.calcsize("<" + char)
+            align(size)
+            if i in names:
+                lines.append(f"    {names[i]} = _unpack('<{n}{char}', d, pos)")
+            lines.append(f"    pos += {n * size}")
+        else:
+            size = struct.calcsize("<" + detail[0])
+            align(4)
+            lines.append("    n = _unpack('<I', d, pos)[0]")
+            lines.append("    pos += 4")
+            lines.append(f"    if n: pos += -(pos - 4) % {size}")
+            if i in names:
+                lines.append(f"    {names[i]} = _unpack(f'<{{n}}{detail[0]}', d, pos)")
+            lines.append(f"    pos += n * {size}")
+    lines.append(f"    return ({', '.join(names[where[w]] for w in wanted)},)")
+    return "\n".join(lines)
+
+
+def field_names(cls) -> list[str]:
+    """The dotted names of ``cls``'s basic, string, array and sequence fields, in the
+    order CDR carries them (what ``reader`` can read)."""
+    return [e.removeprefix("m.") for _kind, e, _detail in _leaves(cls, "m")]
+
+
+def reader(cls, fields: Sequence[str]):
+    """``read(data) -> tuple``: the values of ``fields`` (dotted names of ``cls``'s basic
+    fields, e.g. ``header.stamp.sec``) from its CDR bytes, reading nothing past the last
+    of them: ~1 us against ~10 us for ``deserialize_message`` (which builds the whole
+    message object). Strings as str, arrays and sequences as tuples."""
+    leaves = _leaves(cls, "m")  # TypeError for a type it cannot walk
+    scope = {"_unpack": struct.unpack_from}
+    exec(_reader_source(leaves, list(fields)), scope)  # noqa: S102 - built from the type
+    return scope["read"]

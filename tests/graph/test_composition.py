@@ -194,12 +194,17 @@ def test_latched_topics_reach_later_subscriptions_and_outside_nodes_get_copies(c
     inner = []
     inside.create_subscription(PoseStamped, contract.POSE, inner.append, qos.STREAM)
     outside.create_subscription(PoseStamped, contract.POSE, heard.append, qos.STREAM)
-    wait_for(lambda: pose_pub.get_subscription_count() == 1, 20, "the outside subscriber")
-    late = []  # outside, after the robot description went out: its matched event sends it
-    outside.create_subscription(String, contract.ROBOT_DESCRIPTION, late.append, qos.LATCHED)
     ex = SingleThreadedExecutor(context=context)
     for node in (outside, sim):
         ex.add_node(node)
+
+    def matched() -> bool:  # the publisher counts outside subscribers by its matched events
+        ex.spin_once(timeout_sec=0.05)
+        return pose_pub.outside == 1
+
+    wait_for(matched, 20, "the outside subscriber's matched event")
+    late = []  # outside, after the robot description went out: its matched event sends it
+    outside.create_subscription(String, contract.ROBOT_DESCRIPTION, late.append, qos.LATCHED)
     for i in range(5):
         pose_pub.publish(_pose("world", float(i)))
     intra.flush()
@@ -252,3 +257,65 @@ def test_canonical_cdr_is_what_the_middleware_carries():
             c = canonical(serialize_message(msg), type(msg))
             assert len(c) % 4 == 0 and canonical(c, type(msg)) == c
             assert deserialize_message(c, type(msg)) == msg
+
+
+def test_the_fast_encoder_and_reader_agree_with_rclpy():
+    """``cdr.encoder``: for every message type of the graph it packs, with random values,
+    strings and sequences of random lengths, the bytes are rclpy's serialization made
+    canonical; ``cdr.reader`` reads each field back as ``deserialize_message`` does; a
+    type it cannot pack (sequences of messages) gets no encoder and goes through rclpy."""
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+
+    import hopper_interfaces_msgs.msg as hm
+    from hopper_sim.recording.cdr import canonical, encoder, field_names, reader
+
+    rng = random.Random(5)
+
+    def text() -> str:
+        return "".join(rng.choice("abcé") for _ in range(rng.randint(0, 9)))
+
+    def fill(msg):
+        for name, kind in msg.get_fields_and_field_types().items():
+            value = getattr(msg, name)
+            if hasattr(value, "get_fields_and_field_types"):
+                fill(value)
+            elif kind == "string":
+                setattr(msg, name, text())
+            elif kind == "double":
+                setattr(msg, name, rng.uniform(-1e3, 1e3))
+            elif kind == "boolean":
+                setattr(msg, name, rng.random() < 0.5)
+            elif kind.startswith("sequence<double"):
+                setattr(msg, name, [rng.uniform(-9, 9) for _ in range(rng.randint(0, 4))])
+            elif kind.startswith("sequence<string"):
+                setattr(msg, name, [text() for _ in range(rng.randint(0, 3))])
+            elif kind.startswith(("uint", "int")):
+                bits = int(kind.removeprefix("u").removeprefix("int"))
+                lo = 0 if kind.startswith("u") else -(2 ** (bits - 1))
+                setattr(msg, name, rng.randint(lo, lo + 2**bits - 1))
+        return msg
+
+    types = [hm.GoalDistance, hm.TrialStatus, hm.AsmState, hm.RotorState, hm.RotorCommand,
+             hm.TrialMetrics, hm.TipState, Clock, PoseStamped]  # fmt: skip
+    for cls in types:
+        encode = encoder(cls)
+        assert encode is not None, cls
+        for _ in range(40):
+            msg = fill(cls())
+            assert encode(msg) == canonical(serialize_message(msg), cls), cls
+            fields = field_names(cls)
+            values = reader(cls, fields)(serialize_message(msg))
+            back = deserialize_message(encode(msg), cls)
+            for field_name, value in zip(fields, values, strict=True):
+                want = back
+                for part in field_name.split("."):
+                    want = getattr(want, part)
+                want = tuple(want) if not isinstance(want, str | int | float | bool) else want
+                assert value == want, (cls, field_name)
+    assert encoder(TFMessage) is None and encoder(JointState) is None  # strings in sequences
+    with pytest.raises(KeyError):
+        reader(hm.GoalDistance, ["no_such_field"])

@@ -35,6 +35,11 @@ def test_potential_matches_eq13():
 def test_n_attractors():
     p = Potential([10.0, 25.0, 45.0])
     assert len(p.boundaries) == 2 and 10 < p.boundaries[0] < 25 < p.boundaries[1] < 45
+    for attractors in ([10.0, 25.0, 45.0], [10.0, 27.5, 42.5]):
+        q = Potential(attractors)
+        for b in q.boundaries:  # maxima of U, not an attractor's root found a little off
+            assert abs(q.gradient(b)) < 1e-6 * q.value(b) and q.curvature(b) < 0
+        assert [q.basin(a) for a in attractors] == [0, 1, 2]
     w, _ = run(150.0, steps=200, attractors_rad_s=(10.0, 25.0, 45.0))
     assert np.all(np.isfinite(w))
 

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hopper_sim.analysis.characterization import parse_omegas
 from hopper_sim.analysis.motion import dominant_amplitudes, motion_stats
@@ -67,3 +69,29 @@ def test_trial_metrics_count_each_reading_once_whatever_the_order():
     u.on_distance(0, 1.4)
     u.on_status(int(Phase.UNSTABLE), 7 * ms)
     assert u.unstable and u.unstable_time_s == pytest.approx(0.35) == u.end_time_s
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    basins=st.lists(st.integers(0, 2), max_size=40),
+    order=st.randoms(use_true_random=False),
+    end=st.none() | st.integers(0, 45),
+)
+def test_trial_metrics_switches_whatever_order_the_basins_arrive_in(basins, order, end):
+    """The running count of switches equals the count over the basins in stamp order (up
+    to the end's stamp), however they arrive: in order, shuffled, some sent twice."""
+    from itertools import pairwise
+
+    from hopper_sim.analysis.trial_metrics import TrialMetrics
+    from hopper_sim.common.contract import Phase
+
+    arrivals = list(enumerate(basins))
+    order.shuffle(arrivals)
+    arrivals += arrivals[: len(arrivals) // 3]  # re-sent: the first one counts
+    m = TrialMetrics()
+    if end is not None:
+        m.on_status(int(Phase.FINISHED), end)
+    for t, b in arrivals:
+        m.on_basin(t, b)
+    cut = [b for t, b in enumerate(basins) if end is None or t < end]
+    assert m.switches == sum(1 for a, b in pairwise(cut) if a != b)
