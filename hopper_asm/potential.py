@@ -53,6 +53,6 @@ class Potential:
         return acc
 
     def basin(self, w: float) -> int:
-        """Index of the attractor whose basin holds ``w`` (``np.searchsorted``'s answer,
-        from a list: ~0.2 us against ~2 us a control period)."""
+        """Index of the attractor whose basin holds ``w`` (finite; ``np.searchsorted``'s
+        answer, from a list: ~0.2 us against ~2 us a control period)."""
         return bisect_left(self._boundaries, w)

@@ -11,13 +11,15 @@ serialization, the middleware and an executor round.
 - Publishers stay real rclpy publishers: the topics are in the ROS graph with their types
   and QoS (the recorder's discovery and ``ros2 topic list`` see them), and a subscriber
   outside the process (a monitor, ``ros2 topic echo``, a Foxglove bridge) gets the
-  messages over the middleware. Only while one is matched (the publisher's matched
-  events, served by the executor, keep the count): sending every message to a middleware
-  nobody outside reads cost ~10 % (RTF 15.1-16.0 against 17.3-17.4, a 30 s trial). A
-  transient-local publisher keeps what it published unmatched (its last
-  ``depth`` messages) and sends it when an outside subscriber matches (its matched event,
-  served by the executor), so a late joiner outside gets the history it would get from
-  the middleware (the robot description, published before anyone could match).
+  messages over the middleware. Only while one is matched: sending every message to a
+  middleware nobody outside reads cost ~10 % (RTF 15.1-16.0 against 17.3-17.4, a 30 s
+  trial). The publisher's matched events keep the count (asking the publisher at each
+  message cost ~1.4 %); they are served by the executor, so a subscriber outside gets what
+  is published from the executor's next round after it matched (within ~50 ms of wall
+  time in a trial, ``sim_node.SERVE_PERIOD_S``). A transient-local publisher keeps what
+  it published unmatched (its last ``depth`` messages) and sends it on that matched
+  event, so a late joiner outside gets the history it would get from the middleware (the
+  robot description, published before anyone could match).
 - Subscriptions inside the process are not middleware entities: a node outside cannot
   drive a composed topic (no outside controller in a composed trial).
 - Delivery is deferred to ``flush()``, which the simulator calls where a node of the
@@ -186,10 +188,18 @@ class ComposableNode(Node):
         intra = getattr(self, "_intra", None)
         composed = intra is not None and intra.wires(self.resolve_topic_name(topic))
         made: list[IntraPublisher] = []
-        if composed and "event_callbacks" not in kwargs:
-            kwargs["event_callbacks"] = PublisherEventCallbacks(
-                matched=lambda status: made[0].on_matched(status) if made else None
-            )
+        if composed:  # the matched events keep the count of outside subscribers
+            events = kwargs.get("event_callbacks") or PublisherEventCallbacks()
+            theirs = events.matched
+
+            def matched(status) -> None:
+                if made:
+                    made[0].on_matched(status)
+                if theirs is not None:
+                    theirs(status)
+
+            events.matched = matched
+            kwargs["event_callbacks"] = events
         pub = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
         if not composed:
             return pub

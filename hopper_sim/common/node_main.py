@@ -52,7 +52,8 @@ def stop_with_parent() -> None:
 def run_node(
     name: str, make: Callable, run: Callable, close: Callable, signal_handlers: bool = True
 ) -> int:
-    """``signal_handlers=False``: the node handles SIGINT/SIGTERM itself (the recorder
+    """Make the node, run it, close it: the exit code is ``run``'s, or ``close``'s if it
+    returns one. ``signal_handlers=False``: the node handles SIGINT/SIGTERM itself (the recorder
     drains its subscriptions first); rclpy's handlers would shut the context down.
     Nodes spin rclpy's default executor: the EventsExecutor cost ~4x less CPU per message
     here, but its ``spin()`` did not return on shutdown and its ``spin_once`` hung a
@@ -66,12 +67,14 @@ def run_node(
         made.append(make())
         return run(made[0])
 
+    code = 1  # an exception raised past exit_code: Python's own exit code for it
     try:
-        return exit_code(name, body)
+        code = exit_code(name, body)
     finally:
         if made:
-            close(made[0])
+            code = close(made[0]) or code  # a code from close: what closing found
         rclpy.try_shutdown()
+    return code
 
 
 def exit_code(name: str, body: Callable[[], int | None]) -> int:

@@ -108,7 +108,8 @@ def bench_row(duration_s: float, tmp: Path, repeats: int = 3, **kw) -> dict:
     own physics seen taking 0.92-2.14 s), so each run of the graph is compared with the
     core just before and just after it and the row keeps the medians: ``rtf``, the ratio
     to the core (``core_ratio``) and the share of its wall time the graph spent in its own
-    physics (``physics_share``: the graph's cost over the core within one run)."""
+    physics (``physics_share``, physics_s / wall_s: 1 would be a graph that costs
+    nothing beside its physics; measured within one run)."""
     cores = [bench_core(duration_s, PhysicsStep.NATIVE)[0]]
     runs = []
     for i in range(repeats):
@@ -120,6 +121,9 @@ def bench_row(duration_s: float, tmp: Path, repeats: int = 3, **kw) -> dict:
     row["core_ratio"] = statistics.median(ratios)
     row["core_rtf"] = statistics.median(cores)
     row["physics_share"] = statistics.median(r["split"][0] / r["wall_s"] for r in runs)
+    if "dropped" in row:  # a loss in any run counts
+        lost = [r["dropped"] for r in runs if r["dropped"]]
+        row["dropped"] = lost[0] if lost else {}
     return row
 
 
@@ -279,7 +283,7 @@ def print_table(floor: float, core: float, py_core: float, graphs: dict) -> None
         f"3/2 = {graphs['3']['core_ratio']:.2f}\n"
         f"(a graph row: the median of its runs, each against the core just before and "
         f"after it, the core's medians {min(cores):.1f}-{max(cores):.1f}x)\n"
-        f"physics share of each graph's wall time (its cost over the core within a run): "
+        f"physics share of each graph's wall time (physics s / wall s within a run): "
         f"{shares}"
     )
 

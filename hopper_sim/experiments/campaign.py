@@ -167,7 +167,7 @@ def run_campaign(
     out.mkdir(parents=True, exist_ok=True)
     jobs = list(jobs)
     todo = [j for j in jobs if not is_complete(out / j.name, j)]
-    if scheduler or n_jobs >= (os.cpu_count() or 1):
+    if scheduler or n_jobs >= len(os.sched_getaffinity(0)):
         for j in todo:
             inline_writer(j)
     done = [

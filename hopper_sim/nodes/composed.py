@@ -122,8 +122,6 @@ def build_and_run(roles: list[str], intra: IntraProcess, nodes: dict) -> int:
 def close(nodes: dict, code: int, intra: IntraProcess) -> int:
     """What was published before the stop into the bag, then the simulator, the
     controller, the recorder last (it closes the bag); the exit code."""
-    from hopper_sim.nodes.recorder_node import EXIT_WRITE_FAILED
-
     intra.closed = True
     recorder = nodes.pop("recorder", None)
     try:
@@ -135,9 +133,7 @@ def close(nodes: dict, code: int, intra: IntraProcess) -> int:
             sim.close()
     finally:
         if recorder is not None:
-            failed = bool(recorder.write_error)
-            recorder.close()  # on a write error: its one line on stderr
-            code = EXIT_WRITE_FAILED if failed else code
+            code = recorder.close() or code  # on a write error: its one line, exit 5
         rclpy.try_shutdown()
     return code
 

@@ -38,6 +38,7 @@ READ_GOAL = reader(GoalDistance, [*_STAMP, "distance_m"])
 READ_BASIN = reader(AsmState, [*_STAMP, "nearest_attractor"])
 READ_PHASE = reader(TrialStatus, [*_STAMP, "phase"])
 NS = 1_000_000_000
+EXIT_WRITE_FAILED = 5
 
 
 class RecorderNode(ComposableNode):
@@ -87,7 +88,8 @@ class RecorderNode(ComposableNode):
         for topic, type_name, offered, type_hash in new_topics(self, self.subs, self.wanted):
             info = TopicInfo(topic, type_name, offered, type_hash)
             try:
-                self.writer.add_topic(info)
+                if not self._writing(self.writer.add_topic, info):
+                    return  # the bag cannot be written: the node is stopping
                 cls = message_class(type_name)
             except (LookupError, ImportError, AttributeError) as e:
                 self.log.warning(f"not recording {topic} ({type_name}): {e}")
@@ -162,11 +164,12 @@ class RecorderNode(ComposableNode):
             fn(*args)
             return True
         except OSError as e:
-            self.write_error = (
-                f"{BagWriter.failure(e)} while recording {self.writer.dir}: {e.strerror}"
-            )
-            self.stop_requested = self.stop_requested or time.monotonic()
+            self._write_failed(e)
             return False
+
+    def _write_failed(self, e: OSError) -> None:
+        self.write_error = f"{BagWriter.failure(e)} while recording {self.writer.dir}: {e.strerror}"
+        self.stop_requested = self.stop_requested or time.monotonic()
 
     def publish_metrics(self, stamp) -> None:
         if self.pub_metrics is None:
@@ -183,7 +186,14 @@ class RecorderNode(ComposableNode):
         msg.header.stamp, msg.header.frame_id = stamp, "world"
         self.pub_metrics.publish(msg)
 
-    def close(self) -> None:
+    def close(self) -> int | None:
+        """Finish the bag; EXIT_WRITE_FAILED (after one line on stderr) if it could not
+        be written, up to its close."""
+        if not self.write_error:
+            try:
+                path = self.writer.close()
+            except OSError as e:  # the writer process's last write failed (a full disk)
+                self._write_failed(e)
         if self.write_error:
             self.writer.abandon()
             # on stderr, one line: the bag is as far as its last flushed chunk
@@ -194,8 +204,7 @@ class RecorderNode(ComposableNode):
                 flush=True,
             )
             self.destroy_node()
-            return
-        path = self.writer.close()
+            return EXIT_WRITE_FAILED
         # on stderr, not the ROS logger: close() also runs after rclpy has shut down
         print(
             f"{contract.RECORDER_NODE}: bag closed: {path} "
@@ -205,13 +214,11 @@ class RecorderNode(ComposableNode):
             flush=True,
         )
         self.destroy_node()
+        return None
 
 
 DRAIN_IDLE_S = 0.3  # after a stop signal: no message for this long = the backlog is drained
 DRAIN_MAX_S = 10.0  # ... but never longer than this (the graph runner allows 15 s)
-
-
-EXIT_WRITE_FAILED = 5
 
 
 def spin_and_drain(r: RecorderNode) -> int:

@@ -218,7 +218,9 @@ _WALKERS: dict[type, object] = {}
 
 def _message_walker(cls):
     if cls not in _WALKERS:
-        members = [_walker(t) for t in cls.SLOT_TYPES]
+        # a type with no fields (std_msgs/Empty) carries one uint8: rosidl's
+        # structure_needs_at_least_one_member, which its Python class does not list
+        members = [_walker(t) for t in cls.SLOT_TYPES] or [lambda buf, pos: pos + 1]
 
         def message(buf, pos):
             for member in members:
@@ -258,6 +260,8 @@ def _leaves(cls, expr: str) -> list[tuple]:
     """The fields of ``cls`` in wire order, flattened: (kind, expression, detail)."""
     from rosidl_parser import definition as d
 
+    if not cls.SLOT_TYPES:  # its hidden uint8 (see _message_walker): left to rclpy
+        raise TypeError(f"no fast encoding for {cls.__name__}, a type with no fields")
     out = []
     for name, slot in zip(cls.get_fields_and_field_types(), cls.SLOT_TYPES, strict=True):
         e = f"{expr}.{name}"

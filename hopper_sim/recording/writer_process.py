@@ -16,23 +16,29 @@ has ``BagWriter``'s interface (``add_topic``, ``write``, ``flush``, ``close``, `
 directory that holds a bag, ``OSError``). What the child writes is what ``BagWriter``
 writes in the recorder's own process, byte for byte (tested).
 
-- Batches: ``write`` keeps the message; every ``BATCH_MESSAGES`` messages, and at each
-  ``flush`` and ``close``, the batch goes to the child in one pickled frame. ``flush``
-  has the child close its open chunk, as ``BagWriter.flush`` does: what was flushed is in
-  the file, however either process ends afterwards.
+- Batches: ``write`` keeps the message; every ``BATCH_MESSAGES`` messages (or
+  ``BATCH_BYTES``), and at each ``flush`` and ``close``, the batch goes to the child in
+  one pickled frame. ``flush`` sends the batch and has the child close its open chunk, as
+  ``BagWriter.flush`` does, without waiting for it: what the child has taken is in the
+  file however the recorder's process ends; what is still in the pipe (at most
+  ``PIPE_BYTES``) is lost only if the child itself is killed.
 - Errors: an ``OSError`` of the child's writer (a full disk) comes back and is raised by
-  the ``write`` or ``flush`` that sends the next batch (and every call after it), as
-  ``BagWriter`` would raise it; the child stops writing and leaves the file as it stood (``abandon``). A child
-  that died is ``BrokenPipeError`` on the next send, also an ``OSError``.
-- Lifetime: the child ends on ``close`` (footer, metadata.yaml, the counts sent back) or
-  ``abandon``; if the recorder's process dies first, the child reads the end of its pipe,
-  flushes what it was sent and exits (the bag as a killed recorder leaves it, with
-  everything it had received: ``hopper-bag recover``). It ignores SIGINT and SIGTERM,
-  which reach the recorder's process group: its end is the recorder's to decide.
+  the ``write`` or ``flush`` that sends the next batch (and every call after it), or by
+  ``close``, as ``BagWriter`` would raise it; the child stops writing and leaves the file
+  as it stood (``abandon``). A child that died is ``BrokenPipeError`` on the next send,
+  also an ``OSError``. A type whose definition is not installed is a ``LookupError`` of
+  ``add_topic``, here in the recorder, as with ``BagWriter``.
+- Lifetime: the child ends on ``close`` (footer, metadata.yaml; ``close`` returns once
+  the child says they are written) or ``abandon``; if the recorder's process dies first,
+  the child reads the end of its pipe, flushes what it was sent and exits (the bag as a
+  killed recorder leaves it, with everything it had received: ``hopper-bag recover``). It
+  ignores SIGINT and SIGTERM, which reach the recorder's process group: its end is the
+  recorder's to decide.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import pickle
 import select
@@ -40,11 +46,14 @@ import signal
 import struct
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
+from hopper_sim.recording.msg_definitions import full_definition
 
 BATCH_MESSAGES = 256  # messages per frame: ~13 control periods with every stream
+BATCH_BYTES = 1 << 20  # ... or fewer, when they hold this much (large messages)
 PIPE_BYTES = 1 << 20  # the pipe to the child: ~200 frames of a trial's messages in flight
 START_TIMEOUT_S = 30.0  # the child imports mcap and yaml: ~0.3 s here
 CLOSE_TIMEOUT_S = 60.0  # the footer and metadata.yaml of a large bag
@@ -101,6 +110,7 @@ class BagWriterProcess:
         self.dir = Path(bag_dir)
         self.counts: dict[str, int] = {}
         self._batch: list[tuple[str, bytes, int]] = []
+        self._batch_bytes = 0
         self._error: OSError | None = None
         self._proc = subprocess.Popen(
             [sys.executable, "-m", __name__],
@@ -117,7 +127,11 @@ class BagWriterProcess:
         except OSError:
             pass  # the system's limit (pipe-max-size) is lower: the default pipe works
         args = (str(bag_dir), compression, max_file_bytes, max_file_duration_ns, custom_data)
-        reply = self._request(("open", *args), START_TIMEOUT_S)
+        try:
+            reply = self._request(("open", *args), START_TIMEOUT_S)
+        except OSError:
+            self._reap()
+            raise
         if reply[0] != READY:
             self._reap()
             kind, err, text = reply[1:]
@@ -125,16 +139,22 @@ class BagWriterProcess:
 
     # ------------------------------------------------------------------ BagWriter's API
     def add_topic(self, info: TopicInfo) -> None:
-        self.counts.setdefault(info.name, 0)
+        """As BagWriter's: LookupError here, in the recorder, for a type whose definition
+        is not installed (the recorder then leaves the topic out)."""
+        if info.definition is None:
+            info = replace(info, definition=full_definition(info.type))
         self._send_batch()  # the messages before it first: the file's records in order
         self._send((TOPIC, info))
+        self.counts.setdefault(info.name, 0)
 
     def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
         if self._error is not None:
             raise self._error
-        self._batch.append((topic, bytes(data), log_time_ns))
-        self.counts[topic] += 1
-        if len(self._batch) >= BATCH_MESSAGES:
+        self.counts[topic] += 1  # KeyError for a topic never added, as BagWriter's
+        data = bytes(data)
+        self._batch.append((topic, data, log_time_ns))
+        self._batch_bytes += len(data)
+        if len(self._batch) >= BATCH_MESSAGES or self._batch_bytes >= BATCH_BYTES:
             self._send_batch()
 
     def flush(self) -> None:
@@ -143,10 +163,15 @@ class BagWriterProcess:
         self._send((FLUSH,))
 
     def close(self) -> Path:
-        self._raise_error()
-        self._send_batch()
-        reply = self._request((CLOSE,), CLOSE_TIMEOUT_S)
-        self._reap()
+        """The bag finished (footer, metadata.yaml) once the child says so; OSError if
+        it could not be (the recorder then reports the failed write); the child reaped
+        either way."""
+        try:
+            self._raise_error()
+            self._send_batch()
+            reply = self._request((CLOSE,), CLOSE_TIMEOUT_S)
+        finally:
+            self._reap()
         if reply[0] == ERROR:
             raise OSError(reply[1], reply[2])
         return self.dir
@@ -167,7 +192,7 @@ class BagWriterProcess:
         (a look at the pipe per batch: per message it cost ~4 % of a composed trial)."""
         self._raise_error()
         if self._batch:
-            batch, self._batch = self._batch, []
+            batch, self._batch, self._batch_bytes = self._batch, [], 0
             self._send((WRITE, batch))
 
     def _raise_error(self) -> None:
@@ -254,6 +279,10 @@ def _serve(inp: int, out: int) -> int:
             failed = True
             writer.abandon()
             reply((ERROR, e.errno, e.strerror or str(e)))
+        except Exception as e:  # noqa: BLE001 - anything else: one line to the recorder
+            failed = True
+            writer.abandon()
+            reply((ERROR, errno.EIO, f"the bag writer failed: {type(e).__name__}: {e}"))
     # the recorder's process ended without closing: keep what it sent, as a flush would
     if not failed:
         try:

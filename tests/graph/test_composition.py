@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import yaml
 from conftest import wait_for
@@ -267,7 +268,8 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message, serialize_message
     from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import Imu, JointState
+    from std_msgs.msg import ColorRGBA, Empty
     from tf2_msgs.msg import TFMessage
 
     import hopper_interfaces_msgs.msg as hm
@@ -285,8 +287,11 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
                 fill(value)
             elif kind == "string":
                 setattr(msg, name, text())
-            elif kind == "double":
-                setattr(msg, name, rng.uniform(-1e3, 1e3))
+            elif kind in ("double", "float"):
+                setattr(msg, name, float(np.float32(rng.uniform(-1e3, 1e3))))
+            elif kind.startswith("double["):  # a fixed array (a covariance)
+                n = int(kind[len("double[") : -1])
+                setattr(msg, name, [rng.uniform(-9, 9) for _ in range(n)])
             elif kind == "boolean":
                 setattr(msg, name, rng.random() < 0.5)
             elif kind.startswith("sequence<double"):
@@ -300,7 +305,7 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
         return msg
 
     types = [hm.GoalDistance, hm.TrialStatus, hm.AsmState, hm.RotorState, hm.RotorCommand,
-             hm.TrialMetrics, hm.TipState, Clock, PoseStamped]  # fmt: skip
+             hm.TrialMetrics, hm.TipState, Clock, PoseStamped, Imu, ColorRGBA]  # fmt: skip
     for cls in types:
         encode = encoder(cls)
         assert encode is not None, cls
@@ -317,5 +322,7 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
                 want = tuple(want) if not isinstance(want, str | int | float | bool) else want
                 assert value == want, (cls, field_name)
     assert encoder(TFMessage) is None and encoder(JointState) is None  # strings in sequences
+    assert encoder(Empty) is None  # its one hidden byte: rclpy's, made canonical
+    assert canonical(serialize_message(Empty()), Empty) == bytes.fromhex("0001000000000000")
     with pytest.raises(KeyError):
         reader(hm.GoalDistance, ["no_such_field"])

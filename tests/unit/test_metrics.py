@@ -79,7 +79,8 @@ def test_trial_metrics_count_each_reading_once_whatever_the_order():
 )
 def test_trial_metrics_switches_whatever_order_the_basins_arrive_in(basins, order, end):
     """The running count of switches equals the count over the basins in stamp order (up
-    to the end's stamp), however they arrive: in order, shuffled, some sent twice."""
+    to the end's stamp), however they arrive: in order, shuffled, some sent again with
+    another basin (the first one stands)."""
     from itertools import pairwise
 
     from hopper_sim.analysis.trial_metrics import TrialMetrics
@@ -87,7 +88,7 @@ def test_trial_metrics_switches_whatever_order_the_basins_arrive_in(basins, orde
 
     arrivals = list(enumerate(basins))
     order.shuffle(arrivals)
-    arrivals += arrivals[: len(arrivals) // 3]  # re-sent: the first one counts
+    arrivals += [(t, (b + 1) % 3) for t, b in arrivals[: len(arrivals) // 3]]  # the first counts
     m = TrialMetrics()
     if end is not None:
         m.on_status(int(Phase.FINISHED), end)

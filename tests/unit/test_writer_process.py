@@ -5,6 +5,7 @@ with its parent and leaves what it was sent."""
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -115,3 +116,31 @@ def test_the_child_ignores_stop_signals_and_ends_with_its_parent(tmp_path):
     report = ReadReport()
     assert sum(1 for _ in read_bag(bag, report)) == 300 + writer_process.BATCH_MESSAGES
     assert not report.complete
+
+
+def test_a_type_with_no_definition_is_refused_in_the_recorder_and_writing_goes_on(tmp_path):
+    w = BagWriterProcess(tmp_path / "bag")
+    w.add_topic(TOPICS[0])
+    with pytest.raises(LookupError):
+        w.add_topic(TopicInfo("/x", "no_such_pkg/msg/Nothing", [], ""))
+    w.write("/a", cdr_string("still"), 1)
+    with pytest.raises(KeyError):
+        w.write("/x", cdr_string("x"), 2)  # never added, as BagWriter
+    w.close()
+    assert [m.topic.name for m in read_bag(tmp_path / "bag")] == ["/a"]
+
+
+def test_a_write_error_found_at_close_is_raised_and_the_child_reaped(tmp_path):
+    """The child fails on a file it cannot open (the bag's directory gone when the bag
+    splits): close raises it as an OSError, and nothing is left running."""
+    bag = tmp_path / "bag"
+    w = BagWriterProcess(bag, max_file_bytes=600)
+    w.add_topic(TOPICS[0])
+    w.write("/a", cdr_string("first"), 1)
+    w.flush()
+    shutil.rmtree(bag)
+    for k in range(40):
+        w.write("/a", cdr_string("x" * 40), 2 + k)
+    with pytest.raises(OSError):
+        w.close()
+    assert w._proc.returncode is not None
