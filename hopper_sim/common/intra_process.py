@@ -73,6 +73,9 @@ class IntraSubscription:
             )
 
 
+_NOBODY: tuple[tuple, bool] = ((), False)
+
+
 def _durable(qos) -> bool:
     return isinstance(qos, QoSProfile) and qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
 
@@ -128,6 +131,8 @@ class IntraProcess:
         self.subscriptions: dict[str, list[IntraSubscription]] = defaultdict(list)
         self.publishers: dict[str, list[IntraPublisher]] = defaultdict(list)
         self._queue: deque = deque()
+        # topic -> (its subscriptions now, whether one takes bytes): made at subscribe()
+        self._route: dict[str, tuple[tuple[IntraSubscription, ...], bool]] = {}
         self._delivering = False
         # Set once the process is stopping (the context may be gone): the last flush still
         # delivers inside the process, nothing goes to the middleware any more.
@@ -146,6 +151,8 @@ class IntraProcess:
     ) -> IntraSubscription:
         sub = IntraSubscription(topic, msg_type, callback, raw, _durable(qos))
         self.subscriptions[topic].append(sub)
+        subs = tuple(self.subscriptions[topic])
+        self._route[topic] = (subs, any(s.raw for s in subs))
         for pub in self.publishers.get(topic, ()) if sub.durable else ():
             for msg, data in pub.kept or ():  # what transient-local publishers kept
                 sub.deliver(msg, data)
@@ -154,8 +161,8 @@ class IntraProcess:
     def enqueue(self, pub: IntraPublisher, msg) -> bytes | None:
         """A message published: its bytes made now (a publisher may reuse the object, the
         body markers do), delivered at the next ``flush``; returns the bytes if made."""
-        subs = tuple(self.subscriptions.get(pub.topic, ()))
-        data = _cdr(msg) if pub.kept is not None or any(s.raw for s in subs) else None
+        subs, raw = self._route.get(pub.topic, _NOBODY)
+        data = _cdr(msg) if raw or pub.kept is not None else None
         if pub.kept is not None:
             pub.kept.append((msg, data))
         if subs:

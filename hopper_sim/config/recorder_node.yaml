@@ -7,9 +7,6 @@ hopper_recorder:
     topics_regex: ".*"             # and/or a regex the topic name must match
     exclude_regex: ""              # topics matching this are not recorded ("" = none)
     compression: "zstd"            # zstd | none (MCAP chunk compression)
-    bag_writer: "process"          # process: the MCAP writing in a child process, on another
-                                   # core (recording/writer_process.py); inline: on this
-                                   # node's own thread
     flush_period_s: 1.0            # wall seconds between chunk flushes (lost at most on SIGKILL)
     max_bag_size_bytes: 0          # split into <name>_<i>.mcap above this size (0 = never)
     max_bag_duration_s: 0.0        # split after this much (sim) time per file (0 = never)

@@ -5,7 +5,8 @@
 Prints a table (real-time factor = sim s / wall s), then the ratios: each graph row against
 the bare core (row 2's path) run just before and just after it. Rows:
  1. stepSimulation alone (time inside it during a run of the Python-step core, where
-    the forces are computed outside it: the engine's floor)
+    the forces are computed outside it: the engine's floor; that run is timed per call
+    and not used for row 2p)
  2. the bare physics core (HopperSimulator: springs, Eqs. 2-7, tip sampling), native step
  2p the same core with the Python step (the reference; bit-identical trajectories)
  3. sim node + constant controller, lockstep, no recorder (the sim node's own cost)
@@ -13,8 +14,6 @@ the bare core (row 2's path) run just before and just after it. Rows:
  4l the same graph with ``--streams lean`` (no viewer topics, the tip at the control rate)
  4c the same nodes composed into one process (``--composition composed``; the same bag)
  4cl composed, lean streams
- 4ci composed, the recorder's bag written on its own thread (``bag_writer: inline``), not
-    in its writer process
  5. control-loop round trip per period (reading out -> command in), median and p99
  6. recorder: messages and MB recorded per wall second, expected vs recorded counts
  7. peak RSS of each node
@@ -51,9 +50,11 @@ from hopper_sim.recording.bag_reader import read_bag
 
 
 def bench_core(
-    duration_s: float, physics_step: PhysicsStep, omega: float = 42.5
-) -> tuple[float, float]:
-    """RTF of the bare core, and of stepSimulation alone inside the same run."""
+    duration_s: float, physics_step: PhysicsStep, omega: float = 42.5, floor: bool = False
+) -> tuple[float, float | None]:
+    """RTF of the bare core; with ``floor``, also of stepSimulation alone inside the same
+    run (timed by a wrapper around each call, which slows the run it times: the core's
+    reference runs go without it)."""
     inside = [0.0]
     real_step = pb.stepSimulation
 
@@ -64,7 +65,8 @@ def bench_core(
 
     cfg = sim_config(duration_s=duration_s, physics_step=physics_step.value)
     sim = HopperSimulator(load_robot_params(), cfg)
-    physics_mod.pb.stepSimulation = timed
+    if floor:
+        physics_mod.pb.stepSimulation = timed
     try:
         inside[0] = 0.0
         t0 = time.perf_counter()
@@ -75,7 +77,7 @@ def bench_core(
     finally:
         physics_mod.pb.stepSimulation = real_step
         sim.close()
-    return duration_s / wall, duration_s / inside[0]
+    return duration_s / wall, (duration_s / inside[0] if floor else None)
 
 
 class RssWatch:
@@ -134,17 +136,12 @@ def bench_graph(
     tmp: Path,
     lean: bool = False,
     composition: Composition = Composition.PROCESSES,
-    bag_writer: str | None = None,
 ) -> dict:
-    """One trial of the graph; ``bag_writer``: the recorder's (its YAML's if None)."""
     run_dir = tmp / (
         f"{controller}_{'rec' if record else 'norec'}{'_lean' if lean else ''}_{composition.value}"
-        f"{'_' + bag_writer if bag_writer else ''}"
     )
     overrides = lean_overrides() if lean else {"sim": {}}
     overrides["sim"]["duration_s"] = duration_s
-    if bag_writer:
-        overrides["recorder"] = {"bag_writer": bag_writer}
     spec = TrialSpec(
         run_dir=run_dir,
         controller=controller,
@@ -223,7 +220,8 @@ def main(argv=None) -> int:
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
         f", pybullet {pb.getAPIVersion()}, physics dt 1/2000 s, control period 0.05 s"
     )
-    py_core, floor = bench_core(args.duration, PhysicsStep.PYTHON)
+    _, floor = bench_core(args.duration, PhysicsStep.PYTHON, floor=True)
+    py_core, _ = bench_core(args.duration, PhysicsStep.PYTHON)
     core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
     with tempfile.TemporaryDirectory(prefix="hopper-bench-") as tmp:
         tmp = Path(tmp)
@@ -252,16 +250,14 @@ GRAPH_RUNS = {  # row -> bench_graph's arguments
     "4l": {"controller": "asm", "record": True, "lean": True},
     "4c": {"controller": "asm", "record": True, "composition": _COMPOSED},
     "4cl": {"controller": "asm", "record": True, "lean": True, "composition": _COMPOSED},
-    "4ci": {"controller": "asm", "record": True, "composition": _COMPOSED, "bag_writer": "inline"},
 }
-RECORDED = ("4", "4l", "4c", "4cl", "4ci")  # the rows with a recorder
+RECORDED = ("4", "4l", "4c", "4cl")  # the rows with a recorder
 GRAPH_ROWS = {
     "3": "sim node + constant controller",
     "4": "full graph: sim + ASM + recorder",
     "4l": "the same, --streams lean",
     "4c": "the same nodes composed, one process",
     "4cl": "composed, --streams lean",
-    "4ci": "composed, the bag written inline",
 }
 
 

@@ -58,7 +58,6 @@ def job_digest(job: Job) -> str:
     with another digest is stale (say, after a recalibration) and is run again."""
     roles = {"recorder", job.controller, "sim"} - {"none"}
     resolved = {r: node_params(r, job.overrides.get(r)) for r in sorted(roles)}
-    resolved["recorder"].pop("bag_writer")  # where the bag is written: the same bytes
     model = resolved["sim"]["model_file"] or str(DEFAULT_ROBOT_YAML)
     text = yaml.safe_dump(
         {"controller": job.controller, "params": resolved, "labels": job.labels}, sort_keys=True
@@ -141,14 +140,6 @@ def _run_remote(job: Job) -> dict:
     return {"outcome": outcome, "files": files}
 
 
-def inline_writer(job: Job) -> None:
-    """The recorder writes its bag on its own thread (unless the job says otherwise). Its
-    writer process pays when a core is free for it: with trials on every core it is one
-    more process to feed (8 composed trials x 20 s, --jobs 2 on 2 cores: 11.0-11.4 s
-    inline, 12.2-13.1 s with writer processes)."""
-    job.overrides.setdefault("recorder", {}).setdefault("bag_writer", "inline")
-
-
 def run_campaign(
     jobs: Iterable[Job],
     out: Path,
@@ -167,9 +158,6 @@ def run_campaign(
     out.mkdir(parents=True, exist_ok=True)
     jobs = list(jobs)
     todo = [j for j in jobs if not is_complete(out / j.name, j)]
-    if scheduler or n_jobs >= len(os.sched_getaffinity(0)):
-        for j in todo:
-            inline_writer(j)
     done = [
         yaml.safe_load((out / j.name / OUTCOME_FILE).read_text()) for j in jobs if j not in todo
     ]

@@ -30,7 +30,6 @@ from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.cdr import reader
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
-from hopper_sim.recording.writer_process import BagWriterProcess
 
 # The live metrics' fields, read from the bytes (~1 us; deserialize_message ~10-17 us)
 _STAMP = ("header.stamp.sec", "header.stamp.nanosec")
@@ -56,9 +55,8 @@ class RecorderNode(ComposableNode):
             if not sep or not key:
                 fail_parameter(self, f"parameter 'custom_data': '{item}' is not key=value")
             custom[key.strip()] = value.strip()
-        writer = BagWriterProcess if p["bag_writer"] == "process" else BagWriter
         try:
-            self.writer = writer(
+            self.writer = BagWriter(
                 p["bag_path"],
                 compression=p["compression"],
                 max_file_bytes=p["max_bag_size_bytes"],
@@ -74,6 +72,10 @@ class RecorderNode(ComposableNode):
             else None
         )
         self.subs = {}
+        # the subscriptions the middleware delivers to (composed: those the process does
+        # not deliver itself), which a wake-up takes from: looking at every subscription
+        # at each message cost ~3 % of a composed trial
+        self.middleware: list[tuple[str, object]] = []
         self.received = 0
         self.last_message = time.monotonic()
         self.stop_requested: float | None = None  # monotonic time of SIGINT/SIGTERM
@@ -95,13 +97,15 @@ class RecorderNode(ComposableNode):
                 self.log.warning(f"not recording {topic} ({type_name}): {e}")
                 self.subs[topic] = None
                 continue
-            self.subs[topic] = self.create_subscription(
+            sub = self.subs[topic] = self.create_subscription(
                 cls,
                 topic,
                 lambda data, t=topic: self.on_wake(t, data),
                 qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
+            if not isinstance(sub, IntraSubscription):  # delivered by the middleware
+                self.middleware.append((topic, sub))
             self.log.info(f"recording {topic} [{type_name}]")
 
     # ------------------------------------------------------------------ messages
@@ -114,9 +118,7 @@ class RecorderNode(ComposableNode):
         progress = True
         while progress and not self.write_error:
             progress = False
-            for name, sub in list(self.subs.items()):
-                if sub is None or isinstance(sub, IntraSubscription):
-                    continue  # delivered in the process as it is published
+            for name, sub in self.middleware:  # composed: none, or a stranger's topics
                 with sub.handle:  # rclpy's executor takes the same way (_take_subscription)
                     got = sub.handle.take_message(sub.msg_type, True)
                 if got is not None:
@@ -192,7 +194,7 @@ class RecorderNode(ComposableNode):
         if not self.write_error:
             try:
                 path = self.writer.close()
-            except OSError as e:  # the writer process's last write failed (a full disk)
+            except OSError as e:  # the footer or metadata.yaml could not be written
                 self._write_failed(e)
         if self.write_error:
             self.writer.abandon()

@@ -12,7 +12,6 @@ RECORDER_SPECS = [
     Spec("topics_regex", str),
     Spec("exclude_regex", str),
     Spec("compression", str, choices=("zstd", "none")),
-    Spec("bag_writer", str, choices=("process", "inline")),
     Spec("flush_period_s", float, 0.01, 60.0, unit="s"),
     Spec("max_bag_size_bytes", int, 0, 2**50, unit="bytes"),
     Spec("max_bag_duration_s", float, 0.0, 1e7, unit="s"),

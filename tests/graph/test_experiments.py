@@ -421,14 +421,14 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
         m = re.match(r"(\d[a-z]*) (.+?)\s{2,}([\d.]+)$", line)
         if m:
             rtf[m.group(1)] = float(m.group(3))
-    assert sorted(rtf) == ["1", "2", "2p", "3", "4", "4c", "4ci", "4cl", "4l"], out.stdout
+    assert sorted(rtf) == ["1", "2", "2p", "3", "4", "4c", "4cl", "4l"], out.stdout
     assert all(v > 0 for v in rtf.values()), out.stdout
     # Row 1 times stepSimulation inside the Python-step core's run (row 2p), so it bounds
     # that core; the native core computes its forces inside its own stepSimulation, and on
     # 2 s runs the two come within noise of each other (26.9 vs 28.9 seen), no bound there.
     assert rtf["1"] > rtf["2p"]
-    assert "ratios: 2/1 = " in out.stdout and "4ci/2 = " in out.stdout
+    assert "ratios: 2/1 = " in out.stdout and "4cl/2 = " in out.stdout
     shares = re.search(r"physics share of each graph's wall time .*: (.*)", out.stdout)
-    assert shares and len(shares.group(1).split(", ")) == 6, out.stdout
+    assert shares and len(shares.group(1).split(", ")) == 5, out.stdout
     assert all(0 < float(x.split()[1]) < 1 for x in shares.group(1).split(", ")), out.stdout
-    assert out.stdout.count("dropped vs expected: none") == 5, out.stdout
+    assert out.stdout.count("dropped vs expected: none") == 4, out.stdout
