@@ -42,6 +42,22 @@ GRAPH_TOPICS = (
     TF,
     TF_STATIC,
 )
+TOPIC_TYPES = {  # each graph topic's message type (pkg/msg/Type)
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    POSE: "geometry_msgs/msg/PoseStamped",
+    TIP_STATE: "hopper_interfaces_msgs/msg/TipState",
+    ROTOR_STATE: "hopper_interfaces_msgs/msg/RotorState",
+    GOAL_DISTANCE: "hopper_interfaces_msgs/msg/GoalDistance",
+    TRIAL_STATUS: "hopper_interfaces_msgs/msg/TrialStatus",
+    ROTOR_COMMAND: "hopper_interfaces_msgs/msg/RotorCommand",
+    ASM_STATE: "hopper_interfaces_msgs/msg/AsmState",
+    TRIAL_METRICS: "hopper_interfaces_msgs/msg/TrialMetrics",
+    MARKERS: "visualization_msgs/msg/MarkerArray",
+    ROBOT_DESCRIPTION: "std_msgs/msg/String",
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    TF: "tf2_msgs/msg/TFMessage",
+    TF_STATIC: "tf2_msgs/msg/TFMessage",
+}
 
 
 def expected_counts(

@@ -41,7 +41,7 @@ class FoxgloveBridge(Node):
         self.log = self.get_logger()
         p = self.p = node_parameters(self, FOXGLOVE_SPECS)
         try:
-            self.relay = FoxgloveRelay(p["host"], p["port"])
+            self.relay = FoxgloveRelay(p["host"], p["port"], contract.TOPIC_TYPES)
         except RelayError as e:
             fail_parameter(self, f"parameters 'host'/'port': {e}")
         if not self.relay.local_only:

@@ -13,7 +13,7 @@ re-serialized; ``log_time`` is the caller's (sim) time, kept monotonic per file.
 from __future__ import annotations
 
 import errno
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import yaml
@@ -116,11 +116,15 @@ class BagWriter:
 
     # ------------------------------------------------------------------ writing
     def add_topic(self, info: TopicInfo) -> None:
+        """LookupError for a type whose definition is not installed, before anything is
+        kept (a topic kept without one would fail again at the next file's start)."""
         if info.name in self.topics:
             return
+        if info.definition is None:
+            info = replace(info, definition=full_definition(info.type))
+        self._register(info)
         self.topics[info.name] = info
         self.counts[info.name] = 0
-        self._register(info)
 
     def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
         cur = self.files[-1]

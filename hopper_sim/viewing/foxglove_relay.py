@@ -18,7 +18,7 @@ import threading
 
 import foxglove
 from foxglove import Channel, Schema
-from foxglove.websocket import Capability
+from foxglove.websocket import Capability, ServerListener
 
 from hopper_sim.recording.msg_definitions import full_definition
 
@@ -30,10 +30,11 @@ class RelayError(RuntimeError):
     """The server could not start (the port taken, a bad host)."""
 
 
-class _Subscriptions:
+class _Subscriptions(ServerListener):
     """The server's listener: notes which latched topics a viewer just subscribed to (the
     server calls it on its own thread; the re-send happens on the caller's, in
-    ``FoxgloveRelay.resend_latched``)."""
+    ``FoxgloveRelay.resend_latched``). Its other callbacks: ``ServerListener``'s, which do
+    nothing."""
 
     def __init__(self):
         self.lock = threading.Lock()
@@ -45,10 +46,23 @@ class _Subscriptions:
 
 
 class FoxgloveRelay:
-    """A WebSocket server on ``host``:``port`` (port 0: any free port, see ``port``)."""
+    """A WebSocket server on ``host``:``port`` (port 0: any free port, see ``port``).
+    ``topics`` (topic -> ``pkg/msg/Type``): channels made before the server starts.
 
-    def __init__(self, host: str, port: int):
+    Why before: foxglove-sdk (0.30) sends a new channel's advertisement to a connected
+    client before it registers the channel for that client, so a client that subscribes
+    at once can be refused ("attempted to subscribe to unknown channel"; seen: the robot
+    description never reached a viewer that connected before the bridge had found its
+    topic). A client that connects gets the channels that exist already before its first
+    message is read, so those are safe; the graph's own topics are made so."""
+
+    def __init__(self, host: str, port: int, topics: dict[str, str] | None = None):
         self.listener = _Subscriptions()
+        self.channels: dict[str, Channel] = {}
+        self.types: dict[str, str] = {}
+        self.latched: dict[str, tuple[bytes, int] | None] = {}  # topic -> last (cdr, time)
+        for topic, type_name in (topics or {}).items():
+            self.add_topic(topic, type_name)
         try:
             self.server = foxglove.start_server(
                 name=SERVER_NAME,
@@ -58,10 +72,10 @@ class FoxgloveRelay:
                 server_listener=self.listener,
             )
         except RuntimeError as e:  # FoxgloveError: bind failures and the like
+            for ch in self.channels.values():
+                ch.close()
             raise RelayError(f"cannot serve on {host}:{port}: {e}") from None
         self.host = host
-        self.channels: dict[str, Channel] = {}
-        self.latched: dict[str, tuple[bytes, int] | None] = {}  # topic -> last (cdr, time)
 
     @property
     def port(self) -> int:
@@ -73,13 +87,18 @@ class FoxgloveRelay:
 
     def add_topic(self, topic: str, type_name: str, latched: bool = False) -> None:
         """Advertise ``topic`` (``pkg/msg/Type``); LookupError if its .msg is not installed.
-        ``latched``: keep its last message for viewers that subscribe later."""
-        schema = Schema(
-            name=type_name, encoding="ros2msg", data=full_definition(type_name).encode()
-        )
-        self.channels[topic] = Channel(topic, message_encoding="cdr", schema=schema)
+        ``latched``: keep its last message for viewers that subscribe later. A topic made
+        already with that type keeps its channel."""
+        if self.types.get(topic) != type_name:
+            schema = Schema(
+                name=type_name, encoding="ros2msg", data=full_definition(type_name).encode()
+            )
+            if topic in self.channels:
+                self.channels[topic].close()
+            self.channels[topic] = Channel(topic, message_encoding="cdr", schema=schema)
+            self.types[topic] = type_name
         if latched:
-            self.latched[topic] = None
+            self.latched.setdefault(topic, None)
 
     def relay(self, topic: str, cdr: bytes, log_time_ns: int) -> None:
         data = bytes(cdr)

@@ -72,6 +72,8 @@ def test_the_live_view_advertises_the_graph_and_decodes_with_its_own_schemas(liv
     assert all(got[t] >= n for t, n in WANT.items()), seen(run_dir, s)
     assert "time" in s.server_info["capabilities"] and s.times  # sim time broadcast
     assert set(contract.SIM_TOPICS) <= set(s.channels)
+    # the graph's channels are made before the server starts, with the contract's types
+    assert {t: s.channels[t]["schemaName"] for t in contract.GRAPH_TOPICS} == contract.TOPIC_TYPES
     assert s.channels[contract.TF]["schemaName"] == "tf2_msgs/msg/TFMessage"
     joints = [decoder(s.channels[contract.JOINT_STATES])(p) for _, p in s.messages["/joint_states"]]
     assert len(joints) >= 50 and all(list(j.name) == JOINTS for j in joints)
@@ -104,6 +106,9 @@ def test_the_bag_holds_the_state_topics_complete_with_the_upstream_tf_type(live)
         for t in meta["topics_with_message_count"]
     }
     assert hashes[contract.TF] == hashes[contract.TF_STATIC] == UPSTREAM_TF_HASH
+    types = {t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in
+             meta["topics_with_message_count"]}  # fmt: skip
+    assert types == {t: contract.TOPIC_TYPES[t] for t in types}  # the contract's types
     # real-time mode paced the trial by the wall clock (real_time_factor 1)
     timing = yaml.safe_load((run_dir / "logs" / "sim_timing.yaml").read_text())
     assert timing["trial_wall_s"] == pytest.approx(DURATION_S, abs=0.5)

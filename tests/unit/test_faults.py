@@ -270,3 +270,19 @@ def test_run_demo_refuses_a_bag_that_holds_a_run_before_touching_it(tmp_path):
     assert r.returncode == 2 and "already holds a run" in r.stderr, r.stderr
     assert sorted(p.name for p in run.rglob("*")) == before
     assert (run / "params" / "hopper_sim.yaml").read_text() == "kept: true\n"
+
+
+def test_a_topic_of_an_uninstalled_type_is_refused_and_the_bag_still_splits(tmp_path):
+    """add_topic refuses a type with no installed definition (LookupError, the recorder
+    leaves the topic out) and keeps nothing of it: the next file of a split bag starts
+    with the other topics only."""
+    w = BagWriter(tmp_path / "bag", max_file_duration_ns=30)  # a file per 30 ns of log time
+    with pytest.raises(LookupError):
+        w.add_topic(TopicInfo("/x", "no_such_pkg/msg/Nothing", [], ""))
+    w.add_topic(TopicInfo("/hopper/tip_state", "hopper_interfaces_msgs/msg/TipState", [], ""))
+    for k in range(100):
+        w.write("/hopper/tip_state", serialize_message(TipState()), k)
+    w.close()
+    assert len(w.files) > 1 and "/x" not in w.topics
+    n, report = read_all(tmp_path / "bag")
+    assert n == 100 and report.complete
