@@ -11,21 +11,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 CLOCK = "/clock"
-POSE = "/hopper/pose"  # geometry_msgs/PoseStamped: J (beam-foot point), foot heading
-TIP_STATE = "/hopper/tip_state"  # hopper_interfaces_msgs/TipState, tip_rate_hz
-ROTOR_STATE = "/hopper/rotor_state"  # hopper_interfaces_msgs/RotorState, once per control period
-GOAL_DISTANCE = (
-    "/hopper/goal_distance"  # hopper_interfaces_msgs/GoalDistance, once per control period
-)
-TRIAL_STATUS = "/hopper/trial_status"  # hopper_interfaces_msgs/TrialStatus, once per control period
-ROTOR_COMMAND = "/hopper/rotor_command"  # hopper_interfaces_msgs/RotorCommand, controller -> sim
-ASM_STATE = "/hopper/asm_state"  # hopper_interfaces_msgs/AsmState, once per control step
-TRIAL_METRICS = "/hopper/trial_metrics"  # hopper_interfaces_msgs/TrialMetrics, recorder
-MARKERS = "/hopper/markers"  # visualization_msgs/MarkerArray, ~25 Hz sim time
-ROBOT_DESCRIPTION = "/robot_description"  # std_msgs/String (URDF), transient local
-JOINT_STATES = "/joint_states"  # sensor_msgs/JointState, state_rate_hz (sim time)
-TF = "/tf"  # tf2_msgs/TFMessage: world -> foot and every movable joint, state_rate_hz
-TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage: the fixed joint, once, transient local
+POSE = "/hopper/pose"  # J (beam-foot point), foot heading
+TIP_STATE = "/hopper/tip_state"  # at tip_rate_hz
+ROTOR_STATE = "/hopper/rotor_state"  # once per control period
+GOAL_DISTANCE = "/hopper/goal_distance"  # once per control period
+TRIAL_STATUS = "/hopper/trial_status"  # once per control period
+ROTOR_COMMAND = "/hopper/rotor_command"  # controller -> sim
+ASM_STATE = "/hopper/asm_state"  # once per control step
+TRIAL_METRICS = "/hopper/trial_metrics"  # by the recorder
+MARKERS = "/hopper/markers"  # ~25 Hz sim time
+ROBOT_DESCRIPTION = "/robot_description"  # the URDF, transient local
+JOINT_STATES = "/joint_states"  # at state_rate_hz (sim time)
+TF = "/tf"  # world -> foot and every movable joint, at state_rate_hz
+TF_STATIC = "/tf_static"  # the fixed joint, once, transient local
 GRAPH_TOPICS = (
     CLOCK,
     POSE,
@@ -42,7 +40,7 @@ GRAPH_TOPICS = (
     TF,
     TF_STATIC,
 )
-TOPIC_TYPES = {  # each graph topic's message type (pkg/msg/Type)
+TOPIC_TYPES = {  # each graph topic's message type (pkg/msg/Type): the one place for it
     CLOCK: "rosgraph_msgs/msg/Clock",
     POSE: "geometry_msgs/msg/PoseStamped",
     TIP_STATE: "hopper_interfaces_msgs/msg/TipState",
