@@ -285,10 +285,13 @@ def test_lockstep_ends_a_trial_whose_every_command_is_rejected(graph, ros, tmp_p
 
 @pytest.fixture
 def tiny_disk(tmp_path):
-    """A 256 KiB tmpfs (the tests run as root, as CI does): a disk that fills up."""
+    """A 512 KiB tmpfs (the tests run as root, as CI does): a disk that fills up, after a
+    few of the recorder's flushes (a composed trial runs ~20x real time: 0.2 s of wall
+    time between two flushes is ~4 s of every stream, ~100-150 KB of chunk; on 256 KiB the
+    first flush could already fill it, leaving nothing to recover)."""
     mnt = tmp_path / "tiny"
     mnt.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], check=True)
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=512k", "tmpfs", str(mnt)], check=True)
     try:
         yield mnt
     finally:
@@ -337,7 +340,7 @@ def test_a_full_disk_ends_a_composed_trial_in_one_line(graph, tmp_path, tiny_dis
         "sim": write_params("sim", tmp_path, {"duration_s": 600.0}),
         "constant": write_params("constant", tmp_path, {"omega_rad_s": 42.5}),
         "recorder": write_params(
-            "recorder", tmp_path, {"bag_path": str(bag), "flush_period_s": 0.2}
+            "recorder", tmp_path, {"bag_path": str(bag), "flush_period_s": 0.1}
         ),
     }
     args = ["--nodes", ",".join(files), "--ros-args"]
