@@ -15,6 +15,7 @@ import threading
 from collections.abc import Callable
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
@@ -71,6 +72,11 @@ def run_node(
     try:
         code = exit_code(name, body)
     finally:
+        # Closing after a stop: a second signal (the graph's SIGINT after a SIGTERM) would
+        # raise KeyboardInterrupt inside close and lose the node's last words (seen: the
+        # simulator's exit -2 while a stopped trial was being closed).
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
         if made:
             code = close(made[0]) or code  # a code from close: what closing found
         rclpy.try_shutdown()
@@ -87,6 +93,10 @@ def exit_code(name: str, body: Callable[[], int | None]) -> int:
         return e.code
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
+    except RCLError:
+        if rclpy.ok():
+            raise
+        return 0  # a publish or take racing the context's shutdown by a stop signal
     except TimeoutError as e:
         print(f"{name}: {e}", file=sys.stderr, flush=True)
         return EXIT_GRAPH_INCOMPLETE

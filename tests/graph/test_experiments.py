@@ -260,12 +260,13 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, compos
     kids = children(demo.pid)
     t0 = time.monotonic()
     demo.send_signal(sig)
-    wait_for(lambda: not any(alive(k) for k in kids), 5.0, "every node to stop within 5 s")
+    while any(alive(k) for k in kids) and time.monotonic() - t0 < 5.0:
+        time.sleep(0.02)
     stopped_s = time.monotonic() - t0
     out, err = finish(demo, 30)  # then run_demo summarises the bag and draws its figure
-    assert demo.returncode == 0, err
-    assert stopped_s < 5.0
     logs = "\n".join(p.read_text()[-1500:] for p in (run / "logs").glob("*.log"))
+    assert stopped_s < 5.0, f"the nodes took {stopped_s:.1f} s to stop\n{out}\n{err}\n{logs}"
+    assert demo.returncode == 0, err
     assert set(exit_codes(out).values()) == {0}, out + logs  # every node closed cleanly
     trial = load_trial(run)
     assert trial.report.complete and trial.metrics.readings > 0  # MCAP footer: complete
