@@ -25,7 +25,7 @@ from hopper_sim.common import contract, qos
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess, IntraSubscription
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
-from hopper_sim.common.ros_time import to_stamp
+from hopper_sim.common.ros_time import NS_PER_S, to_stamp
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.cdr import reader
@@ -36,7 +36,6 @@ _STAMP = ("header.stamp.sec", "header.stamp.nanosec")
 READ_GOAL = reader(GoalDistance, [*_STAMP, "distance_m"])
 READ_BASIN = reader(AsmState, [*_STAMP, "nearest_attractor"])
 READ_PHASE = reader(TrialStatus, [*_STAMP, "phase"])
-NS = 1_000_000_000
 EXIT_WRITE_FAILED = 5
 
 
@@ -138,15 +137,15 @@ class RecorderNode(ComposableNode):
         self.last_message = time.monotonic()
         if topic == contract.GOAL_DISTANCE:
             sec, nsec, distance_m = READ_GOAL(data)
-            if self.metrics.on_distance(sec * NS + nsec, distance_m):
-                self.publish_metrics(to_stamp(sec * NS + nsec))
+            if self.metrics.on_distance(sec * NS_PER_S + nsec, distance_m):
+                self.publish_metrics(to_stamp(sec * NS_PER_S + nsec))
         elif topic == contract.ASM_STATE:
             sec, nsec, basin = READ_BASIN(data)
-            self.metrics.on_basin(sec * NS + nsec, basin)
+            self.metrics.on_basin(sec * NS_PER_S + nsec, basin)
         elif topic == contract.TRIAL_STATUS:
             sec, nsec, phase = READ_PHASE(data)
             was = self.metrics.ended
-            self.metrics.on_status(phase, sec * NS + nsec)
+            self.metrics.on_status(phase, sec * NS_PER_S + nsec)
             if self.metrics.ended and not was:
                 self.publish_metrics(to_stamp(self.metrics.end_ns))
 

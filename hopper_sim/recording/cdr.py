@@ -363,7 +363,7 @@ def encoder(cls):
 
 def _reader_source(leaves, wanted: list[str]) -> str:
     """Python source of ``read(d)``: walks the payload up to the last wanted field."""
-    where = {e.removeprefix("m."): i for i, (_k, e, _d) in enumerate(leaves)}
+    where = {name: i for i, name in enumerate(_names(leaves))}
     missing = [w for w in wanted if w not in where]
     if missing:
         raise KeyError(f"no field(s) {missing}")
@@ -411,7 +411,11 @@ def _reader_source(leaves, wanted: list[str]) -> str:
 def field_names(cls) -> list[str]:
     """The dotted names of ``cls``'s basic, string, array and sequence fields, in the
     order CDR carries them (what ``reader`` can read)."""
-    return [e.removeprefix("m.") for _kind, e, _detail in _leaves(cls, "m")]
+    return _names(_leaves(cls, "m"))
+
+
+def _names(leaves) -> list[str]:
+    return [e.removeprefix("m.") for _kind, e, _detail in leaves]
 
 
 def reader(cls, fields: Sequence[str]):
