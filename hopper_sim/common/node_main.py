@@ -1,8 +1,8 @@
 """The ``main()`` every node shares: init, build, run, and always close and shut down.
 
-A bad parameter (``ParameterExit``) gives its exit code; Ctrl-C and SIGTERM (rclpy turns
-both into ``ExternalShutdownException``) give 0 after a clean close; an incomplete graph
-at start (``TimeoutError``) gives 3 with one line on stderr.
+A bad parameter (``ParameterExit``) gives its exit code; Ctrl-C and SIGTERM (``init``'s
+handlers shut the context down: ``ExternalShutdownException``) give 0 after a clean
+close; an incomplete graph at start (``TimeoutError``) gives 3 with one line on stderr.
 """
 
 from __future__ import annotations
@@ -50,17 +50,38 @@ def stop_with_parent() -> None:
     threading.Thread(target=watch, args=(int(fd),), daemon=True, name="parent-watch").start()
 
 
+def _shut_down(_signum, _frame) -> None:
+    rclpy.try_shutdown()
+
+
+def init(args: list[str], stop_handlers: bool = True) -> None:
+    """``rclpy.init`` with the stop every node shares: SIGINT and SIGTERM shut the context
+    down, so the executor's next wait ends with ``ExternalShutdownException``.
+    ``stop_handlers=False``: no handlers, the caller installs its own (the recorder drains).
+
+    Why not rclpy's default: it hands SIGINT on to Python's, whose KeyboardInterrupt is
+    raised wherever the main thread is, also inside a pybind11 call of rclpy
+    (``take_message``), where it came out as a RuntimeError or TypeError while the context
+    still looked alive: exit 1 (seen in the simulator and the composed process). Ours are
+    installed first; rclpy's, installed by ``rclpy.init`` after them, chain to them and
+    wake every executor's wait, so an idle ``spin`` ends too (probed: in 0.5 s)."""
+    if stop_handlers:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _shut_down)
+    options = SignalHandlerOptions.ALL if stop_handlers else SignalHandlerOptions.NO
+    rclpy.init(args=args, signal_handler_options=options)
+
+
 def run_node(
     name: str, make: Callable, run: Callable, close: Callable, signal_handlers: bool = True
 ) -> int:
     """Make the node, run it, close it: the exit code is ``run``'s, or ``close``'s if it
     returns one. ``signal_handlers=False``: the node handles SIGINT/SIGTERM itself (the recorder
-    drains its subscriptions first); rclpy's handlers would shut the context down.
+    drains its subscriptions first); ``init``'s would shut the context down.
     Nodes spin rclpy's default executor: the EventsExecutor cost ~4x less CPU per message
     here, but its ``spin()`` did not return on shutdown and its ``spin_once`` hung a
     lockstep simulator in 1 of ~50 cold starts (docs/performance.md)."""
-    options = SignalHandlerOptions.ALL if signal_handlers else SignalHandlerOptions.NO
-    rclpy.init(args=sys.argv, signal_handler_options=options)
+    init(sys.argv, stop_handlers=signal_handlers)
     stop_with_parent()
     made = []
 

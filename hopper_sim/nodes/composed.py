@@ -17,19 +17,17 @@ middleware between the composed nodes).
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.intra_process import IntraProcess
-from hopper_sim.common.node_main import exit_code, stop_with_parent
+from hopper_sim.common.node_main import exit_code, init, stop_with_parent
 
 PROG = "hopper-composed"
 
@@ -142,13 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     """``argv``: the arguments after the program's name (default: the command line's)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     roles = parse_roles(remove_ros_args([PROG, *argv])[1:])
-    # Our own handlers, not rclpy's: rclpy hands SIGINT on to Python's, whose
-    # KeyboardInterrupt, raised inside a pybind11 call of a delivery, came out as a
-    # TypeError while the context still looked alive (exit 1, seen in a fresh clone).
-    # Shutting the context down here, between two bytecodes, ends the trial the same way.
-    rclpy.init(args=[PROG, *argv], signal_handler_options=SignalHandlerOptions.NO)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: rclpy.try_shutdown())
+    init([PROG, *argv])  # SIGINT / SIGTERM shut the context down: the trial ends, closes
     stop_with_parent()
     return run(roles)
 
