@@ -146,9 +146,9 @@ class Asm:
                 return self._rest_point(w, a, eps)
             # Step bounded by the local stiffness and by how far omega may move in it, so
             # that a large held noise cannot carry it past an inflection in one step.
-            rate = abs(-grad(w) * a + eps) + 1e-12
-            h = min(dt - t, 0.25 / stiffness, MAX_MOVE_RAD_S / rate)
-            mid = w + 0.5 * h * (-grad(w) * a + eps)
+            f = -grad(w) * a + eps
+            h = min(dt - t, 0.25 / stiffness, MAX_MOVE_RAD_S / (abs(f) + 1e-12))
+            mid = w + 0.5 * h * f
             w = w + h * (-grad(mid) * a + eps)
             t += h
         raise RuntimeError("ASM integrator did not finish the period")  # pragma: no cover

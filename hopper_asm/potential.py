@@ -4,12 +4,27 @@ U(omega) = prod_i (omega - a_i)^2, minima (attractors) at a_i, maxima between th
 from __future__ import annotations
 
 from bisect import bisect_left
+from collections.abc import Callable
 
 import numpy as np
 from numpy.polynomial import polynomial as P
 
 
+def _horner(coeffs) -> Callable[[float], float]:
+    """``p(w)`` for the polynomial of ``coeffs`` (lowest power first), in plain floats:
+    Horner's rule written out, ((c_n w + c_n-1) w + ...) w + c_0, the same operations in
+    the same order as the loop it replaces (the same bits), ~3x faster than the loop."""
+    terms = [repr(float(c)) for c in coeffs[::-1]]  # repr: the exact double back
+    src = terms[0]
+    for c in terms[1:]:
+        src = f"({src}) * w + {c}"
+    return eval(f"lambda w: {src}")  # noqa: S307 - source built from float reprs
+
+
 class Potential:
+    """``gradient(w)`` and ``curvature(w)``: dU/domega and d2U/domega2 at omega ``w``
+    (rad/s); ``basin(w)``: the index of the attractor whose basin holds it."""
+
     def __init__(self, attractors_rad_s: list[float]):
         a = sorted(float(x) for x in attractors_rad_s)
         if not a:
@@ -21,9 +36,9 @@ class Potential:
         self.u = P.polymul(root_poly, root_poly)
         self.du = P.polyder(self.u)
         self.d2u = P.polyder(self.du)
-        # Highest power first, as plain floats, for Horner in the integrator's inner loop.
-        self._du_desc = [float(c) for c in self.du[::-1]]
-        self._d2u_desc = [float(c) for c in self.d2u[::-1]]
+        # dU/domega and d2U/domega2 for the integrator's inner loop (~30 substeps a period)
+        self.gradient = _horner(self.du)
+        self.curvature = _horner(self.d2u)
         # Basin boundaries: the maxima of U between neighbouring attractors, sorted. The
         # roots of U' include the attractors themselves, found a little off (10.0000000000002
         # for 10), so the maximum is the root between two attractors where U is highest.
@@ -38,19 +53,6 @@ class Potential:
 
     def value(self, w: float) -> float:
         return float(P.polyval(w, self.u))
-
-    def gradient(self, w: float) -> float:
-        """dU/domega; Horner in plain floats (called in the integrator's inner loop)."""
-        acc = 0.0
-        for c in self._du_desc:
-            acc = acc * w + c
-        return acc
-
-    def curvature(self, w: float) -> float:
-        acc = 0.0
-        for c in self._d2u_desc:
-            acc = acc * w + c
-        return acc
 
     def basin(self, w: float) -> int:
         """Index of the attractor whose basin holds ``w`` (finite; ``np.searchsorted``'s
