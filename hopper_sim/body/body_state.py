@@ -70,20 +70,19 @@ class BodyFrames:
             out.append(Frame(names[parent], names[child], tuple(xyz), tuple(quat)))
         return out
 
-    def _poses(self) -> dict[int, tuple]:
-        """World pose (position, quaternion) of each link frame by link index (-1: foot)."""
-        return {i - 1: (pos, quat) for i, (_, pos, quat) in enumerate(self.physics.link_poses())}
-
-    def capture(self, stamp_ns: int) -> BodyState:
+    def capture(self, stamp_ns: int, link_poses: list | None = None) -> BodyState:
         """The body now. Effort: the spring torque -k q - c qdot on the beam joints (what
-        the physics applies), the motor's torque on the rotor."""
+        the physics applies), the motor's torque on the rotor. ``link_poses``: what
+        ``HopperPhysics.link_poses()`` returns now, if the caller has read it already."""
         p = self.physics
         states = pb.getJointStates(p.body, self.joint_idx, physicsClientId=p.cid)
         pos = [s[0] for s in states]
         vel = [s[1] for s in states]
         effort = [-k * q - p.damping * v for k, q, v in zip(self._k, pos, vel, strict=True)]
         effort[-1] = states[-1][3]
-        poses = self._poses()
+        # world pose (position, quaternion) of each link frame by link index (-1: the foot)
+        link_poses = p.link_poses() if link_poses is None else link_poses
+        poses = {i - 1: (pos, quat) for i, (_, pos, quat) in enumerate(link_poses)}
         world = Frame(WORLD_FRAME, BASE_FRAME, tuple(poses[-1][0]), tuple(poses[-1][1]))
         return BodyState(stamp_ns, pos, vel, effort, [world, *self._relative(poses, self._moving)])
 

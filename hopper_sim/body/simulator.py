@@ -47,6 +47,7 @@ class SimConfig:
     settle_s: float
     omega_max_rad_s: float
     physics_step: str = PhysicsStep.NATIVE.value
+    marker_rate_hz: float = 0.0
 
     @classmethod
     def from_params(cls, p: dict) -> SimConfig:
@@ -63,6 +64,7 @@ class SimConfig:
             settle_s=p["settle_s"],
             omega_max_rad_s=max(abs(p["omega_min_rad_s"]), abs(p["omega_max_rad_s"])),
             physics_step=p["physics_step"],
+            marker_rate_hz=p["marker_rate_hz"],
         )
         cfg.steps_per_control()
         cfg.steps_per_tip_sample()
@@ -80,6 +82,13 @@ class SimConfig:
         if not self.state_rate_hz:
             return 0
         return _whole(self.tip_rate_hz / self.state_rate_hz, "tip_rate_hz", "state_rate_hz")
+
+    def tip_samples_per_marker(self) -> int:
+        """Tip samples per marker array (0: no markers); the nearest whole number, so the
+        marker rate is approximate (README "Topic contract": ~25 Hz)."""
+        if not self.marker_rate_hz:
+            return 0
+        return max(1, round(self.tip_rate_hz / self.marker_rate_hz))
 
 
 def _whole(ratio: float, a: str, b: str) -> int:
@@ -109,6 +118,8 @@ class TipSample:
     velocity: np.ndarray
     acceleration: np.ndarray
     body: BodyState | None = None  # every tip_samples_per_state()-th sample
+    # every tip_samples_per_marker()-th sample: HopperPhysics.link_poses() at this instant
+    poses: list | None = None
 
 
 class HopperSimulator:
@@ -133,6 +144,7 @@ class HopperSimulator:
         self._t0_steps = self.physics.step_count
         self.frames = BodyFrames(self.physics)
         self._state_every = cfg.tip_samples_per_state()
+        self._marker_every = cfg.tip_samples_per_marker()
         self._tip_count = 0
         self.step = 0
         self.omega_rad_s = 0.0
@@ -159,6 +171,18 @@ class HopperSimulator:
         return Reading(self.step, self.time_s(), self.stamp_ns(), d, j, heading)
 
     # ------------------------------------------------------------------ acting
+    def _body_now(self, stamp_ns: int) -> tuple[BodyState | None, list | None]:
+        """The body state and the link poses this tip sample carries (each at its rate):
+        the links are read once when both are due."""
+        n = self._tip_count
+        state = bool(self._state_every) and n % self._state_every == 0
+        marker = bool(self._marker_every) and n % self._marker_every == 0
+        if not (state or marker):
+            return None, None
+        poses = self.physics.link_poses()
+        body = self.frames.capture(stamp_ns, poses) if state else None
+        return body, (poses if marker else None)
+
     def advance(self, omega_rad_s: float) -> list[TipSample]:
         """Hold ``omega_rad_s`` over one control period; return the tip samples taken.
 
@@ -177,11 +201,9 @@ class HopperSimulator:
             pos, vel = self.physics.tip_state()
             stamp = self.stamp_ns()
             self._tip_count += 1
-            body = None
-            if self._state_every and self._tip_count % self._state_every == 0:
-                body = self.frames.capture(stamp)
+            body, poses = self._body_now(stamp)
             acc = (vel - self._last_tip_v) / dt_sample
-            samples.append(TipSample(self.time_s(), stamp, pos, vel, acc, body))
+            samples.append(TipSample(self.time_s(), stamp, pos, vel, acc, body, poses))
             self._last_tip_v = vel
             if not ok:
                 inst = self.physics.instability

@@ -29,7 +29,11 @@ def run_constant(
 ) -> dict:
     """A constant-omega run on the physics core alone (no graph): ``omega`` rad/s for
     ``duration_s`` s after the settle, physics step ``physics_dt_s`` s."""
-    cfg = sim_config(physics_dt_s=physics_dt_s, duration_s=duration_s)
+    # no body states or markers: nothing here reads them (the same trajectory, ~8 % less
+    # time than sampling them at the node's rates)
+    cfg = sim_config(
+        physics_dt_s=physics_dt_s, duration_s=duration_s, state_rate_hz=0.0, marker_rate_hz=0.0
+    )
     sim = HopperSimulator(params, cfg, rotor_start_angle_rad=rotor_start_angle_rad)
     try:
         xy, heading, times, tip_t, tips = [], [], [], [], []

@@ -76,28 +76,30 @@ class BodyMarkers:
         self._point_at = [offset(pt) for pt in points]
         self._buf = bytearray(data)
 
-    def encode(self, stamp_ns: int) -> bytes:
-        """The array for the body's pose now as CDR bytes, stamped ``stamp_ns`` (ns)."""
+    def encode(self, stamp_ns: int, poses: list | None = None) -> bytes:
+        """The array as CDR bytes, stamped ``stamp_ns`` (ns), for the body in ``poses``
+        (``HopperPhysics.link_poses()`` at that instant: a tip sample's; None: now)."""
         buf, pack = self._buf, struct.pack_into
         sec_nsec = divmod(stamp_ns, 1_000_000_000)
         for at in self._stamp_at:
             pack("<iI", buf, at, *sec_nsec)
-        xyz = (p for points in self._coords() for p in points)
+        xyz = (p for points in self._coords(poses) for p in points)
         for at, (x, y, z) in zip(self._point_at, xyz, strict=True):
             pack("<3d", buf, at, x, y, z)
         return bytes(buf)
 
-    def update(self, stamp: Time) -> MarkerArray:
-        """The array for the body's pose now, stamped ``stamp``."""
-        for m, points, xyz in zip(self.msg.markers, self._points, self._coords(), strict=True):
+    def update(self, stamp: Time, poses: list | None = None) -> MarkerArray:
+        """The array stamped ``stamp`` for the body in ``poses`` (None: now)."""
+        coords = self._coords(poses)
+        for m, points, xyz in zip(self.msg.markers, self._points, coords, strict=True):
             m.header.stamp = stamp
             for p, (x, y, z) in zip(points, xyz, strict=True):
                 p.x, p.y, p.z = float(x), float(y), float(z)
         return self.msg
 
-    def _coords(self) -> tuple[list, ...]:
-        """Each marker's points (m, world frame) for the body's pose now."""
-        poses = self.physics.link_poses()
+    def _coords(self, poses: list | None) -> tuple[list, ...]:
+        """Each marker's points (m, world frame) for the body in ``poses`` (None: now)."""
+        poses = self.physics.link_poses() if poses is None else poses
         foot_pos, foot_orn = poses[0][1], poses[0][2]
         g = [pb.multiplyTransforms(foot_pos, foot_orn, p, _IDENTITY)[0] for p in self.g_foot]
         beam = [pose[1] for pose in poses if pose[0].startswith("seg")]

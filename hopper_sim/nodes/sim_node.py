@@ -90,9 +90,6 @@ class SimNode(ComposableNode):
         self.stepper = Stepper(
             self.sim, command_filter, Mode(p["mode"]), p["command_timeout_s"], p["controller_node"]
         )
-        self.marker_every = (
-            max(1, round(p["tip_rate_hz"] / p["marker_rate_hz"])) if p["marker_rate_hz"] else 0
-        )
         self.pub_clock = self.create_publisher(Clock, contract.CLOCK, qos.STREAM)
         self.pub_pose = self.create_publisher(PoseStamped, contract.POSE, qos.STREAM)
         self.pub_tip = self.create_publisher(TipState, contract.TIP_STATE, qos.STREAM)
@@ -122,7 +119,6 @@ class SimNode(ComposableNode):
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
         self._last_goal: GoalDistance | None = None
-        self._sample_count = 0
         self._tip_cdr = TipStateCdr("world")
         self.markers = BodyMarkers(robot, self.sim.physics)
         self._trial_wall_s = 0.0
@@ -229,15 +225,16 @@ class SimNode(ComposableNode):
     def _publish_samples(self, samples) -> None:
         # The stream topics go out as CDR bytes patched in place (recording.cdr): rclpy's
         # conversion of a message to C costs more than the sample itself.
+        # Each sample's body and markers as the body was at its stamp (the simulator read
+        # them then), not as it is now, at the period's end.
         tip = self._tip_cdr
         for s in samples:
-            self._sample_count += 1
             self.pub_tip.publish(tip.encode(s.stamp_ns, s.position, s.velocity, s.acceleration))
             if s.body is not None:
                 self.pub_joints.publish(self.body_msgs.joint_state(s.body))
                 self.pub_tf.publish(self.body_msgs.transforms(s.body))
-            if self.marker_every and self._sample_count % self.marker_every == 0:
-                self.pub_markers.publish(self.markers.encode(s.stamp_ns))
+            if s.poses is not None:
+                self.pub_markers.publish(self.markers.encode(s.stamp_ns, s.poses))
 
     # ------------------------------------------------------------------ start-up
     def _graph_ready(self) -> tuple[bool, str]:

@@ -190,6 +190,34 @@ def test_body_markers_follow_the_body_and_reuse_one_message(params):
         sim.close()
 
 
+def test_markers_and_body_states_show_the_body_at_their_own_stamp(params):
+    """A tip sample's markers are drawn from the links as they were at its stamp, not as
+    they are when the period's samples are published (its end): the strip's tip point is
+    the sample's tip position, and the foot bars sit where the sample's world -> foot
+    frame puts the foot; a sample's body state and markers are read at one instant."""
+    from hopper_sim.nodes.body_markers import BodyMarkers
+
+    sim = HopperSimulator(params, sim_config(settle_s=0.2))
+    try:
+        markers = BodyMarkers(params, sim.physics)
+        for _ in range(3):  # the third period holds samples 11-15: a marker at the 12th
+            samples = sim.advance(45.0)
+        drawn = [s for s in samples if s.poses is not None]
+        assert drawn and len(drawn) < len(samples)  # 25 of 100 Hz: every 4th sample
+        end_tip = sim.physics.tip_state()[0]
+        for s in drawn:
+            beam, foot = markers._coords(s.poses)[1], s.poses[0]
+            assert np.allclose(beam[-2], s.position, atol=1e-6)  # the strip: ..., tip, motor
+            if s is not samples[-1]:  # the body moved between the sample and the end
+                assert not np.allclose(beam[-2], end_tip, atol=1e-4)
+            if s.body is not None:  # 50 Hz body states: every marker sample has one
+                world = s.body.frames[0]
+                assert np.allclose(world.xyz, foot[1]) and np.allclose(world.quat, foot[2])
+        assert all(s.body is not None for s in drawn)
+    finally:
+        sim.close()
+
+
 def test_quasi_static_settle_meets_the_static_solve_without_overshoot(params):
     """Gravity ramped 0 -> g: the pitch joints end within 3 % of the static equilibrium
     (foot welded, solved from the spring and gravity torques) and never pass it by more
