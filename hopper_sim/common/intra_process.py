@@ -15,7 +15,7 @@ serialization, the middleware and an executor round.
   middleware nobody outside reads cost ~10 % (RTF 15.1-16.0 against 17.3-17.4, a 30 s
   trial). The publisher's matched events keep the count (asking the publisher at each
   message cost ~1.4 %); they are served by the executor, so a subscriber outside gets what
-  is published from the executor's next round after it matched (within ~50 ms of wall
+  is published from the executor's next round after it matched (within ~0.1 s of wall
   time in a trial, ``sim_node.SERVE_PERIOD_S``). A transient-local publisher keeps what
   it published unmatched (its last ``depth`` messages) and sends it on that matched
   event, so a late joiner outside gets the history it would get from the middleware (the
@@ -178,7 +178,10 @@ class IntraProcess:
             while self._queue:
                 subs, msg, data = self._queue.popleft()
                 for sub in subs:
-                    sub.deliver(msg, data)
+                    if sub.raw:  # the recorder: its bytes, without deliver's frame
+                        sub.callback(data)
+                    else:
+                        sub.deliver(msg, data)
         finally:
             self._delivering = False
 
@@ -191,9 +194,14 @@ class ComposableNode(Node):
         self._intra = intra  # before Node.__init__: it creates publishers already
         super().__init__(node_name, **kwargs)
 
-    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+    def composes(self, topic: str) -> bool:
+        """Whether ``topic`` is delivered inside the process (one of the composition's)."""
         intra = getattr(self, "_intra", None)
-        composed = intra is not None and intra.wires(self.resolve_topic_name(topic))
+        return intra is not None and intra.wires(self.resolve_topic_name(topic))
+
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        intra = self._intra
+        composed = self.composes(topic)
         made: list[IntraPublisher] = []
         if composed:  # the matched events keep the count of outside subscribers
             events = kwargs.get("event_callbacks") or PublisherEventCallbacks()
@@ -214,10 +222,9 @@ class ComposableNode(Node):
         return made[0]
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw=False, **kwargs):
-        intra = getattr(self, "_intra", None)
-        name = self.resolve_topic_name(topic) if intra is not None else topic
-        if intra is not None and intra.wires(name):
-            return intra.subscribe(name, msg_type, callback, raw, qos_profile)
+        if self.composes(topic):
+            name = self.resolve_topic_name(topic)
+            return self._intra.subscribe(name, msg_type, callback, raw, qos_profile)
         return super().create_subscription(
             msg_type, topic, callback, qos_profile, raw=raw, **kwargs
         )

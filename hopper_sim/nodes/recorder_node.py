@@ -65,6 +65,7 @@ class RecorderNode(ComposableNode):
         except (FileExistsError, OSError) as e:
             fail_parameter(self, f"parameter 'bag_path' = {p['bag_path']!r}: {e}")
         self.metrics = Metrics()
+        self._clock_handle = self.get_clock().handle  # one clock for the node's life
         self.pub_metrics = (
             self.create_publisher(TrialMetrics, contract.TRIAL_METRICS, qos.STREAM)
             if p["publish_metrics"]
@@ -96,10 +97,12 @@ class RecorderNode(ComposableNode):
                 self.log.warning(f"not recording {topic} ({type_name}): {e}")
                 self.subs[topic] = None
                 continue
+            # composed: delivered by the process, one message a call (nothing to take)
+            take = self.on_message if self.composes(topic) else self.on_wake
             sub = self.subs[topic] = self.create_subscription(
                 cls,
                 topic,
-                lambda data, t=topic: self.on_wake(t, data),
+                lambda data, t=topic, take=take: take(t, data),
                 qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
@@ -131,7 +134,12 @@ class RecorderNode(ComposableNode):
             # simulator's CDR templates arrive unpadded. Store the wire form, so that a
             # replay recorded again, or the same trial composed, gives the same bytes.
             data = bytes(data) + b"\0" * (-len(data) % 4)
-        if not self._writing(self.writer.write, topic, data, self._now_ns()):
+        if self.write_error:
+            return
+        try:  # _writing's work inline (~20 times a control period)
+            self.writer.write(topic, data, self._now_ns())
+        except OSError as e:
+            self._write_failed(e)
             return
         self.received += 1
         self.last_message = time.monotonic()
@@ -152,7 +160,7 @@ class RecorderNode(ComposableNode):
     def _now_ns(self) -> int:
         """The node's clock (sim time in the graph), ns: what ``get_clock().now()`` reads,
         without building a ``Time`` object (1.8 us against 4.0 us, ~20 times a period)."""
-        handle = self.get_clock().handle
+        handle = self._clock_handle
         with handle:
             return handle.get_now().nanoseconds
 

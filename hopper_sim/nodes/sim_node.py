@@ -64,7 +64,10 @@ EXIT_TRIAL_FAILED = 4
 # Composed (one process, intra-process delivery): the command is there as soon as the
 # reading has been delivered, so the loop never waits in the executor; it serves the other
 # nodes' timers (the recorder's flush and discovery) and services this often in wall s.
-SERVE_PERIOD_S = 0.05
+# One round builds a wait set of every entity of the three nodes: ~1 ms here, 1.7-3.4 %
+# of a composed trial at 0.05 s; an outside subscriber waits up to this for its matched
+# event (docs/performance.md).
+SERVE_PERIOD_S = 0.1
 
 
 class SimNode(ComposableNode):
