@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import pytest
 from conftest import REPO, wait_for
 from geometry_msgs.msg import PoseStamped
 from ros_helpers import participant_waits
@@ -287,3 +290,20 @@ def test_the_simulators_topics_are_offered_with_the_contracts_qos(graph, ros, tm
     assert "<robot name=" in late[contract.ROBOT_DESCRIPTION][0].data
     assert late[contract.TF_STATIC][0].transforms[0].child_frame_id == "motor"
     assert qos.LATCHED.durability == DurabilityPolicy.TRANSIENT_LOCAL
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_idle_node_stops_on_a_signal_at_once_and_cleanly(graph, ros, tmp_path, sig):
+    """A controller with nothing to do waits in the executor without a timeout: the stop
+    handlers (``node_main.init``) must wake that wait, and end the node with exit 0 and no
+    traceback (Python's KeyboardInterrupt is never raised)."""
+    node = start(graph, "asm", tmp_path, {}, use_sim_time=True)  # no /clock: it idles
+    wait_for(lambda: contract.ASM_NODE in ros.node.get_node_names(), 30, "the ASM node up")
+    t0 = time.monotonic()
+    node.popen.send_signal(sig)
+    node.popen.wait(timeout=10)
+    stopped_s = time.monotonic() - t0
+    log = node.log_tail()
+    assert node.popen.returncode == 0, log
+    assert stopped_s < 3.0, f"{stopped_s:.1f} s to stop\n{log}"
+    assert "Traceback" not in log and "KeyboardInterrupt" not in log, log
