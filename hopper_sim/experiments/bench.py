@@ -19,6 +19,9 @@ the bare core (row 2's path) run just before and just after it. Rows:
  7. peak RSS of each node
  8. campaign scaling: wall time of N short trials with --jobs 1 and --jobs 2, composed
     and as processes
+ 9. calibration throughput: body evaluations per minute, the runs ``hopper-calibrate``
+    makes of one body (config/calibration.yaml) on ``--calibration-jobs`` workers, with
+    each physics step
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import statistics
 import tempfile
 import threading
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pybullet as pb
@@ -42,7 +46,9 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Composition, Phase, expected_counts
+from hopper_sim.experiments.calibrate import load_config, run_duration_s, run_list, variant
 from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
+from hopper_sim.experiments.characterize import run_constant
 from hopper_sim.experiments.overrides import lean_overrides
 from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
 from hopper_sim.nodes.sim_params import sim_config
@@ -78,6 +84,30 @@ def bench_core(
         physics_mod.pb.stepSimulation = real_step
         sim.close()
     return duration_s / wall, (duration_s / inside[0] if floor else None)
+
+
+def bench_calibration(physics_step: PhysicsStep, jobs: int, cfg: dict | None = None) -> float:
+    """Body evaluations per minute: every run ``hopper-calibrate`` makes of one body
+    (``cfg``'s run list, default config/calibration.yaml: its variants and probe omegas,
+    each settled, then run its duration) of the robot.yaml body, on ``jobs`` worker
+    processes started before the clock starts, with ``physics_step``."""
+    cfg = load_config() if cfg is None else cfg
+    base = load_robot_params()
+    with ProcessPoolExecutor(jobs) as pool:
+        list(pool.map(abs, range(jobs)))  # the workers up before the clock starts
+        t0 = time.perf_counter()
+        futures = []
+        for name, omega in run_list(cfg):
+            params, angle = variant(base, cfg["perturbations"][name])
+            duration_s = run_duration_s(cfg, omega)
+            futures.append(
+                pool.submit(run_constant, params, omega, duration_s,
+                            rotor_start_angle_rad=angle, physics_step=physics_step.value)
+            )  # fmt: skip
+        for f in futures:
+            f.result()
+        minutes = (time.perf_counter() - t0) / 60
+    return 1 / minutes
 
 
 class RssWatch:
@@ -213,9 +243,12 @@ def main(argv=None) -> int:
     ap.add_argument("--campaign", default="4,8,16", help="campaign sizes ('' to skip)")
     ap.add_argument("--campaign-duration", type=float, default=5.0)
     ap.add_argument("--repeats", type=int, default=3, help="runs of each graph row (medians)")
+    ap.add_argument("--calibration-jobs", type=int, default=2, help="workers of row 9 (0: skip it)")
     args = ap.parse_args(argv)
     if args.repeats < 1:
         ap.error(f"--repeats {args.repeats}: at least 1")
+    if args.calibration_jobs < 0:
+        ap.error(f"--calibration-jobs {args.calibration_jobs}: 0 or more")
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
         f", pybullet {pb.getAPIVersion()}, physics dt 1/2000 s, control period 0.05 s"
@@ -231,8 +264,20 @@ def main(argv=None) -> int:
         }
         sizes = [int(x) for x in args.campaign.split(",") if x.strip()]
         camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
+    calibration = {
+        step: bench_calibration(step, args.calibration_jobs) for step in PhysicsStep
+    } if args.calibration_jobs else {}  # fmt: skip
     print_table(floor, core, py_core, graphs)
     print_graphs(graphs)
+    if calibration:
+        cfg = load_config()
+        runs = run_list(cfg)
+        rates = ", ".join(f"{step.value} step {v:.1f}" for step, v in calibration.items())
+        print(
+            f"calibration: body evaluations per minute on {args.calibration_jobs} workers "
+            f"(a body: {len(runs)} runs, {sum(run_duration_s(cfg, w) for _, w in runs):g} "
+            f"sim s after their settles): {rates}"
+        )
     for n in sizes:
         for comp in Composition:
             one, two = camp[(n, comp, 1)], camp[(n, comp, 2)]

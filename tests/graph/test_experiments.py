@@ -413,7 +413,7 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     as processes or composed."""
     out = subprocess.run(
         [sys.executable, "-m", "hopper_sim.experiments.bench", "--duration", "2", "--campaign", "",
-         "--repeats", "1"],
+         "--repeats", "1", "--calibration-jobs", "0"],  # row 9: tests/unit/test_calibrate.py
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr

@@ -101,3 +101,20 @@ def test_the_attractors_run_long_and_their_heading_rate_is_the_long_run_fit():
     assert run_duration_s(cfg, cfg["probes"]["fast"]) == cfg["attractor_duration_s"]
     assert run_duration_s(cfg, cfg["probes"]["still"][0]) == cfg["duration_s"]
     assert run_duration_s(load_config(TINY), 27.5) == 10.0  # no attractor_duration_s: 10 s
+
+
+def test_the_bench_times_a_bodys_calibration_runs_with_each_physics_step():
+    """Row 9 of hopper-bench: body evaluations per minute, every run of a body's run list
+    (here three short runs, each still settled first as a calibration's are)."""
+    from hopper_sim.body.native_step import PhysicsStep
+    from hopper_sim.experiments.bench import bench_calibration
+    from hopper_sim.experiments.calibrate import load_config, run_list
+
+    cfg = load_config()
+    cfg.update(duration_s=0.2, attractor_duration_s=0.2, perturbations={"nominal": {}})
+    cfg["probes"].update(still=[10.0], slow_neighbours=[], fast_neighbours=[])
+    assert len(run_list(cfg)) == 3
+    rates = {step: bench_calibration(step, 1, cfg) for step in PhysicsStep}
+    # three runs of 6.2 sim s each (4 s gravity ramp, 2 s settle, 0.2 s run) take longer
+    # than 0.1 s even at 200x real time: at most 600 bodies a minute
+    assert all(0 < r < 600 for r in rates.values()), rates
