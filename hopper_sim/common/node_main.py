@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.exceptions import NotInitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
@@ -28,7 +29,7 @@ EXIT_GRAPH_INCOMPLETE = 3
 def stop_with_parent() -> None:
     """If started by a graph, SIGTERM ourselves once the graph's parent is gone: its
     liveness pipe reads EOF when its last writer (the parent) exits, however it exits.
-    The signal takes the node's own clean way out (rclpy's handler, the recorder's drain)."""
+    The signal takes the node's own clean way out (``init``'s handler, the recorder's drain)."""
     fd = os.environ.get(PARENT_FD_ENV)
     if not fd or not fd.isdigit():
         return
@@ -50,8 +51,19 @@ def stop_with_parent() -> None:
     threading.Thread(target=watch, args=(int(fd),), daemon=True, name="parent-watch").start()
 
 
+_stop = threading.Event()  # a stop signal came
+_started = threading.Event()  # rclpy.init has returned: the context can be shut down
+
+
 def _shut_down(_signum, _frame) -> None:
-    rclpy.try_shutdown()
+    """The stop handler: no rclpy call here. Python runs it in the main thread between two
+    bytecodes, possibly inside one of rclpy's locks (``Context.ok()`` holds the context's,
+    not re-entrant), where shutting down would wait on that lock for ever; a thread takes
+    it once the main thread has let go. Before ``rclpy.init`` has returned, only noted:
+    ``init`` shuts down once it has."""
+    _stop.set()
+    if _started.is_set():
+        threading.Thread(target=rclpy.try_shutdown, daemon=True, name="stop").start()
 
 
 def init(args: list[str], stop_handlers: bool = True) -> None:
@@ -70,6 +82,9 @@ def init(args: list[str], stop_handlers: bool = True) -> None:
             signal.signal(sig, _shut_down)
     options = SignalHandlerOptions.ALL if stop_handlers else SignalHandlerOptions.NO
     rclpy.init(args=args, signal_handler_options=options)
+    _started.set()
+    if _stop.is_set():  # a signal while starting: the node is made on a context shut down
+        rclpy.try_shutdown()
 
 
 def run_node(
@@ -93,9 +108,9 @@ def run_node(
     try:
         code = exit_code(name, body)
     finally:
-        # Closing after a stop: a second signal (the graph's SIGINT after a SIGTERM) would
-        # raise KeyboardInterrupt inside close and lose the node's last words (seen: the
-        # simulator's exit -2 while a stopped trial was being closed).
+        # Closing: further signals (the graph's SIGINT after a SIGTERM) are ignored, the
+        # stop is under way. Before the stop handlers, one raised KeyboardInterrupt inside
+        # close and lost the node's last words (seen: the simulator's exit -2).
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
         if made:
@@ -114,10 +129,12 @@ def exit_code(name: str, body: Callable[[], int | None]) -> int:
         return e.code
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
-    except RCLError:
+    except (RCLError, NotInitializedException):
         if rclpy.ok():
             raise
-        return 0  # a publish or take racing the context's shutdown by a stop signal
+        # a publish or take racing the context's shutdown by a stop signal, or a node
+        # made after a signal that came while rclpy was starting
+        return 0
     except TimeoutError as e:
         print(f"{name}: {e}", file=sys.stderr, flush=True)
         return EXIT_GRAPH_INCOMPLETE
