@@ -25,7 +25,7 @@ from hopper_sim.common.param_spec import ParameterError
 
 @dataclass(frozen=True)
 class SimConfig:
-    """One trial's timing, goal and limits. No defaults here: the values come from the
+    """One trial's timing, goal and limits. The values come from the
     sim node's parameter file (``config/sim_node.yaml``, see ``nodes.sim_params.sim_config``).
 
     physics_dt_s (s), control_dt_s (s, Sec. 4.1), duration_s (s), goal_x_m / goal_y_m (m),
@@ -33,7 +33,9 @@ class SimConfig:
     divisor of tip_rate_hz), gravity_ramp_s and settle_s (s, before t = 0),
     omega_max_rad_s (rad/s: the largest |omega| the physics is ever given),
     physics_step ("native" or "python": where a step's forces are computed; the same
-    trajectory bit for bit, see ``body.native_step``).
+    trajectory bit for bit, see ``body.native_step``), marker_rate_hz (Hz: the tip samples
+    that carry the links' poses for the body markers, every nearest whole number of them;
+    0 = none).
     """
 
     physics_dt_s: float

@@ -97,8 +97,8 @@ class RecorderNode(ComposableNode):
                 self.log.warning(f"not recording {topic} ({type_name}): {e}")
                 self.subs[topic] = None
                 continue
-            # composed: delivered by the process, one message a call (nothing to take)
-            take = self.on_message if self.composes(topic) else self.on_wake
+            # composed: delivered by the process, one message a call
+            take = self.on_delivered if self.composes(topic) else self.on_wake
             sub = self.subs[topic] = self.create_subscription(
                 cls,
                 topic,
@@ -117,6 +117,16 @@ class RecorderNode(ComposableNode):
         and waited on per message); a take from a ready subscription is a fraction of it,
         so a recorder behind its publishers catches up in one wake-up."""
         self.on_message(topic, data)
+        self._take_ready()
+
+    def on_delivered(self, topic: str, data: bytes) -> None:
+        """A message the composed process delivered; then what the middleware holds, if
+        this recorder has middleware subscriptions (a stranger's topics)."""
+        self.on_message(topic, data)
+        if self.middleware:
+            self._take_ready()
+
+    def _take_ready(self) -> None:
         progress = True
         while progress and not self.write_error:
             progress = False
