@@ -86,12 +86,11 @@ def bench_core(
     return duration_s / wall, (duration_s / inside[0] if floor else None)
 
 
-def bench_calibration(physics_step: PhysicsStep, jobs: int, cfg: dict | None = None) -> float:
+def bench_calibration(physics_step: PhysicsStep, jobs: int, cfg: dict) -> float:
     """Body evaluations per minute: every run ``hopper-calibrate`` makes of one body
-    (``cfg``'s run list, default config/calibration.yaml: its variants and probe omegas,
+    (``cfg``'s run list, as config/calibration.yaml's: its variants and probe omegas,
     each settled, then run its duration) of the robot.yaml body, on ``jobs`` worker
     processes started before the clock starts, with ``physics_step``."""
-    cfg = load_config() if cfg is None else cfg
     base = load_robot_params()
     with ProcessPoolExecutor(jobs) as pool:
         list(pool.map(abs, range(jobs)))  # the workers up before the clock starts
@@ -264,18 +263,19 @@ def main(argv=None) -> int:
         }
         sizes = [int(x) for x in args.campaign.split(",") if x.strip()]
         camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
+    cal_cfg = load_config()
     calibration = {
-        step: bench_calibration(step, args.calibration_jobs) for step in PhysicsStep
+        step: bench_calibration(step, args.calibration_jobs, cal_cfg) for step in PhysicsStep
     } if args.calibration_jobs else {}  # fmt: skip
     print_table(floor, core, py_core, graphs)
     print_graphs(graphs)
     if calibration:
-        cfg = load_config()
-        runs = run_list(cfg)
+        runs = run_list(cal_cfg)
+        sim_s = sum(run_duration_s(cal_cfg, w) for _, w in runs)
         rates = ", ".join(f"{step.value} step {v:.1f}" for step, v in calibration.items())
         print(
             f"calibration: body evaluations per minute on {args.calibration_jobs} workers "
-            f"(a body: {len(runs)} runs, {sum(run_duration_s(cfg, w) for _, w in runs):g} "
+            f"(a body: {len(runs)} runs, {sim_s:g} "
             f"sim s after their settles): {rates}"
         )
     for n in sizes:

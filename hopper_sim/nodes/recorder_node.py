@@ -97,12 +97,10 @@ class RecorderNode(ComposableNode):
                 self.log.warning(f"not recording {topic} ({type_name}): {e}")
                 self.subs[topic] = None
                 continue
-            # composed: delivered by the process, one message a call
-            take = self.on_delivered if self.composes(topic) else self.on_wake
             sub = self.subs[topic] = self.create_subscription(
                 cls,
                 topic,
-                lambda data, t=topic, take=take: take(t, data),
+                lambda data, t=topic: self.on_wake(t, data),
                 qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
@@ -115,19 +113,11 @@ class RecorderNode(ComposableNode):
         """The executor's callback: this message, then every message any subscription
         already holds. One executor round costs ~0.2 ms a message here (a wait set built
         and waited on per message); a take from a ready subscription is a fraction of it,
-        so a recorder behind its publishers catches up in one wake-up."""
+        so a recorder behind its publishers catches up in one wake-up. Composed, also the
+        callback of every message the process delivers: nothing to take unless the
+        recorder has middleware subscriptions (a stranger's topics)."""
         self.on_message(topic, data)
-        self._take_ready()
-
-    def on_delivered(self, topic: str, data: bytes) -> None:
-        """A message the composed process delivered; then what the middleware holds, if
-        this recorder has middleware subscriptions (a stranger's topics)."""
-        self.on_message(topic, data)
-        if self.middleware:
-            self._take_ready()
-
-    def _take_ready(self) -> None:
-        progress = True
+        progress = bool(self.middleware)
         while progress and not self.write_error:
             progress = False
             for name, sub in self.middleware:  # composed: none, or a stranger's topics
