@@ -8,16 +8,24 @@ message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML) and
 ``topic_type_hash`` (RIHS01). Each file ends with a ``rosbag2`` metadata record holding
 ``serialized_metadata``. Payloads are written as received (serialized CDR), never
 re-serialized; ``log_time`` is the caller's (sim) time, kept monotonic per file.
+
+The MCAP records are written by foxglove-sdk's writer (the Rust ``mcap`` crate): ~1.6 us
+a message here against ~8.5 us for the pure-Python ``mcap`` writer (chunks compressed
+alike), which was ~4 % of a composed trial with every stream (docs/performance.md). A
+channel's records go into a file with its first message there (the Rust writer's way;
+a topic without messages is still in metadata.yaml, with its count 0).
 """
 
 from __future__ import annotations
 
 import errno
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import foxglove
 import yaml
-from mcap.writer import CompressionType, Writer
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 
 from hopper_sim.recording.msg_definitions import full_definition
 
@@ -43,6 +51,52 @@ class _FileStats:
     count: int = 0
 
 
+class _File:
+    """The file the MCAP writer writes through. A failed write is kept (``error``, the
+    OSError itself: the writer would only say "I/O error", not whether the disk is full)
+    and not passed on: from then on, and once ``dropped``, the writer writes into nothing
+    (positions counted, no bytes), so it never sees a failure. Why: after one, foxglove-sdk's
+    writer (mcap 0.26) refuses every later call and its close panics on the file's position
+    (an uncatchable ``PanicException``); a file left as it was last flushed is what a failed
+    or abandoned bag should be."""
+
+    def __init__(self, path: Path):
+        self.stream = open(path, "wb", buffering=0)  # the writer buffers (8 KiB) itself
+        self.error: OSError | None = None
+        self.dropped = False
+        self._pos = self._end = 0
+
+    def _live(self) -> bool:
+        return self.error is None and not self.dropped
+
+    def write(self, data) -> int:
+        n = len(data)
+        if self._live():
+            try:
+                n = self.stream.write(data)  # may be short: the writer writes the rest
+            except OSError as e:
+                self.error, n = e, len(data)
+        self._pos += n
+        self._end = max(self._end, self._pos)
+        return n
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        pos = (offset, self._pos + offset, self._end + offset)[whence]
+        if self._live():
+            try:
+                self.stream.seek(pos)
+            except OSError as e:
+                self.error = e
+        self._pos = pos
+        return pos
+
+    def tell(self) -> int:
+        return self._pos
+
+    def flush(self) -> None:
+        pass  # unbuffered
+
+
 def dump_qos_yaml(profiles: list[dict]) -> str:
     return yaml.safe_dump(profiles, sort_keys=False, default_flow_style=False)
 
@@ -61,75 +115,85 @@ class BagWriter:
             raise FileExistsError(f"bag directory {self.dir} already holds a bag")
         self.dir.mkdir(parents=True, exist_ok=True)
         self.name = self.dir.name
-        self.compression = {"zstd": CompressionType.ZSTD, "none": CompressionType.NONE}[compression]
+        self.compression = {"zstd": MCAPCompression.Zstd, "none": None}[compression]
         self.max_bytes, self.max_duration = max_file_bytes, max_file_duration_ns
         self.custom_data = dict(custom_data or {})
         self.topics: dict[str, TopicInfo] = {}
         self.counts: dict[str, int] = {}
         self.files: list[_FileStats] = []
-        self._writer: Writer | None = None
-        self._stream = None
-        self._channels: dict[str, int] = {}
+        # The channels live in a context of the writer's own (not the process's global
+        # one, which a live viewer may serve), across the files of a split bag.
+        self._context = foxglove.Context()
+        self._channels: dict[str, foxglove.Channel] = {}
+        self._writer = None
+        self._file: _File | None = None
         self._last_log = 0
         self._open_file()
 
     # ------------------------------------------------------------------ files
     def _open_file(self) -> None:
         path = self.dir / f"{self.name}_{len(self.files)}.mcap"
-        self._stream = open(path, "wb")
-        self._writer = Writer(
-            self._stream,
-            chunk_size=CHUNK_SIZE_BYTES,
+        self._file = _File(path)
+        options = MCAPWriteOptions(
             compression=self.compression,
-            enable_crcs=True,
+            profile="ros2",
+            chunk_size=CHUNK_SIZE_BYTES,
+            compression_level=1,  # 1.7 us a message against 2.2 at zstd's default 3, 2 % larger
+            compression_threads=0,  # on the writing thread: two trials share two cores
+            calculate_chunk_crcs=True,
         )
-        self._writer.start(profile="ros2", library="hopper rosbag2-compatible writer")
-        if self.custom_data:
-            # At the start of every file, so a bag whose writer died keeps it (recover).
-            self._writer.add_metadata(CUSTOM_DATA_RECORD, self.custom_data)
-        self._channels = {}
+        with self._io():
+            self._writer = foxglove.open_mcap(
+                self._file, context=self._context, writer_options=options
+            )
+            if self.custom_data:
+                # At the start of every file, so a bag whose writer died keeps it (recover).
+                self._writer.write_metadata(CUSTOM_DATA_RECORD, self.custom_data)
         self.files.append(_FileStats(path.name))
-        for info in self.topics.values():
-            self._register(info)
-
-    def _register(self, info: TopicInfo) -> None:
-        schema = self._writer.register_schema(
-            name=info.type,
-            encoding="ros2msg",
-            data=(info.definition or full_definition(info.type)).encode(),
-        )
-        self._channels[info.name] = self._writer.register_channel(
-            topic=info.name,
-            message_encoding="cdr",
-            schema_id=schema,
-            metadata={
-                "offered_qos_profiles": dump_qos_yaml(info.offered_qos_profiles),
-                "topic_type_hash": info.type_hash,
-            },
-        )
 
     def _close_file(self) -> None:
-        self._writer.add_metadata("rosbag2", {"serialized_metadata": self._metadata_yaml(False)})
-        self._writer.finish()
-        self._stream.close()
+        with self._io():
+            self._writer.write_metadata(
+                "rosbag2", {"serialized_metadata": self._metadata_yaml(False)}
+            )
+            self._writer.close()
         self._writer = None
+        self._file.stream.close()
+
+    @contextmanager
+    def _io(self):
+        """Raise the OSError a write of the writer met (a full disk)."""
+        yield
+        if self._file.error is not None:
+            raise self._file.error
 
     # ------------------------------------------------------------------ writing
     def add_topic(self, info: TopicInfo) -> None:
         """LookupError for a type whose definition is not installed, before anything is
-        kept (a topic kept without one would fail again at the next file's start)."""
+        kept."""
         if info.name in self.topics:
             return
         if info.definition is None:
             info = replace(info, definition=full_definition(info.type))
-        self._register(info)
+        schema = foxglove.Schema(name=info.type, encoding="ros2msg", data=info.definition.encode())
+        self._channels[info.name] = foxglove.Channel(
+            info.name,
+            message_encoding="cdr",
+            schema=schema,
+            metadata={
+                "offered_qos_profiles": dump_qos_yaml(info.offered_qos_profiles),
+                "topic_type_hash": info.type_hash,
+            },
+            context=self._context,
+        )
         self.topics[info.name] = info
         self.counts[info.name] = 0
 
     def write(self, topic: str, data: bytes, log_time_ns: int) -> None:
+        """One message; OSError if the file could not be written (a full disk)."""
         cur = self.files[-1]
         log_time_ns = max(int(log_time_ns), self._last_log)
-        roll = (self.max_bytes and self._stream.tell() >= self.max_bytes) or (
+        roll = (self.max_bytes and self._file.tell() >= self.max_bytes) or (
             self.max_duration
             and cur.start_ns is not None
             and log_time_ns - cur.start_ns >= self.max_duration
@@ -138,12 +202,10 @@ class BagWriter:
             self._close_file()
             self._open_file()
             cur = self.files[-1]
-        self._writer.add_message(
-            channel_id=self._channels[topic],
-            log_time=log_time_ns,
-            publish_time=log_time_ns,
-            data=data,
-        )
+        # publish time = log time; a chunk the file could not take is its error, raised here
+        self._channels[topic].log(data, log_time=log_time_ns)
+        if self._file.error is not None:
+            raise self._file.error
         self._last_log = log_time_ns
         cur.start_ns = log_time_ns if cur.start_ns is None else cur.start_ns
         cur.end_ns = log_time_ns
@@ -153,7 +215,8 @@ class BagWriter:
     def flush(self) -> None:
         """Close the open chunk and push it to the file: readable even after a SIGKILL."""
         if self._writer is not None:
-            self._writer.flush()
+            with self._io():
+                self._writer.flush()
 
     @staticmethod
     def failure(e: OSError) -> str:
@@ -163,16 +226,22 @@ class BagWriter:
     def abandon(self) -> None:
         """Give up the open file as it stands (e.g. the disk is full): no footer, no
         metadata; what was flushed stays readable. Errors closing it are ignored."""
-        stream, self._stream, self._writer = self._stream, None, None
-        if stream is not None:
-            try:
-                stream.close()
-            except OSError:
-                pass
+        file, writer, self._writer = self._file, self._writer, None
+        if file is None:
+            return
+        file.dropped = True  # the writer's close writes nothing more
+        if writer is not None:
+            writer.close()
+        try:
+            file.stream.close()
+        except OSError:
+            pass
 
     def close(self) -> Path:
         if self._writer is not None:
             self._close_file()
+        for channel in self._channels.values():
+            channel.close()
         (self.dir / "metadata.yaml").write_text(self._metadata_yaml(True))
         return self.dir
 

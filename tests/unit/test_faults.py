@@ -286,3 +286,49 @@ def test_a_topic_of_an_uninstalled_type_is_refused_and_the_bag_still_splits(tmp_
     assert len(w.files) > 1 and "/x" not in w.topics
     n, report = read_all(tmp_path / "bag")
     assert n == 100 and report.complete
+
+
+class _FillsUp:
+    """A file that takes ``room`` bytes, then fails as a full disk does."""
+
+    def __init__(self, stream, room: int):
+        self.stream, self.room = stream, room
+
+    def write(self, data) -> int:
+        if len(data) > self.room:
+            raise OSError(28, "No space left on device")
+        self.room -= len(data)
+        return self.stream.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self.stream, name)
+
+
+def test_a_full_disk_is_an_oserror_and_the_flushed_part_stays_readable(tmp_path):
+    """The disk fills up between two flushes: the write or flush that meets it raises the
+    OSError itself (errno ENOSPC, 'disk full'), and so does every write after; abandoning
+    the bag then raises nothing (the MCAP writer never sees the failure, whose close would
+    otherwise panic) and leaves every message flushed before readable, with the custom
+    data."""
+    w = BagWriter(tmp_path / "bag", custom_data={"sigma": "150.0"})
+    w.add_topic(TopicInfo("/hopper/tip_state", "hopper_interfaces_msgs/msg/TipState", [], ""))
+    data = serialize_message(TipState())
+    for k in range(200):
+        w.write("/hopper/tip_state", data, k)
+    w.flush()
+    w._file.stream = _FillsUp(w._file.stream, room=64)
+    with pytest.raises(OSError) as e:
+        for k in range(200, 100_000):
+            w.write("/hopper/tip_state", data, k)
+            if k % 100 == 0:
+                w.flush()
+    assert e.value.errno == 28 and BagWriter.failure(e.value) == "disk full"
+    with pytest.raises(OSError):
+        w.write("/hopper/tip_state", data, 10**6)
+    w.abandon()
+    assert not (tmp_path / "bag" / "metadata.yaml").exists()
+    report = ReadReport()
+    got = list(read_bag(tmp_path / "bag", report))
+    assert len(got) >= 200 and not report.complete
+    assert [m.log_time_ns for m in got[:200]] == list(range(200))
+    assert report.custom_data == {"sigma": "150.0"}
