@@ -22,7 +22,7 @@ from rclpy.executors import SingleThreadedExecutor
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
 from hopper_sim.common import contract, qos
-from hopper_sim.common.intra_process import ComposableNode, IntraProcess, IntraSubscription
+from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.ros_time import NS_PER_S, to_stamp
@@ -76,6 +76,8 @@ class RecorderNode(ComposableNode):
         # not deliver itself), which a wake-up takes from: looking at every subscription
         # at each message cost ~3 % of a composed trial
         self.middleware: list[tuple[str, object]] = []
+        self._clock_per_delivery = False  # on_delivered: the clock read once per /clock
+        self._delivered_at: int | None = None  # ... and what it read, ns
         self.received = 0
         self.last_message = time.monotonic()
         self.stop_requested: float | None = None  # monotonic time of SIGINT/SIGTERM
@@ -97,15 +99,21 @@ class RecorderNode(ComposableNode):
                 self.log.warning(f"not recording {topic} ({type_name}): {e}")
                 self.subs[topic] = None
                 continue
+            composed = self.composes(topic)
+            callback = self.on_delivered if composed else self.on_wake
             sub = self.subs[topic] = self.create_subscription(
                 cls,
                 topic,
-                lambda data, t=topic: self.on_wake(t, data),
+                lambda data, t=topic, on=callback: on(t, data),
                 qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
-            if not isinstance(sub, IntraSubscription):  # delivered by the middleware
+            if not composed:  # delivered by the middleware
                 self.middleware.append((topic, sub))
+            elif topic == contract.CLOCK and self.get_clock().ros_time_is_active:
+                # sim time, set only by the /clock the process delivers, which this node
+                # now sees too: read once per /clock, not once per message
+                self._clock_per_delivery = True
             self.log.info(f"recording {topic} [{type_name}]")
 
     # ------------------------------------------------------------------ messages
@@ -113,10 +121,25 @@ class RecorderNode(ComposableNode):
         """The executor's callback: this message, then every message any subscription
         already holds. One executor round costs ~0.2 ms a message here (a wait set built
         and waited on per message); a take from a ready subscription is a fraction of it,
-        so a recorder behind its publishers catches up in one wake-up. Composed, also the
-        callback of every message the process delivers: nothing to take unless the
-        recorder has middleware subscriptions (a stranger's topics)."""
-        self.on_message(topic, data)
+        so a recorder behind its publishers catches up in one wake-up."""
+        self.on_message(topic, data, self._now_ns())
+        self._take_middleware()
+
+    def on_delivered(self, topic: str, data: bytes) -> None:
+        """Composed: a message the process delivers, logged at the node's clock. Under
+        sim time that clock moves only with a delivered /clock (its time source gets it
+        just before this node does), so it is read once per /clock: the same log times,
+        ~1 us a message less (of ~4). Then the middleware subscriptions (a stranger's
+        topics), if any."""
+        now = self._delivered_at
+        if now is None or topic == contract.CLOCK:
+            now = self._now_ns()
+            self._delivered_at = now if self._clock_per_delivery else None
+        self.on_message(topic, data, now)
+        if self.middleware:
+            self._take_middleware()
+
+    def _take_middleware(self) -> None:
         progress = bool(self.middleware)
         while progress and not self.write_error:
             progress = False
@@ -124,10 +147,10 @@ class RecorderNode(ComposableNode):
                 with sub.handle:  # rclpy's executor takes the same way (_take_subscription)
                     got = sub.handle.take_message(sub.msg_type, True)
                 if got is not None:
-                    self.on_message(name, got[0])
+                    self.on_message(name, got[0], self._now_ns())
                     progress = True
 
-    def on_message(self, topic: str, data: bytes) -> None:
+    def on_message(self, topic: str, data: bytes, log_time_ns: int) -> None:
         if len(data) % 4:
             # Between processes Fast DDS pads every payload with zeros to a multiple of 4;
             # our own /hopper/trial_metrics (Fast DDS in one process) and, composed, the
@@ -137,7 +160,7 @@ class RecorderNode(ComposableNode):
         if self.write_error:
             return
         try:  # _writing's work inline (~20 times a control period)
-            self.writer.write(topic, data, self._now_ns())
+            self.writer.write(topic, data, log_time_ns)
         except OSError as e:
             self._write_failed(e)
             return
