@@ -48,7 +48,7 @@ from hopper_sim.common.ros_time import stamp_ns, to_stamp
 from hopper_sim.nodes.body_markers import BodyMarkers
 from hopper_sim.nodes.body_tf import BodyStateMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
-from hopper_sim.recording.cdr import TipStateCdr
+from hopper_sim.recording.cdr import StampedDoublesCdr, TipStateCdr
 
 # At the end, time for reliable subscribers (the recorder) to acknowledge everything sent:
 # a writer's unacknowledged samples die with it. 2 s lost the last 0.8 s of the stream
@@ -123,6 +123,8 @@ class SimNode(ComposableNode):
         self.executor_.add_node(self)
         self._last_goal: GoalDistance | None = None
         self._tip_cdr = TipStateCdr("world")
+        self._pose_cdr = StampedDoublesCdr("world", 7)  # geometry_msgs/PoseStamped
+        self._rotor_cdr = StampedDoublesCdr("motor", 3)  # hopper_interfaces_msgs/RotorState
         self.markers = BodyMarkers(robot, self.sim.physics)
         self._trial_wall_s = 0.0
         self.failure = ""  # why the trial could not go on (Phase.FAILED)
@@ -187,20 +189,17 @@ class SimNode(ComposableNode):
     def _publish_reading(self, r) -> None:
         st = to_stamp(r.stamp_ns)
         self.pub_clock.publish(Clock(clock=st))
-        pose = PoseStamped()
-        pose.header.stamp, pose.header.frame_id = st, "world"
-        pose.pose.position = Point(x=float(r.j_xyz[0]), y=float(r.j_xyz[1]), z=float(r.j_xyz[2]))
-        pose.pose.orientation.z = math.sin(r.heading_rad / 2)
-        pose.pose.orientation.w = math.cos(r.heading_rad / 2)
-        self.pub_pose.publish(pose)
-        angle, omega = self.sim.physics.rotor_state()
-        rs = RotorState(
-            omega_rad_s=float(omega),
-            angle_rad=float(angle),
-            commanded_omega_rad_s=self.sim.omega_rad_s,
+        # The pose and the rotor state as CDR bytes (as the sample streams): only a
+        # recorder or a viewer reads them, and the objects cost ~10 us a period to build.
+        x, y, z = (float(v) for v in r.j_xyz)
+        half = r.heading_rad / 2
+        self.pub_pose.publish(
+            self._pose_cdr.encode(r.stamp_ns, x, y, z, 0.0, 0.0, math.sin(half), math.cos(half))
         )
-        rs.header.stamp, rs.header.frame_id = st, "motor"
-        self.pub_rotor.publish(rs)
+        angle, omega = self.sim.physics.rotor_state()
+        self.pub_rotor.publish(
+            self._rotor_cdr.encode(r.stamp_ns, float(omega), float(angle), self.sim.omega_rad_s)
+        )
         g = GoalDistance(
             distance_m=float(r.distance_m),
             goal=Point(x=self.p["goal_x_m"], y=self.p["goal_y_m"], z=0.0),

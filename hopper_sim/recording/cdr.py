@@ -74,17 +74,31 @@ def _set_stamp(buf: bytearray, off: int, stamp_ns: int) -> None:
     _STAMP.pack_into(buf, off, *divmod(stamp_ns, 1_000_000_000))
 
 
-class TipStateCdr:
+class StampedDoublesCdr:
+    """A message that is a std_msgs/Header (frame ``frame_id``) and ``n`` float64, in
+    order: geometry_msgs/PoseStamped (7: position x, y, z m; orientation x, y, z, w),
+    hopper_interfaces_msgs/RotorState (3: omega rad/s, angle rad, commanded omega rad/s)."""
+
+    def __init__(self, frame_id: str, n: int):
+        t = CdrTemplate()
+        self._stamp = t.stamp()
+        t.string(frame_id)
+        self._values = t.float64s(n)
+        self._pack = struct.Struct(f"<{n}d").pack_into
+        self.buf, self.padding = t.buf, t.padding
+
+    def encode(self, stamp_ns: int, *values: float) -> bytes:
+        _set_stamp(self.buf, self._stamp, stamp_ns)
+        self._pack(self.buf, self._values, *values)
+        return bytes(self.buf)
+
+
+class TipStateCdr(StampedDoublesCdr):
     """hopper_interfaces_msgs/TipState: header (frame ``frame_id``), position, velocity,
     acceleration (m, m/s, m/s^2)."""
 
     def __init__(self, frame_id: str):
-        t = CdrTemplate()
-        self._stamp = t.stamp()
-        t.string(frame_id)
-        self._values = t.float64s(9)
-        self._pack = struct.Struct("<9d").pack_into
-        self.buf, self.padding = t.buf, t.padding
+        super().__init__(frame_id, 9)
 
     def encode(self, stamp_ns: int, position, velocity, acceleration) -> bytes:
         _set_stamp(self.buf, self._stamp, stamp_ns)

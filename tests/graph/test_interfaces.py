@@ -82,12 +82,17 @@ def test_cdr_templates_are_what_rclpy_serializes():
     for random values, names of every length (each string's padding differs) and large
     stamps, they have rclpy's own serialization's length and bytes everywhere but the
     alignment padding (zeros here, left unset by rclpy), and rclpy reads every field back."""
-    from geometry_msgs.msg import TransformStamped
+    from geometry_msgs.msg import PoseStamped, TransformStamped
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
 
-    from hopper_sim.recording.cdr import JointStateCdr, TFMessageCdr, TipStateCdr
+    from hopper_sim.recording.cdr import (
+        JointStateCdr,
+        StampedDoublesCdr,
+        TFMessageCdr,
+        TipStateCdr,
+    )
 
     rng = random.Random(7)
 
@@ -115,6 +120,17 @@ def test_cdr_templates_are_what_rclpy_serializes():
         p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z = vals
         enc = TipStateCdr(frame)
         same(enc, enc.encode(ns, vals[:3], vals[3:6], vals[6:]), tip)
+
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp(ns), frame
+        q = pose.pose.position, pose.pose.orientation
+        q[0].x, q[0].y, q[0].z, q[1].x, q[1].y, q[1].z, q[1].w = vals[:7]
+        enc = StampedDoublesCdr(frame, 7)
+        same(enc, enc.encode(ns, *vals[:7]), pose)
+        rotor = hm.RotorState(omega_rad_s=vals[0], angle_rad=vals[1], commanded_omega_rad_s=vals[2])
+        rotor.header.stamp, rotor.header.frame_id = stamp(ns), frame
+        enc = StampedDoublesCdr(frame, 3)
+        same(enc, enc.encode(ns, *vals[:3]), rotor)
 
         names = [f"J{'x' * rng.randint(0, 7)}{i}" for i in range(rng.randint(1, 10))]
         q, qd, tau = ([rng.uniform(-5, 5) for _ in names] for _ in range(3))
