@@ -37,6 +37,20 @@ READ_GOAL = reader(GoalDistance, [*_STAMP, "distance_m"])
 READ_BASIN = reader(AsmState, [*_STAMP, "nearest_attractor"])
 READ_PHASE = reader(TrialStatus, [*_STAMP, "phase"])
 EXIT_WRITE_FAILED = 5
+_LIVE = frozenset({contract.GOAL_DISTANCE, contract.ASM_STATE, contract.TRIAL_STATUS})
+# Composed: delivered messages written once this many wait (or at each flush, and at
+# the end): ~0.2 s of a composed trial's every stream, ~60 KB
+BATCH_MESSAGES = 2000
+
+
+def _padded(data: bytes) -> bytes:
+    """The payload as the middleware carries it between processes. Fast DDS pads every
+    payload with zeros to a multiple of 4 there; our own /hopper/trial_metrics (Fast DDS
+    in one process) and, composed, the CDR templates arrive unpadded. Stored in the wire
+    form, a replay recorded again, or the same trial composed, gives the same bytes."""
+    if len(data) % 4:
+        return bytes(data) + b"\0" * (-len(data) % 4)
+    return data
 
 
 class RecorderNode(ComposableNode):
@@ -78,13 +92,15 @@ class RecorderNode(ComposableNode):
         self.middleware: list[tuple[str, object]] = []
         self._clock_per_delivery = False  # on_delivered: the clock read once per /clock
         self._delivered_at: int | None = None  # ... and what it read, ns
+        # composed: delivered messages waiting for the writer, (topic, CDR, log time ns)
+        self._batch: list[tuple[str, bytes, int]] = []
         self.received = 0
         self.last_message = time.monotonic()
         self.stop_requested: float | None = None  # monotonic time of SIGINT/SIGTERM
         self.write_error = ""  # the one line saying why the bag could not be written
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["discovery_period_s"], self.discover, clock=wall)
-        self.create_timer(p["flush_period_s"], lambda: self._writing(self.writer.flush), clock=wall)
+        self.create_timer(p["flush_period_s"], self.flush, clock=wall)
         self.discover()
 
     # ------------------------------------------------------------------ topics
@@ -126,16 +142,25 @@ class RecorderNode(ComposableNode):
         self._take_middleware()
 
     def on_delivered(self, topic: str, data: bytes) -> None:
-        """Composed: a message the process delivers, logged at the node's clock. Under
-        sim time that clock moves only with a delivered /clock (its time source gets it
-        just before this node does), so it is read once per /clock: the same log times,
-        ~1 us a message less (of ~4). Then the middleware subscriptions (a stranger's
-        topics), if any."""
+        """Composed: a message the process delivers. Logged at the node's clock: under
+        sim time that moves only with a delivered /clock (its time source gets it just
+        before this node does), so it is read once per /clock (the same log times, ~1 us
+        a message less of ~4). Written in batches (``write_batch``): ~1 us a message less
+        again than one write each, the live metrics still taken at once. Then the
+        middleware subscriptions (a stranger's topics), if any."""
         now = self._delivered_at
         if now is None or topic == contract.CLOCK:
             now = self._now_ns()
             self._delivered_at = now if self._clock_per_delivery else None
-        self.on_message(topic, data, now)
+        if self.write_error:
+            return
+        batch = self._batch
+        batch.append((topic, _padded(data), now))
+        self.received += 1
+        if topic in _LIVE:
+            self._live(topic, data)
+        if len(batch) >= BATCH_MESSAGES:
+            self.write_batch()
         if self.middleware:
             self._take_middleware()
 
@@ -151,21 +176,24 @@ class RecorderNode(ComposableNode):
                     progress = True
 
     def on_message(self, topic: str, data: bytes, log_time_ns: int) -> None:
-        if len(data) % 4:
-            # Between processes Fast DDS pads every payload with zeros to a multiple of 4;
-            # our own /hopper/trial_metrics (Fast DDS in one process) and, composed, the
-            # simulator's CDR templates arrive unpadded. Store the wire form, so that a
-            # replay recorded again, or the same trial composed, gives the same bytes.
-            data = bytes(data) + b"\0" * (-len(data) % 4)
+        """A message from the middleware: written now (after what waits in the batch, so
+        the bag keeps the order of arrival), then its live metrics."""
+        if self._batch:
+            self.write_batch()
         if self.write_error:
             return
         try:  # _writing's work inline (~20 times a control period)
-            self.writer.write(topic, data, log_time_ns)
+            self.writer.write(topic, _padded(data), log_time_ns)
         except OSError as e:
             self._write_failed(e)
             return
         self.received += 1
         self.last_message = time.monotonic()
+        if topic in _LIVE:
+            self._live(topic, data)
+
+    def _live(self, topic: str, data: bytes) -> None:
+        """The live metrics' part of a goal distance, ASM state or trial status."""
         if topic == contract.GOAL_DISTANCE:
             sec, nsec, distance_m = READ_GOAL(data)
             if self.metrics.on_distance(sec * NS_PER_S + nsec, distance_m):
@@ -179,6 +207,17 @@ class RecorderNode(ComposableNode):
             self.metrics.on_status(phase, sec * NS_PER_S + nsec)
             if self.metrics.ended and not was:
                 self.publish_metrics(to_stamp(self.metrics.end_ns))
+
+    def write_batch(self) -> None:
+        """Write the delivered messages that wait (composed), in order."""
+        batch, self._batch = self._batch, []
+        if batch and self._writing(self.writer.write_many, batch):
+            self.last_message = time.monotonic()
+
+    def flush(self) -> None:
+        """The flush timer's: what waits, then the open chunk to the file."""
+        self.write_batch()
+        self._writing(self.writer.flush)
 
     def _now_ns(self) -> int:
         """The node's clock (sim time in the graph), ns: what ``get_clock().now()`` reads,
@@ -221,6 +260,7 @@ class RecorderNode(ComposableNode):
     def close(self) -> int | None:
         """Finish the bag; EXIT_WRITE_FAILED (after one line on stderr) if it could not
         be written, up to its close."""
+        self.write_batch()
         if not self.write_error:
             try:
                 path = self.writer.close()

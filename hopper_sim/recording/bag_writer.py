@@ -212,6 +212,29 @@ class BagWriter:
         cur.count += 1
         self.counts[topic] += 1
 
+    def write_many(self, messages: list[tuple[str, bytes, int]]) -> None:
+        """``write`` of each (topic, data, log time ns), in order, with less Python per
+        message (~1 us of ~3); one at a time when files split (each may start a file).
+        OSError (a full disk) after the messages: those after the failure are lost."""
+        if self.max_bytes or self.max_duration:
+            for topic, data, log_time_ns in messages:
+                self.write(topic, data, log_time_ns)
+            return
+        if not messages:
+            return
+        channels, counts, last = self._channels, self.counts, self._last_log
+        cur = self.files[-1]
+        for topic, data, log_time_ns in messages:
+            last = max(log_time_ns, last)
+            channels[topic].log(data, log_time=last)
+            counts[topic] += 1
+        first = max(messages[0][2], self._last_log)
+        cur.start_ns = first if cur.start_ns is None else cur.start_ns
+        cur.end_ns = self._last_log = last
+        cur.count += len(messages)
+        if self._file.error is not None:
+            raise self._file.error
+
     def flush(self) -> None:
         """Close the open chunk and push it to the file: readable even after a SIGKILL."""
         if self._writer is not None:

@@ -332,3 +332,35 @@ def test_a_full_disk_is_an_oserror_and_the_flushed_part_stays_readable(tmp_path)
     assert len(got) >= 200 and not report.complete
     assert [m.log_time_ns for m in got[:200]] == list(range(200))
     assert report.custom_data == {"sigma": "150.0"}
+
+
+def test_write_many_writes_what_write_writes(tmp_path):
+    """A batch (the composed recorder's) gives the bag one write per message gives: the
+    same messages, log times (kept monotonic), counts and metadata; with files split, the
+    same files too."""
+    data = [serialize_message(TipState()), serialize_message(GoalDistance(distance_m=1.0))]
+    topics = [
+        ("/hopper/tip_state", "hopper_interfaces_msgs/msg/TipState"),
+        ("/hopper/goal_distance", "hopper_interfaces_msgs/msg/GoalDistance"),
+    ]
+    times = [5, 3, 7, 7, 12, 40, 41, 90, 95, 96]  # one out of order: kept monotonic
+    messages = [(topics[k % 2][0], data[k % 2], t) for k, t in enumerate(times)]
+    for split in (0, 30):
+        bags = []
+        for way in ("one", "many"):
+            w = BagWriter(tmp_path / f"{way}{split}", max_file_duration_ns=split)
+            for name, type_ in topics:
+                w.add_topic(TopicInfo(name, type_, [], ""))
+            if way == "one":
+                for m in messages:
+                    w.write(*m)
+            else:
+                w.write_many(messages[:4])
+                w.write_many(messages[4:])
+            w.close()
+            got = [(m.topic.name, m.data, m.log_time_ns) for m in read_bag(w.dir, ReadReport())]
+            meta = (w.dir / "metadata.yaml").read_text().replace(way, "")
+            bags.append((got, meta, [f.path.replace(way, "") for f in w.files]))
+        assert bags[0] == bags[1]
+        assert [t for *_, t in bags[0][0]] == [5, 5, 7, 7, 12, 40, 41, 90, 95, 96]
+        assert len(bags[0][2]) == (1 if not split else 3)
