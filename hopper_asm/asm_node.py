@@ -10,8 +10,6 @@ from hopper_asm.controller_node import ControllerNode, run
 from hopper_interfaces_msgs.msg import AsmState
 from hopper_sim.common import contract, qos
 from hopper_sim.common.node_params import fail_parameter
-from hopper_sim.common.ros_time import stamp_ns
-from hopper_sim.recording.cdr import AsmStateCdr
 
 
 class AsmNode(ControllerNode):
@@ -26,9 +24,7 @@ class AsmNode(ControllerNode):
         # Transient local: a recorder whose subscription the ASM has not matched yet still
         # gets the first steps (seen: 3 of 20 lost in 50 cold starts when volatile).
         self.pub_state = self.create_publisher(AsmState, contract.ASM_STATE, qos.CONTROL)
-        # as CDR bytes: only a recorder or a viewer reads it, and the message object (its
-        # attractors array checked at each assignment) cost ~8 us a step to build
-        self.state_cdr = AsmStateCdr("motor", [float(a) for a in self.asm.potential.attractors])
+        self.attractors = [float(a) for a in self.asm.potential.attractors]
 
     def decide(self, reading, dt_s):
         try:
@@ -36,17 +32,18 @@ class AsmNode(ControllerNode):
         except InvalidReading as e:
             self.log.warning(f"ignored reading: {e}", throttle_duration_sec=1.0)
             return None
-        values = (
-            float(reading.distance_m),
-            st.activity,
-            st.omega_rad_s,
-            st.noise,
-            st.drift,
-            self.p["sigma"],
+        msg = AsmState(
+            distance_m=float(reading.distance_m),
+            activity=st.activity,
+            omega_rad_s=st.omega_rad_s,
+            noise_rad_s2=st.noise,
+            drift_rad_s2=st.drift,
+            sigma=self.p["sigma"],
+            nearest_attractor=st.basin,
+            attractors_rad_s=self.attractors,
         )
-        self.pub_state.publish(
-            self.state_cdr.encode(stamp_ns(reading.header.stamp), values, st.basin)
-        )
+        msg.header.stamp, msg.header.frame_id = reading.header.stamp, "motor"
+        self.pub_state.publish(msg)
         return min(max(st.omega_rad_s, self.p["command_min_rad_s"]), self.p["command_max_rad_s"])
 
 

@@ -24,7 +24,6 @@ from collections.abc import Sequence
 _HEADER = b"\x00\x01\x00\x00"
 _STAMP = struct.Struct("<iI")
 _U32 = struct.Struct("<I")
-_I32 = struct.Struct("<i")
 
 
 class CdrTemplate:
@@ -54,13 +53,6 @@ class CdrTemplate:
         data = text.encode() + b"\x00"
         self.uint32(len(data))
         self.buf += data
-
-    def int32(self) -> int:
-        """An int32 to patch: its offset."""
-        self._align(4)
-        off = len(self.buf)
-        self.buf += bytes(4)
-        return off
 
     def float64s(self, n: int) -> int:
         """``n`` >= 1 consecutive float64 (one or more structs of doubles): their offset.
@@ -133,29 +125,6 @@ class JointStateCdr:
         _set_stamp(self.buf, self._stamp, stamp_ns)
         for off, values in zip(self._offsets, (position, velocity, effort), strict=True):
             self._pack(self.buf, off, *values)
-        return bytes(self.buf)
-
-
-class AsmStateCdr:
-    """hopper_interfaces_msgs/AsmState of fixed ``attractors`` (rad/s, >= 1): the header
-    (frame ``frame_id``), the step's six float64 (distance m, activity, omega rad/s,
-    noise, drift, sigma rad/s^2) and its basin's index patched."""
-
-    def __init__(self, frame_id: str, attractors: Sequence[float]):
-        t = CdrTemplate()
-        self._stamp = t.stamp()
-        t.string(frame_id)
-        self._values = t.float64s(6)
-        self._basin = t.int32()
-        at = t.float64_sequence(len(attractors))
-        struct.pack_into(f"<{len(attractors)}d", t.buf, at, *attractors)
-        self._pack = struct.Struct("<6d").pack_into
-        self.buf, self.padding = t.buf, t.padding
-
-    def encode(self, stamp_ns: int, values: Sequence[float], basin: int) -> bytes:
-        _set_stamp(self.buf, self._stamp, stamp_ns)
-        self._pack(self.buf, self._values, *values)
-        _I32.pack_into(self.buf, self._basin, basin)
         return bytes(self.buf)
 
 

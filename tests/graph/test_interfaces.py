@@ -88,7 +88,6 @@ def test_cdr_templates_are_what_rclpy_serializes():
     from tf2_msgs.msg import TFMessage
 
     from hopper_sim.recording.cdr import (
-        AsmStateCdr,
         JointStateCdr,
         StampedDoublesCdr,
         TFMessageCdr,
@@ -132,21 +131,6 @@ def test_cdr_templates_are_what_rclpy_serializes():
         rotor.header.stamp, rotor.header.frame_id = stamp(ns), frame
         enc = StampedDoublesCdr(frame, 3)
         same(enc, enc.encode(ns, *vals[:3]), rotor)
-        attractors = [rng.uniform(0, 60) for _ in range(rng.randint(1, 5))]
-        basin = rng.randint(-1, 4)
-        asm = hm.AsmState(
-            distance_m=vals[0],
-            activity=vals[1],
-            omega_rad_s=vals[2],
-            noise_rad_s2=vals[3],
-            drift_rad_s2=vals[4],
-            sigma=vals[5],
-            nearest_attractor=basin,
-            attractors_rad_s=attractors,
-        )
-        asm.header.stamp, asm.header.frame_id = stamp(ns), frame
-        enc = AsmStateCdr(frame, attractors)
-        same(enc, enc.encode(ns, vals[:6], basin), asm)
 
         names = [f"J{'x' * rng.randint(0, 7)}{i}" for i in range(rng.randint(1, 10))]
         q, qd, tau = ([rng.uniform(-5, 5) for _ in names] for _ in range(3))
