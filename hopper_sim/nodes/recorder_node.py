@@ -151,6 +151,9 @@ class RecorderNode(ComposableNode):
         now = self._delivered_at
         if now is None or topic == contract.CLOCK:
             now = self._now_ns()
+            if topic == contract.CLOCK and self._clock_per_delivery:
+                # sim time switched off since (a parameter): read at every message again
+                self._clock_per_delivery = self.get_clock().ros_time_is_active
             self._delivered_at = now if self._clock_per_delivery else None
         if self.write_error:
             return

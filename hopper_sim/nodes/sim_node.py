@@ -93,17 +93,7 @@ class SimNode(ComposableNode):
         self.stepper = Stepper(
             self.sim, command_filter, Mode(p["mode"]), p["command_timeout_s"], p["controller_node"]
         )
-        self.pub_clock = self.create_publisher(Clock, contract.CLOCK, qos.STREAM)
-        self.pub_pose = self.create_publisher(PoseStamped, contract.POSE, qos.STREAM)
-        self.pub_tip = self.create_publisher(TipState, contract.TIP_STATE, qos.STREAM)
-        self.pub_rotor = self.create_publisher(RotorState, contract.ROTOR_STATE, qos.STREAM)
-        self.pub_goal = self.create_publisher(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
-        self.pub_status = self.create_publisher(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
-        self.pub_markers = self.create_publisher(MarkerArray, contract.MARKERS, qos.STREAM)
-        self.pub_urdf = self.create_publisher(String, contract.ROBOT_DESCRIPTION, qos.LATCHED)
-        self.pub_joints = self.create_publisher(JointState, contract.JOINT_STATES, qos.STREAM)
-        self.pub_tf = self.create_publisher(TFMessage, contract.TF, qos.STREAM)
-        self.pub_tf_static = self.create_publisher(TFMessage, contract.TF_STATIC, qos.LATCHED)
+        self._make_publishers()
         self.create_subscription(
             RotorCommand, contract.ROTOR_COMMAND, self._on_command, qos.CONTROL
         )
@@ -132,6 +122,19 @@ class SimNode(ComposableNode):
         # Composed: why the trial cannot go on because of another node in the process (its
         # recorder cannot write), or "" (checked once per control period).
         self.halt: Callable[[], str] | None = None
+
+    def _make_publishers(self) -> None:
+        self.pub_clock = self.create_publisher(Clock, contract.CLOCK, qos.STREAM)
+        self.pub_pose = self.create_publisher(PoseStamped, contract.POSE, qos.STREAM)
+        self.pub_tip = self.create_publisher(TipState, contract.TIP_STATE, qos.STREAM)
+        self.pub_rotor = self.create_publisher(RotorState, contract.ROTOR_STATE, qos.STREAM)
+        self.pub_goal = self.create_publisher(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+        self.pub_status = self.create_publisher(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
+        self.pub_markers = self.create_publisher(MarkerArray, contract.MARKERS, qos.STREAM)
+        self.pub_urdf = self.create_publisher(String, contract.ROBOT_DESCRIPTION, qos.LATCHED)
+        self.pub_joints = self.create_publisher(JointState, contract.JOINT_STATES, qos.STREAM)
+        self.pub_tf = self.create_publisher(TFMessage, contract.TF, qos.STREAM)
+        self.pub_tf_static = self.create_publisher(TFMessage, contract.TF_STATIC, qos.LATCHED)
 
     @property
     def filter(self) -> CommandFilter:

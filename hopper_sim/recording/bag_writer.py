@@ -9,11 +9,14 @@ message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML) and
 ``serialized_metadata``. Payloads are written as received (serialized CDR), never
 re-serialized; ``log_time`` is the caller's (sim) time, kept monotonic per file.
 
-The MCAP records are written by foxglove-sdk's writer (the Rust ``mcap`` crate): ~1.6 us
-a message here against ~8.5 us for the pure-Python ``mcap`` writer (chunks compressed
-alike), which was ~4 % of a composed trial with every stream (docs/performance.md). A
-channel's records go into a file with its first message there (the Rust writer's way;
-a topic without messages is still in metadata.yaml, with its count 0).
+The MCAP records are written by foxglove-sdk's writer (the Rust ``mcap`` crate): 1.7 us
+a message of a trial's own against 5.0 us for the pure-Python ``mcap`` writer (zstd level
+1 against 3, files 2 % larger), ~2 % of a composed trial with every stream
+(docs/performance.md). A channel's records go into a file with its first message there
+(the Rust writer's way; a topic without messages is still in metadata.yaml, with its
+count 0). The SDK keeps every ``Channel`` in a registry of its own for the life of the
+process (for its topic-named ``log``): a bag writer's ~15 small channel objects are not
+freed when it closes.
 """
 
 from __future__ import annotations
@@ -215,7 +218,8 @@ class BagWriter:
     def write_many(self, messages: list[tuple[str, bytes, int]]) -> None:
         """``write`` of each (topic, data, log time ns), in order, with less Python per
         message (~1 us of ~3); one at a time when files split (each may start a file).
-        OSError (a full disk) after the messages: those after the failure are lost."""
+        OSError (a full disk) after the messages: those after the failure are lost, but
+        counted; the bag is then to be abandoned (its metadata would be wrong)."""
         if self.max_bytes or self.max_duration:
             for topic, data, log_time_ns in messages:
                 self.write(topic, data, log_time_ns)

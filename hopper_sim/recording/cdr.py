@@ -1,12 +1,14 @@
 """Serialized messages built once and patched in place (no rclpy): the simulator's
-high-rate topics published as CDR bytes.
+sample streams (tip state, joint states, frames) and the reading's pose and rotor state
+published as CDR bytes.
 
 rclpy's ``publish(msg)`` converts the Python message to C and serializes it at every
 call; for a ``TFMessage`` of ten transforms that costs more than computing the frames.
-Where a message's strings and sequence lengths never change (the tip's frame, the body's
-joint names and frame pairs), its CDR bytes have a fixed layout: written once here, with
-only the stamps and numbers patched (``struct.pack_into``), and published as bytes
-(``Publisher.publish(bytes)``, which rclpy passes to the middleware unchanged).
+Where a message's strings and sequence lengths never change (the frames of the tip, the
+pose and the rotor, the body's joint names and frame pairs), its CDR bytes have a fixed
+layout: written once here, with only the stamps and numbers patched
+(``struct.pack_into``), and published as bytes (``Publisher.publish(bytes)``, which
+rclpy passes to the middleware unchanged).
 
 Encoding: ROS 2's CDR, little endian (encapsulation 00 01 00 00), each primitive aligned
 to its size from the start of the payload after those four bytes; strings as a uint32

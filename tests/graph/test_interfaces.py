@@ -77,38 +77,62 @@ def test_every_custom_type_round_trips_between_processes(graph, ros):
         assert got[name][0] != getattr(hm, name)(), f"{name} arrived with default fields"
 
 
+def _stamp(ns: int):
+    m = hm.TipState().header.stamp
+    m.sec, m.nanosec = divmod(ns, 10**9)
+    return m
+
+
+def _same(encoder, ours: bytes, msg) -> None:
+    """``ours`` is rclpy's serialization of ``msg`` but for the padding (zeros here)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    theirs = bytearray(serialize_message(msg))
+    assert len(ours) == len(theirs)
+    assert all(ours[i] == 0 for i in encoder.padding)
+    for i in encoder.padding:
+        theirs[i] = 0
+    assert ours == bytes(theirs)
+    assert deserialize_message(ours, type(msg)) == msg
+
+
+def test_stamped_doubles_templates_are_what_rclpy_serializes():
+    """The reading's pose and rotor state (a header and float64 only), for random values,
+    frames of every length and large stamps."""
+    from geometry_msgs.msg import PoseStamped
+
+    from hopper_sim.recording.cdr import StampedDoublesCdr
+
+    rng = random.Random(11)
+    for _ in range(40):
+        ns = rng.randint(0, 2**31 * 10**9 - 1)
+        vals = [rng.uniform(-1e3, 1e3) for _ in range(7)]
+        frame = "w" * rng.randint(0, 9)
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = _stamp(ns), frame
+        q = pose.pose.position, pose.pose.orientation
+        q[0].x, q[0].y, q[0].z, q[1].x, q[1].y, q[1].z, q[1].w = vals
+        enc = StampedDoublesCdr(frame, 7)
+        _same(enc, enc.encode(ns, *vals), pose)
+        rotor = hm.RotorState(omega_rad_s=vals[0], angle_rad=vals[1], commanded_omega_rad_s=vals[2])
+        rotor.header.stamp, rotor.header.frame_id = _stamp(ns), frame
+        enc = StampedDoublesCdr(frame, 3)
+        _same(enc, enc.encode(ns, *vals[:3]), rotor)
+
+
 def test_cdr_templates_are_what_rclpy_serializes():
     """The simulator's stream topics are published as CDR bytes built by recording.cdr:
     for random values, names of every length (each string's padding differs) and large
     stamps, they have rclpy's own serialization's length and bytes everywhere but the
     alignment padding (zeros here, left unset by rclpy), and rclpy reads every field back."""
-    from geometry_msgs.msg import PoseStamped, TransformStamped
-    from rclpy.serialization import deserialize_message, serialize_message
+    from geometry_msgs.msg import TransformStamped
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
 
-    from hopper_sim.recording.cdr import (
-        JointStateCdr,
-        StampedDoublesCdr,
-        TFMessageCdr,
-        TipStateCdr,
-    )
+    from hopper_sim.recording.cdr import JointStateCdr, TFMessageCdr, TipStateCdr
 
     rng = random.Random(7)
-
-    def stamp(ns):
-        m = hm.TipState().header.stamp
-        m.sec, m.nanosec = divmod(ns, 10**9)
-        return m
-
-    def same(encoder, ours: bytes, msg) -> None:
-        theirs = bytearray(serialize_message(msg))
-        assert len(ours) == len(theirs)
-        assert all(ours[i] == 0 for i in encoder.padding)
-        for i in encoder.padding:
-            theirs[i] = 0
-        assert ours == bytes(theirs)
-        assert deserialize_message(ours, type(msg)) == msg
+    stamp, same = _stamp, _same
 
     for trial in range(40):
         ns = rng.randint(0, 2**31 * 10**9 - 1)
@@ -120,17 +144,6 @@ def test_cdr_templates_are_what_rclpy_serializes():
         p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z = vals
         enc = TipStateCdr(frame)
         same(enc, enc.encode(ns, vals[:3], vals[3:6], vals[6:]), tip)
-
-        pose = PoseStamped()
-        pose.header.stamp, pose.header.frame_id = stamp(ns), frame
-        q = pose.pose.position, pose.pose.orientation
-        q[0].x, q[0].y, q[0].z, q[1].x, q[1].y, q[1].z, q[1].w = vals[:7]
-        enc = StampedDoublesCdr(frame, 7)
-        same(enc, enc.encode(ns, *vals[:7]), pose)
-        rotor = hm.RotorState(omega_rad_s=vals[0], angle_rad=vals[1], commanded_omega_rad_s=vals[2])
-        rotor.header.stamp, rotor.header.frame_id = stamp(ns), frame
-        enc = StampedDoublesCdr(frame, 3)
-        same(enc, enc.encode(ns, *vals[:3]), rotor)
 
         names = [f"J{'x' * rng.randint(0, 7)}{i}" for i in range(rng.randint(1, 10))]
         q, qd, tau = ([rng.uniform(-5, 5) for _ in names] for _ in range(3))
