@@ -22,7 +22,6 @@ freed when it closes.
 from __future__ import annotations
 
 import errno
-from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -145,28 +144,22 @@ class BagWriter:
             compression_threads=0,  # on the writing thread: two trials share two cores
             calculate_chunk_crcs=True,
         )
-        with self._io():
-            self._writer = foxglove.open_mcap(
-                self._file, context=self._context, writer_options=options
-            )
-            if self.custom_data:
-                # At the start of every file, so a bag whose writer died keeps it (recover).
-                self._writer.write_metadata(CUSTOM_DATA_RECORD, self.custom_data)
+        self._writer = foxglove.open_mcap(self._file, context=self._context, writer_options=options)
+        if self.custom_data:
+            # At the start of every file, so a bag whose writer died keeps it (recover).
+            self._writer.write_metadata(CUSTOM_DATA_RECORD, self.custom_data)
+        self._raise_failure()
         self.files.append(_FileStats(path.name))
 
     def _close_file(self) -> None:
-        with self._io():
-            self._writer.write_metadata(
-                "rosbag2", {"serialized_metadata": self._metadata_yaml(False)}
-            )
-            self._writer.close()
+        self._writer.write_metadata("rosbag2", {"serialized_metadata": self._metadata_yaml(False)})
+        self._writer.close()
+        self._raise_failure()
         self._writer = None
         self._file.stream.close()
 
-    @contextmanager
-    def _io(self):
-        """Raise the OSError a write of the writer met (a full disk)."""
-        yield
+    def _raise_failure(self) -> None:
+        """Raise the OSError a write of the writer met (a full disk), if one did."""
         if self._file.error is not None:
             raise self._file.error
 
@@ -207,8 +200,7 @@ class BagWriter:
             cur = self.files[-1]
         # publish time = log time; a chunk the file could not take is its error, raised here
         self._channels[topic].log(data, log_time=log_time_ns)
-        if self._file.error is not None:
-            raise self._file.error
+        self._raise_failure()
         self._last_log = log_time_ns
         cur.start_ns = log_time_ns if cur.start_ns is None else cur.start_ns
         cur.end_ns = log_time_ns
@@ -236,14 +228,13 @@ class BagWriter:
         cur.start_ns = first if cur.start_ns is None else cur.start_ns
         cur.end_ns = self._last_log = last
         cur.count += len(messages)
-        if self._file.error is not None:
-            raise self._file.error
+        self._raise_failure()
 
     def flush(self) -> None:
         """Close the open chunk and push it to the file: readable even after a SIGKILL."""
         if self._writer is not None:
-            with self._io():
-                self._writer.flush()
+            self._writer.flush()
+            self._raise_failure()
 
     @staticmethod
     def failure(e: OSError) -> str:

@@ -103,9 +103,7 @@ class TipStateCdr(StampedDoublesCdr):
         super().__init__(frame_id, 9)
 
     def encode(self, stamp_ns: int, position, velocity, acceleration) -> bytes:
-        _set_stamp(self.buf, self._stamp, stamp_ns)
-        self._pack(self.buf, self._values, *position, *velocity, *acceleration)
-        return bytes(self.buf)
+        return super().encode(stamp_ns, *position, *velocity, *acceleration)
 
 
 class JointStateCdr:
