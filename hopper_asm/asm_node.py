@@ -9,7 +9,19 @@ from hopper_asm.asm_params import ASM_SPECS
 from hopper_asm.controller_node import ControllerNode, run
 from hopper_interfaces_msgs.msg import AsmState
 from hopper_sim.common import contract, qos
+from hopper_sim.common.cdr import field_names, packer
 from hopper_sim.common.node_params import fail_parameter
+
+# The state as CDR bytes packed from its values (common.cdr.packer): ~0.5 us against ~8 us
+# for the message object and its packing, once a control period.
+STATE_FIELDS = [
+    "header.stamp.sec", "header.stamp.nanosec", "header.frame_id", "distance_m", "activity",
+    "omega_rad_s", "noise_rad_s2", "drift_rad_s2", "sigma", "nearest_attractor",
+    "attractors_rad_s",
+]  # fmt: skip
+if field_names(AsmState) != STATE_FIELDS:  # pragma: no cover - the .msg changed
+    raise RuntimeError("AsmState's fields are not what AsmNode packs")
+PACK_STATE = packer(AsmState)
 
 
 class AsmNode(ControllerNode):
@@ -32,18 +44,13 @@ class AsmNode(ControllerNode):
         except InvalidReading as e:
             self.log.warning(f"ignored reading: {e}", throttle_duration_sec=1.0)
             return None
-        msg = AsmState(
-            distance_m=float(reading.distance_m),
-            activity=st.activity,
-            omega_rad_s=st.omega_rad_s,
-            noise_rad_s2=st.noise,
-            drift_rad_s2=st.drift,
-            sigma=self.p["sigma"],
-            nearest_attractor=st.basin,
-            attractors_rad_s=self.attractors,
-        )
-        msg.header.stamp, msg.header.frame_id = reading.header.stamp, "motor"
-        self.pub_state.publish(msg)
+        stamp = reading.header.stamp
+        self.pub_state.publish(
+            PACK_STATE(
+                stamp.sec, stamp.nanosec, "motor", float(reading.distance_m), st.activity,
+                st.omega_rad_s, st.noise, st.drift, self.p["sigma"], st.basin, self.attractors,
+            )
+        )  # fmt: skip
         return min(max(st.omega_rad_s, self.p["command_min_rad_s"]), self.p["command_max_rad_s"])
 
 

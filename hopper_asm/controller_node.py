@@ -11,11 +11,20 @@ import rclpy
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim.common import contract, qos
+from hopper_sim.common.cdr import field_names, packer
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import node_parameters
 from hopper_sim.common.param_spec import Spec
 from hopper_sim.common.ros_time import stamp_ns
+
+# The command as CDR bytes packed from its values (common.cdr.packer): ~0.3 us against
+# ~4 us for the message object and its packing, once a control period.
+COMMAND_FIELDS = ["header.stamp.sec", "header.stamp.nanosec", "header.frame_id", "omega_rad_s",
+                  "controller"]  # fmt: skip
+if field_names(RotorCommand) != COMMAND_FIELDS:  # pragma: no cover - the .msg changed
+    raise RuntimeError("RotorCommand's fields are not what ControllerNode packs")
+PACK_COMMAND = packer(RotorCommand)
 
 
 class ControllerNode(ComposableNode):
@@ -28,13 +37,14 @@ class ControllerNode(ComposableNode):
         super().__init__(self.name, intra=intra)
         self.log = self.get_logger()
         self.p = node_parameters(self, self.specs)
+        self._name = self.get_name()
         self.setup()
         self.pub_cmd = self.create_publisher(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
         self.sub = self.create_subscription(
             GoalDistance, contract.GOAL_DISTANCE, self._on_reading, qos.CONTROL
         )
         self.last_ns: int | None = None
-        self.last_cmd: RotorCommand | None = None
+        self.last_cmd: bytes | None = None  # the last command sent, serialized
 
     def setup(self) -> None:
         pass
@@ -52,8 +62,8 @@ class ControllerNode(ComposableNode):
         omega = self.decide(msg, dt)
         if omega is None:
             return
-        cmd = RotorCommand(omega_rad_s=float(omega), controller=self.get_name())
-        cmd.header.stamp, cmd.header.frame_id = msg.header.stamp, "motor"
+        stamp = msg.header.stamp
+        cmd = PACK_COMMAND(stamp.sec, stamp.nanosec, "motor", float(omega), self._name)
         self.last_ns, self.last_cmd = ns, cmd
         self.pub_cmd.publish(cmd)
 

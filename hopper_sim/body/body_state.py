@@ -61,6 +61,12 @@ class BodyFrames:
             if info[2] != pb.JOINT_FIXED:  # parent link index (-1: the base), child == j
                 self._moving.append((info[16], j))
 
+    @property
+    def frame_pairs(self) -> list[tuple[str, str]]:
+        """(parent, child) of each frame ``capture`` returns, in its order."""
+        names = self.physics.link_names
+        return [(WORLD_FRAME, BASE_FRAME), *((names[a], names[b]) for a, b in self._moving)]
+
     def _relative(self, poses: dict[int, tuple], pairs) -> list[Frame]:
         names = self.physics.link_names
         out = []

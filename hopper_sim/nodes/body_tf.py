@@ -13,7 +13,7 @@ from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
 from hopper_sim.body.body_state import BodyState, Frame
-from hopper_sim.recording.cdr import JointStateCdr, TFMessageCdr
+from hopper_sim.common.cdr import JointStateCdr, TFMessageCdr
 
 
 def _transform(frame: Frame) -> TransformStamped:
@@ -30,21 +30,21 @@ def _set(t: TransformStamped, frame: Frame) -> None:
 
 
 class BodyStateMessages:
-    """JointState and TFMessage for the body's states, in the joint order ``joint_names``,
-    as CDR bytes to publish (``recording.cdr``: the names and frame pairs never change, so
-    only the numbers are written; byte for byte what rclpy would serialize)."""
+    """JointState and TFMessage for the body's states, in the joint order ``joint_names``
+    and the frame order ``frame_pairs`` (``BodyFrames``' (parent, child) pairs), as CDR
+    bytes to publish (``common.cdr``: the names and frame pairs never change, so only
+    the numbers are written; byte for byte what rclpy would serialize)."""
 
-    def __init__(self, joint_names: list[str]):
+    def __init__(self, joint_names: list[str], frame_pairs: list[tuple[str, str]]):
         self.joints = JointStateCdr(joint_names)
-        self.tf: TFMessageCdr | None = None
+        self.tf = TFMessageCdr(frame_pairs)
 
     def joint_state(self, state: BodyState) -> bytes:
         return self.joints.encode(state.stamp_ns, state.position, state.velocity, state.effort)
 
     def transforms(self, state: BodyState) -> bytes:
-        pairs = [(f.parent, f.child) for f in state.frames]
-        if self.tf is None or self.tf.pairs != tuple(pairs):
-            self.tf = TFMessageCdr(pairs)
+        """``state``'s frames, which are ``frame_pairs``' (checked where it is built: the
+        pairs checked at every state cost ~1.5 us of ~6)."""
         return self.tf.encode(state.stamp_ns, [(f.xyz, f.quat) for f in state.frames])
 
     @staticmethod

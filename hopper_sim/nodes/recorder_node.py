@@ -14,6 +14,7 @@ import re
 import signal
 import sys
 import time
+from functools import partial
 
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -22,13 +23,13 @@ from rclpy.executors import SingleThreadedExecutor
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
 from hopper_sim.common import contract, qos
+from hopper_sim.common.cdr import field_names, packer, reader
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
-from hopper_sim.common.ros_time import NS_PER_S, to_stamp
+from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
-from hopper_sim.recording.cdr import reader
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
 
 # The live metrics' fields, read from the bytes (~1 us; deserialize_message ~10-17 us)
@@ -36,6 +37,13 @@ _STAMP = ("header.stamp.sec", "header.stamp.nanosec")
 READ_GOAL = reader(GoalDistance, [*_STAMP, "distance_m"])
 READ_BASIN = reader(AsmState, [*_STAMP, "nearest_attractor"])
 READ_PHASE = reader(TrialStatus, [*_STAMP, "phase"])
+METRICS_FIELDS = [
+    *_STAMP, "header.frame_id", "distance_m", "mean_distance_m", "min_distance_m", "readings",
+    "switches", "unstable",
+]  # fmt: skip
+if field_names(TrialMetrics) != METRICS_FIELDS:  # pragma: no cover - the .msg changed
+    raise RuntimeError("TrialMetrics' fields are not what publish_metrics packs")
+PACK_METRICS = packer(TrialMetrics)
 EXIT_WRITE_FAILED = 5
 _LIVE = frozenset({contract.GOAL_DISTANCE, contract.ASM_STATE, contract.TRIAL_STATUS})
 # Composed: delivered messages written once this many wait (or at each flush, and at
@@ -120,7 +128,7 @@ class RecorderNode(ComposableNode):
             sub = self.subs[topic] = self.create_subscription(
                 cls,
                 topic,
-                lambda data, t=topic, on=callback: on(t, data),
+                partial(callback, topic),  # a C call, no Python frame of its own
                 qos_from_dicts(offered, keep_all=True),
                 raw=True,
             )
@@ -200,7 +208,7 @@ class RecorderNode(ComposableNode):
         if topic == contract.GOAL_DISTANCE:
             sec, nsec, distance_m = READ_GOAL(data)
             if self.metrics.on_distance(sec * NS_PER_S + nsec, distance_m):
-                self.publish_metrics(to_stamp(sec * NS_PER_S + nsec))
+                self.publish_metrics(sec * NS_PER_S + nsec)
         elif topic == contract.ASM_STATE:
             sec, nsec, basin = READ_BASIN(data)
             self.metrics.on_basin(sec * NS_PER_S + nsec, basin)
@@ -209,7 +217,7 @@ class RecorderNode(ComposableNode):
             was = self.metrics.ended
             self.metrics.on_status(phase, sec * NS_PER_S + nsec)
             if self.metrics.ended and not was:
-                self.publish_metrics(to_stamp(self.metrics.end_ns))
+                self.publish_metrics(self.metrics.end_ns)
 
     def write_batch(self) -> None:
         """Write the delivered messages that wait (composed), in order."""
@@ -245,20 +253,20 @@ class RecorderNode(ComposableNode):
         self.write_error = f"{BagWriter.failure(e)} while recording {self.writer.dir}: {e.strerror}"
         self.stop_requested = self.stop_requested or time.monotonic()
 
-    def publish_metrics(self, stamp) -> None:
+    def publish_metrics(self, stamp_ns: int) -> None:
+        """The live metrics, stamped ``stamp_ns`` (sim ns): as CDR bytes packed from the
+        values (~0.3 us against ~5 us for the message object and its packing; once a
+        control period)."""
         if self.pub_metrics is None:
             return
         m = self.metrics
-        msg = TrialMetrics(
-            distance_m=m.distance_m,
-            mean_distance_m=m.mean_distance_m,
-            min_distance_m=m.min_distance_m,
-            readings=m.readings,
-            switches=m.switches,
-            unstable=m.unstable,
-        )
-        msg.header.stamp, msg.header.frame_id = stamp, "world"
-        self.pub_metrics.publish(msg)
+        sec, nsec = divmod(stamp_ns, NS_PER_S)
+        self.pub_metrics.publish(
+            PACK_METRICS(
+                sec, nsec, "world", m.distance_m, m.mean_distance_m, m.min_distance_m,
+                m.readings, m.switches, m.unstable,
+            )
+        )  # fmt: skip
 
     def close(self) -> int | None:
         """Finish the bag; EXIT_WRITE_FAILED (after one line on stderr) if it could not

@@ -39,16 +39,16 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator, SimConfig
 from hopper_sim.body.stepper import Mode, Stepper, Watchdog
 from hopper_sim.common import contract, qos
+from hopper_sim.common.cdr import StampedDoublesCdr, TipStateCdr, field_names, packer, reader
 from hopper_sim.common.contract import Phase
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.common.ros_time import stamp_ns, to_stamp
+from hopper_sim.common.ros_time import NS_PER_S, to_stamp
 from hopper_sim.nodes.body_markers import BodyMarkers
 from hopper_sim.nodes.body_tf import BodyStateMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
-from hopper_sim.recording.cdr import StampedDoublesCdr, TipStateCdr
 
 # At the end, time for reliable subscribers (the recorder) to acknowledge everything sent:
 # a writer's unacknowledged samples die with it. 2 s lost the last 0.8 s of the stream
@@ -61,13 +61,26 @@ RESEND_PERIOD_S = 1.0  # lockstep: the reading is sent again while its answer is
 # (a controller whose range the simulator refuses would otherwise be waited on for ever).
 REJECTED_RESENDS_LIMIT = 3
 EXIT_TRIAL_FAILED = 4
+# TrialStatus packed from its values (common.cdr.packer), in its fields' order
+_REJECTED = ("non_finite", "out_of_range", "stale", "foreign")
+_STATUS_FIELDS = [
+    "header.stamp.sec", "header.stamp.nanosec", "header.frame_id", "phase", "sim_time_s",
+    "reason", "commands_applied", *(f"rejected_{k}" for k in _REJECTED),
+]  # fmt: skip
+if field_names(TrialStatus) != _STATUS_FIELDS:  # pragma: no cover - the .msg changed
+    raise RuntimeError("TrialStatus's fields are not what _publish_status packs")
+_PACK_STATUS = packer(TrialStatus)
+_READ_COMMAND = reader(
+    RotorCommand, ["header.stamp.sec", "header.stamp.nanosec", "omega_rad_s", "controller"]
+)
+_READ_METRICS_STAMP = reader(TrialMetrics, ["header.stamp.sec", "header.stamp.nanosec"])
 # Composed (one process, intra-process delivery): the command is there as soon as the
 # reading has been delivered, so the loop never waits in the executor; it serves the other
 # nodes' timers (the recorder's flush and discovery) and services this often in wall s.
 # One round builds a wait set of every entity of the three nodes: ~1 ms here, 1.7-3.4 %
-# of a composed trial at 0.05 s; an outside subscriber waits up to this for its matched
-# event (docs/performance.md).
-SERVE_PERIOD_S = 0.1
+# of a composed trial at 0.05 s, 0.8 % at 0.1 s; an outside subscriber waits up to this
+# for its matched event (docs/performance.md).
+SERVE_PERIOD_S = 0.25
 
 
 class SimNode(ComposableNode):
@@ -95,16 +108,17 @@ class SimNode(ComposableNode):
         )
         self._make_publishers()
         self.create_subscription(
-            RotorCommand, contract.ROTOR_COMMAND, self._on_command, qos.CONTROL
+            RotorCommand, contract.ROTOR_COMMAND, self._on_command, qos.CONTROL, raw=True
         )
         # The recorder's live metrics say how far it has taken the trial (backpressure).
         self.create_subscription(
-            TrialMetrics, contract.TRIAL_METRICS, self._on_recorder, qos.STREAM
+            TrialMetrics, contract.TRIAL_METRICS, self._on_recorder, qos.STREAM, raw=True
         )
         self._recorder_ns = -1
         self._hold_for_recorder = False
         self.pub_urdf.publish(String(data=self.sim.physics.urdf_text))
-        self.body_msgs = BodyStateMessages(self.sim.frames.joint_names)
+        frames = self.sim.frames
+        self.body_msgs = BodyStateMessages(frames.joint_names, frames.frame_pairs)
         if p["state_rate_hz"]:
             self.pub_tf_static.publish(
                 self.body_msgs.static_transforms(self.sim.frames.static_frames(), to_stamp(0))
@@ -156,15 +170,17 @@ class SimNode(ComposableNode):
         self.executor_.spin_once(timeout_sec=timeout_s)
         self._deliver()
 
-    def _on_command(self, msg: RotorCommand) -> None:
+    def _on_command(self, data: bytes) -> None:
+        sec, nsec, omega, controller = _READ_COMMAND(data)  # its fields, not a message object
         st = self.stepper
         pinning = not st.controller
-        st.offer(msg.omega_rad_s, stamp_ns(msg.header.stamp), time.monotonic(), msg.controller)
+        st.offer(omega, sec * NS_PER_S + nsec, time.monotonic(), controller)
         if pinning and st.controller:
             self.get_logger().info(f"controller '{st.controller}' pinned: others are ignored")
 
-    def _on_recorder(self, msg: TrialMetrics) -> None:
-        self._recorder_ns = max(self._recorder_ns, stamp_ns(msg.header.stamp))
+    def _on_recorder(self, data: bytes) -> None:
+        sec, nsec = _READ_METRICS_STAMP(data)  # the stamp alone, not the whole message
+        self._recorder_ns = max(self._recorder_ns, sec * NS_PER_S + nsec)
 
     def _wait_for_recorder(self, until_ns: int, limit_s: float = RECORDER_STALL_S) -> None:
         """Lockstep: hold the trial until the recorder has taken the reading stamped
@@ -213,28 +229,28 @@ class SimNode(ComposableNode):
         self._publish_status(self.sim.phase, self.sim.reason)
 
     def _publish_status(self, phase: Phase, reason: str) -> None:
-        f = self.filter
-        s = TrialStatus(
-            phase=int(phase),
-            sim_time_s=self.sim.time_s(),
-            reason=reason,
-            commands_applied=f.applied,
-            rejected_non_finite=f.rejected["non_finite"],
-            rejected_out_of_range=f.rejected["out_of_range"],
-            rejected_stale=f.rejected["stale"],
-            rejected_foreign=f.rejected["foreign"],
-        )
-        s.header.stamp, s.header.frame_id = to_stamp(self.sim.stamp_ns()), "world"
-        self.pub_status.publish(s)
+        # as CDR bytes from the values (only recorders and monitors read it): ~0.3 us
+        # against ~6 us for the message object and its packing
+        f, rejected = self.filter, self.filter.rejected
+        sec, nsec = divmod(self.sim.stamp_ns(), NS_PER_S)
+        self.pub_status.publish(
+            _PACK_STATUS(
+                sec, nsec, "world", int(phase), self.sim.time_s(), reason, f.applied,
+                *(rejected[k] for k in _REJECTED),
+            )
+        )  # fmt: skip
 
     def _publish_samples(self, samples) -> None:
-        # The stream topics go out as CDR bytes patched in place (recording.cdr): rclpy's
+        # The stream topics go out as CDR bytes patched in place (common.cdr): rclpy's
         # conversion of a message to C costs more than the sample itself.
         # Each sample's body and markers as the body was at its stamp (the simulator read
         # them then), not as it is now, at the period's end.
+        # (the samples' arrays as lists: packing numpy's scalars one by one cost ~1.6 us
+        # of ~2.4 a tip state)
         tip = self._tip_cdr
         for s in samples:
-            self.pub_tip.publish(tip.encode(s.stamp_ns, s.position, s.velocity, s.acceleration))
+            p, v, a = s.position.tolist(), s.velocity.tolist(), s.acceleration.tolist()
+            self.pub_tip.publish(tip.encode(s.stamp_ns, p, v, a))
             if s.body is not None:
                 self.pub_joints.publish(self.body_msgs.joint_state(s.body))
                 self.pub_tf.publish(self.body_msgs.transforms(s.body))

@@ -22,6 +22,7 @@ freed when it closes.
 from __future__ import annotations
 
 import errno
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -127,6 +128,9 @@ class BagWriter:
         # one, which a live viewer may serve), across the files of a split bag.
         self._context = foxglove.Context()
         self._channels: dict[str, foxglove.Channel] = {}
+        # topic -> the channel's log(data, log_time ns) in the SDK's compiled core: its
+        # Python wrapper (a JSON and str check around it) cost ~0.3 us of ~0.7 a message
+        self._log: dict[str, Callable[[bytes, int], None]] = {}
         self._writer = None
         self._file: _File | None = None
         self._last_log = 0
@@ -182,6 +186,7 @@ class BagWriter:
             },
             context=self._context,
         )
+        self._log[info.name] = self._channels[info.name].base.log
         self.topics[info.name] = info
         self.counts[info.name] = 0
 
@@ -199,7 +204,7 @@ class BagWriter:
             self._open_file()
             cur = self.files[-1]
         # publish time = log time; a chunk the file could not take is its error, raised here
-        self._channels[topic].log(data, log_time=log_time_ns)
+        self._log[topic](data, log_time_ns)
         self._raise_failure()
         self._last_log = log_time_ns
         cur.start_ns = log_time_ns if cur.start_ns is None else cur.start_ns
@@ -218,11 +223,11 @@ class BagWriter:
             return
         if not messages:
             return
-        channels, counts, last = self._channels, self.counts, self._last_log
+        log, counts, last = self._log, self.counts, self._last_log
         cur = self.files[-1]
         for topic, data, log_time_ns in messages:
             last = max(log_time_ns, last)
-            channels[topic].log(data, log_time=last)
+            log[topic](data, last)
             counts[topic] += 1
         first = max(messages[0][2], self._last_log)
         cur.start_ns = first if cur.start_ns is None else cur.start_ns

@@ -120,8 +120,8 @@ def test_intra_process_delivery_is_deferred_ordered_and_canonical(context):
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import serialize_message
 
+    from hopper_sim.common.cdr import canonical
     from hopper_sim.common.intra_process import ComposableNode, IntraProcess
-    from hopper_sim.recording.cdr import canonical
 
     intra = IntraProcess(["/a", "/b"])
     a = ComposableNode("a", intra=intra, context=context)
@@ -231,7 +231,7 @@ def test_canonical_cdr_is_what_the_middleware_carries():
     from visualization_msgs.msg import Marker, MarkerArray
 
     import hopper_interfaces_msgs.msg as hm
-    from hopper_sim.recording.cdr import TipStateCdr, canonical
+    from hopper_sim.common.cdr import TipStateCdr, canonical
 
     js = JointState(name=["a"], position=[1.0])
     js.header.frame_id = "ab"
@@ -263,8 +263,9 @@ def test_canonical_cdr_is_what_the_middleware_carries():
 def test_the_fast_encoder_and_reader_agree_with_rclpy():
     """``cdr.encoder``: for every message type of the graph it packs, with random values,
     strings and sequences of random lengths, the bytes are rclpy's serialization made
-    canonical; ``cdr.reader`` reads each field back as ``deserialize_message`` does; a
-    type it cannot pack (sequences of messages) gets no encoder and goes through rclpy."""
+    canonical; ``cdr.reader`` reads each field back as ``deserialize_message`` does;
+    ``cdr.packer`` packs those values into the same bytes; a type it cannot pack (sequences
+    of messages) gets no encoder and goes through rclpy."""
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message, serialize_message
     from rosgraph_msgs.msg import Clock
@@ -273,7 +274,7 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
     from tf2_msgs.msg import TFMessage
 
     import hopper_interfaces_msgs.msg as hm
-    from hopper_sim.recording.cdr import canonical, encoder, field_names, reader
+    from hopper_sim.common.cdr import canonical, encoder, field_names, packer, reader
 
     rng = random.Random(5)
 
@@ -321,8 +322,11 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
                     want = getattr(want, part)
                 want = tuple(want) if not isinstance(want, str | int | float | bool) else want
                 assert value == want, (cls, field_name)
+            assert packer(cls)(*values) == encode(msg), cls
     assert encoder(TFMessage) is None and encoder(JointState) is None  # strings in sequences
     assert encoder(Empty) is None  # its one hidden byte: rclpy's, made canonical
+    with pytest.raises(TypeError):
+        packer(TFMessage)
     assert canonical(serialize_message(Empty()), Empty) == bytes.fromhex("0001000000000000")
     with pytest.raises(KeyError):
         reader(hm.GoalDistance, ["no_such_field"])

@@ -101,7 +101,7 @@ def test_stamped_doubles_templates_are_what_rclpy_serializes():
     frames of every length and large stamps."""
     from geometry_msgs.msg import PoseStamped
 
-    from hopper_sim.recording.cdr import StampedDoublesCdr
+    from hopper_sim.common.cdr import StampedDoublesCdr
 
     rng = random.Random(11)
     for _ in range(40):
@@ -121,7 +121,7 @@ def test_stamped_doubles_templates_are_what_rclpy_serializes():
 
 
 def test_cdr_templates_are_what_rclpy_serializes():
-    """The simulator's stream topics are published as CDR bytes built by recording.cdr:
+    """The simulator's stream topics are published as CDR bytes built by common.cdr:
     for random values, names of every length (each string's padding differs) and large
     stamps, they have rclpy's own serialization's length and bytes everywhere but the
     alignment padding (zeros here, left unset by rclpy), and rclpy reads every field back."""
@@ -129,7 +129,7 @@ def test_cdr_templates_are_what_rclpy_serializes():
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
 
-    from hopper_sim.recording.cdr import JointStateCdr, TFMessageCdr, TipStateCdr
+    from hopper_sim.common.cdr import JointStateCdr, TFMessageCdr, TipStateCdr
 
     rng = random.Random(7)
     stamp, same = _stamp, _same

@@ -47,6 +47,7 @@ def test_joint_states_and_frames_match_an_independent_urdf_parser(moving):
     state = frames.capture(0)
     pairs = [(f.parent, f.child) for f in state.frames]
     assert pairs == [("world", "foot"), *((j.parent, j.child) for j in movable)]
+    assert pairs == frames.frame_pairs  # the TF template is built from these
     (fixed,) = [j for j in robot.joints if j.type == "fixed"]
     (static,) = frames.static_frames()
     assert (static.parent, static.child) == (fixed.parent, fixed.child)

@@ -329,9 +329,10 @@ def _layout(leaves, lengths) -> struct.Struct:
     return struct.Struct("".join(fmt))
 
 
-def _encoder_source(leaves) -> str:
-    """Python source of ``encode(m)``: reads the fields, looks up the layout, packs."""
-    lines, args, keys = ["def encode(m):"], ["_HEADER"], []
+def _encoder_source(leaves, params: str = "m") -> str:
+    """Python source of ``encode(<params>)``: reads the fields (the leaves' expressions),
+    looks up the layout, packs."""
+    lines, args, keys = [f"def encode({params}):"], ["_HEADER"], []
     for i, (kind, e, _detail) in enumerate(leaves):
         if kind == "basic":
             args.append(e)
@@ -373,6 +374,21 @@ def encoder(cls):
         exec(_encoder_source(leaves), scope)  # noqa: S102 - source built from the type's fields
         _ENCODERS[cls] = scope["encode"]
     return _ENCODERS[cls]
+
+
+def packer(cls):
+    """``pack(*values) -> bytes``: the canonical CDR of a ``cls`` message (as ``encoder``
+    makes it) from its field values in ``field_names(cls)`` order (strings as str, arrays
+    and sequences as sequences of numbers), without building the message: ~1.5 us for a
+    TrialStatus, against ~6 us to build the object and pack it. Values are not checked
+    against their types' ranges (rclpy's message setters do that). TypeError for a type
+    ``encoder`` cannot pack."""
+    leaves = _leaves(cls, "m")
+    params = [f"v{i}" for i in range(len(leaves))]
+    by_value = [(kind, v, detail) for (kind, _e, detail), v in zip(leaves, params, strict=True)]
+    scope = {"_HEADER": _HEADER, "_cache": {}, "_layout": _layout, "_leaves_of": leaves}
+    exec(_encoder_source(by_value, ", ".join(params)), scope)  # noqa: S102 - from the type
+    return scope["encode"]
 
 
 def _reader_source(leaves, wanted: list[str]) -> str:
