@@ -133,26 +133,35 @@ class TFMessageCdr:
     translation (m) and rotation (quaternion x, y, z, w) patched."""
 
     def __init__(self, pairs: Sequence[tuple[str, str]]):
+        if not pairs:
+            raise ValueError("a TFMessage template needs at least one frame pair")
         t = CdrTemplate()
         t.uint32(len(pairs))
-        self._offsets = []
+        offsets = []
         for parent, child in pairs:
             stamp = t.stamp()
             t.string(parent)
             t.string(child)
-            self._offsets.append((stamp, t.float64s(7)))
-        self._pack = struct.Struct("<7d").pack_into
+            offsets.append((stamp, t.float64s(7)))
         self.pairs = tuple(pairs)
         self.buf, self.padding = t.buf, t.padding
+        # Everything from the first stamp on as one struct: per transform its stamp, the
+        # fixed bytes up to its numbers (the frame ids, the padding) and its 7 numbers
+        # (one pack of ~100 values: ~2.7 us for ten transforms, two per transform ~3.1).
+        self._head = bytes(t.buf[: offsets[0][0]])
+        self._fixed = [bytes(t.buf[stamp + _STAMP.size : values]) for stamp, values in offsets]
+        layout = "".join(f"iI{len(f)}s7d" for f in self._fixed)
+        self._struct = struct.Struct("<" + layout)
+        assert len(self._head) + self._struct.size == len(t.buf)
 
     def encode(self, stamp_ns: int, transforms) -> bytes:
-        """``transforms``: per pair, (xyz, quat) in the pairs' order."""
-        buf, pack = self.buf, self._pack
-        sec_nsec = divmod(stamp_ns, 1_000_000_000)
-        for (stamp, values), (xyz, quat) in zip(self._offsets, transforms, strict=True):
-            _STAMP.pack_into(buf, stamp, *sec_nsec)
-            pack(buf, values, *xyz, *quat)
-        return bytes(buf)
+        """``transforms``: per pair, in the pairs' order, anything with its translation as
+        ``xyz`` and its rotation as ``quat`` (``body.body_state.Frame``)."""
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        values: list = []
+        for fixed, t in zip(self._fixed, transforms, strict=True):
+            values += (sec, nsec, fixed, *t.xyz, *t.quat)
+        return self._head + self._struct.pack(*values)
 
 
 # ---------------------------------------------------------------- any message type

@@ -43,9 +43,9 @@ class BodyStateMessages:
         return self.joints.encode(state.stamp_ns, state.position, state.velocity, state.effort)
 
     def transforms(self, state: BodyState) -> bytes:
-        """``state``'s frames, which are ``frame_pairs``' (checked where it is built: the
-        pairs checked at every state cost ~1.5 us of ~6)."""
-        return self.tf.encode(state.stamp_ns, [(f.xyz, f.quat) for f in state.frames])
+        """``state``'s frames, which are ``frame_pairs``' (tested: checking the pairs at
+        every state cost ~1.5 us of ~6)."""
+        return self.tf.encode(state.stamp_ns, state.frames)
 
     @staticmethod
     def static_transforms(frames: list[Frame], stamp: Time) -> TFMessage:

@@ -210,7 +210,7 @@ class SimNode(ComposableNode):
         self.pub_clock.publish(Clock(clock=st))
         # The pose and the rotor state as CDR bytes (as the sample streams): only a
         # recorder or a viewer reads them, and the objects cost ~10 us a period to build.
-        x, y, z = (float(v) for v in r.j_xyz)
+        x, y, z = r.j_xyz.tolist()  # floats (numpy's scalars pack one by one, slower)
         half = r.heading_rad / 2
         self.pub_pose.publish(
             self._pose_cdr.encode(r.stamp_ns, x, y, z, 0.0, 0.0, math.sin(half), math.cos(half))

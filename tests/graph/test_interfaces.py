@@ -6,6 +6,7 @@ from __future__ import annotations
 import random
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from conftest import REPO, wait_for
@@ -168,7 +169,11 @@ def test_cdr_templates_are_what_rclpy_serializes():
             tr.x, tr.y, tr.z = xyz
             rot.x, rot.y, rot.z, rot.w = quat
             tf.transforms.append(t)
+        if not pairs:
+            with pytest.raises(ValueError):
+                TFMessageCdr(pairs)
+            continue
         enc = TFMessageCdr(pairs)
-        same(enc, enc.encode(ns, poses), tf)
+        same(enc, enc.encode(ns, [SimpleNamespace(xyz=x, quat=q) for x, q in poses]), tf)
     with pytest.raises(ValueError):
         JointStateCdr([])
