@@ -23,11 +23,56 @@ import numpy as np
 from scipy.optimize import brentq
 
 from hopper_asm.activity import KOverD, Progress
-from hopper_asm.potential import Potential
+from hopper_asm.potential import Potential, horner_source
 
 STIFF_RELAX = 60.0  # stiffness * remaining time above which omega has relaxed
 MAX_MOVE_RAD_S = 0.5  # largest change of omega in one substep
 MAX_SUBSTEPS = 200_000  # guard; the integrator needs ~30 per period at the paper's values
+
+
+def midpoint_flow(potential: Potential):
+    """``integrate(w, a, eps, dt) -> (w, stiff)``: dw/dt = -U'(w) a + eps over ``dt`` s
+    from ``w`` rad/s (``a`` the activity, ``eps`` rad/s^2 the held noise) by adaptive
+    explicit midpoint steps; ``stiff``: the rest of the period is so stiff that it relaxes
+    omega onto the rest point ahead of it, to within exp(-STIFF_RELAX) (a 1-D flow is
+    monotone and never passes a zero of its rate), which the caller then solves for
+    (``Asm._rest_point``) instead of stepping. Each step is bounded by the local stiffness (h A |U''| <= 0.25)
+    and by how far omega may move in it (``MAX_MOVE_RAD_S``), so that a large held noise
+    cannot carry it past an inflection in one step.
+
+    Generated with U' and U'' written out (``horner_source``) and min() as two
+    comparisons: the same operations in the same order as calling the potential's
+    functions (the same bits, tested), without three calls and a min() a substep. A
+    period takes ~100 substeps at the paper's values: 60 us with the calls."""
+    source = [
+        "def integrate(w, a, eps, dt):",
+        "    t = 0.0",
+        "    for _ in range(MAX_SUBSTEPS):",
+        "        if t >= dt:",
+        "            return w, False",
+        *horner_source(potential.d2u, "w", "c", 8),
+        "        stiffness = a * abs(c) + 1e-12",
+        "        if stiffness * (dt - t) > STIFF_RELAX:",
+        "            return w, True",
+        *horner_source(potential.du, "w", "g", 8),
+        "        f = -g * a + eps",
+        "        h = dt - t",
+        "        x = 0.25 / stiffness",
+        "        if x < h:",
+        "            h = x",
+        "        x = MAX_MOVE_RAD_S / (abs(f) + 1e-12)",
+        "        if x < h:",
+        "            h = x",
+        "        mid = w + 0.5 * h * f",
+        *horner_source(potential.du, "mid", "g", 8),
+        "        w = w + h * (-g * a + eps)",
+        "        t += h",
+        "    raise RuntimeError('ASM integrator did not finish the period')",
+    ]
+    scope = {"MAX_SUBSTEPS": MAX_SUBSTEPS, "STIFF_RELAX": STIFF_RELAX,
+             "MAX_MOVE_RAD_S": MAX_MOVE_RAD_S}  # fmt: skip
+    exec("\n".join(source), scope)  # noqa: S102 - built from the potential's floats
+    return scope["integrate"]
 
 
 class InvalidReading(ValueError):
@@ -88,6 +133,7 @@ class Asm:
             raise ValueError(f"sigma must be finite and >= 0, got {cfg.sigma}")
         self.cfg = cfg
         self.potential = Potential(list(cfg.attractors_rad_s))
+        self._flow = midpoint_flow(self.potential)
         self.rng = make_rng(rng)
         a = self.potential.attractors
         if cfg.initial == "first":
@@ -132,26 +178,9 @@ class Asm:
         return AsmStep(w, a, eps, drift0, self.potential.basin(w))
 
     def _integrate(self, w: float, a: float, eps: float, dt: float) -> float:
-        """Integrate dw/dt = -U'(w) a + eps over dt (adaptive explicit midpoint)."""
-        grad, curv = self.potential.gradient, self.potential.curvature
-        t = 0.0
-        for _ in range(MAX_SUBSTEPS):
-            if t >= dt:
-                return w
-            stiffness = a * abs(curv(w)) + 1e-12
-            if stiffness * (dt - t) > STIFF_RELAX:
-                # So stiff that the rest of the period relaxes omega onto the rest point
-                # ahead of it (a 1-D flow is monotone and never passes a zero of its rate),
-                # to within exp(-STIFF_RELAX): solve for that zero instead of stepping.
-                return self._rest_point(w, a, eps)
-            # Step bounded by the local stiffness and by how far omega may move in it, so
-            # that a large held noise cannot carry it past an inflection in one step.
-            f = -grad(w) * a + eps
-            h = min(dt - t, 0.25 / stiffness, MAX_MOVE_RAD_S / (abs(f) + 1e-12))
-            mid = w + 0.5 * h * f
-            w = w + h * (-grad(mid) * a + eps)
-            t += h
-        raise RuntimeError("ASM integrator did not finish the period")  # pragma: no cover
+        """Integrate dw/dt = -U'(w) a + eps over dt (``midpoint_flow``)."""
+        w, stiff = self._flow(w, a, eps, dt)
+        return self._rest_point(w, a, eps) if stiff else w
 
     def _rest_point(self, w: float, a: float, eps: float) -> float:
         """The first zero of -U'(x) a + eps from ``w`` in the direction the flow moves."""

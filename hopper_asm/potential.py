@@ -10,15 +10,23 @@ import numpy as np
 from numpy.polynomial import polynomial as P
 
 
+def horner_source(coeffs, x: str, acc: str, indent: int = 4) -> list[str]:
+    """Source lines setting ``acc`` to the polynomial of ``coeffs`` (lowest power first)
+    at ``x``, in plain floats: Horner's rule written out, acc = c_n, acc = acc x + c_n-1,
+    ..., acc x + c_0, the same operations in the same order as the loop it replaced (the
+    same bits for every finite x)."""
+    pad = " " * indent
+    lines = [f"{pad}{acc} = {float(coeffs[-1])!r}"]  # repr: the exact double
+    lines += [f"{pad}{acc} = {acc} * {x} + {float(c)!r}" for c in coeffs[-2::-1]]
+    return lines
+
+
 def _horner(coeffs) -> Callable[[float], float]:
-    """``p(w)`` for the polynomial of ``coeffs`` (lowest power first), in plain floats:
-    Horner's rule written out, acc = c_n, acc = acc w + c_n-1, ..., acc w + c_0, the same
-    operations in the same order as the loop it replaces (the same bits for every finite
-    w); the ASM's step took 62 us with the loop, 50 us with this."""
-    lines = ["def p(w):", f"    acc = {float(coeffs[-1])!r}"]  # repr: the exact double
-    lines += [f"    acc = acc * w + {float(c)!r}" for c in coeffs[-2::-1]]
+    """``p(w)`` for the polynomial of ``coeffs`` (``horner_source``); the ASM's step took
+    62 us with a loop over the coefficients, 50 us with this."""
     scope: dict = {}
-    exec("\n".join([*lines, "    return acc"]), scope)  # noqa: S102 - built from floats
+    source = ["def p(w):", *horner_source(coeffs, "w", "acc"), "    return acc"]
+    exec("\n".join(source), scope)  # noqa: S102 - built from floats
     return scope["p"]
 
 

@@ -203,3 +203,41 @@ def test_placement_ignores_bands_above_instability_and_refuses_one_band():
     rows += [_row(w, 0.01, 0.1) for w in (35, 40)]  # straight, but beyond an unstable omega
     with pytest.raises(PlacementError, match="fewer than two"):
         attractors_from_bands(bands(rows))
+
+
+def _reference_integrate(potential, w, a, eps, dt):
+    """The integrator's loop as it reads with the potential's functions and min()
+    (``asm.midpoint_flow`` generates it with them written out)."""
+    from hopper_asm.asm import MAX_MOVE_RAD_S, MAX_SUBSTEPS, STIFF_RELAX
+
+    grad, curv = potential.gradient, potential.curvature
+    t = 0.0
+    for _ in range(MAX_SUBSTEPS):
+        if t >= dt:
+            return w, False
+        stiffness = a * abs(curv(w)) + 1e-12
+        if stiffness * (dt - t) > STIFF_RELAX:
+            return w, True
+        f = -grad(w) * a + eps
+        h = min(dt - t, 0.25 / stiffness, MAX_MOVE_RAD_S / (abs(f) + 1e-12))
+        mid = w + 0.5 * h * f
+        w = w + h * (-grad(mid) * a + eps)
+        t += h
+    raise AssertionError("did not finish")
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    attractors=st.lists(st.floats(0.0, 80.0), min_size=1, max_size=4, unique=True).filter(
+        lambda a: min((abs(x - y) for x in a for y in a if x != y), default=1.0) > 0.5
+    ),
+    w=st.floats(-20.0, 100.0),
+    a=st.floats(0.0, 40.0),
+    eps=st.floats(-400.0, 400.0),
+    dt=st.floats(1e-3, 0.2),
+)
+def test_the_generated_integrator_is_the_loop_bit_for_bit(attractors, w, a, eps, dt):
+    from hopper_asm.asm import midpoint_flow
+
+    potential = Potential(attractors)
+    assert midpoint_flow(potential)(w, a, eps, dt) == _reference_integrate(potential, w, a, eps, dt)
