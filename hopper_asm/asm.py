@@ -27,7 +27,7 @@ from hopper_asm.potential import Potential, horner_source
 
 STIFF_RELAX = 60.0  # stiffness * remaining time above which omega has relaxed
 MAX_MOVE_RAD_S = 0.5  # largest change of omega in one substep
-MAX_SUBSTEPS = 200_000  # guard; the integrator needs ~30 per period at the paper's values
+MAX_SUBSTEPS = 200_000  # guard; a period takes ~60 at d = 1.41 m, ~180 at 0.5 m
 
 
 def midpoint_flow(potential: Potential):
@@ -36,14 +36,17 @@ def midpoint_flow(potential: Potential):
     explicit midpoint steps; ``stiff``: the rest of the period is so stiff that it relaxes
     omega onto the rest point ahead of it, to within exp(-STIFF_RELAX) (a 1-D flow is
     monotone and never passes a zero of its rate), which the caller then solves for
-    (``Asm._rest_point``) instead of stepping. Each step is bounded by the local stiffness (h A |U''| <= 0.25)
-    and by how far omega may move in it (``MAX_MOVE_RAD_S``), so that a large held noise
-    cannot carry it past an inflection in one step.
+    (``Asm._rest_point``) instead of stepping. Each step is bounded by the local
+    stiffness (h A |U''| <= 0.25) and by how far omega may move in it
+    (``MAX_MOVE_RAD_S``), so that a large held noise cannot carry it past an inflection
+    in one step.
 
     Generated with U' and U'' written out (``horner_source``) and min() as two
     comparisons: the same operations in the same order as calling the potential's
     functions (the same bits, tested), without three calls and a min() a substep. A
-    period takes ~100 substeps at the paper's values: 60 us with the calls."""
+    period takes ~60 substeps at the start's distance (1.41 m), ~180 at 0.5 m (A = k/d
+    stiffens the wells), and relaxes in a few below ~0.3 m: 60 -> 51 us a period, a
+    composed trial's largest cost beside the physics and the recorder."""
     source = [
         "def integrate(w, a, eps, dt):",
         "    t = 0.0",

@@ -45,7 +45,7 @@ class Potential:
         self.u = P.polymul(root_poly, root_poly)
         self.du = P.polyder(self.u)
         self.d2u = P.polyder(self.du)
-        # dU/domega and d2U/domega2 for the integrator's inner loop (~30 substeps a period)
+        # dU/domega and d2U/domega2 (asm.midpoint_flow writes them into its loop)
         self.gradient = _horner(self.du)
         self.curvature = _horner(self.d2u)
         # Basin boundaries: the maxima of U between neighbouring attractors, sorted. The

@@ -1,6 +1,10 @@
-"""Serialized messages built once and patched in place (no rclpy): the simulator's
-sample streams (tip state, joint states, frames) and the reading's pose and rotor state
-published as CDR bytes.
+"""CDR as the middleware carries it (no rclpy): serialized messages built once and
+patched in place (the simulator's sample streams: tip state, joint states, frames; the
+reading's pose and rotor state), packed from field values (``packer``: the trial status,
+the live metrics, the rotor command, the ASM state), made canonical from rclpy's
+serialization (``canonical``), packed from and read from message objects and bytes
+(``encoder``, ``reader``). Used by the nodes, by the composed process's intra-process
+delivery and by the recorder.
 
 rclpy's ``publish(msg)`` converts the Python message to C and serializes it at every
 call; for a ``TFMessage`` of ten transforms that costs more than computing the frames.
@@ -143,11 +147,10 @@ class TFMessageCdr:
             t.string(parent)
             t.string(child)
             offsets.append((stamp, t.float64s(7)))
-        self.pairs = tuple(pairs)
         self.buf, self.padding = t.buf, t.padding
         # Everything from the first stamp on as one struct: per transform its stamp, the
         # fixed bytes up to its numbers (the frame ids, the padding) and its 7 numbers
-        # (one pack of ~100 values: ~2.7 us for ten transforms, two per transform ~3.1).
+        # (one pack of ~100 values: ten transforms in ~2.7 us, ~3.1 with two packs each).
         self._head = bytes(t.buf[: offsets[0][0]])
         self._fixed = [bytes(t.buf[stamp + _STAMP.size : values]) for stamp, values in offsets]
         layout = "".join(f"iI{len(f)}s7d" for f in self._fixed)
@@ -388,10 +391,11 @@ def encoder(cls):
 def packer(cls):
     """``pack(*values) -> bytes``: the canonical CDR of a ``cls`` message (as ``encoder``
     makes it) from its field values in ``field_names(cls)`` order (strings as str, arrays
-    and sequences as sequences of numbers), without building the message: ~1.5 us for a
-    TrialStatus, against ~6 us to build the object and pack it. Values are not checked
-    against their types' ranges (rclpy's message setters do that). TypeError for a type
-    ``encoder`` cannot pack."""
+    and sequences as sequences of numbers), without building the message: ~0.3 us for a
+    TrialStatus, against ~6 us to build the object and pack it. ``struct`` refuses an
+    integer out of its type's range (``struct.error``); what rclpy's setters check and this
+    does not: a bool field takes any value's truth, a float field an int, and the bounds
+    of bounded strings and sequences. TypeError for a type ``encoder`` cannot pack."""
     leaves = _leaves(cls, "m")
     params = [f"v{i}" for i in range(len(leaves))]
     by_value = [(kind, v, detail) for (kind, _e, detail), v in zip(leaves, params, strict=True)]
@@ -425,7 +429,12 @@ def _reader_source(leaves, wanted: list[str]) -> str:
             align(4)
             lines.append("    n = _unpack('<I', d, pos)[0]")
             if i in names:
-                lines.append(f"    {names[i]} = bytes(d[pos + 4 : pos + 3 + n]).decode()")
+                # as rclpy reads it: up to the first NUL, bad UTF-8 replaced (a stranger's
+                # name must not raise in a subscription's callback)
+                lines.append(
+                    f"    {names[i]} = bytes(d[pos + 4 : pos + 3 + n])"
+                    ".split(b'\\0', 1)[0].decode(errors='replace')"
+                )
             lines.append("    pos += 4 + n")
         elif kind == "array":
             char, n = detail

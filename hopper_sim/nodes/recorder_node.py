@@ -53,8 +53,9 @@ BATCH_MESSAGES = 2000
 
 def _padded(data: bytes) -> bytes:
     """The payload as the middleware carries it between processes. Fast DDS pads every
-    payload with zeros to a multiple of 4 there; our own /hopper/trial_metrics (Fast DDS
-    in one process) and, composed, the CDR templates arrive unpadded. Stored in the wire
+    payload with zeros to a multiple of 4 there; within one process (Fast DDS's own
+    delivery, or composed) a message packed from a template arrives as it was packed,
+    unpadded. Stored in the wire
     form, a replay recorded again, or the same trial composed, gives the same bytes."""
     if len(data) % 4:
         return bytes(data) + b"\0" * (-len(data) % 4)

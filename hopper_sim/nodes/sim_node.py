@@ -78,8 +78,10 @@ _READ_METRICS_STAMP = reader(TrialMetrics, ["header.stamp.sec", "header.stamp.na
 # reading has been delivered, so the loop never waits in the executor; it serves the other
 # nodes' timers (the recorder's flush and discovery) and services this often in wall s.
 # One round builds a wait set of every entity of the three nodes: ~1 ms here, 1.7-3.4 %
-# of a composed trial at 0.05 s, 0.8 % at 0.1 s; an outside subscriber waits up to this
-# for its matched event (docs/performance.md).
+# of a composed trial at 0.05 s, 0.8 % at 0.1 s, 0.4 % at 0.25 s. An outside subscriber
+# waits up to this for its matched event and a parameter service call for its answer:
+# a quarter of a second of wall time, for a trial running ~25x faster than real time
+# (docs/performance.md).
 SERVE_PERIOD_S = 0.25
 
 

@@ -60,6 +60,58 @@ def test_a_composed_trial_records_the_same_messages_byte_for_byte(tmp_path):
             continue
         assert together["topics"][topic] == messages, topic
     assert len(apart["topics"][contract.TIP_STATE]) == 500  # the streams are in it too
+    _check_packed_fields(together["topics"], sigma=150.0)
+
+
+def _check_packed_fields(topics: dict[str, list[bytes]], sigma: float) -> None:
+    """The messages packed from their values (status, metrics, command, ASM state) say
+    what their fields mean: each field against another message or the trial's settings,
+    so a value packed into the wrong field fails here."""
+    from rclpy.serialization import deserialize_message
+
+    import hopper_interfaces_msgs.msg as hm
+    from hopper_sim.common.ros_time import stamp_ns
+
+    def read(topic, cls):
+        return [deserialize_message(d, cls) for d in topics[topic]]
+
+    goals = {
+        stamp_ns(g.header.stamp): g.distance_m
+        for g in read(contract.GOAL_DISTANCE, hm.GoalDistance)
+    }
+    states = read(contract.ASM_STATE, hm.AsmState)
+    commands = {stamp_ns(c.header.stamp): c for c in read(contract.ROTOR_COMMAND, hm.RotorCommand)}
+    assert len(states) == len(commands) == len(goals)  # every reading answered
+    for st in states:
+        ns = stamp_ns(st.header.stamp)
+        cmd = commands[ns]
+        assert (st.header.frame_id, cmd.header.frame_id, cmd.controller) == (
+            "motor",
+            "motor",
+            contract.ASM_NODE,
+        )
+        assert st.distance_m == goals[ns] and st.sigma == sigma
+        assert list(st.attractors_rad_s) == [27.5, 42.5]
+        assert st.activity == pytest.approx(1.0 / goals[ns])  # A = k / d, k = 1
+        assert cmd.omega_rad_s == pytest.approx(min(max(st.omega_rad_s, 0.0), 100.0))
+        assert st.nearest_attractor == int(st.omega_rad_s > 35.0)  # the wells' boundary
+        assert abs(st.noise_rad_s2) < 6 * sigma and st.noise_rad_s2 != 0.0
+    status = read(contract.TRIAL_STATUS, hm.TrialStatus)
+    for s in status:
+        assert s.header.frame_id == "world"
+        assert s.sim_time_s == pytest.approx(stamp_ns(s.header.stamp) / 1e9)
+    running = [s for s in status if s.phase == hm.TrialStatus.PHASE_RUNNING]
+    assert [s.commands_applied for s in running] == list(range(len(running)))
+    assert {s.reason for s in running} == {""}
+    assert status[-1].phase == hm.TrialStatus.PHASE_FINISHED and "duration" in status[-1].reason
+    metrics = read(contract.TRIAL_METRICS, hm.TrialMetrics)
+    by_stamp = sorted(goals)
+    for m in metrics[:-1]:
+        taken = [goals[t] for t in by_stamp if t <= stamp_ns(m.header.stamp)]
+        assert m.header.frame_id == "world" and m.readings == len(taken)
+        assert (m.distance_m, m.min_distance_m) == (taken[-1], min(taken))
+        assert m.mean_distance_m == pytest.approx(sum(taken) / len(taken))
+        assert not m.unstable and m.switches >= 0
 
 
 def test_bad_node_lists_are_one_line():
@@ -330,3 +382,13 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
     assert canonical(serialize_message(Empty()), Empty) == bytes.fromhex("0001000000000000")
     with pytest.raises(KeyError):
         reader(hm.GoalDistance, ["no_such_field"])
+    # A stranger's command whose name is not UTF-8, or holds a NUL: read as rclpy reads it
+    # (bad bytes replaced, up to the NUL), never an exception in the simulator's callback.
+    fields = ["header.stamp.sec", "header.stamp.nanosec", "omega_rad_s", "controller"]
+    good = packer(hm.RotorCommand)(1, 2, "motor", 30.0, "ab\x00c")
+    bad = good.replace(b"ab\x00c\x00", b"a\xff\xfec\x00")
+    for data in (good, bad):
+        back = deserialize_message(data, hm.RotorCommand)
+        want = (1, 2, 30.0, back.controller)
+        assert reader(hm.RotorCommand, fields)(data) == want
+    assert deserialize_message(good, hm.RotorCommand).controller == "ab"

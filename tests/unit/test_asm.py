@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from hopper_asm.asm import Asm, InvalidReading
@@ -226,7 +227,14 @@ def _reference_integrate(potential, w, a, eps, dt):
     raise AssertionError("did not finish")
 
 
+def _bits(result) -> tuple:
+    w, stiff = result
+    return struct.pack("<d", w), stiff
+
+
 @settings(max_examples=300, deadline=None)
+@example(attractors=[27.5, 42.5], w=27.5, a=0.7, eps=150.0, dt=0.05)  # steps the period
+@example(attractors=[27.5, 42.5], w=30.0, a=5.0, eps=-80.0, dt=0.05)  # relaxes: stiff
 @given(
     attractors=st.lists(st.floats(0.0, 80.0), min_size=1, max_size=4, unique=True).filter(
         lambda a: min((abs(x - y) for x in a for y in a if x != y), default=1.0) > 0.5
@@ -240,4 +248,16 @@ def test_the_generated_integrator_is_the_loop_bit_for_bit(attractors, w, a, eps,
     from hopper_asm.asm import midpoint_flow
 
     potential = Potential(attractors)
-    assert midpoint_flow(potential)(w, a, eps, dt) == _reference_integrate(potential, w, a, eps, dt)
+    got = midpoint_flow(potential)(w, a, eps, dt)
+    assert _bits(got) == _bits(_reference_integrate(potential, w, a, eps, dt))
+
+
+def test_the_examples_take_both_branches_and_the_guard_stops_a_runaway(monkeypatch):
+    from hopper_asm import asm
+
+    flow = asm.midpoint_flow(Potential([27.5, 42.5]))
+    assert flow(27.5, 0.7, 150.0, 0.05)[1] is False
+    assert flow(30.0, 5.0, -80.0, 0.05)[1] is True
+    monkeypatch.setattr(asm, "MAX_SUBSTEPS", 3)
+    with pytest.raises(RuntimeError, match="did not finish"):
+        asm.midpoint_flow(Potential([27.5, 42.5]))(27.5, 0.7, 150.0, 0.05)
