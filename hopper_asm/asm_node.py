@@ -9,19 +9,15 @@ from hopper_asm.asm_params import ASM_SPECS
 from hopper_asm.controller_node import ControllerNode, run
 from hopper_interfaces_msgs.msg import AsmState
 from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import field_names, packer
+from hopper_sim.common.cdr import HEADER_FIELDS, packer
 from hopper_sim.common.node_params import fail_parameter
 
 # The state as CDR bytes packed from its values (common.cdr.packer): ~0.5 us against ~8 us
 # for the message object and its packing, once a control period.
-STATE_FIELDS = [
-    "header.stamp.sec", "header.stamp.nanosec", "header.frame_id", "distance_m", "activity",
-    "omega_rad_s", "noise_rad_s2", "drift_rad_s2", "sigma", "nearest_attractor",
-    "attractors_rad_s",
-]  # fmt: skip
-if field_names(AsmState) != STATE_FIELDS:  # pragma: no cover - the .msg changed
-    raise RuntimeError("AsmState's fields are not what AsmNode packs")
-PACK_STATE = packer(AsmState)
+PACK_STATE = packer(AsmState, [
+    *HEADER_FIELDS, "distance_m", "activity", "omega_rad_s", "noise_rad_s2", "drift_rad_s2",
+    "sigma", "nearest_attractor", "attractors_rad_s",
+])  # fmt: skip
 
 
 class AsmNode(ControllerNode):

@@ -11,7 +11,7 @@ import rclpy
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import field_names, packer
+from hopper_sim.common.cdr import HEADER_FIELDS, packer
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import node_parameters
@@ -20,11 +20,7 @@ from hopper_sim.common.ros_time import stamp_ns
 
 # The command as CDR bytes packed from its values (common.cdr.packer): ~0.3 us against
 # ~4 us for the message object and its packing, once a control period.
-COMMAND_FIELDS = ["header.stamp.sec", "header.stamp.nanosec", "header.frame_id", "omega_rad_s",
-                  "controller"]  # fmt: skip
-if field_names(RotorCommand) != COMMAND_FIELDS:  # pragma: no cover - the .msg changed
-    raise RuntimeError("RotorCommand's fields are not what ControllerNode packs")
-PACK_COMMAND = packer(RotorCommand)
+PACK_COMMAND = packer(RotorCommand, [*HEADER_FIELDS, "omega_rad_s", "controller"])
 
 
 class ControllerNode(ComposableNode):

@@ -1,18 +1,18 @@
-"""CDR as the middleware carries it (no rclpy): serialized messages built once and
-patched in place (the simulator's sample streams: tip state, joint states, frames; the
-reading's pose and rotor state), packed from field values (``packer``: the trial status,
-the live metrics, the rotor command, the ASM state), made canonical from rclpy's
-serialization (``canonical``), packed from and read from message objects and bytes
-(``encoder``, ``reader``). Used by the nodes, by the composed process's intra-process
-delivery and by the recorder.
+"""CDR as the middleware carries it (no rclpy): messages packed from their field values
+(``packer``: the tip state, the reading's pose and rotor state, the trial status, the
+live metrics, the rotor command, the ASM state), serialized messages built once and
+patched in place where a type holds strings in sequences or sequences of messages
+(``JointStateCdr``, ``TFMessageCdr``), made canonical from rclpy's serialization
+(``canonical``), packed from and read from message objects and bytes (``encoder``,
+``reader``). Used by the simulator's and the controllers' nodes, by the composed
+process's intra-process delivery and by the recorder.
 
 rclpy's ``publish(msg)`` converts the Python message to C and serializes it at every
 call; for a ``TFMessage`` of ten transforms that costs more than computing the frames.
-Where a message's strings and sequence lengths never change (the frames of the tip, the
-pose and the rotor, the body's joint names and frame pairs), its CDR bytes have a fixed
-layout: written once here, with only the stamps and numbers patched
-(``struct.pack_into``), and published as bytes (``Publisher.publish(bytes)``, which
-rclpy passes to the middleware unchanged).
+So the nodes publish bytes (``Publisher.publish(bytes)``, which rclpy passes to the
+middleware unchanged): where a message's strings and sequence lengths never change (the
+body's joint names and frame pairs), its CDR bytes have a fixed layout, written once
+here with only the stamps and numbers patched (``struct.pack_into``).
 
 Encoding: ROS 2's CDR, little endian (encapsulation 00 01 00 00), each primitive aligned
 to its size from the start of the payload after those four bytes; strings as a uint32
@@ -28,6 +28,8 @@ import struct
 from collections.abc import Sequence
 
 _HEADER = b"\x00\x01\x00\x00"
+# a std_msgs/Header's fields, as ``field_names`` names them (the start of most messages)
+HEADER_FIELDS = ("header.stamp.sec", "header.stamp.nanosec", "header.frame_id")
 _STAMP = struct.Struct("<iI")
 _U32 = struct.Struct("<I")
 
@@ -78,36 +80,6 @@ class CdrTemplate:
 
 def _set_stamp(buf: bytearray, off: int, stamp_ns: int) -> None:
     _STAMP.pack_into(buf, off, *divmod(stamp_ns, 1_000_000_000))
-
-
-class StampedDoublesCdr:
-    """A message that is a std_msgs/Header (frame ``frame_id``) and ``n`` float64, in
-    order: geometry_msgs/PoseStamped (7: position x, y, z m; orientation x, y, z, w),
-    hopper_interfaces_msgs/RotorState (3: omega rad/s, angle rad, commanded omega rad/s)."""
-
-    def __init__(self, frame_id: str, n: int):
-        t = CdrTemplate()
-        self._stamp = t.stamp()
-        t.string(frame_id)
-        self._values = t.float64s(n)
-        self._pack = struct.Struct(f"<{n}d").pack_into
-        self.buf, self.padding = t.buf, t.padding
-
-    def encode(self, stamp_ns: int, *values: float) -> bytes:
-        _set_stamp(self.buf, self._stamp, stamp_ns)
-        self._pack(self.buf, self._values, *values)
-        return bytes(self.buf)
-
-
-class TipStateCdr(StampedDoublesCdr):
-    """hopper_interfaces_msgs/TipState: header (frame ``frame_id``), position, velocity,
-    acceleration (m, m/s, m/s^2)."""
-
-    def __init__(self, frame_id: str):
-        super().__init__(frame_id, 9)
-
-    def encode(self, stamp_ns: int, position, velocity, acceleration) -> bytes:
-        return super().encode(stamp_ns, *position, *velocity, *acceleration)
 
 
 class JointStateCdr:
@@ -388,15 +360,20 @@ def encoder(cls):
     return _ENCODERS[cls]
 
 
-def packer(cls):
+def packer(cls, fields: Sequence[str]):
     """``pack(*values) -> bytes``: the canonical CDR of a ``cls`` message (as ``encoder``
-    makes it) from its field values in ``field_names(cls)`` order (strings as str, arrays
-    and sequences as sequences of numbers), without building the message: ~0.3 us for a
-    TrialStatus, against ~6 us to build the object and pack it. ``struct`` refuses an
-    integer out of its type's range (``struct.error``); what rclpy's setters check and this
-    does not: a bool field takes any value's truth, a float field an int, and the bounds
-    of bounded strings and sequences. TypeError for a type ``encoder`` cannot pack."""
+    makes it) from its field values, without building the message: ~0.3 us for a
+    TrialStatus, against ~6 us to build the object and pack it; ~0.5 us for a TipState,
+    against ~1 us patching a template. ``fields``: the dotted names the caller passes the
+    values in, which must be ``field_names(cls)`` (RuntimeError if the type's definition
+    changed under its callers). Strings as str, arrays and sequences as sequences of
+    numbers. ``struct`` refuses an integer out of its type's range (``struct.error``); what
+    rclpy's setters check and this does not: a bool field takes any value's truth, a float
+    field an int, and the bounds of bounded strings and sequences. TypeError for a type
+    ``encoder`` cannot pack."""
     leaves = _leaves(cls, "m")
+    if list(fields) != _names(leaves):
+        raise RuntimeError(f"{cls.__name__}'s fields are {_names(leaves)}, not {list(fields)}")
     params = [f"v{i}" for i in range(len(leaves))]
     by_value = [(kind, v, detail) for (kind, _e, detail), v in zip(leaves, params, strict=True)]
     scope = {"_HEADER": _HEADER, "_cache": {}, "_layout": _layout, "_leaves_of": leaves}

@@ -23,7 +23,7 @@ from rclpy.executors import SingleThreadedExecutor
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
 from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import field_names, packer, reader
+from hopper_sim.common.cdr import HEADER_FIELDS, packer, reader
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
 from hopper_sim.common.node_params import fail_parameter, node_parameters
@@ -33,17 +33,14 @@ from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
 
 # The live metrics' fields, read from the bytes (~1 us; deserialize_message ~10-17 us)
-_STAMP = ("header.stamp.sec", "header.stamp.nanosec")
+_STAMP = HEADER_FIELDS[:2]
 READ_GOAL = reader(GoalDistance, [*_STAMP, "distance_m"])
 READ_BASIN = reader(AsmState, [*_STAMP, "nearest_attractor"])
 READ_PHASE = reader(TrialStatus, [*_STAMP, "phase"])
-METRICS_FIELDS = [
-    *_STAMP, "header.frame_id", "distance_m", "mean_distance_m", "min_distance_m", "readings",
-    "switches", "unstable",
-]  # fmt: skip
-if field_names(TrialMetrics) != METRICS_FIELDS:  # pragma: no cover - the .msg changed
-    raise RuntimeError("TrialMetrics' fields are not what publish_metrics packs")
-PACK_METRICS = packer(TrialMetrics)
+PACK_METRICS = packer(TrialMetrics, [
+    *HEADER_FIELDS, "distance_m", "mean_distance_m", "min_distance_m", "readings", "switches",
+    "unstable",
+])  # fmt: skip
 EXIT_WRITE_FAILED = 5
 _LIVE = frozenset({contract.GOAL_DISTANCE, contract.ASM_STATE, contract.TRIAL_STATUS})
 # Composed: delivered messages written once this many wait (or at each flush, and at
@@ -54,9 +51,9 @@ BATCH_MESSAGES = 2000
 def _padded(data: bytes) -> bytes:
     """The payload as the middleware carries it between processes. Fast DDS pads every
     payload with zeros to a multiple of 4 there; within one process (Fast DDS's own
-    delivery, or composed) a message packed from a template arrives as it was packed,
-    unpadded. Stored in the wire
-    form, a replay recorded again, or the same trial composed, gives the same bytes."""
+    delivery, or composed) a message patched into a template arrives as it was built,
+    unpadded. Stored in the wire form, a replay recorded again, or the same trial
+    composed, gives the same bytes."""
     if len(data) % 4:
         return bytes(data) + b"\0" * (-len(data) % 4)
     return data

@@ -39,7 +39,7 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator, SimConfig
 from hopper_sim.body.stepper import Mode, Stepper, Watchdog
 from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import StampedDoublesCdr, TipStateCdr, field_names, packer, reader
+from hopper_sim.common.cdr import HEADER_FIELDS, packer, reader
 from hopper_sim.common.contract import Phase
 from hopper_sim.common.intra_process import ComposableNode, IntraProcess
 from hopper_sim.common.node_main import run_node
@@ -61,19 +61,25 @@ RESEND_PERIOD_S = 1.0  # lockstep: the reading is sent again while its answer is
 # (a controller whose range the simulator refuses would otherwise be waited on for ever).
 REJECTED_RESENDS_LIMIT = 3
 EXIT_TRIAL_FAILED = 4
-# TrialStatus packed from its values (common.cdr.packer), in its fields' order
+# The messages only recorders, viewers and monitors read, packed from their values
+# (common.cdr.packer), in these fields' order
 _REJECTED = ("non_finite", "out_of_range", "stale", "foreign")
-_STATUS_FIELDS = [
-    "header.stamp.sec", "header.stamp.nanosec", "header.frame_id", "phase", "sim_time_s",
-    "reason", "commands_applied", *(f"rejected_{k}" for k in _REJECTED),
-]  # fmt: skip
-if field_names(TrialStatus) != _STATUS_FIELDS:  # pragma: no cover - the .msg changed
-    raise RuntimeError("TrialStatus's fields are not what _publish_status packs")
-_PACK_STATUS = packer(TrialStatus)
-_READ_COMMAND = reader(
-    RotorCommand, ["header.stamp.sec", "header.stamp.nanosec", "omega_rad_s", "controller"]
+_PACK_STATUS = packer(TrialStatus, [
+    *HEADER_FIELDS, "phase", "sim_time_s", "reason", "commands_applied",
+    *(f"rejected_{k}" for k in _REJECTED),
+])  # fmt: skip
+_PACK_POSE = packer(PoseStamped, [
+    *HEADER_FIELDS, *(f"pose.position.{c}" for c in "xyz"),
+    *(f"pose.orientation.{c}" for c in "xyzw"),
+])  # fmt: skip
+_PACK_ROTOR = packer(
+    RotorState, [*HEADER_FIELDS, "omega_rad_s", "angle_rad", "commanded_omega_rad_s"]
 )
-_READ_METRICS_STAMP = reader(TrialMetrics, ["header.stamp.sec", "header.stamp.nanosec"])
+_PACK_TIP = packer(TipState, [
+    *HEADER_FIELDS, *(f"{v}.{c}" for v in ("position", "velocity", "acceleration") for c in "xyz"),
+])  # fmt: skip
+_READ_COMMAND = reader(RotorCommand, [*HEADER_FIELDS[:2], "omega_rad_s", "controller"])
+_READ_METRICS_STAMP = reader(TrialMetrics, HEADER_FIELDS[:2])
 # Composed (one process, intra-process delivery): the command is there as soon as the
 # reading has been delivered, so the loop never waits in the executor; it serves the other
 # nodes' timers (the recorder's flush and discovery) and services this often in wall s.
@@ -128,9 +134,6 @@ class SimNode(ComposableNode):
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
         self._last_goal: GoalDistance | None = None
-        self._tip_cdr = TipStateCdr("world")
-        self._pose_cdr = StampedDoublesCdr("world", 7)  # geometry_msgs/PoseStamped
-        self._rotor_cdr = StampedDoublesCdr("motor", 3)  # hopper_interfaces_msgs/RotorState
         self.markers = BodyMarkers(robot, self.sim.physics)
         self._trial_wall_s = 0.0
         self.failure = ""  # why the trial could not go on (Phase.FAILED)
@@ -212,14 +215,15 @@ class SimNode(ComposableNode):
         self.pub_clock.publish(Clock(clock=st))
         # The pose and the rotor state as CDR bytes (as the sample streams): only a
         # recorder or a viewer reads them, and the objects cost ~10 us a period to build.
+        sec, nsec = st.sec, st.nanosec
         x, y, z = r.j_xyz.tolist()  # floats (numpy's scalars pack one by one, slower)
         half = r.heading_rad / 2
         self.pub_pose.publish(
-            self._pose_cdr.encode(r.stamp_ns, x, y, z, 0.0, 0.0, math.sin(half), math.cos(half))
+            _PACK_POSE(sec, nsec, "world", x, y, z, 0.0, 0.0, math.sin(half), math.cos(half))
         )
         angle, omega = self.sim.physics.rotor_state()
         self.pub_rotor.publish(
-            self._rotor_cdr.encode(r.stamp_ns, float(omega), float(angle), self.sim.omega_rad_s)
+            _PACK_ROTOR(sec, nsec, "motor", float(omega), float(angle), self.sim.omega_rad_s)
         )
         g = GoalDistance(
             distance_m=float(r.distance_m),
@@ -243,16 +247,16 @@ class SimNode(ComposableNode):
         )  # fmt: skip
 
     def _publish_samples(self, samples) -> None:
-        # The stream topics go out as CDR bytes patched in place (common.cdr): rclpy's
-        # conversion of a message to C costs more than the sample itself.
+        # The stream topics go out as CDR bytes, packed or patched in place (common.cdr):
+        # rclpy's conversion of a message to C costs more than the sample itself.
         # Each sample's body and markers as the body was at its stamp (the simulator read
         # them then), not as it is now, at the period's end.
         # (the samples' arrays as lists: packing numpy's scalars one by one cost ~1.6 us
         # of ~2.4 a tip state)
-        tip = self._tip_cdr
         for s in samples:
+            sec, nsec = divmod(s.stamp_ns, NS_PER_S)
             p, v, a = s.position.tolist(), s.velocity.tolist(), s.acceleration.tolist()
-            self.pub_tip.publish(tip.encode(s.stamp_ns, p, v, a))
+            self.pub_tip.publish(_PACK_TIP(sec, nsec, "world", *p, *v, *a))
             if s.body is not None:
                 self.pub_joints.publish(self.body_msgs.joint_state(s.body))
                 self.pub_tf.publish(self.body_msgs.transforms(s.body))

@@ -275,15 +275,15 @@ def test_latched_topics_reach_later_subscriptions_and_outside_nodes_get_copies(c
 # ---------------------------------------------------------------- canonical CDR
 def test_canonical_cdr_is_what_the_middleware_carries():
     """rclpy's serialization made canonical: a known layout (an empty sequence of doubles
-    holds its count only, where rclpy's size estimate gives it 8 bytes more), the CDR
-    templates' zero padding, any message read back as it was, a length that is a multiple
+    holds its count only, where rclpy's size estimate gives it 8 bytes more), a packed
+    message's zero padding, any message read back as it was, a length that is a multiple
     of 4, idempotent."""
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
     from visualization_msgs.msg import Marker, MarkerArray
 
     import hopper_interfaces_msgs.msg as hm
-    from hopper_sim.common.cdr import TipStateCdr, canonical
+    from hopper_sim.common.cdr import canonical, field_names, packer
 
     js = JointState(name=["a"], position=[1.0])
     js.header.frame_id = "ab"
@@ -293,8 +293,8 @@ def test_canonical_cdr_is_what_the_middleware_carries():
         "00010000" "0000000000000000" "03000000" "61620000" "01000000" "02000000" "61000000"
         "01000000" "000000000000f03f" "00000000" "00000000"
     )  # fmt: skip
-    enc = TipStateCdr("world")
-    ours = enc.encode(123_456_789_012, (1.0, 2.0, 3.0), (4.0, 5.0, 6.0), (7.0, 8.0, 9.0))
+    pack_tip = packer(hm.TipState, field_names(hm.TipState))
+    ours = pack_tip(123, 456_789_012, "world", 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0)
     tip = deserialize_message(ours, hm.TipState)
     assert canonical(serialize_message(tip), hm.TipState) == ours + bytes(-len(ours) % 4)
     rng = random.Random(11)
@@ -374,18 +374,21 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
                     want = getattr(want, part)
                 want = tuple(want) if not isinstance(want, str | int | float | bool) else want
                 assert value == want, (cls, field_name)
-            assert packer(cls)(*values) == encode(msg), cls
+            assert packer(cls, fields)(*values) == encode(msg), cls
     assert encoder(TFMessage) is None and encoder(JointState) is None  # strings in sequences
     assert encoder(Empty) is None  # its one hidden byte: rclpy's, made canonical
     with pytest.raises(TypeError):
-        packer(TFMessage)
+        packer(TFMessage, [])
+    with pytest.raises(RuntimeError):  # the caller's order is not the type's
+        packer(hm.RotorCommand, ["header.stamp.sec", "header.stamp.nanosec", "header.frame_id",
+                                 "controller", "omega_rad_s"])  # fmt: skip
     assert canonical(serialize_message(Empty()), Empty) == bytes.fromhex("0001000000000000")
     with pytest.raises(KeyError):
         reader(hm.GoalDistance, ["no_such_field"])
     # A stranger's command whose name is not UTF-8, or holds a NUL: read as rclpy reads it
     # (bad bytes replaced, up to the NUL), never an exception in the simulator's callback.
     fields = ["header.stamp.sec", "header.stamp.nanosec", "omega_rad_s", "controller"]
-    good = packer(hm.RotorCommand)(1, 2, "motor", 30.0, "ab\x00c")
+    good = packer(hm.RotorCommand, field_names(hm.RotorCommand))(1, 2, "motor", 30.0, "ab\x00c")
     bad = good.replace(b"ab\x00c\x00", b"a\xff\xfec\x00")
     for data in (good, bad):
         back = deserialize_message(data, hm.RotorCommand)

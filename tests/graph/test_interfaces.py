@@ -97,28 +97,41 @@ def _same(encoder, ours: bytes, msg) -> None:
     assert deserialize_message(ours, type(msg)) == msg
 
 
-def test_stamped_doubles_templates_are_what_rclpy_serializes():
-    """The reading's pose and rotor state (a header and float64 only), for random values,
-    frames of every length and large stamps."""
+def test_packed_stream_messages_are_what_rclpy_serializes():
+    """The reading's pose and rotor state and the tip state, packed from their values
+    (``cdr.packer``, as the simulator publishes them), for random values, frames of every
+    length and large stamps: rclpy's own serialization made canonical (its length and
+    bytes, padding zeroed), and rclpy reads every field back."""
     from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import deserialize_message, serialize_message
 
-    from hopper_sim.common.cdr import StampedDoublesCdr
+    from hopper_sim.common.cdr import HEADER_FIELDS, canonical, field_names, packer
 
+    def check(msg, values) -> None:
+        cls = type(msg)
+        ours = packer(cls, field_names(cls))(*divmod(ns, 10**9), frame, *values)
+        assert ours == canonical(serialize_message(msg), cls)
+        assert deserialize_message(ours, cls) == msg
+
+    assert field_names(hm.TipState)[:3] == list(HEADER_FIELDS)
     rng = random.Random(11)
     for _ in range(40):
         ns = rng.randint(0, 2**31 * 10**9 - 1)
-        vals = [rng.uniform(-1e3, 1e3) for _ in range(7)]
+        vals = [rng.uniform(-1e3, 1e3) for _ in range(9)]
         frame = "w" * rng.randint(0, 9)
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = _stamp(ns), frame
         q = pose.pose.position, pose.pose.orientation
-        q[0].x, q[0].y, q[0].z, q[1].x, q[1].y, q[1].z, q[1].w = vals
-        enc = StampedDoublesCdr(frame, 7)
-        _same(enc, enc.encode(ns, *vals), pose)
+        q[0].x, q[0].y, q[0].z, q[1].x, q[1].y, q[1].z, q[1].w = vals[:7]
+        check(pose, vals[:7])
         rotor = hm.RotorState(omega_rad_s=vals[0], angle_rad=vals[1], commanded_omega_rad_s=vals[2])
         rotor.header.stamp, rotor.header.frame_id = _stamp(ns), frame
-        enc = StampedDoublesCdr(frame, 3)
-        _same(enc, enc.encode(ns, *vals[:3]), rotor)
+        check(rotor, vals[:3])
+        tip = hm.TipState()
+        tip.header.stamp, tip.header.frame_id = _stamp(ns), frame
+        p, v, a = tip.position, tip.velocity, tip.acceleration
+        p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z = vals
+        check(tip, vals)
 
 
 def test_cdr_templates_are_what_rclpy_serializes():
@@ -130,22 +143,14 @@ def test_cdr_templates_are_what_rclpy_serializes():
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
 
-    from hopper_sim.common.cdr import JointStateCdr, TFMessageCdr, TipStateCdr
+    from hopper_sim.common.cdr import JointStateCdr, TFMessageCdr
 
     rng = random.Random(7)
     stamp, same = _stamp, _same
 
     for trial in range(40):
         ns = rng.randint(0, 2**31 * 10**9 - 1)
-        vals = [rng.uniform(-1e3, 1e3) for _ in range(9)]
         frame = "w" * rng.randint(0, 9)
-        tip = hm.TipState()
-        tip.header.stamp, tip.header.frame_id = stamp(ns), frame
-        p, v, a = tip.position, tip.velocity, tip.acceleration
-        p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z = vals
-        enc = TipStateCdr(frame)
-        same(enc, enc.encode(ns, vals[:3], vals[3:6], vals[6:]), tip)
-
         names = [f"J{'x' * rng.randint(0, 7)}{i}" for i in range(rng.randint(1, 10))]
         q, qd, tau = ([rng.uniform(-5, 5) for _ in names] for _ in range(3))
         js = JointState(name=names, position=q, velocity=qd, effort=tau)
