@@ -81,7 +81,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         choices=[s.value for s in Streams],
         default=Streams.FULL.value,
         help="full: every topic of the contract; lean: no viewer topics, the tip once per "
-        "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 % faster)",
+        "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 %% faster)",
     )
     ap.add_argument(
         "--composition",
