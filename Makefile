@@ -9,6 +9,8 @@ MSGS_STAMP := $(VENV)/.hopper-msgs
 TF2_STAMP  := $(VENV)/.hopper-tf2-msgs
 STEP_LIB   := $(VENV)/lib/hopper/hopper_step_plugin.so
 STEP_SRC   := hopper_sim/body/native/hopper_step_plugin.cpp
+FLOW_LIB   := $(VENV)/lib/hopper/asm_flow.so
+FLOW_SRC   := hopper_asm/native/asm_flow.c
 MSG_BUILD  := build/hopper_interfaces_msgs
 TF2_SRC    := hopper_interfaces_msgs/upstream/tf2_msgs
 TF2_BUILD  := build/tf2_msgs
@@ -25,7 +27,7 @@ TEST_ARGS ?=
 
 .PHONY: setup demo test lint clean distclean foxglove-js check-foxglove
 
-setup: $(MSGS_STAMP) $(TF2_STAMP) $(STEP_LIB)
+setup: $(MSGS_STAMP) $(TF2_STAMP) $(STEP_LIB) $(FLOW_LIB)
 
 $(DEPS_STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -61,6 +63,10 @@ $(TF2_STAMP): $(DEPS_STAMP) $(wildcard $(TF2_SRC)/msg/*.msg) $(TF2_SRC)/CMakeLis
 # the plugin headers of its own source distribution (downloaded once into build/).
 $(STEP_LIB): $(DEPS_STAMP) $(STEP_SRC) hopper_sim/body/native_step.py
 	$(PY) -m hopper_sim.body.native_step build --force --work build/native_step
+
+# The ASM's integrator in C (hopper_asm/native_flow.py): the same bits as its Python.
+$(FLOW_LIB): $(DEPS_STAMP) $(FLOW_SRC) hopper_asm/native_flow.py
+	$(PY) -m hopper_asm.native_flow build --force
 
 demo: setup
 	$(PY) run_demo.py $(DEMO_ARGS)

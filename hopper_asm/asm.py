@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from hopper_asm.activity import KOverD, Progress
+from hopper_asm.native_flow import native_flow
 from hopper_asm.potential import Potential, horner_source
 
 STIFF_RELAX = 60.0  # stiffness * remaining time above which omega has relaxed
@@ -76,6 +77,16 @@ def midpoint_flow(potential: Potential):
              "MAX_MOVE_RAD_S": MAX_MOVE_RAD_S}  # fmt: skip
     exec("\n".join(source), scope)  # noqa: S102 - built from the potential's floats
     return scope["integrate"]
+
+
+def flow(potential: Potential):
+    """``midpoint_flow(potential)``'s integrator in C where it is built
+    (``native_flow``: the same bits, ~5x faster), the generated Python otherwise."""
+    native = native_flow(
+        [float(c) for c in potential.du], [float(c) for c in potential.d2u],
+        STIFF_RELAX, MAX_MOVE_RAD_S, MAX_SUBSTEPS,
+    )  # fmt: skip
+    return native or midpoint_flow(potential)
 
 
 class InvalidReading(ValueError):
@@ -136,7 +147,7 @@ class Asm:
             raise ValueError(f"sigma must be finite and >= 0, got {cfg.sigma}")
         self.cfg = cfg
         self.potential = Potential(list(cfg.attractors_rad_s))
-        self._flow = midpoint_flow(self.potential)
+        self._flow = flow(self.potential)
         self.rng = make_rng(rng)
         a = self.potential.attractors
         if cfg.initial == "first":

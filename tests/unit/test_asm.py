@@ -261,3 +261,61 @@ def test_the_examples_take_both_branches_and_the_guard_stops_a_runaway(monkeypat
     monkeypatch.setattr(asm, "MAX_SUBSTEPS", 3)
     with pytest.raises(RuntimeError, match="did not finish"):
         asm.midpoint_flow(Potential([27.5, 42.5]))(27.5, 0.7, 150.0, 0.05)
+
+
+def _native(potential, max_substeps=None):
+    from hopper_asm.asm import MAX_MOVE_RAD_S, MAX_SUBSTEPS, STIFF_RELAX
+    from hopper_asm.native_flow import library_path, native_flow
+
+    fn = native_flow(
+        [float(c) for c in potential.du], [float(c) for c in potential.d2u],
+        STIFF_RELAX, MAX_MOVE_RAD_S, max_substeps or MAX_SUBSTEPS,
+    )  # fmt: skip
+    assert fn is not None, f"the ASM's native integrator is not built ({library_path()})"
+    return fn
+
+
+@settings(max_examples=300, deadline=None)
+@example(attractors=[27.5, 42.5], w=27.5, a=0.7, eps=150.0, dt=0.05)  # steps the period
+@example(attractors=[27.5, 42.5], w=30.0, a=5.0, eps=-80.0, dt=0.05)  # relaxes: stiff
+@given(
+    attractors=st.lists(st.floats(0.0, 80.0), min_size=1, max_size=4, unique=True).filter(
+        lambda a: min((abs(x - y) for x in a for y in a if x != y), default=1.0) > 0.5
+    ),
+    w=st.floats(-20.0, 100.0),
+    a=st.floats(0.0, 40.0),
+    eps=st.floats(-400.0, 400.0),
+    dt=st.floats(1e-3, 0.2),
+)
+def test_the_native_integrator_is_the_generated_one_bit_for_bit(attractors, w, a, eps, dt):
+    from hopper_asm.asm import midpoint_flow
+
+    potential = Potential(attractors)
+    got = _native(potential)(w, a, eps, dt)
+    assert _bits(got) == _bits(midpoint_flow(potential)(w, a, eps, dt))
+
+
+def test_the_native_integrator_takes_both_branches_and_its_guard_stops_a_runaway():
+    flow = _native(Potential([27.5, 42.5]))
+    assert flow(27.5, 0.7, 150.0, 0.05)[1] is False
+    assert flow(30.0, 5.0, -80.0, 0.05)[1] is True
+    with pytest.raises(RuntimeError, match="did not finish"):
+        _native(Potential([27.5, 42.5]), max_substeps=3)(27.5, 0.7, 150.0, 0.05)
+
+
+def test_the_asm_integrates_natively_where_built_and_in_python_otherwise(monkeypatch, tmp_path):
+    """The same omegas over a trial's worth of readings either way."""
+    from hopper_asm import asm as asm_mod
+    from hopper_asm.native_flow import LIBRARY_ENV
+
+    def omegas() -> tuple[list[float], object]:
+        a = Asm(asm_config(sigma=150.0), rng=3)
+        return [a.step(d).omega_rad_s for d in np.linspace(1.41, 0.2, 400)], a._flow
+
+    native, native_fn = omegas()
+    monkeypatch.setenv(LIBRARY_ENV, str(tmp_path / "missing.so"))
+    python, python_fn = omegas()
+    assert native_fn.__module__ == "hopper_asm.native_flow"
+    assert python_fn.__module__ != "hopper_asm.native_flow"
+    assert native == python
+    assert asm_mod.flow(Potential([27.5, 42.5])).__module__ != "hopper_asm.native_flow"

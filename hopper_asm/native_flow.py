@@ -1,0 +1,99 @@
+"""The ASM's integrator in C (no rclpy): ``asm.midpoint_flow``'s substeps, the same bits.
+
+A control period takes ~60-180 adaptive midpoint substeps of dw/dt = -U'(w) a + eps; in
+Python (the generated code of ``asm.midpoint_flow``) ~96 us a period here, the composed
+trial's largest cost beside the physics and the recorder; in C (``native/asm_flow.c``,
+through ctypes) ~18 us, the same operations in the same order without fused
+multiply-adds: the same bits (``tests/unit/test_asm_native_flow.py``). ``Asm`` uses it
+when it is built and the generated Python otherwise.
+
+Built by ``make setup`` (``python -m hopper_asm.native_flow build``) with the C compiler
+(``CC``, default ``cc``) into the venv:
+
+    python -m hopper_asm.native_flow build [--force]   # build into the venv
+    python -m hopper_asm.native_flow where             # print the library's path
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from hopper_sim.common.cli import OneLineParser
+
+SOURCE = Path(__file__).with_name("native") / "asm_flow.c"
+CFLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
+LIBRARY_ENV = "HOPPER_ASM_FLOW"
+_DONE, _STIFF = 0, 1
+
+
+def library_path() -> Path:
+    """Where ``build`` puts the library (the venv); ``HOPPER_ASM_FLOW`` names another."""
+    default = Path(sys.prefix) / "lib" / "hopper" / "asm_flow.so"
+    return Path(os.environ.get(LIBRARY_ENV) or default)
+
+
+def build(force: bool = False) -> Path:
+    """Compile ``native/asm_flow.c`` into ``library_path()`` (unless it is newer)."""
+    out = library_path()
+    if out.exists() and not force and out.stat().st_mtime >= SOURCE.stat().st_mtime:
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
+        lib = Path(tmp) / out.name
+        cmd = [os.environ.get("CC", "cc"), *CFLAGS, str(SOURCE), "-o", str(lib)]
+        subprocess.run(cmd, check=True)
+        os.replace(lib, out)
+    return out
+
+
+def native_flow(
+    du, d2u, stiff_relax: float, max_move_rad_s: float, max_substeps: int
+) -> Callable[[float, float, float, float], tuple[float, bool]] | None:
+    """``integrate(w, a, eps, dt) -> (w, stiff)`` as ``asm.midpoint_flow`` makes it, for the
+    potential whose U' and U'' have the coefficients ``du`` and ``d2u`` (lowest power
+    first), in C; None where the library is not built."""
+    path = library_path()
+    if not path.exists():
+        return None
+    fn = ctypes.CDLL(str(path)).hopper_asm_flow
+    d = ctypes.c_double
+    fn.argtypes = [ctypes.POINTER(d), d, d, d, d, ctypes.POINTER(d)]
+    fn.restype = ctypes.c_int
+    values = [len(du), len(d2u), stiff_relax, max_move_rad_s, max_substeps, *du, *d2u]
+    params = (d * len(values))(*map(float, values))
+    out = d()
+    ref = ctypes.byref(out)
+
+    def integrate(w: float, a: float, eps: float, dt: float) -> tuple[float, bool]:
+        code = fn(params, w, a, eps, dt, ref)
+        if code < 0:
+            raise RuntimeError("ASM integrator did not finish the period")
+        return out.value, code == _STIFF
+
+    return integrate
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = OneLineParser(prog="python -m hopper_asm.native_flow", description=__doc__)
+    ap.add_argument("verb", choices=("build", "where"))
+    ap.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    args = ap.parse_args(argv)
+    if args.verb == "where":
+        print(library_path())
+        return 0
+    if shutil.which(os.environ.get("CC", "cc")) is None:
+        print("native_flow: no C compiler (set CC)", file=sys.stderr)
+        return 2
+    print(f"ASM integrator: {build(args.force)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
