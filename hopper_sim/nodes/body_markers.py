@@ -5,7 +5,9 @@ The message is built once and updated in place: a Jazzy ``Marker`` carries a tex
 a mesh file and a dozen more nested fields, and constructing four of them cost ~0.4 ms
 per array here, more than the publishing; only stamps and points change. The simulator
 publishes its CDR bytes (``encode``): serializing the array took ~157 us a message (rclpy,
-made canonical), patching its stamps and 18 points into a template a few us.
+made canonical); its stamps and 18 points packed into the template's bytes as one struct,
+~24 us here with the points' transforms (54 us with a pack_into per field and the links
+looked up by name in every sample).
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ _LAYOUT = (
 class BodyMarkers:
     def __init__(self, robot: RobotParams, physics: HopperPhysics, frame_id: str = "world"):
         self.robot, self.physics = robot, physics
+        self._motor_offset, self._rotor_offset = (robot.l_o_m, 0.0, 0.0), (robot.l_r_m, 0.0, 0.0)
+        self._links: tuple[list[int], int, int] | None = None  # made at the first poses
         self.g_foot = [tuple(map(float, g)) for g in contact_points_foot_frame(robot)]
         self.msg = MarkerArray()
         markers = []
@@ -72,21 +76,33 @@ class BodyMarkers:
                 raise RuntimeError("marker template: a patched field is not where it is unique")
             return at
 
-        self._stamp_at = [offset(st) for st in stamps]
-        self._point_at = [offset(pt) for pt in points]
-        self._buf = bytearray(data)
+        stamp_at = [offset(st) for st in stamps]
+        point_at = [offset(pt) for pt in points]
+        # The whole array as one struct (one pack of ~60 values: ~4 us against ~22 for a
+        # pack_into per stamp and point): per marker the fixed bytes up to its stamp, the
+        # stamp, the fixed bytes up to its points and its points, which follow each other.
+        layout, self._fixed, pos, k = "<", [], 0, 0
+        for (_, _, n_points, _, _), at in zip(_LAYOUT, stamp_at, strict=True):
+            first = point_at[k]
+            if point_at[k : k + n_points] != [first + 24 * i for i in range(n_points)]:
+                raise RuntimeError("marker template: a marker's points are not contiguous")
+            self._fixed.append((data[pos:at], data[at + 8 : first]))
+            layout += f"{at - pos}siI{first - at - 8}s{3 * n_points}d"
+            pos, k = first + 24 * n_points, k + n_points
+        self._tail = data[pos:]
+        self._struct = struct.Struct(f"{layout}{len(self._tail)}s")
+        assert self._struct.size == len(data)
 
     def encode(self, stamp_ns: int, poses: list | None = None) -> bytes:
         """The array as CDR bytes, stamped ``stamp_ns`` (ns), for the body in ``poses``
         (``HopperPhysics.link_poses()`` at that instant: a tip sample's; None: now)."""
-        buf, pack = self._buf, struct.pack_into
-        sec_nsec = divmod(stamp_ns, 1_000_000_000)
-        for at in self._stamp_at:
-            pack("<iI", buf, at, *sec_nsec)
-        xyz = (p for points in self._coords(poses) for p in points)
-        for at, (x, y, z) in zip(self._point_at, xyz, strict=True):
-            pack("<3d", buf, at, x, y, z)
-        return bytes(buf)
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        values: list = []
+        for (head, gap), points in zip(self._fixed, self._coords(poses), strict=True):
+            values += (head, sec, nsec, gap)
+            for point in points:
+                values += point
+        return self._struct.pack(*values, self._tail)
 
     def update(self, stamp: Time, poses: list | None = None) -> MarkerArray:
         """The array stamped ``stamp`` for the body in ``poses`` (None: now)."""
@@ -100,22 +116,30 @@ class BodyMarkers:
     def _coords(self, poses: list | None) -> tuple[list, ...]:
         """Each marker's points (m, world frame) for the body in ``poses`` (None: now)."""
         poses = self.physics.link_poses() if poses is None else poses
+        if self._links is None:  # a body lists its links in one order (link_poses)
+            self._links = _link_index(poses)
+        beam_at, motor_at, rotor_at = self._links
+        transform = pb.multiplyTransforms
         foot_pos, foot_orn = poses[0][1], poses[0][2]
-        g = [pb.multiplyTransforms(foot_pos, foot_orn, p, _IDENTITY)[0] for p in self.g_foot]
-        beam = [pose[1] for pose in poses if pose[0].startswith("seg")]
-        motor = next(pose for pose in poses if pose[0] == "motor")
-        rotor = next(pose for pose in poses if pose[0] == "rotor")
-        motor_body = pb.multiplyTransforms(
-            motor[1], motor[2], (self.robot.l_o_m, 0.0, 0.0), _IDENTITY
-        )[0]
-        rotor_mass = pb.multiplyTransforms(
-            rotor[1], rotor[2], (self.robot.l_r_m, 0.0, 0.0), _IDENTITY
-        )[0]
-        mid_front = [(a + b) / 2 for a, b in zip(g[0], g[1], strict=True)]
-        mid_back = [(a + b) / 2 for a, b in zip(g[2], g[3], strict=True)]
+        g0, g1, g2, g3 = (transform(foot_pos, foot_orn, p, _IDENTITY)[0] for p in self.g_foot)
+        motor, rotor = poses[motor_at], poses[rotor_at]
+        motor_body = transform(motor[1], motor[2], self._motor_offset, _IDENTITY)[0]
+        rotor_mass = transform(rotor[1], rotor[2], self._rotor_offset, _IDENTITY)[0]
+        mid_front = ((g0[0] + g1[0]) / 2, (g0[1] + g1[1]) / 2, (g0[2] + g1[2]) / 2)
+        mid_back = ((g2[0] + g3[0]) / 2, (g2[1] + g3[1]) / 2, (g2[2] + g3[2]) / 2)
         return (
-            [g[0], g[1], g[2], g[3], mid_front, mid_back],
-            [*beam, motor[1], motor_body],
+            [g0, g1, g2, g3, mid_front, mid_back],
+            [*(poses[i][1] for i in beam_at), motor[1], motor_body],
             [motor_body],
             [rotor_mass],
         )
+
+
+def _link_index(poses: list) -> tuple[list[int], int, int]:
+    """Where the beam's segments, the motor and the rotor are in ``link_poses``' list."""
+    names = [pose[0] for pose in poses]
+    return (
+        [i for i, name in enumerate(names) if name.startswith("seg")],
+        names.index("motor"),
+        names.index("rotor"),
+    )
