@@ -134,6 +134,12 @@ class SimNode(ComposableNode):
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
         self._last_goal: GoalDistance | None = None
+        # The reading's clock and goal distance, objects the time sources and controllers
+        # read: one of each, updated every period (~3 us less a period than new ones; the
+        # middleware and the composition take a message's bytes when it is published)
+        self._clock_msg = Clock()
+        self._goal_msg = GoalDistance(goal=Point(x=p["goal_x_m"], y=p["goal_y_m"], z=0.0))
+        self._goal_msg.header.frame_id = "world"
         self.markers = BodyMarkers(robot, self.sim.physics)
         self._trial_wall_s = 0.0
         self.failure = ""  # why the trial could not go on (Phase.FAILED)
@@ -212,7 +218,8 @@ class SimNode(ComposableNode):
     # ------------------------------------------------------------------ publishing
     def _publish_reading(self, r) -> None:
         st = to_stamp(r.stamp_ns)
-        self.pub_clock.publish(Clock(clock=st))
+        self._clock_msg.clock = st
+        self.pub_clock.publish(self._clock_msg)
         # The pose and the rotor state as CDR bytes (as the sample streams): only a
         # recorder or a viewer reads them, and the objects cost ~10 us a period to build.
         sec, nsec = st.sec, st.nanosec
@@ -225,11 +232,8 @@ class SimNode(ComposableNode):
         self.pub_rotor.publish(
             _PACK_ROTOR(sec, nsec, "motor", float(omega), float(angle), self.sim.omega_rad_s)
         )
-        g = GoalDistance(
-            distance_m=float(r.distance_m),
-            goal=Point(x=self.p["goal_x_m"], y=self.p["goal_y_m"], z=0.0),
-        )
-        g.header.stamp, g.header.frame_id = st, "world"
+        g = self._goal_msg
+        g.header.stamp, g.distance_m = st, float(r.distance_m)
         self._last_goal = g
         self.pub_goal.publish(g)
         self._publish_status(self.sim.phase, self.sim.reason)
