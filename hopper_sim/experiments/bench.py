@@ -3,7 +3,8 @@
     python -m hopper_sim.experiments.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
 
 Prints a table (real-time factor = sim s / wall s), then the ratios: each graph row against
-the bare core (row 2's path) run just before and just after it. Rows:
+the bare core (row 2's path) on the same commands (the rotor omegas the graph applied:
+the same trial's physics), run just before and just after it. Rows:
  1. stepSimulation alone (time inside it during a run of the Python-step core, where
     the forces are computed outside it: the engine's floor; that run is timed per call
     and not used for row 2p)
@@ -40,12 +41,16 @@ from pathlib import Path
 import pybullet as pb
 import yaml
 
+from hopper_interfaces_msgs.msg import RotorState
 from hopper_sim.body import physics as physics_mod
 from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
+from hopper_sim.common import contract
+from hopper_sim.common.cdr import HEADER_FIELDS, reader
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Composition, Phase, expected_counts
+from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.experiments.calibrate import load_config, run_duration_s, run_list, variant
 from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.experiments.characterize import run_constant
@@ -54,13 +59,20 @@ from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSp
 from hopper_sim.nodes.sim_params import sim_config
 from hopper_sim.recording.bag_reader import read_bag
 
+READ_HELD = reader(RotorState, [*HEADER_FIELDS[:2], "commanded_omega_rad_s"])
+
 
 def bench_core(
-    duration_s: float, physics_step: PhysicsStep, omega: float = 42.5, floor: bool = False
+    duration_s: float,
+    physics_step: PhysicsStep,
+    omega: float = 42.5,
+    floor: bool = False,
+    omegas: list[float] | None = None,
 ) -> tuple[float, float | None]:
-    """RTF of the bare core; with ``floor``, also of stepSimulation alone inside the same
-    run (timed by a wrapper around each call, which slows the run it times: the core's
-    reference runs go without it)."""
+    """RTF of the bare core holding ``omega`` (rad/s), or ``omegas[k]`` over period k (a
+    graph's commands: the same trial's physics); with ``floor``, also of stepSimulation
+    alone inside the same run (timed by a wrapper around each call, which slows the run it
+    times: the core's reference runs go without it)."""
     inside = [0.0]
     real_step = pb.stepSimulation
 
@@ -75,10 +87,11 @@ def bench_core(
         physics_mod.pb.stepSimulation = timed
     try:
         inside[0] = 0.0
+        held = iter(omegas or ())
         t0 = time.perf_counter()
         while sim.phase is Phase.RUNNING:
             sim.reading()
-            sim.advance(omega)
+            sim.advance(next(held, omega))
         wall = time.perf_counter() - t0
     finally:
         physics_mod.pb.stepSimulation = real_step
@@ -134,20 +147,23 @@ class RssWatch:
 
 
 def bench_row(duration_s: float, tmp: Path, repeats: int = 3, **kw) -> dict:
-    """One graph row, run ``repeats`` times between runs of the bare core: this VM's
-    speed wanders by up to ~2x between runs seconds apart (the same 30 s of the graph's
-    own physics seen taking 0.92-2.14 s), so each run of the graph is compared with the
-    core just before and just after it and the row keeps the medians: ``rtf``, the ratio
-    to the core (``core_ratio``) and the share of its wall time the graph spent in its own
-    physics (``physics_share``, physics_s / wall_s: 1 would be a graph that costs
-    nothing beside its physics; measured within one run)."""
-    cores = [bench_core(duration_s, PhysicsStep.NATIVE)[0]]
-    runs = []
+    """One graph row, run ``repeats`` times, each followed by a run of the bare core on
+    the same commands (the rotor omegas the graph's simulator applied, period by period:
+    the same trial's physics, bit for bit): this VM's speed wanders by up to ~2x between
+    runs seconds apart (the same 30 s of the graph's own physics seen taking 0.92-2.14 s),
+    so each run of the graph is compared with the core runs just before and just after it
+    and the row keeps the medians: ``rtf``, the ratio to the core (``core_ratio``) and the
+    share of its wall time the graph spent in its own physics (``physics_share``,
+    physics_s / wall_s: 1 would be a graph that costs nothing beside its physics;
+    measured within one run)."""
+    cores, runs = [], []
     for i in range(repeats):
         (tmp / str(i)).mkdir(parents=True)
         runs.append(bench_graph(duration_s, tmp=tmp / str(i), **kw))
-        cores.append(bench_core(duration_s, PhysicsStep.NATIVE)[0])
-    ratios = [r["rtf"] / ((a + b) / 2) for r, a, b in zip(runs, cores, cores[1:], strict=False)]
+        omegas = runs[0]["omegas"]
+        cores.append(bench_core(duration_s, PhysicsStep.NATIVE, omegas=omegas)[0])
+    before = cores[:1] + cores[:-1]  # the first run has a core after it only
+    ratios = [r["rtf"] / ((a + b) / 2) for r, a, b in zip(runs, before, cores, strict=True)]
     row = sorted(runs, key=lambda r: r["rtf"])[len(runs) // 2]  # the median run
     row["core_ratio"] = statistics.median(ratios)
     row["core_rtf"] = statistics.median(cores)
@@ -197,11 +213,16 @@ def bench_graph(
         "split": (timing["physics_s"], timing["publish_s"], timing["wait_s"]),
         "rss_kb": rss.peak,
     }
+    out["omegas"] = [node_params("constant", {})["omega_rad_s"]] if controller == "constant" else []
     if record:
-        counts, size = {}, 0
+        counts, size, applied = {}, 0, {}
         for m in read_bag(run_dir):
             counts[m.topic.name] = counts.get(m.topic.name, 0) + 1
             size += len(m.data)
+            if m.topic.name == contract.ROTOR_STATE:  # the omega held over the period before
+                sec, nsec, held = READ_HELD(m.data)
+                applied[sec * NS_PER_S + nsec] = held
+        out["omegas"] = [applied[t] for t in sorted(applied)][1:]  # t_0: none yet
         sim = node_params("sim", spec.overrides["sim"])
         expected = expected_counts(
             duration_s,

@@ -433,3 +433,37 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     assert shares and len(shares.group(1).split(", ")) == 5, out.stdout
     assert all(0 < float(x.split()[1]) < 1 for x in shares.group(1).split(", ")), out.stdout
     assert out.stdout.count("dropped vs expected: none") == 4, out.stdout
+
+
+def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp_path):
+    """The omegas a graph row hands the bare core are the commands its simulator applied,
+    period by period, and the core replays them: its trajectory ends where the graph's
+    did (the same physics, bit for bit)."""
+    from rclpy.serialization import deserialize_message
+
+    from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
+    from hopper_sim.body.robot_params import load_robot_params
+    from hopper_sim.body.simulator import HopperSimulator
+    from hopper_sim.common.contract import Composition
+    from hopper_sim.experiments.bench import bench_graph
+    from hopper_sim.nodes.sim_params import sim_config
+
+    run = bench_graph(2.0, "asm", True, tmp_path, composition=Composition.COMPOSED)
+    run_dir = next(tmp_path.iterdir())
+    commands, last_distance = {}, None
+    for m in read_bag(run_dir):
+        if m.topic.name == contract.ROTOR_COMMAND:
+            cmd = deserialize_message(m.data, RotorCommand)
+            commands[cmd.header.stamp.sec * 10**9 + cmd.header.stamp.nanosec] = cmd.omega_rad_s
+        elif m.topic.name == contract.GOAL_DISTANCE:
+            last_distance = deserialize_message(m.data, GoalDistance).distance_m
+    assert len(run["omegas"]) == 40 and len(set(run["omegas"])) > 1
+    # the controller answers the last reading too (t = 2 s), which no period applies
+    assert run["omegas"] == [commands[t] for t in sorted(commands)][:-1]
+    sim = HopperSimulator(load_robot_params(), sim_config(duration_s=2.0))
+    try:
+        for omega in run["omegas"]:
+            sim.advance(omega)
+        assert sim.reading().distance_m == last_distance
+    finally:
+        sim.close()
