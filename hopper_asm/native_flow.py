@@ -18,14 +18,13 @@ from __future__ import annotations
 
 import ctypes
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.native_lib import build_command, run_build_command, venv_library
 
 SOURCE = Path(__file__).with_name("native") / "asm_flow.c"
 CFLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
@@ -35,8 +34,7 @@ _DONE, _STIFF = 0, 1
 
 def library_path() -> Path:
     """Where ``build`` puts the library (the venv); ``HOPPER_ASM_FLOW`` names another."""
-    default = Path(sys.prefix) / "lib" / "hopper" / "asm_flow.so"
-    return Path(os.environ.get(LIBRARY_ENV) or default)
+    return venv_library("asm_flow.so", LIBRARY_ENV)
 
 
 def build(force: bool = False) -> Path:
@@ -60,9 +58,10 @@ def native_flow(
     potential whose U' and U'' have the coefficients ``du`` and ``d2u`` (lowest power
     first), in C; None where the library is not built."""
     path = library_path()
-    if not path.exists():
+    try:  # not built, or built for another machine: the generated Python (the same bits)
+        fn = ctypes.CDLL(str(path)).hopper_asm_flow
+    except (OSError, AttributeError):
         return None
-    fn = ctypes.CDLL(str(path)).hopper_asm_flow
     d = ctypes.c_double
     fn.argtypes = [ctypes.POINTER(d), d, d, d, d, ctypes.POINTER(d)]
     fn.restype = ctypes.c_int
@@ -81,18 +80,12 @@ def native_flow(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = OneLineParser(prog="python -m hopper_asm.native_flow", description=__doc__)
-    ap.add_argument("verb", choices=("build", "where"))
-    ap.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    ap, _ = build_command("python -m hopper_asm.native_flow", __doc__, "the ASM integrator")
     args = ap.parse_args(argv)
-    if args.verb == "where":
-        print(library_path())
-        return 0
-    if shutil.which(os.environ.get("CC", "cc")) is None:
-        print("native_flow: no C compiler (set CC)", file=sys.stderr)
-        return 2
-    print(f"ASM integrator: {build(args.force)}")
-    return 0
+    compiler = ("CC", "cc")
+    return run_build_command(
+        args, "ASM integrator", compiler, library_path, lambda a: build(a.force)
+    )
 
 
 if __name__ == "__main__":

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import enum
 import os
-import shutil
 import struct
 import subprocess
 import sys
@@ -29,7 +28,7 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.native_lib import build_command, run_build_command, venv_library
 
 SOURCE = Path(__file__).with_name("native") / "hopper_step_plugin.cpp"
 # PyBullet looks up initPlugin<postfix>, preTickPluginCallback<postfix>, ...
@@ -68,8 +67,7 @@ class NativeStepUnavailable(RuntimeError):
 def library_path() -> Path:
     """Where ``build`` puts the plugin: inside the venv (it links against its pybullet);
     ``HOPPER_STEP_PLUGIN`` names another one."""
-    default = Path(sys.prefix) / "lib" / "hopper" / "hopper_step_plugin.so"
-    return Path(os.environ.get(PLUGIN_ENV) or default)
+    return venv_library("hopper_step_plugin.so", PLUGIN_ENV)
 
 
 def _pybullet_version() -> str:
@@ -162,22 +160,13 @@ class NativeStep:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = OneLineParser(prog="python -m hopper_sim.body.native_step", description=__doc__)
-    sub = ap.add_subparsers(dest="verb", required=True)
-    b = sub.add_parser("build", help="build the plugin into the venv")
-    b.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    b.add_argument("--work", type=Path, default=Path("build/native_step"),
-                   help="where pybullet's source distribution is kept")  # fmt: skip
-    sub.add_parser("where", help="print the plugin's path")
+    ap, build_verb = build_command("python -m hopper_sim.body.native_step", __doc__, "the plugin")
+    build_verb.add_argument("--work", type=Path, default=Path("build/native_step"),
+                            help="where pybullet's source distribution is kept")  # fmt: skip
     args = ap.parse_args(argv)
-    if args.verb == "where":
-        print(library_path())
-        return 0
-    if shutil.which(os.environ.get("CXX", "c++")) is None:
-        print("native_step: no C++ compiler (set CXX)", file=sys.stderr)
-        return 2
-    print(f"native step: {build(args.work, args.force)}")
-    return 0
+    return run_build_command(
+        args, "native step", ("CXX", "c++"), library_path, lambda a: build(a.work, a.force)
+    )
 
 
 if __name__ == "__main__":

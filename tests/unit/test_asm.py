@@ -232,18 +232,24 @@ def _bits(result) -> tuple:
     return struct.pack("<d", w), stiff
 
 
-@settings(max_examples=300, deadline=None)
-@example(attractors=[27.5, 42.5], w=27.5, a=0.7, eps=150.0, dt=0.05)  # steps the period
-@example(attractors=[27.5, 42.5], w=30.0, a=5.0, eps=-80.0, dt=0.05)  # relaxes: stiff
-@given(
-    attractors=st.lists(st.floats(0.0, 80.0), min_size=1, max_size=4, unique=True).filter(
-        lambda a: min((abs(x - y) for x in a for y in a if x != y), default=1.0) > 0.5
-    ),
-    w=st.floats(-20.0, 100.0),
-    a=st.floats(0.0, 40.0),
-    eps=st.floats(-400.0, 400.0),
-    dt=st.floats(1e-3, 0.2),
-)
+def _flow_cases(test):
+    """An integrator's cases: any potential of one to four attractors, omega, activity,
+    held noise and period, and two that take each of its branches."""
+    test = given(
+        attractors=st.lists(st.floats(0.0, 80.0), min_size=1, max_size=4, unique=True).filter(
+            lambda a: min((abs(x - y) for x in a for y in a if x != y), default=1.0) > 0.5
+        ),
+        w=st.floats(-20.0, 100.0),
+        a=st.floats(0.0, 40.0),
+        eps=st.floats(-400.0, 400.0),
+        dt=st.floats(1e-3, 0.2),
+    )(test)
+    test = example(attractors=[27.5, 42.5], w=30.0, a=5.0, eps=-80.0, dt=0.05)(test)  # stiff
+    test = example(attractors=[27.5, 42.5], w=27.5, a=0.7, eps=150.0, dt=0.05)(test)  # steps
+    return settings(max_examples=300, deadline=None)(test)
+
+
+@_flow_cases
 def test_the_generated_integrator_is_the_loop_bit_for_bit(attractors, w, a, eps, dt):
     from hopper_asm.asm import midpoint_flow
 
@@ -275,18 +281,7 @@ def _native(potential, max_substeps=None):
     return fn
 
 
-@settings(max_examples=300, deadline=None)
-@example(attractors=[27.5, 42.5], w=27.5, a=0.7, eps=150.0, dt=0.05)  # steps the period
-@example(attractors=[27.5, 42.5], w=30.0, a=5.0, eps=-80.0, dt=0.05)  # relaxes: stiff
-@given(
-    attractors=st.lists(st.floats(0.0, 80.0), min_size=1, max_size=4, unique=True).filter(
-        lambda a: min((abs(x - y) for x in a for y in a if x != y), default=1.0) > 0.5
-    ),
-    w=st.floats(-20.0, 100.0),
-    a=st.floats(0.0, 40.0),
-    eps=st.floats(-400.0, 400.0),
-    dt=st.floats(1e-3, 0.2),
-)
+@_flow_cases
 def test_the_native_integrator_is_the_generated_one_bit_for_bit(attractors, w, a, eps, dt):
     from hopper_asm.asm import midpoint_flow
 
@@ -319,3 +314,6 @@ def test_the_asm_integrates_natively_where_built_and_in_python_otherwise(monkeyp
     assert python_fn.__module__ != "hopper_asm.native_flow"
     assert native == python
     assert asm_mod.flow(Potential([27.5, 42.5])).__module__ != "hopper_asm.native_flow"
+    (tmp_path / "not_a_library.so").write_bytes(b"\0" * 64)  # built for another machine
+    monkeypatch.setenv(LIBRARY_ENV, str(tmp_path / "not_a_library.so"))
+    assert omegas()[0] == native
