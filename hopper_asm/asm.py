@@ -79,14 +79,18 @@ def midpoint_flow(potential: Potential):
     return scope["integrate"]
 
 
-def flow(potential: Potential):
-    """``midpoint_flow(potential)``'s integrator in C where it is built
-    (``native_flow``: the same bits, ~5x faster), the generated Python otherwise."""
-    native = native_flow(
+def native_midpoint_flow(potential: Potential, max_substeps: int = MAX_SUBSTEPS):
+    """``midpoint_flow(potential)``'s integrator in C (``native_flow``: the same bits,
+    ~5x faster), or None where it is not built."""
+    return native_flow(
         [float(c) for c in potential.du], [float(c) for c in potential.d2u],
-        STIFF_RELAX, MAX_MOVE_RAD_S, MAX_SUBSTEPS,
+        STIFF_RELAX, MAX_MOVE_RAD_S, max_substeps,
     )  # fmt: skip
-    return native or midpoint_flow(potential)
+
+
+def flow(potential: Potential):
+    """The integrator in C where it is built, the generated Python otherwise."""
+    return native_midpoint_flow(potential) or midpoint_flow(potential)
 
 
 class InvalidReading(ValueError):

@@ -4,7 +4,7 @@ A control period takes ~60-180 adaptive midpoint substeps of dw/dt = -U'(w) a + 
 Python (the generated code of ``asm.midpoint_flow``) ~96 us a period here, the composed
 trial's largest cost beside the physics and the recorder; in C (``native/asm_flow.c``,
 through ctypes) ~18 us, the same operations in the same order without fused
-multiply-adds: the same bits (``tests/unit/test_asm_native_flow.py``). ``Asm`` uses it
+multiply-adds: the same bits (``tests/unit/test_asm.py``). ``Asm`` uses it
 when it is built and the generated Python otherwise.
 
 Built by ``make setup`` (``python -m hopper_asm.native_flow build``) with the C compiler
@@ -29,7 +29,8 @@ from hopper_sim.common.native_lib import build_command, run_build_command, venv_
 SOURCE = Path(__file__).with_name("native") / "asm_flow.c"
 CFLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
 LIBRARY_ENV = "HOPPER_ASM_FLOW"
-_DONE, _STIFF = 0, 1
+COMPILER = ("CC", "cc")  # the environment variable naming it, and the default
+_STIFF = 1  # asm_flow.c's return code: the rest of the period relaxes onto the rest point
 
 
 def library_path() -> Path:
@@ -45,7 +46,7 @@ def build(force: bool = False) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
         lib = Path(tmp) / out.name
-        cmd = [os.environ.get("CC", "cc"), *CFLAGS, str(SOURCE), "-o", str(lib)]
+        cmd = [os.environ.get(*COMPILER), *CFLAGS, str(SOURCE), "-o", str(lib)]
         subprocess.run(cmd, check=True)
         os.replace(lib, out)
     return out
@@ -82,9 +83,8 @@ def native_flow(
 def main(argv: list[str] | None = None) -> int:
     ap, _ = build_command("python -m hopper_asm.native_flow", __doc__, "the ASM integrator")
     args = ap.parse_args(argv)
-    compiler = ("CC", "cc")
     return run_build_command(
-        args, "ASM integrator", compiler, library_path, lambda a: build(a.force)
+        args, "ASM integrator", COMPILER, library_path, lambda a: build(a.force)
     )
 
 

@@ -50,6 +50,7 @@ HEADERS = (
 CXXFLAGS = ("-O2", "-std=c++17", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
 
 PLUGIN_ENV = "HOPPER_STEP_PLUGIN"
+COMPILER = ("CXX", "c++")  # the environment variable naming it, and the default
 _CONFIGURE, _ENABLE, _TICKS = 1, 2, 3
 
 
@@ -102,7 +103,7 @@ def build(work: Path, force: bool = False) -> Path:
     if out.exists() and not force and out.stat().st_mtime >= SOURCE.stat().st_mtime:
         return out
     include = _fetch_headers(work)
-    cxx = os.environ.get("CXX", "c++")
+    cxx = os.environ.get(*COMPILER)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
         lib = Path(tmp) / out.name
@@ -165,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
                             help="where pybullet's source distribution is kept")  # fmt: skip
     args = ap.parse_args(argv)
     return run_build_command(
-        args, "native step", ("CXX", "c++"), library_path, lambda a: build(a.work, a.force)
+        args, "native step", COMPILER, library_path, lambda a: build(a.work, a.force)
     )
 
 

@@ -154,8 +154,8 @@ class IntraProcess:
         subs = tuple(self.subscriptions[topic])
         self._route[topic] = (subs, any(s.raw for s in subs))
         for pub in self.publishers.get(topic, ()) if sub.durable else ():
-            for msg, data in pub.kept or ():  # what transient-local publishers kept, as
-                sub.deliver(msg if data is None else data, data)  # it was (bytes)
+            for _msg, data in pub.kept or ():  # what transient-local publishers kept, as
+                sub.deliver(data, data)  # it was: its bytes (enqueue makes them for these)
         return sub
 
     def enqueue(self, pub: IntraPublisher, msg) -> bytes | None:

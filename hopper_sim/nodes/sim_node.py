@@ -133,10 +133,10 @@ class SimNode(ComposableNode):
             )
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
-        self._last_goal: GoalDistance | None = None
         # The reading's clock and goal distance, objects the time sources and controllers
         # read: one of each, updated every period (~3 us less a period than new ones; the
-        # middleware and the composition take a message's bytes when it is published)
+        # middleware and the composition take a message's bytes when it is published).
+        # The goal distance is also what a lockstep wait sends again.
         self._clock_msg = Clock()
         self._goal_msg = GoalDistance(goal=Point(x=p["goal_x_m"], y=p["goal_y_m"], z=0.0))
         self._goal_msg.header.frame_id = "world"
@@ -234,7 +234,6 @@ class SimNode(ComposableNode):
         )
         g = self._goal_msg
         g.header.stamp, g.distance_m = st, float(r.distance_m)
-        self._last_goal = g
         self.pub_goal.publish(g)
         self._publish_status(self.sim.phase, self.sim.reason)
 
@@ -378,7 +377,7 @@ class SimNode(ComposableNode):
                     f"lockstep: waiting {now - waited_since:.0f} s for the command of step "
                     f"{r.step} (t = {r.time_s:.2f} s); re-sending the reading"
                 )
-                self.pub_goal.publish(self._last_goal)
+                self.pub_goal.publish(self._goal_msg)
                 self._publish_status(Phase.WAITING, "waiting for command")
             if not rclpy.ok():
                 return False

@@ -269,14 +269,11 @@ def test_the_examples_take_both_branches_and_the_guard_stops_a_runaway(monkeypat
         asm.midpoint_flow(Potential([27.5, 42.5]))(27.5, 0.7, 150.0, 0.05)
 
 
-def _native(potential, max_substeps=None):
-    from hopper_asm.asm import MAX_MOVE_RAD_S, MAX_SUBSTEPS, STIFF_RELAX
-    from hopper_asm.native_flow import library_path, native_flow
+def _native(potential, **kw):
+    from hopper_asm.asm import native_midpoint_flow
+    from hopper_asm.native_flow import library_path
 
-    fn = native_flow(
-        [float(c) for c in potential.du], [float(c) for c in potential.d2u],
-        STIFF_RELAX, MAX_MOVE_RAD_S, max_substeps or MAX_SUBSTEPS,
-    )  # fmt: skip
+    fn = native_midpoint_flow(potential, **kw)
     assert fn is not None, f"the ASM's native integrator is not built ({library_path()})"
     return fn
 
