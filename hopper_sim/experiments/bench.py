@@ -1,6 +1,7 @@
 """Benchmark: the whole path against the bare physics, side by side in one run.
 
     python -m hopper_sim.experiments.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
+    python -m hopper_sim.experiments.bench --instructions [--instructions-runs 2,8]
 
 Prints a table (real-time factor = sim s / wall s), then the ratios: each graph row against
 the bare core (row 2's path) on the same commands (the rotor omegas the graph applied:
@@ -23,6 +24,10 @@ the same trial's physics), run just before and just after it. Rows:
  9. calibration throughput: body evaluations per minute, the runs ``hopper-calibrate``
     makes of one body (config/calibration.yaml) on ``--calibration-jobs`` workers, with
     each physics step
+
+``--instructions`` counts instead of timing (hopper_sim.experiments.instructions): the
+instructions per sim second of the core and of the composed graph under callgrind, the
+same count whatever the VM's speed.
 """
 
 from __future__ import annotations
@@ -215,14 +220,11 @@ def bench_graph(
     }
     out["omegas"] = [node_params("constant", {})["omega_rad_s"]] if controller == "constant" else []
     if record:
-        counts, size, applied = {}, 0, {}
+        counts, size = {}, 0
         for m in read_bag(run_dir):
             counts[m.topic.name] = counts.get(m.topic.name, 0) + 1
             size += len(m.data)
-            if m.topic.name == contract.ROTOR_STATE:  # the omega held over the period before
-                sec, nsec, held = READ_HELD(m.data)
-                applied[sec * NS_PER_S + nsec] = held
-        out["omegas"] = [applied[t] for t in sorted(applied)][1:]  # t_0: none yet
+        out["omegas"] = applied_omegas(run_dir)
         sim = node_params("sim", spec.overrides["sim"])
         expected = expected_counts(
             duration_s,
@@ -238,6 +240,17 @@ def bench_graph(
         out["msgs_per_s"] = sum(counts.values()) / wall
         out["mb_per_s"] = size / 1e6 / wall
     return out
+
+
+def applied_omegas(run_dir: Path) -> list[float]:
+    """The rotor omegas (rad/s) a recorded trial's simulator applied, control period by
+    control period (each rotor state carries the omega held over the period before it)."""
+    applied = {}
+    for m in read_bag(run_dir):
+        if m.topic.name == contract.ROTOR_STATE:
+            sec, nsec, held = READ_HELD(m.data)
+            applied[sec * NS_PER_S + nsec] = held
+    return [applied[t] for t in sorted(applied)][1:]  # t_0: none held yet
 
 
 def bench_campaign(sizes: list[int], duration_s: float, tmp: Path) -> dict:
@@ -264,7 +277,18 @@ def main(argv=None) -> int:
     ap.add_argument("--campaign-duration", type=float, default=5.0)
     ap.add_argument("--repeats", type=int, default=3, help="runs of each graph row (medians)")
     ap.add_argument("--calibration-jobs", type=int, default=2, help="workers of row 9 (0: skip it)")
+    ap.add_argument(
+        "--instructions", action="store_true",
+        help="count the instructions per sim second of the core and the composed graph under "
+        "callgrind instead (no timed rows; valgrind needed; ~15 min)",
+    )  # fmt: skip
+    ap.add_argument(
+        "--instructions-runs", default="2,8",
+        help="sim s of the short and the long run of each path under callgrind",
+    )  # fmt: skip
     args = ap.parse_args(argv)
+    if args.instructions:
+        return instruction_rows(ap, args.instructions_runs)
     if args.repeats < 1:
         ap.error(f"--repeats {args.repeats}: at least 1")
     if args.calibration_jobs < 0:
@@ -306,6 +330,24 @@ def main(argv=None) -> int:
                 f"campaign of {n} x {args.campaign_duration:g} s trials, {comp.value}: --jobs 1 "
                 f"{one:.1f} s, --jobs 2 {two:.1f} s, speed-up {one / two:.2f}"
             )
+    return 0
+
+
+def instruction_rows(ap: OneLineParser, runs: str) -> int:
+    """``--instructions``: validate, then count and print (hopper_sim.experiments.instructions)."""
+    from hopper_sim.experiments import instructions  # it imports this module
+
+    try:
+        short, long = (float(x) for x in runs.split(","))
+    except ValueError:
+        ap.error(f"--instructions-runs {runs!r}: two sim durations in s, short,long (e.g. 2,8)")
+    if not 0 < short < long:
+        ap.error(f"--instructions-runs {runs!r}: 0 < short < long")
+    missing = instructions.missing_tools()
+    if missing:
+        ap.error(f"--instructions needs {' and '.join(missing)} (Debian's valgrind package)")
+    rows = instructions.bench_instructions((short, long))
+    instructions.print_instructions(rows, (short, long))
     return 0
 
 

@@ -20,7 +20,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -101,7 +101,17 @@ class NodeProcess:
 class Graph:
     """A set of node processes sharing one leased ROS domain."""
 
-    def __init__(self, log_dir: Path, domain_id: int | None = None, env: dict | None = None):
+    def __init__(
+        self,
+        log_dir: Path,
+        domain_id: int | None = None,
+        env: dict | None = None,
+        prefix: Sequence[str] = (),
+    ):
+        """``prefix``: a command put before each node's interpreter (as ``ros2 run
+        --prefix``), e.g. a profiler or valgrind; it must exec or run the command it is
+        given in the same process for the graph's stop by pid to reach the node."""
+        self.prefix = list(prefix)
         self.lease = DomainLease(domain_id)
         self.domain_id = self.lease.domain_id
         self.log_dir = Path(log_dir)
@@ -137,8 +147,8 @@ class Graph:
         return node
 
     def start_module(self, name: str, module: str, args: Iterable[str] = ()) -> NodeProcess:
-        """Start ``python -m module args...`` with this interpreter."""
-        return self.start(name, [sys.executable, "-m", module, *args])
+        """Start ``python -m module args...`` with this interpreter (after the prefix)."""
+        return self.start(name, [*self.prefix, sys.executable, "-m", module, *args])
 
     # -- watching -----------------------------------------------------------------
     def failed(self) -> list[NodeProcess]:

@@ -45,8 +45,8 @@ class TrialSpec:
     foxglove: bool = False  # a Foxglove bridge beside the graph (overrides["foxglove"])
     labels: dict[str, str] = field(default_factory=dict)  # e.g. trial index, into the bag
     overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
-    start_timeout_s: float = 120.0
     composition: Composition = Composition.PROCESSES  # composed: one process (nodes.composed)
+    prefix: tuple[str, ...] = ()  # before each node's command (Graph's prefix), e.g. valgrind
 
 
 def node_params(role: str, overrides: dict | None = None) -> dict:
@@ -142,7 +142,7 @@ class TrialGraph:
             raise ParameterError(f"{spec.run_dir} already holds a run: choose another --bag")
         spec.run_dir.mkdir(parents=True, exist_ok=True)
         self.param_files = {r: write_params(r, spec.run_dir, overrides.get(r)) for r in self.roles}
-        self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id)
+        self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id, prefix=spec.prefix)
 
     @property
     def domain_id(self) -> int:

@@ -467,3 +467,29 @@ def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp
         assert sim.reading().distance_m == last_distance
     finally:
         sim.close()
+
+
+def test_a_trials_prefix_runs_before_its_node_in_the_same_process(tmp_path):
+    """TrialSpec.prefix (as ``ros2 run --prefix``) goes before the node's interpreter and
+    execs it: the process the graph watches and stops by pid is the node's (how
+    ``hopper-bench --instructions`` runs a trial under callgrind)."""
+    import shlex
+
+    from hopper_sim.common.contract import Composition, Status
+    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+
+    seen = tmp_path / "prefix_pid"
+    prefix = ("sh", "-c", f'echo $$ > {shlex.quote(str(seen))}; exec "$@"', "prefix")
+    spec = TrialSpec(run_dir=tmp_path / "run", overrides={"sim": {"duration_s": 0.5}},
+                     composition=Composition.COMPOSED, prefix=prefix)  # fmt: skip
+    trial = TrialGraph(spec)
+    try:
+        trial.start()
+        outcome = trial.wait()
+    finally:
+        codes = trial.stop()
+    assert outcome.status is Status.FINISHED and set(codes.values()) == {0}, (outcome, codes)
+    (node,) = trial.graph.nodes
+    assert node.argv[: len(prefix)] == list(prefix) and node.argv[len(prefix)] == sys.executable
+    assert int(seen.read_text()) == node.pid
+    assert sum(1 for _ in read_bag(spec.run_dir)) > 0
