@@ -280,7 +280,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--instructions", action="store_true",
         help="count the instructions per sim second of the core and the composed graph under "
-        "callgrind instead (no timed rows; valgrind needed; ~15 min)",
+        "callgrind instead (no timed rows; valgrind needed; ~13 min here)",
     )  # fmt: skip
     ap.add_argument(
         "--instructions-runs", default="2,8",
