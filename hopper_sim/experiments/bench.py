@@ -55,6 +55,7 @@ from hopper_sim.common import contract
 from hopper_sim.common.cdr import HEADER_FIELDS, reader
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Composition, Phase, expected_counts
+from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.experiments.calibrate import load_config, run_duration_s, run_list, variant
 from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
@@ -343,6 +344,11 @@ def instruction_rows(ap: OneLineParser, runs: str) -> int:
         ap.error(f"--instructions-runs {runs!r}: two sim durations in s, short,long (e.g. 2,8)")
     if not 0 < short < long:
         ap.error(f"--instructions-runs {runs!r}: 0 < short < long")
+    try:  # each a trial's duration the simulator accepts
+        for duration_s in (short, long):
+            node_params("sim", {"duration_s": duration_s})
+    except ParameterError as e:
+        ap.error(f"--instructions-runs {runs!r}: {e}")
     missing = instructions.missing_tools()
     if missing:
         ap.error(f"--instructions needs {' and '.join(missing)} (Debian's valgrind package)")

@@ -85,7 +85,7 @@ def test_large_copies_are_counted_as_vector_moves_not_byte_by_byte(tmp_path):
 @pytest.mark.parametrize(
     "runs, says",
     [("8,2", "0 < short < long"), ("x", "two sim durations"), ("0,8", "0 < short < long"),
-     ("2,8,9", "two sim durations")],
+     ("2,8,9", "two sim durations"), ("2,inf", "finite number")],
 )  # fmt: skip
 def test_the_bench_refuses_bad_instruction_runs_in_one_line(runs, says, capsys, tmp_path,
                                                             monkeypatch):  # fmt: skip
