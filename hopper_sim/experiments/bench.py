@@ -57,6 +57,7 @@ from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import Composition, Phase, expected_counts
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.ros_time import NS_PER_S
+from hopper_sim.experiments import instructions  # it imports this module inside functions
 from hopper_sim.experiments.calibrate import load_config, run_duration_s, run_list, variant
 from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.experiments.characterize import run_constant
@@ -284,7 +285,7 @@ def main(argv=None) -> int:
         "callgrind instead (no timed rows; valgrind needed; ~13 min here)",
     )  # fmt: skip
     ap.add_argument(
-        "--instructions-runs", default="2,8",
+        "--instructions-runs", default=",".join(f"{s:g}" for s in instructions.DEFAULT_RUNS_S),
         help="sim s of the short and the long run of each path under callgrind",
     )  # fmt: skip
     args = ap.parse_args(argv)
@@ -336,8 +337,6 @@ def main(argv=None) -> int:
 
 def instruction_rows(ap: OneLineParser, runs: str) -> int:
     """``--instructions``: validate, then count and print (hopper_sim.experiments.instructions)."""
-    from hopper_sim.experiments import instructions  # it imports this module
-
     try:
         short, long = (float(x) for x in runs.split(","))
     except ValueError:

@@ -21,7 +21,7 @@ Rows (instructions per sim second):
 
 Instructions are not seconds (the engine's vector arithmetic and Python's interpreter
 retire at different rates), so this is a second reading beside the timed rows, not a
-replacement: what the graph adds to the core's work, counted exactly.
+replacement: what the graph adds to the core's work, counted.
 
 What the graph's count holds beside its trial's work: its work paced by the clock (an
 executor round every 0.25 s of wall time, timers), which comes ~50x as often per sim
