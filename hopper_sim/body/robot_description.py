@@ -231,7 +231,9 @@ def _motor_and_rotor(p: RobotParams, parent: str) -> list[str]:
         f'<joint name="tip" type="fixed"><parent link="{parent}"/><child link="motor"/>'
         f'<origin xyz="{_v(origin)}" rpy="0 {tip_joint_pitch_rad(p):.12g} 0"/></joint>',
     ]
-    # Rotor: eccentric point-like mass m at radius l_r, spinning about the motor's y axis.
+    # Rotor: eccentric point-like mass m at radius l_r, spinning about the motor's y axis
+    # turned about the motor's x axis (along l_o) by the shaft tilt: 0 spins the mass in the
+    # plane of the beam, pi/2 across it.
     mr, rb = p.rotor_mass_kg, ROTOR_BALL_RADIUS_M
     ir = np.eye(3) * 0.4 * mr * rb**2
     ball = f'<sphere radius="{rb:.9g}"/>'
@@ -244,7 +246,8 @@ def _motor_and_rotor(p: RobotParams, parent: str) -> list[str]:
     parts.append(
         f'<joint name="rotor_joint" type="continuous"><parent link="motor"/>'
         f'<child link="rotor"/><origin xyz="{_v((p.l_o_m, p.rotor_offset_y_m, 0))}" '
-        f'rpy="0 0 0"/><axis xyz="0 1 0"/><limit effort="{p.rotor_max_torque_n_m:.9g}" '
+        f'rpy="{p.rotor_shaft_tilt_rad:.12g} 0 0"/><axis xyz="0 1 0"/>'
+        f'<limit effort="{p.rotor_max_torque_n_m:.9g}" '
         f'velocity="1000"/></joint>'
     )
     return parts

@@ -32,6 +32,7 @@ ROBOT_SPECS = [
     Spec("foot_bar_height_m", float, _POS, 0.2, unit="m"),
     Spec("joint_damping_n_m_s_per_rad", float, 0.0, 100.0, unit="N m s/rad"),
     Spec("rotor_offset_y_m", float, -0.5, 0.5, unit="m"),
+    Spec("rotor_shaft_tilt_rad", float, -1.5708, 1.5708, unit="rad"),
     Spec("l_o_direction_rad", float, -6.2832, 6.2832, unit="rad"),
     Spec("motor_radius_m", float, _POS, 0.2, unit="m"),
     Spec("motor_length_m", float, _POS, 0.5, unit="m"),
@@ -79,6 +80,7 @@ class RobotParams:
     foot_bar_height_m: float
     joint_damping_n_m_s_per_rad: float
     rotor_offset_y_m: float
+    rotor_shaft_tilt_rad: float
     l_o_direction_rad: float
     motor_radius_m: float
     motor_length_m: float

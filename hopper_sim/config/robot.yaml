@@ -60,6 +60,10 @@ joint_damping_n_m_s_per_rad: 0.043
 # rotating object from the beam's plane, to the right (-y) of the robot. CALIBRATED in
 # -0.08 to -0.02 m (a rotor on the motor shaft, beside a 40 mm motor).
 rotor_offset_y_m: -0.0303
+# Direction of the rotor's shaft: the motor's y axis (across the beam's plane, the
+# rotating object "on the right side", Sec. 3.2) turned about l_o by this angle. 0 spins
+# the mass in the beam's plane (x-z); Fig. 2 does not show the shaft. ASSUMED.
+rotor_shaft_tilt_rad: 0.0
 # Direction of the supplementary segment l_o in the x-z plane at rest, measured from +x
 # towards +z: pi is horizontal and backwards, larger turns it down. CALIBRATED in
 # pi-3.74 rad: Fig. 2b is not legible in the text we have. Continuing the last beam

@@ -1,0 +1,507 @@
+"""Identify the body on the paper's outcome: CMA-ES over the values the paper leaves open,
+Fig. 9's shape on tuning seeds as the objective, Sec. 3.2's statements as constraints
+(``config/goal_search.yaml``: ranges, seeds, gate, weights). Physics core and ASM core in
+one loop (``goal_approach.asm_trial``: the graph's trajectories bit for bit).
+
+``hopper-goal-search search --out DIR [--generations N] [--jobs J] [--resume]``
+    Each candidate: the statements' three probe runs and the screen's proxies (seconds),
+    then, under the gate, the reduced sweep (4 sigmas x the tuning seeds x 250 s) scored
+    by ``analysis.goal_score``. Every trial lands in ``DIR/trials.jsonl`` as it ends, every
+    candidate in ``DIR/evaluations.csv``; ``--resume`` goes on from ``DIR/state.pkl``
+    re-running nothing already in trials.jsonl (a generation is asked before it runs and
+    kept, so a stop mid-generation loses at most the running trials).
+``hopper-goal-search screen --out DIR --from CSV [--limit N] [--jobs J]``
+    The proxies of bodies already evaluated elsewhere (a calibration's evaluations.csv).
+``hopper-goal-search score --out DIR --candidate ID [--held-out] [--jobs J]``
+    One candidate of DIR (or the start) swept on the tuning or the held-out seeds.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import pickle
+import sys
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+
+import numpy as np
+import yaml
+from cmaes import CMA
+
+from hopper_sim.analysis.goal_score import goal_score
+from hopper_sim.body.robot_params import RobotParams, load_robot_params
+from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.experiments import calibrate
+from hopper_sim.experiments.campaign import trial_seed
+from hopper_sim.experiments.goal_approach import asm_trial, facing_goal, proxies
+
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "goal_search.yaml"
+NOT_SWEPT = 10.0  # objective floor of a candidate the statements' gate stops
+INVALID = 100.0  # a body the model refuses
+
+
+def load_config(path: Path | None = None) -> dict:
+    with open(path or CONFIG) as f:
+        return yaml.safe_load(f)
+
+
+def facing_rad(x: dict) -> float:
+    """The discrete reading of "facing +x" (config: ``facing`` below 0.5: 0, else pi)."""
+    return 0.0 if x["facing"] < 0.5 else math.pi
+
+
+def candidate_body(base: RobotParams, x: dict) -> RobotParams:
+    """The robot of searched values ``x`` (``facing`` is a reading of the start, not of
+    the body); the motor mass becomes the foot's density, M kept (``calibrate.body``)."""
+    return calibrate.body(base, {}, {k: v for k, v in x.items() if k != "facing"})
+
+
+def candidate_id(x: dict) -> str:
+    """A stable name of searched values (12 hex digits of their rounded JSON)."""
+    text = json.dumps({k: round(float(v), 9) for k, v in sorted(x.items())})
+    return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
+def seeds(cfg: dict, held_out: bool) -> list[tuple[float, int, int]]:
+    """(sigma, trial, seed) of the tuning or the held-out trials."""
+    trials = cfg["seeds"]["held_out_trials" if held_out else "tuning_trials"]
+    return [(float(s), int(t), trial_seed(float(s), int(t))) for s in cfg["sigmas"] for t in trials]
+
+
+# ------------------------------------------------------------------- worker tasks
+def statements_task(params: RobotParams, cfg: dict) -> dict:
+    """Sec. 3.2's statements on the nominal body: still / slow / fast penalties of three
+    constant-omega runs (``calibrate``'s penalties and targets, the turning ones off)."""
+    st = cfg["statements"]
+    tg = {
+        **calibrate.load_config()["targets"],
+        "slow_min_turn_rad_s": 1e-12,
+        "fast_min_turn_radius_m": 0.0,
+    }
+    runs = {
+        w: calibrate.probe(params, st[k], st["duration_s"], 0.0)
+        for k, w in (("still_rad_s", "still"), ("slow_rad_s", "slow"), ("fast_rad_s", "fast"))
+    }
+    slow = runs["slow"]
+    out = {
+        "statements": calibrate.still_penalty(runs["still"], tg)
+        + calibrate.slow_penalty(slow, tg)
+        + calibrate.fast_penalty(runs["fast"], slow.speed_m_s, tg),
+        "slow_D_m_mm_s": 1e3 * slow.speed_m_s,
+        "slow_sigma_theta_rad": slow.sigma_theta_rad,
+        "fast_D_m_mm_s": 1e3 * runs["fast"].speed_m_s,
+        "fast_sigma_theta_rad": runs["fast"].sigma_theta_rad,
+    }
+    return out
+
+
+def proxies_task(params: RobotParams) -> dict:
+    return proxies(params, seed=trial_seed(50.0, 2000))
+
+
+def trial_task(params: RobotParams, sigma: float, seed: int, goal: tuple, duration_s: float):
+    return asm_trial(params, sigma, seed, duration_s, goal_m=goal).row
+
+
+def _safe(fn, *args):
+    try:
+        return fn(*args)
+    except RuntimeError as e:  # the body cannot stand (settle) or the ASM failed
+        return {"error": str(e)}
+
+
+# ------------------------------------------------------------------- the store
+class TrialStore:
+    """Every finished task of a search, one JSON line each (``trials.jsonl``), keyed
+    (candidate id, kind, sigma, seed): what ``--resume`` never runs again."""
+
+    def __init__(self, path: Path):
+        self.path, self.rows = path, {}
+        if path.exists():
+            text = path.read_text()
+            if text and not text.endswith("\n"):  # cut by a kill: the next line starts afresh
+                with open(path, "a") as f:
+                    f.write("\n")
+            for line in text.splitlines():
+                try:
+                    r = json.loads(line)
+                except json.JSONDecodeError:  # a line cut by a kill: run it again
+                    continue
+                self.rows[self.key(r)] = r
+
+    @staticmethod
+    def key(r: dict) -> tuple:
+        return (r["cid"], r["kind"], r.get("sigma"), r.get("seed"))
+
+    def put(self, r: dict) -> None:
+        self.rows[self.key(r)] = r
+        with open(self.path, "a") as f:
+            f.write(json.dumps(r) + "\n")
+
+
+def run_tasks(pool, tasks: dict[tuple, tuple], store: TrialStore, progress=None) -> None:
+    """Run every task ``key -> (fn, args)`` not in ``store`` yet on ``pool``, storing each
+    result (with its key's fields) as it ends."""
+    futs = {}
+    for key, (fn, args) in tasks.items():
+        if key not in store.rows:
+            futs[pool.submit(_safe, fn, *args)] = key
+    while futs:
+        done, _ = wait(futs, return_when=FIRST_COMPLETED)
+        for fut in done:
+            cid, kind, sigma, seed = futs.pop(fut)
+            store.put({"cid": cid, "kind": kind, "sigma": sigma, "seed": seed, **fut.result()})
+            if progress:
+                progress(kind)
+
+
+# ------------------------------------------------------------------- evaluation
+def evaluate(
+    pool, base, cfg: dict, cands: list[dict], store: TrialStore, held_out=False, progress=None
+):
+    """One row per candidate: its statements, proxies and (under the gate) its sweep's
+    score on the tuning (or held-out) seeds; the objective the search minimises."""
+    bodies, rows = {}, []
+    for x in cands:
+        cid = candidate_id(x)
+        row = {"cid": cid, **x, "facing_rad": facing_rad(x)}
+        try:
+            bodies[cid] = candidate_body(base, x)
+        except ParameterError as e:
+            row.update(objective=INVALID, note=f"invalid body: {e}")
+        rows.append(row)
+    run_tasks(
+        pool,
+        {
+            **{
+                (c, "statements", None, None): (statements_task, (p, cfg))
+                for c, p in bodies.items()
+            },
+            **{(c, "proxies", None, None): (proxies_task, (p,)) for c, p in bodies.items()},
+        },
+        store,
+        progress,
+    )
+    sweep = {}
+    for row in rows:
+        c = row["cid"]
+        if c not in bodies:
+            continue
+        st, px = store.rows[(c, "statements", None, None)], store.rows[(c, "proxies", None, None)]
+        row.update(
+            {k: v for k, v in {**st, **px}.items() if k not in ("cid", "kind", "sigma", "seed")}
+        )
+        if "error" in st or "error" in px or st["statements"] > cfg["statements"]["gate"]:
+            row.update(
+                objective=NOT_SWEPT + st.get("statements", INVALID), note="not swept: statements"
+            )
+            continue
+        goal = facing_goal(row["facing_rad"])
+        for sigma, _trial, seed in seeds(cfg, held_out):
+            sweep[(c, "trial", sigma, seed)] = (
+                trial_task,
+                (bodies[c], sigma, seed, goal, cfg["duration_s"]),
+            )
+    run_tasks(pool, sweep, store, progress)
+    for row in rows:
+        if "objective" not in row:
+            row.update(sweep_score(row, cfg, store, held_out))
+    return rows
+
+
+def sweep_score(row: dict, cfg: dict, store: TrialStore, held_out=False) -> dict:
+    """The goal score of a candidate's stored trials and the objective."""
+    trials = [store.rows[(row["cid"], "trial", s, seed)] for s, _t, seed in seeds(cfg, held_out)]
+    if any("error" in t for t in trials):
+        return {
+            "objective": INVALID,
+            "note": "a trial failed: " + next(t["error"] for t in trials if "error" in t),
+        }
+    sc = goal_score(trials, cfg["score"]["margin_m"], cfg["score"]["switches_200"])
+    out = {
+        "objective": sc.total + cfg["statements"]["weight"] * row["statements"],
+        "goal_total": sc.total,
+        "holds": int(sc.holds),
+        "note": "",
+    }
+    out.update(sc.terms)
+    for s, v in sc.stats.items():
+        out.update(
+            {f"avg_{s:g}_m": v.avg_m, f"min_{s:g}_m": v.min_m, f"switches_{s:g}": v.switches_median}
+        )
+    return out
+
+
+TERMS = [
+    "avg150_below_50",
+    "avg150_below_100",
+    "min150_below_50",
+    "min150_below_100",
+    "avg150_vs_200",
+    "min150_vs_200",
+    "still_at_50",
+    "switching_at_200",
+]
+FIGURES = [f"{k}_{s}" for s in ("50", "100", "150", "200") for k in ("avg", "min")]
+FIGURES = [f"{f}_m" for f in FIGURES] + [f"switches_{s}" for s in ("50", "100", "150", "200")]
+PROXIES = [
+    "slow_D_m_mm_s",
+    "slow_sigma_theta_rad",
+    "fast_D_m_mm_s",
+    "fast_sigma_theta_rad",
+    "fast_rate_deg_s",
+    "fast_speed_mm_s",
+    "fast_travel_deg",
+    "fast_radius_m",
+    "slow_turn_deg",
+    "slow_heading_sd_deg",
+    "slow_speed_mm_s",
+    "slow_switches",
+]
+
+
+def columns(names: list[str]) -> list[str]:
+    return [
+        "generation",
+        "index",
+        "cid",
+        *names,
+        "facing_rad",
+        "objective",
+        "goal_total",
+        "holds",
+        "statements",
+        *TERMS,
+        *FIGURES,
+        *PROXIES,
+        "note",
+    ]
+
+
+def _fmt(v):
+    return f"{v:.6g}" if isinstance(v, float) else v
+
+
+def append_rows(path: Path, cols: list[str], rows: list[dict], generation: int) -> None:
+    new = not path.exists()
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, cols, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        for i, r in enumerate(rows):
+            w.writerow({k: _fmt(v) for k, v in {"generation": generation, "index": i, **r}.items()})
+
+
+class Search:
+    """One resumable CMA-ES run over ``config['search']`` (scaled to [0, 1]), in ``out``."""
+
+    def __init__(self, cfg: dict, base: RobotParams, out: Path, seed: int):
+        self.cfg, self.base, self.out, self.seed = cfg, base, out, seed
+        self.names = list(cfg["search"])
+        self.lo = np.array([cfg["search"][k][0] for k in self.names], float)
+        self.hi = np.array([cfg["search"][k][1] for k in self.names], float)
+        self.state_path, self.csv_path = out / "state.pkl", out / "evaluations.csv"
+        self.store = TrialStore(out / "trials.jsonl")
+        start = (np.array([cfg["start"][k] for k in self.names]) - self.lo) / (self.hi - self.lo)
+        opt = cfg["optimizer"]
+        self.cma = CMA(
+            mean=np.clip(start, 0, 1),
+            sigma=opt["sigma0"],
+            seed=seed,
+            bounds=np.array([[0.0, 1.0]] * len(self.names)),
+            population_size=opt["population"],
+        )
+        self.generation, self.pending = 0, None
+
+    def values(self, u) -> dict:
+        return {
+            k: float(v)
+            for k, v in zip(self.names, self.lo + np.asarray(u) * (self.hi - self.lo), strict=True)
+        }
+
+    def resume(self) -> None:
+        with open(self.state_path, "rb") as f:
+            st = pickle.load(f)
+        if st["seed"] != self.seed or st["names"] != self.names:
+            raise ParameterError(
+                f"{self.state_path} is another search (seed {st['seed']}, {st['names']})"
+            )
+        self.cma, self.generation, self.pending = st["cma"], st["generation"], st["pending"]
+
+    def _save(self) -> None:
+        tmp = self.state_path.with_suffix(".tmp")
+        with open(tmp, "wb") as f:
+            pickle.dump(
+                {
+                    "cma": self.cma,
+                    "generation": self.generation,
+                    "pending": self.pending,
+                    "seed": self.seed,
+                    "names": self.names,
+                },
+                f,
+            )
+        tmp.replace(self.state_path)
+
+    def run(self, generations: int, jobs: int, log=print) -> None:
+        def progress(kind, n=[0]):  # noqa: B006 - a counter across the run
+            n[0] += 1
+            if kind == "trial" and n[0] % 8 == 0:
+                log(f"  {n[0]} tasks done")
+
+        with ProcessPoolExecutor(jobs) as pool:
+            while self.generation < generations:
+                if self.pending is None:  # asked and kept before it runs: a resume asks nothing new
+                    self.pending = [self.cma.ask() for _ in range(self.cma.population_size)]
+                    self._save()
+                cands = [self.values(u) for u in self.pending]
+                rows = evaluate(pool, self.base, self.cfg, cands, self.store, progress=progress)
+                self.cma.tell(
+                    [(u, r["objective"]) for u, r in zip(self.pending, rows, strict=True)]
+                )
+                append_rows(self.csv_path, columns(self.names), rows, self.generation)
+                best = min(rows, key=lambda r: r["objective"])
+                log(
+                    f"generation {self.generation}: best objective "
+                    f"{best['objective']:.3f} ({best['cid']})"
+                )
+                self.generation, self.pending = self.generation + 1, None
+                self._save()
+
+
+# ------------------------------------------------------------------- command line
+def find_candidate(out: Path, cfg: dict, which: str) -> dict:
+    """Searched values of ``which``: "start" (the config's), "best" (the lowest objective
+    in OUT/evaluations.csv) or a candidate id there."""
+    names = list(cfg["search"])
+    if which == "start":
+        return {k: float(cfg["start"][k]) for k in names}
+    path = out / "evaluations.csv"
+    rows = list(csv.DictReader(open(path))) if path.exists() else []
+    if which == "best":
+        rows = sorted(rows, key=lambda r: float(r["objective"]))[:1]
+    else:
+        rows = [r for r in rows if r["cid"] == which][:1]
+    if not rows:
+        raise ParameterError(f"no candidate '{which}' in {path}")
+    return {k: float(rows[0][k]) for k in names}
+
+
+def cmd_search(args, cfg, base) -> int:
+    s = Search(cfg, base, args.out, args.seed)
+    if args.resume:
+        s.resume()
+    elif s.csv_path.exists():
+        raise ParameterError(f"{s.csv_path} exists: pass --resume or another --out")
+    s.run(args.generations, args.jobs)
+    return 0
+
+
+def cmd_score(args, cfg, base) -> int:
+    x = find_candidate(args.out, cfg, args.candidate)
+    store = TrialStore(args.out / "trials.jsonl")
+    with ProcessPoolExecutor(args.jobs) as pool:
+        row = evaluate(pool, base, cfg, [x], store, held_out=args.held_out)[0]
+    which = "held-out" if args.held_out else "tuning"
+    print(
+        f"candidate {row['cid']} on the {which} seeds: "
+        f"objective {row['objective']:.4f} {row.get('note', '')}"
+    )
+    if "goal_total" in row:
+        trials = [
+            store.rows[(row["cid"], "trial", s, seed)] for s, _t, seed in seeds(cfg, args.held_out)
+        ]
+        print(
+            "\n".join(
+                goal_score(trials, cfg["score"]["margin_m"], cfg["score"]["switches_200"]).lines()
+            )
+        )
+    append_rows(args.out / f"scores_{which}.csv", columns(list(cfg["search"])), [row], -1)
+    return 0
+
+
+def cmd_screen(args, cfg, base) -> int:
+    names = [n for n in cfg["search"] if n != "facing"]
+    src = list(csv.DictReader(open(args.source)))[: args.limit]
+    cands = [
+        {
+            **{
+                n: float(r[n]) if r.get(n) not in (None, "") else float(cfg["start"][n])
+                for n in names
+            },
+            "facing": 0.0,
+        }
+        for r in src
+    ]
+    store = TrialStore(args.out / "trials.jsonl")
+    bodies = {}
+    for x in cands:
+        try:
+            bodies[candidate_id(x)] = (x, candidate_body(base, x))
+        except ParameterError:
+            continue
+    with ProcessPoolExecutor(args.jobs) as pool:
+        run_tasks(
+            pool,
+            {(c, "proxies", None, None): (proxies_task, (p,)) for c, (_x, p) in bodies.items()},
+            store,
+        )
+    cols = ["cid", *names, *PROXIES[4:]]
+    rows = [
+        {"cid": c, **x, **store.rows[(c, "proxies", None, None)]} for c, (x, _p) in bodies.items()
+    ]
+    append_rows(args.out / "screen.csv", ["generation", "index", *cols, "error"], rows, -1)
+    print(f"screened {len(rows)} bodies into {args.out / 'screen.csv'}")
+    return 0
+
+
+def parse_args(argv):
+    ap = OneLineParser(prog="hopper-goal-search", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="verb", required=True)
+    common = OneLineParser(add_help=False)
+    common.add_argument("--out", type=Path, required=True, help="the search's directory")
+    common.add_argument(
+        "--config", type=Path, default=None, help="search YAML (config/goal_search.yaml)"
+    )
+    common.add_argument("--model", default=None, help="base robot YAML (config/robot.yaml)")
+    common.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    s = sub.add_parser("search", parents=[common], help="CMA-ES on the tuning seeds")
+    s.add_argument(
+        "--generations", type=int, default=10, help="generations in all (resumed ones count)"
+    )
+    s.add_argument("--seed", type=int, default=1, help="optimiser seed")
+    s.add_argument("--resume", action="store_true", help="go on from OUT/state.pkl")
+    c = sub.add_parser("score", parents=[common], help="sweep one candidate")
+    c.add_argument("--candidate", default="best", help="start | best | a candidate id of OUT")
+    c.add_argument("--held-out", action="store_true", help="on the held-out seeds (the check)")
+    r = sub.add_parser("screen", parents=[common], help="proxies of bodies listed in a CSV")
+    r.add_argument(
+        "--from", dest="source", type=Path, required=True, help="CSV with the searched names"
+    )
+    r.add_argument("--limit", type=int, default=None, help="the first N rows only")
+    args = ap.parse_args(argv)
+    if args.jobs < 1 or getattr(args, "generations", 0) < 0:
+        ap.error("--jobs must be >= 1 and --generations >= 0")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        cfg = load_config(args.config)
+        base = load_robot_params(args.model)
+        args.out.mkdir(parents=True, exist_ok=True)
+        return {"search": cmd_search, "score": cmd_score, "screen": cmd_screen}[args.verb](
+            args, cfg, base
+        )
+    except (ParameterError, OSError, KeyError, yaml.YAMLError) as e:
+        print(f"hopper-goal-search: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
