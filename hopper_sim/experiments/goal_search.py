@@ -14,6 +14,8 @@ one loop (``goal_approach.asm_trial``: the graph's trajectories bit for bit).
     The proxies of bodies already evaluated elsewhere (a calibration's evaluations.csv).
 ``hopper-goal-search score --out DIR --candidate ID [--held-out] [--jobs J]``
     One candidate of DIR (or the start) swept on the tuning or the held-out seeds.
+``hopper-goal-search export --out DIR --candidate ID``
+    The candidate's model file and the ``hopper-demo --params`` file that runs it.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import json
 import math
 import pickle
 import sys
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
@@ -54,10 +57,16 @@ def facing_rad(x: dict) -> float:
     return 0.0 if x["facing"] < 0.5 else math.pi
 
 
+SCALES = ("motor_scale", "damping_scale")  # a check's perturbations (calibrate.variant)
+
+
 def candidate_body(base: RobotParams, x: dict) -> RobotParams:
     """The robot of searched values ``x`` (``facing`` is a reading of the start, not of
-    the body); the motor mass becomes the foot's density, M kept (``calibrate.body``)."""
-    return calibrate.body(base, {}, {k: v for k, v in x.items() if k != "facing"})
+    the body); the motor mass becomes the foot's density, M kept (``calibrate.body``);
+    ``motor_scale`` / ``damping_scale``, where given, perturb the result (M kept)."""
+    p = calibrate.body(base, {}, {k: v for k, v in x.items() if k not in ("facing", *SCALES)})
+    scales = {k: x[k] for k in SCALES if k in x}
+    return calibrate.variant(p, scales)[0] if scales else p
 
 
 def candidate_id(x: dict) -> str:
@@ -161,10 +170,12 @@ def run_tasks(pool, tasks: dict[tuple, tuple], store: TrialStore, progress=None)
 
 # ------------------------------------------------------------------- evaluation
 def evaluate(
-    pool, base, cfg: dict, cands: list[dict], store: TrialStore, held_out=False, progress=None
-):
-    """One row per candidate: its statements, proxies and (under the gate) its sweep's
-    score on the tuning (or held-out) seeds; the objective the search minimises."""
+    pool, base, cfg: dict, cands: list[dict], store: TrialStore, held_out=False, progress=None,
+    gate=True,
+):  # fmt: skip
+    """One row per candidate: its statements, proxies and (under the gate, or always
+    where ``gate`` is False) its sweep's score on the tuning (or held-out) seeds; the
+    objective the search minimises."""
     bodies, rows = {}, []
     for x in cands:
         cid = candidate_id(x)
@@ -195,7 +206,11 @@ def evaluate(
         row.update(
             {k: v for k, v in {**st, **px}.items() if k not in ("cid", "kind", "sigma", "seed")}
         )
-        if "error" in st or "error" in px or st["statements"] > cfg["statements"]["gate"]:
+        if (
+            "error" in st
+            or "error" in px
+            or (gate and st["statements"] > cfg["statements"]["gate"])
+        ):
             row.update(
                 objective=NOT_SWEPT + st.get("statements", INVALID), note="not swept: statements"
             )
@@ -286,14 +301,22 @@ def _fmt(v):
     return f"{v:.6g}" if isinstance(v, float) else v
 
 
-def append_rows(path: Path, cols: list[str], rows: list[dict], generation: int) -> None:
+def append_rows(path: Path, cols: list[str], rows: list[dict], generation: int, exact=()) -> None:
+    """Rows appended to a CSV (header first); the ``exact`` columns (the searched values)
+    written to the last bit, so that a candidate read back is the body that ran."""
     new = not path.exists()
     with open(path, "a", newline="") as f:
         w = csv.DictWriter(f, cols, extrasaction="ignore")
         if new:
             w.writeheader()
         for i, r in enumerate(rows):
-            w.writerow({k: _fmt(v) for k, v in {"generation": generation, "index": i, **r}.items()})
+            row = {"generation": generation, "index": i, **r}
+            w.writerow(
+                {
+                    k: repr(v) if k in exact and isinstance(v, float) else _fmt(v)
+                    for k, v in row.items()
+                }
+            )
 
 
 class Search:
@@ -363,7 +386,7 @@ class Search:
                 self.cma.tell(
                     [(u, r["objective"]) for u, r in zip(self.pending, rows, strict=True)]
                 )
-                append_rows(self.csv_path, columns(self.names), rows, self.generation)
+                append_rows(self.csv_path, columns(self.names), rows, self.generation, self.names)
                 best = min(rows, key=lambda r: r["objective"])
                 log(
                     f"generation {self.generation}: best objective "
@@ -397,16 +420,25 @@ def cmd_search(args, cfg, base) -> int:
         s.resume()
     elif s.csv_path.exists():
         raise ParameterError(f"{s.csv_path} exists: pass --resume or another --out")
+    args.out.mkdir(parents=True, exist_ok=True)
     s.run(args.generations, args.jobs)
     return 0
 
 
 def cmd_score(args, cfg, base) -> int:
     x = find_candidate(args.out, cfg, args.candidate)
+    x.update({k: v for k, v in (("motor_scale", args.motor_scale),
+                                ("damping_scale", args.damping_scale)) if v != 1.0})  # fmt: skip
+    args.out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(args.out / "trials.jsonl")
+    before = len(store.rows)
+    t0 = time.perf_counter()
     with ProcessPoolExecutor(args.jobs) as pool:
-        row = evaluate(pool, base, cfg, [x], store, held_out=args.held_out)[0]
+        row = evaluate(pool, base, cfg, [x], store, held_out=args.held_out, gate=False)[0]
+    wall = time.perf_counter() - t0
     which = "held-out" if args.held_out else "tuning"
+    ran = len(store.rows) - before
+    print(f"throughput: {ran} runs in {wall:.1f} s on {args.jobs} workers")
     print(
         f"candidate {row['cid']} on the {which} seeds: "
         f"objective {row['objective']:.4f} {row.get('note', '')}"
@@ -420,13 +452,15 @@ def cmd_score(args, cfg, base) -> int:
                 goal_score(trials, cfg["score"]["margin_m"], cfg["score"]["switches_200"]).lines()
             )
         )
-    append_rows(args.out / f"scores_{which}.csv", columns(list(cfg["search"])), [row], -1)
+    names = list(cfg["search"])
+    append_rows(args.out / f"scores_{which}.csv", columns(names), [row], -1, names)
     return 0
 
 
 def cmd_screen(args, cfg, base) -> int:
     names = [n for n in cfg["search"] if n != "facing"]
     src = list(csv.DictReader(open(args.source)))[: args.limit]
+    args.out.mkdir(parents=True, exist_ok=True)
     cands = [
         {
             **{
@@ -454,8 +488,28 @@ def cmd_screen(args, cfg, base) -> int:
     rows = [
         {"cid": c, **x, **store.rows[(c, "proxies", None, None)]} for c, (x, _p) in bodies.items()
     ]
-    append_rows(args.out / "screen.csv", ["generation", "index", *cols, "error"], rows, -1)
+    append_rows(args.out / "screen.csv", ["generation", "index", *cols, "error"], rows, -1, names)
     print(f"screened {len(rows)} bodies into {args.out / 'screen.csv'}")
+    return 0
+
+
+def cmd_export(args, cfg, base) -> int:
+    """A candidate as the graph runs it: OUT/<cid>/robot.yaml (the whole model) and
+    OUT/<cid>/params.yaml (the sim's model file and goal: ``hopper-demo --params``)."""
+    x = find_candidate(args.out, cfg, args.candidate)
+    cid, body = candidate_id(x), candidate_body(base, x)
+    d = args.out / cid
+    d.mkdir(parents=True, exist_ok=True)
+    model = (d / "robot.yaml").resolve()
+    model.write_text(
+        f"# Candidate {cid} of {args.out} (hopper-goal-search export): searched values\n"
+        + "".join(f"#   {k}: {v:.6g}\n" for k, v in x.items())
+        + yaml.safe_dump(body.to_dict(), sort_keys=False)
+    )
+    gx, gy = facing_goal(facing_rad(x))
+    sim = {"model_file": str(model), "goal_x_m": float(gx), "goal_y_m": float(gy)}
+    (d / "params.yaml").write_text(yaml.safe_dump({"sim": sim}, sort_keys=False))
+    print(f"wrote {model} and {d / 'params.yaml'}")
     return 0
 
 
@@ -478,27 +532,48 @@ def parse_args(argv):
     c = sub.add_parser("score", parents=[common], help="sweep one candidate")
     c.add_argument("--candidate", default="best", help="start | best | a candidate id of OUT")
     c.add_argument("--held-out", action="store_true", help="on the held-out seeds (the check)")
+    c.add_argument("--motor-scale", type=float, default=1.0, help="motor mass x this (M kept)")
+    c.add_argument("--damping-scale", type=float, default=1.0, help="joint damping x this")
+    h = sub.add_parser("shape", help="the goal score of a noise sweep's summary.csv")
+    h.add_argument("summary", type=Path, help="summary.csv of hopper-demo --experiment noise-sweep")
     r = sub.add_parser("screen", parents=[common], help="proxies of bodies listed in a CSV")
     r.add_argument(
         "--from", dest="source", type=Path, required=True, help="CSV with the searched names"
     )
     r.add_argument("--limit", type=int, default=None, help="the first N rows only")
+    e = sub.add_parser("export", parents=[common], help="a candidate's robot.yaml and --params")
+    e.add_argument("--candidate", default="best", help="start | best | a candidate id of OUT")
     args = ap.parse_args(argv)
-    if args.jobs < 1 or getattr(args, "generations", 0) < 0:
+    scales = [getattr(args, k, 1.0) for k in SCALES]
+    if not all(math.isfinite(v) and 0.5 <= v <= 2.0 for v in scales):
+        ap.error("--motor-scale and --damping-scale must be in [0.5, 2]")
+    if getattr(args, "jobs", 1) < 1 or getattr(args, "generations", 0) < 0:
         ap.error("--jobs must be >= 1 and --generations >= 0")
     return args
+
+
+def cmd_shape(args) -> int:
+    cfg = load_config(None)
+    rows = list(csv.DictReader(open(args.summary)))
+    sc = goal_score(rows, cfg["score"]["margin_m"], cfg["score"]["switches_200"])
+    print("\n".join(sc.lines()))
+    return 0
 
 
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
+        if args.verb == "shape":
+            return cmd_shape(args)
         cfg = load_config(args.config)
         base = load_robot_params(args.model)
-        args.out.mkdir(parents=True, exist_ok=True)
-        return {"search": cmd_search, "score": cmd_score, "screen": cmd_screen}[args.verb](
-            args, cfg, base
-        )
-    except (ParameterError, OSError, KeyError, yaml.YAMLError) as e:
+        return {
+            "search": cmd_search,
+            "score": cmd_score,
+            "screen": cmd_screen,
+            "export": cmd_export,
+        }[args.verb](args, cfg, base)
+    except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
         print(f"hopper-goal-search: {e}", file=sys.stderr)
         return 2
 
