@@ -118,12 +118,13 @@ FOXGLOVE_NODE = "hopper_foxglove"
 
 @dataclass(frozen=True)
 class NodeRole:
-    """One node of the graph: its role, the module run as ``python -m``, the ROS node
-    name, its parameter file (the one source of its defaults) and the topics it
-    publishes."""
+    """One node of the graph: its role, the module run as ``python -m`` and its node
+    class in it, the ROS node name, its parameter file (the one source of its defaults)
+    and the topics it publishes."""
 
     role: str
     module: str
+    node_class: str
     node_name: str
     params_file: Path
     publishes: tuple[str, ...] = ()
@@ -134,15 +135,15 @@ SIM_TOPICS = (CLOCK, POSE, TIP_STATE, ROTOR_STATE, GOAL_DISTANCE, TRIAL_STATUS, 
 ROLES = {
     r.role: r
     for r in (
-        NodeRole("sim", "hopper_sim.nodes.sim_node", SIM_NODE,
+        NodeRole("sim", "hopper_sim.nodes.sim_node", "SimNode", SIM_NODE,
                  _ROOT / "hopper_sim" / "config" / "sim_node.yaml", SIM_TOPICS),
-        NodeRole("asm", "hopper_asm.asm_node", ASM_NODE,
+        NodeRole("asm", "hopper_asm.asm_node", "AsmNode", ASM_NODE,
                  _ROOT / "hopper_asm" / "config" / "asm_node.yaml", (ROTOR_COMMAND, ASM_STATE)),
-        NodeRole("constant", "hopper_asm.constant_node", CONSTANT_NODE,
+        NodeRole("constant", "hopper_asm.constant_node", "ConstantNode", CONSTANT_NODE,
                  _ROOT / "hopper_asm" / "config" / "constant_node.yaml", (ROTOR_COMMAND,)),
-        NodeRole("recorder", "hopper_sim.nodes.recorder_node", RECORDER_NODE,
+        NodeRole("recorder", "hopper_sim.nodes.recorder_node", "RecorderNode", RECORDER_NODE,
                  _ROOT / "hopper_sim" / "config" / "recorder_node.yaml", (TRIAL_METRICS,)),
-        NodeRole("foxglove", "hopper_sim.nodes.foxglove_bridge", FOXGLOVE_NODE,
+        NodeRole("foxglove", "hopper_sim.nodes.foxglove_bridge", "FoxgloveBridge", FOXGLOVE_NODE,
                  _ROOT / "hopper_sim" / "config" / "foxglove_bridge.yaml"),
     )
 }  # fmt: skip

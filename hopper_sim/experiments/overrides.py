@@ -8,9 +8,10 @@ from pathlib import Path
 
 import yaml
 
+from hopper_sim.common.contract import ROLES as NODE_ROLES
 from hopper_sim.common.param_spec import ParameterError
 
-ROLES = ("sim", "asm", "constant", "recorder", "foxglove")  # the roles a file may name
+ROLES = tuple(NODE_ROLES)  # the roles a file may name: every node's (contract.ROLES)
 
 
 class Streams(enum.Enum):

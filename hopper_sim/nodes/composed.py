@@ -17,6 +17,7 @@ middleware between the composed nodes).
 
 from __future__ import annotations
 
+import importlib
 import sys
 import time
 
@@ -33,13 +34,10 @@ PROG = "hopper-composed"
 
 
 def node_classes() -> dict:
-    """The composable roles and their node classes (imported here: they import rclpy)."""
-    from hopper_asm.asm_node import AsmNode
-    from hopper_asm.constant_node import ConstantNode
-    from hopper_sim.nodes.recorder_node import RecorderNode
-    from hopper_sim.nodes.sim_node import SimNode
-
-    return {"sim": SimNode, "asm": AsmNode, "constant": ConstantNode, "recorder": RecorderNode}
+    """The composable roles and their node classes, as ``contract.ROLES`` names them
+    (imported here: they import rclpy)."""
+    roles = (contract.ROLES[r] for r in contract.COMPOSABLE_ROLES)
+    return {r.role: getattr(importlib.import_module(r.module), r.node_class) for r in roles}
 
 
 def parse_roles(argv: list[str]) -> list[str]:
