@@ -11,11 +11,19 @@
 
 from __future__ import annotations
 
+import enum
 import math
 
 
+class Activity(enum.Enum):
+    """Which activity function the ASM uses (asm_node.yaml ``activity``)."""
+
+    K_OVER_D = "k_over_d"
+    PROGRESS = "progress"
+
+
 class KOverD:
-    name = "k_over_d"
+    name = Activity.K_OVER_D.value
 
     def __init__(self, k: float, d_floor_m: float):
         self.k, self.d_floor = k, d_floor_m
@@ -25,7 +33,7 @@ class KOverD:
 
 
 class Progress:
-    name = "progress"
+    name = Activity.PROGRESS.value
 
     def __init__(self, k: float, v_ref_m_s: float, tau_s: float, a_min: float):
         self.k, self.v_ref, self.tau, self.a_min = k, v_ref_m_s, tau_s, a_min

@@ -16,13 +16,14 @@ Noise models:
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
 
-from hopper_asm.activity import KOverD, Progress
+from hopper_asm.activity import Activity, KOverD, Progress
 from hopper_asm.native_flow import native_flow
 from hopper_asm.potential import Potential, horner_source
 
@@ -93,6 +94,31 @@ def flow(potential: Potential):
     return native_midpoint_flow(potential) or midpoint_flow(potential)
 
 
+class Initial(enum.Enum):
+    """Where omega starts (asm_node.yaml ``initial``): the bottom of an attractor."""
+
+    FIRST = "first"
+    SECOND = "second"
+    RANDOM = "random"  # one of the attractors, drawn from the noise's generator
+
+
+class NoiseModel(enum.Enum):
+    """How eps(t) enters (asm_node.yaml ``noise_model``; the module's docstring)."""
+
+    HELD = "held"
+    WHITE = "white"
+
+
+def _option(kind: type[enum.Enum], value, what: str):
+    """``value`` (a string or a member) as a member of ``kind``; ValueError naming ``what``
+    and the allowed strings."""
+    try:
+        return kind(value)
+    except ValueError:
+        allowed = " or ".join(str(k.value) for k in kind)
+        raise ValueError(f"{what} must be {allowed}, got {value!r}") from None
+
+
 class InvalidReading(ValueError):
     """The distance reading cannot be used (NaN, infinite or negative)."""
 
@@ -105,9 +131,9 @@ class AsmConfig:
     sigma: float  # std of eps (Sec. 4.2 uses 50, 100, 150, 200)
     k: float  # Eq. 14
     attractors_rad_s: tuple[float, ...]  # Eq. 13
-    initial: str  # first | second | random | <attractor index>
-    noise_model: str  # held | white
-    activity: str  # k_over_d | progress
+    initial: Initial
+    noise_model: NoiseModel
+    activity: Activity
     d_floor_m: float  # the paper's guard against d = 0
     dt_s: float  # control period (Sec. 4.1)
     progress_v_ref_m_s: float
@@ -121,9 +147,9 @@ class AsmConfig:
             sigma=p["sigma"],
             k=p["k"],
             attractors_rad_s=tuple(p["attractors_rad_s"]),
-            initial=p["initial"],
-            noise_model=p["noise_model"],
-            activity=p["activity"],
+            initial=Initial(p["initial"]),
+            noise_model=NoiseModel(p["noise_model"]),
+            activity=Activity(p["activity"]),
             d_floor_m=p["d_floor_m"],
             dt_s=p["control_dt_s"],
             progress_v_ref_m_s=p["progress_v_ref_m_s"],
@@ -154,26 +180,22 @@ class Asm:
         self._flow = flow(self.potential)
         self.rng = make_rng(rng)
         a = self.potential.attractors
-        if cfg.initial == "first":
+        initial = _option(Initial, cfg.initial, "initial")
+        if initial is Initial.FIRST:
             self.omega = float(a[0])
-        elif cfg.initial == "second":
+        elif initial is Initial.SECOND:
             if len(a) < 2:
                 raise ValueError("initial 'second' needs two attractors")
             self.omega = float(a[1])
-        elif cfg.initial == "random":
-            self.omega = float(a[self.rng.integers(len(a))])
         else:
-            raise ValueError(f"initial must be first, second or random, got {cfg.initial!r}")
-        if cfg.noise_model not in ("held", "white"):
-            raise ValueError(f"noise_model must be held or white, got {cfg.noise_model!r}")
-        if cfg.activity == "k_over_d":
+            self.omega = float(a[self.rng.integers(len(a))])
+        self.noise_model = _option(NoiseModel, cfg.noise_model, "noise_model")
+        if _option(Activity, cfg.activity, "activity") is Activity.K_OVER_D:
             self.activity = KOverD(cfg.k, cfg.d_floor_m)
-        elif cfg.activity == "progress":
+        else:
             self.activity = Progress(
                 cfg.k, cfg.progress_v_ref_m_s, cfg.progress_tau_s, cfg.progress_a_min
             )
-        else:
-            raise ValueError(f"activity must be k_over_d or progress, got {cfg.activity!r}")
 
     def step(self, d_m: float, dt_s: float | None = None) -> AsmStep:
         """One control period with distance reading ``d_m``; returns the new omega."""
@@ -185,7 +207,7 @@ class Asm:
         a = self.activity(float(d_m), dt)
         drift0 = -self.potential.gradient(self.omega) * a
         sigma = self.cfg.sigma
-        if self.cfg.noise_model == "held":
+        if self.noise_model is NoiseModel.HELD:
             eps = float(self.rng.normal(0.0, sigma)) if sigma > 0 else 0.0
             w = self._integrate(self.omega, a, eps, dt)
         else:

@@ -1,15 +1,16 @@
 """Parameter specifications of the controller nodes (values: config/*.yaml)."""
 
-from hopper_asm.asm import AsmConfig
-from hopper_sim.common.param_spec import Spec, role_params
+from hopper_asm.activity import Activity
+from hopper_asm.asm import AsmConfig, Initial, NoiseModel
+from hopper_sim.common.param_spec import Spec, role_params, values
 
 ASM_SPECS = [
     Spec("sigma", float, 0.0, 1e4, unit="rad/s^2"),
     Spec("k", float, 1e-9, 1e6, unit="m"),
     Spec("attractors_rad_s", list, -1e3, 1e3, length=(1, 16), unit="rad/s"),
-    Spec("initial", str, choices=("first", "second", "random")),
-    Spec("noise_model", str, choices=("held", "white")),
-    Spec("activity", str, choices=("k_over_d", "progress")),
+    Spec("initial", str, choices=values(Initial)),
+    Spec("noise_model", str, choices=values(NoiseModel)),
+    Spec("activity", str, choices=values(Activity)),
     Spec("d_floor_m", float, 1e-9, 10.0, unit="m"),
     Spec("control_dt_s", float, 1e-4, 10.0, unit="s"),
     Spec("seed", int, 0, 2**63 - 1),

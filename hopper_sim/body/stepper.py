@@ -20,11 +20,7 @@ import numpy as np
 
 from hopper_sim.body.command_filter import CommandFilter
 from hopper_sim.body.simulator import HopperSimulator, TipSample
-
-
-class Mode(enum.Enum):
-    LOCKSTEP = "lockstep"
-    REALTIME = "realtime"
+from hopper_sim.common.contract import Mode  # the contract's: the recording reads it too
 
 
 class Watchdog(enum.Enum):

@@ -105,6 +105,14 @@ class Phase(enum.IntEnum):
 TERMINAL_PHASES = frozenset({Phase.UNSTABLE, Phase.FINISHED, Phase.FAILED})
 
 
+class Mode(enum.Enum):
+    """How the simulator keeps time (sim_node.yaml ``mode``; the rules: body/stepper.py):
+    waiting for each reading's command, or against the wall clock."""
+
+    LOCKSTEP = "lockstep"
+    REALTIME = "realtime"
+
+
 # ---------------------------------------------------------------- nodes and their roles
 _ROOT = Path(__file__).resolve().parents[2]
 REPO_ROOT = _ROOT  # the checkout: bags/ and results/ live here

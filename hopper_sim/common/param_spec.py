@@ -7,6 +7,7 @@ The values themselves live in the YAML files under ``*/config/``.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,6 +83,12 @@ class Spec:
         if (self.lo is not None and v < self.lo) or (self.hi is not None and v > self.hi):
             raise bad
         return int(v) if kind is int else float(v)
+
+
+def values(kind: type[enum.Enum]) -> tuple[str, ...]:
+    """The string values of an enum of options: a ``Spec``'s ``choices`` from the enum
+    the code decides on, so that the allowed strings are written once."""
+    return tuple(str(k.value) for k in kind)
 
 
 def _fmt(x: float | None, unbounded: str) -> str:

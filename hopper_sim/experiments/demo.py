@@ -218,7 +218,7 @@ def overrides_from(args) -> dict[str, dict]:
     if args.record_all:
         o["recorder"]["record_all"] = True
     if args.realtime:
-        o["sim"]["mode"] = "realtime"
+        o["sim"]["mode"] = contract.Mode.REALTIME.value
     if args.rtf is not None:
         o["sim"]["real_time_factor"] = args.rtf
     if args.foxglove not in (None, -1):  # -1: --foxglove without a port

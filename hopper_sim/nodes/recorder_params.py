@@ -3,7 +3,8 @@
 import re
 
 from hopper_sim.common.contract import GRAPH_TOPICS, ROS_OWN_TOPICS
-from hopper_sim.common.param_spec import Spec
+from hopper_sim.common.param_spec import Spec, values
+from hopper_sim.recording.bag_writer import Compression
 
 RECORDER_SPECS = [
     Spec("bag_path", str),
@@ -11,7 +12,7 @@ RECORDER_SPECS = [
     Spec("record_all", bool),
     Spec("topics_regex", str),
     Spec("exclude_regex", str),
-    Spec("compression", str, choices=("zstd", "none")),
+    Spec("compression", str, choices=values(Compression)),
     Spec("flush_period_s", float, 0.01, 60.0, unit="s"),
     Spec("max_bag_size_bytes", int, 0, 2**50, unit="bytes"),
     Spec("max_bag_duration_s", float, 0.0, 1e7, unit="s"),

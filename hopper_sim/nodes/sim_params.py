@@ -5,7 +5,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from hopper_sim.body.native_step import PhysicsStep
-from hopper_sim.common.param_spec import Spec, role_params
+from hopper_sim.common.contract import Mode
+from hopper_sim.common.param_spec import Spec, role_params, values
 
 if TYPE_CHECKING:
     from hopper_sim.body.simulator import SimConfig
@@ -17,13 +18,13 @@ SIM_SPECS = [
     Spec("duration_s", float, 0.05, 1e6, unit="s"),
     Spec("control_dt_s", float, 1e-3, 10.0, unit="s"),
     Spec("physics_dt_s", float, 1e-5, 2e-3, unit="s"),
-    Spec("physics_step", str, choices=tuple(k.value for k in PhysicsStep)),
+    Spec("physics_step", str, choices=values(PhysicsStep)),
     Spec("tip_rate_hz", float, 1.0, 10000.0, unit="Hz"),
     Spec("state_rate_hz", float, 0.0, 10000.0, unit="Hz"),
     Spec("marker_rate_hz", float, 0.0, 1000.0, unit="Hz"),
     Spec("gravity_ramp_s", float, 0.0, 60.0, unit="s"),
     Spec("settle_s", float, 0.0, 60.0, unit="s"),
-    Spec("mode", str, choices=("lockstep", "realtime")),
+    Spec("mode", str, choices=values(Mode)),
     Spec("real_time_factor", float, 0.01, 100.0),
     Spec("omega_min_rad_s", float, -1000.0, 1000.0, unit="rad/s"),
     Spec("omega_max_rad_s", float, 0.0, 1000.0, unit="rad/s"),

@@ -125,7 +125,11 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
         return f"skipped: no params/{sim_file} (not a run_demo run directory)", {}
     report, counts = info(run_dir)
     by_topic = Counter({t: n for (t, _typ), n in counts.items()})
-    if sim.get("mode") != "lockstep" or not report.complete or not by_topic[contract.TRIAL_STATUS]:
+    if (
+        sim.get("mode") != contract.Mode.LOCKSTEP.value
+        or not report.complete
+        or not by_topic[contract.TRIAL_STATUS]
+    ):
         return "skipped: not a complete lockstep bag", {}
     want = contract.expected_counts(
         sim["duration_s"],

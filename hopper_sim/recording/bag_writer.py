@@ -21,6 +21,7 @@ freed when it closes.
 
 from __future__ import annotations
 
+import enum
 import errno
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -104,11 +105,21 @@ def dump_qos_yaml(profiles: list[dict]) -> str:
     return yaml.safe_dump(profiles, sort_keys=False, default_flow_style=False)
 
 
+class Compression(enum.Enum):
+    """The MCAP chunk compression (recorder_node.yaml ``compression``)."""
+
+    ZSTD = "zstd"
+    NONE = "none"
+
+
+_MCAP_COMPRESSION = {Compression.ZSTD: MCAPCompression.Zstd, Compression.NONE: None}
+
+
 class BagWriter:
     def __init__(
         self,
         bag_dir: str | Path,
-        compression: str = "zstd",
+        compression: str | Compression = Compression.ZSTD,
         max_file_bytes: int = 0,
         max_file_duration_ns: int = 0,
         custom_data: dict[str, str] | None = None,
@@ -118,7 +129,7 @@ class BagWriter:
             raise FileExistsError(f"bag directory {self.dir} already holds a bag")
         self.dir.mkdir(parents=True, exist_ok=True)
         self.name = self.dir.name
-        self.compression = {"zstd": MCAPCompression.Zstd, "none": None}[compression]
+        self.compression = _MCAP_COMPRESSION[Compression(compression)]
         self.max_bytes, self.max_duration = max_file_bytes, max_file_duration_ns
         self.custom_data = dict(custom_data or {})
         self.topics: dict[str, TopicInfo] = {}

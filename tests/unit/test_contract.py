@@ -37,3 +37,32 @@ def test_override_files_name_the_roles_of_the_contract():
 
     assert ROLES == tuple(contract.ROLES)
     assert set(lean_overrides()) == set(contract.ROLES)
+
+
+def test_option_parameters_allow_what_their_enum_decides_on():
+    """Each option a parameter file chooses is an enum the code decides on: the spec
+    allows exactly its values, and the file's value is one of them."""
+    from hopper_asm.activity import Activity
+    from hopper_asm.asm import Initial, NoiseModel
+    from hopper_asm.asm_params import ASM_SPECS
+    from hopper_sim.body.native_step import PhysicsStep
+    from hopper_sim.common.contract import Mode
+    from hopper_sim.experiments.trial_runner import node_params
+    from hopper_sim.nodes.recorder_params import RECORDER_SPECS
+    from hopper_sim.nodes.sim_params import SIM_SPECS
+    from hopper_sim.recording.bag_writer import Compression
+
+    options = [
+        ("sim", SIM_SPECS, "mode", Mode),
+        ("sim", SIM_SPECS, "physics_step", PhysicsStep),
+        ("asm", ASM_SPECS, "initial", Initial),
+        ("asm", ASM_SPECS, "noise_model", NoiseModel),
+        ("asm", ASM_SPECS, "activity", Activity),
+        ("recorder", RECORDER_SPECS, "compression", Compression),
+    ]
+    for role, specs, name, kind in options:
+        spec = next(s for s in specs if s.name == name)
+        assert spec.choices == tuple(k.value for k in kind), name
+        assert kind(node_params(role)[name]) in kind
+    assert {s.name for specs in (SIM_SPECS, ASM_SPECS, RECORDER_SPECS) for s in specs
+            if s.choices} == {name for _, _, name, _ in options}  # fmt: skip
