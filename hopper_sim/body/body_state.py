@@ -17,8 +17,8 @@ import pybullet as pb
 
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_description import segment_lengths_m, tip_joint_pitch_rad
+from hopper_sim.common.contract import WORLD_FRAME
 
-WORLD_FRAME = "world"
 BASE_FRAME = "foot"
 
 

@@ -24,6 +24,9 @@ ROBOT_DESCRIPTION = "/robot_description"  # the URDF, transient local
 JOINT_STATES = "/joint_states"  # at state_rate_hz (sim time)
 TF = "/tf"  # world -> foot and every movable joint, at state_rate_hz
 TF_STATIC = "/tf_static"  # the fixed joint, once, transient local
+# The world-fixed frame (REP 105; z up, REP 103) every stamped message of the graph is in,
+# and the root of the frame tree (/tf: world -> foot).
+WORLD_FRAME = "world"
 GRAPH_TOPICS = (
     CLOCK,
     POSE,

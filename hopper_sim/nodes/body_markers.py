@@ -22,6 +22,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_description import contact_points_foot_frame
 from hopper_sim.body.robot_params import RobotParams
+from hopper_sim.common.contract import WORLD_FRAME
 
 _IDENTITY = (0.0, 0.0, 0.0, 1.0)
 # (id, type, points, scale m, rgba): foot bars as line pairs, beam as a strip, balls
@@ -34,7 +35,7 @@ _LAYOUT = (
 
 
 class BodyMarkers:
-    def __init__(self, robot: RobotParams, physics: HopperPhysics, frame_id: str = "world"):
+    def __init__(self, robot: RobotParams, physics: HopperPhysics, frame_id: str = WORLD_FRAME):
         self.robot, self.physics = robot, physics
         self._motor_offset, self._rotor_offset = (robot.l_o_m, 0.0, 0.0), (robot.l_r_m, 0.0, 0.0)
         self._links: tuple[list[int], int, int] | None = None  # made at the first poses
