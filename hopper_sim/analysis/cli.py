@@ -34,6 +34,7 @@ from hopper_sim.analysis.trials import (
     write_summary,
 )
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import BagError
 
 PROG = "hopper-analyze"
@@ -114,18 +115,18 @@ def main(argv=None) -> int:
         if args.characterization:
             analyse_characterization(args.bag, args.out, not args.no_figures)
             print(f"wrote {args.out / 'characterization.csv'}")
-            return 0
+            return ExitCode.OK
         rows = analyse(args.bag, args.out, not args.no_figures)
     except BagError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     for r in rows:
         print(
             f"{r['bag']}: mean {r['mean_distance_m']:.3f} m, min {r['min_distance_m']:.3f} m, "
             f"switches {r['switches']}, unstable {r['unstable']}"
         )
     print(f"wrote {args.out / 'summary.csv'}")
-    return 0
+    return ExitCode.OK
 
 
 if __name__ == "__main__":

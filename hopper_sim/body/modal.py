@@ -44,6 +44,7 @@ from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_description import ROTOR_BALL_RADIUS_M
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 
 JOINT_NAMES = ["P1", "Y1", "P2", "Y2", "P3", "Y3", "P4", "Y4"]
@@ -477,7 +478,7 @@ def main(argv=None) -> int:
         p = load_robot_params(args.model)
     except ParameterError as e:
         print(f"hopper-modal: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     print(
         "Jacobian check (max |pybullet - finite difference|, m/rad):",
         {k: f"{v:.1e}" for k, v in check_jacobian(p).items()},
@@ -485,7 +486,7 @@ def main(argv=None) -> int:
     for ra in (0.0, math.pi / 2):
         print(f"\n### rotor angle {ra:.4f} rad")
         print(table(analyse(p, ra)))
-    return 0
+    return ExitCode.OK
 
 
 if __name__ == "__main__":

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from hopper_sim.common.contract import ExitCode
+
 
 class OneLineParser(argparse.ArgumentParser):
     """argparse, but a bad argument is one line on stderr and exit code 2 (no usage
@@ -12,7 +14,7 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str):
         print(f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)", file=sys.stderr)
-        raise SystemExit(2)
+        raise SystemExit(ExitCode.USAGE)
 
 
 def one_line(text: str) -> str:

@@ -174,6 +174,18 @@ class Composition(enum.Enum):
     COMPOSED = "composed"
 
 
+class ExitCode(enum.IntEnum):
+    """The exit codes of every process and command line of the project."""
+
+    OK = 0
+    FAILURE = 1  # the run went wrong: a node failed, a bag incomplete, messages lost or extra
+    USAGE = 2  # bad input (argument, parameter, file): one line on stderr, nothing written
+    GRAPH_INCOMPLETE = 3  # what it needs is not there: a node's graph at start, no subscriber
+    TRIAL_FAILED = 4  # the simulator could not go on (PHASE_FAILED)
+    WRITE_FAILED = 5  # the recorder could not write the bag
+    INTERRUPTED = 130  # stopped by Ctrl-C / SIGTERM before its work was done (128 + SIGINT)
+
+
 # Environment variable naming a node's end of its graph's parent-liveness pipe.
 PARENT_FD_ENV = "HOPPER_PARENT_FD"
 

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 
 
 def venv_library(name: str, env: str) -> Path:
@@ -40,10 +41,10 @@ def run_build_command(
     environment variable ``compiler[0]`` names (default ``compiler[1]``), 2 without one."""
     if args.verb == "where":
         print(library())
-        return 0
+        return ExitCode.OK
     env, default = compiler
     if shutil.which(os.environ.get(env, default)) is None:
         print(f"{what}: no compiler '{os.environ.get(env, default)}' (set {env})", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     print(f"{what}: {build(args)}")
-    return 0
+    return ExitCode.OK

@@ -20,10 +20,8 @@ from rclpy.exceptions import NotInitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
-from hopper_sim.common.contract import PARENT_FD_ENV
+from hopper_sim.common.contract import PARENT_FD_ENV, ExitCode
 from hopper_sim.common.node_params import ParameterExit
-
-EXIT_GRAPH_INCOMPLETE = 3
 
 
 def stop_with_parent() -> None:
@@ -104,7 +102,7 @@ def run_node(
         made.append(make())
         return run(made[0])
 
-    code = 1  # an exception raised past exit_code: Python's own exit code for it
+    code = ExitCode.FAILURE  # an exception raised past exit_code: Python's own code for it
     try:
         code = exit_code(name, body)
     finally:
@@ -124,17 +122,17 @@ def exit_code(name: str, body: Callable[[], int | None]) -> int:
     parameter its code, Ctrl-C or SIGTERM 0, an incomplete graph at start 3 with one
     line on stderr naming ``name``."""
     try:
-        return body() or 0
+        return body() or ExitCode.OK
     except ParameterExit as e:
         return e.code
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        return ExitCode.OK
     except (RCLError, NotInitializedException):
         if rclpy.ok():
             raise
         # a publish or take racing the context's shutdown by a stop signal, or a node
         # made after a signal that came while rclpy was starting
-        return 0
+        return ExitCode.OK
     except TimeoutError as e:
         print(f"{name}: {e}", file=sys.stderr, flush=True)
-        return EXIT_GRAPH_INCOMPLETE
+        return ExitCode.GRAPH_INCOMPLETE

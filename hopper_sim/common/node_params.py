@@ -19,9 +19,9 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
 )
 
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError, Spec, validate
 
-EXIT_BAD_PARAMETER = 2
 _ROS_OWN = {"use_sim_time", "start_type_description_service"}
 
 
@@ -33,7 +33,7 @@ def fail_parameter(node, message: str):
     """End the node at start: a FATAL log line, the same line on stderr, exit code 2."""
     node.get_logger().fatal(message)
     print(f"{node.get_name()}: {message}", file=sys.stderr, flush=True)
-    raise ParameterExit(EXIT_BAD_PARAMETER)
+    raise ParameterExit(ExitCode.USAGE)
 
 
 def descriptor(spec: Spec) -> ParameterDescriptor:

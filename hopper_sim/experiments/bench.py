@@ -54,7 +54,7 @@ from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common import contract
 from hopper_sim.common.cdr import HEADER_FIELDS, reader
 from hopper_sim.common.cli import OneLineParser
-from hopper_sim.common.contract import Composition, Phase, expected_counts
+from hopper_sim.common.contract import Composition, ExitCode, Phase, expected_counts
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.experiments import instructions  # it imports this module inside functions
@@ -332,7 +332,7 @@ def main(argv=None) -> int:
                 f"campaign of {n} x {args.campaign_duration:g} s trials, {comp.value}: --jobs 1 "
                 f"{one:.1f} s, --jobs 2 {two:.1f} s, speed-up {one / two:.2f}"
             )
-    return 0
+    return ExitCode.OK
 
 
 def instruction_rows(ap: OneLineParser, runs: str) -> int:
@@ -353,7 +353,7 @@ def instruction_rows(ap: OneLineParser, runs: str) -> int:
         ap.error(f"--instructions needs {' and '.join(missing)} (Debian's valgrind package)")
     rows = instructions.bench_instructions((short, long))
     instructions.print_instructions(rows, (short, long))
-    return 0
+    return ExitCode.OK
 
 
 _COMPOSED = Composition.COMPOSED

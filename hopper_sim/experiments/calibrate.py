@@ -41,6 +41,7 @@ from tqdm import tqdm
 from hopper_sim.analysis.motion import heading_rate_fit
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.characterize import run_constant
 
@@ -594,7 +595,7 @@ def main(argv=None) -> int:
             raise ParameterError(f"{cal.csv_path} exists: pass --resume or another --out")
     except (ParameterError, OSError, KeyError, yaml.YAMLError) as e:
         print(f"hopper-calibrate: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     bodies = cal.run(args.generations, args.jobs)
@@ -611,7 +612,7 @@ def main(argv=None) -> int:
     values = ", ".join(f"{k}={v}" for k, v in best.items() if k.endswith(("_per_m", "_rad", "_m")))
     print(f"best penalty {best['score']:.3f}: motor {best['motor_mass_kg (derived)']} kg, {values}")
     print(f"wrote {cal.csv_path}, best.yaml, search.png and tradeoff.png in {args.out}")
-    return 0
+    return ExitCode.OK
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from hopper_sim.analysis.figures import fig_characterization
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.cli import OneLineParser
-from hopper_sim.common.contract import Phase
+from hopper_sim.common.contract import ExitCode, Phase
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.nodes.sim_params import sim_config
 
@@ -87,13 +87,13 @@ def main(argv=None) -> int:
             raise ParameterError("--duration must be >= 10 s (statistics over 5-10 s), --jobs >= 1")
     except ParameterError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     args.out.mkdir(parents=True, exist_ok=True)
     rows = sweep(params, omegas, args.duration, args.jobs)
     write_csv(rows, args.out / "characterization.csv")
     fig_characterization(rows, args.out)
     print(f"wrote {args.out / 'characterization.csv'} and Figs. 4-6")
-    return 0
+    return ExitCode.OK
 
 
 if __name__ == "__main__":

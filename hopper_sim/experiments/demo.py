@@ -27,7 +27,7 @@ from pathlib import Path
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
-from hopper_sim.common.contract import Composition, Outcome, Status
+from hopper_sim.common.contract import Composition, ExitCode, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
 
@@ -329,7 +329,7 @@ def run_experiment(args) -> int:
         jobs = experiment_jobs(args)
     except ParameterError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     bar = tqdm(total=len(jobs), desc=args.experiment, unit="run", disable=args.quiet)
     failed = []
     t0 = time.monotonic()
@@ -352,7 +352,7 @@ def run_experiment(args) -> int:
         campaign.run_campaign(jobs, args.out, args.jobs, args.dask_scheduler, on_done, stop)
     except (KeyboardInterrupt, campaign.Stopped):
         print(f"{PROG}: interrupted; complete runs are kept, rerun to resume", file=sys.stderr)
-        return 130
+        return ExitCode.INTERRUPTED
     finally:
         bar.close()
     report_experiment(args, time.monotonic() - t0)
@@ -360,8 +360,8 @@ def run_experiment(args) -> int:
         print(
             f"{PROG}: {len(failed)} run(s) failed: {[f['name'] for f in failed]}", file=sys.stderr
         )
-        return 1
-    return 0
+        return ExitCode.FAILURE
+    return ExitCode.OK
 
 
 def report_experiment(args, wall_s: float) -> None:
@@ -446,7 +446,7 @@ def main(argv=None) -> int:
         spec, trial = build_trial(args)
     except (ParameterError, OSError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     from hopper_sim.experiments.monitor import TrialMonitor
 
     monitor = TrialMonitor(trial.domain_id)
@@ -469,7 +469,7 @@ def main(argv=None) -> int:
             f"{node.log_tail(5)}",
             file=sys.stderr,
         )
-        return 1
+        return ExitCode.FAILURE
     st = monitor.status
     print(f"hopper: {outcome}" + (f": {st.reason}" if st and st.reason else ""))
     if st is not None:
@@ -490,4 +490,4 @@ def main(argv=None) -> int:
             f"min distance {m.min_distance_m:.3f} m, final distance {m.distance_m:.3f} m"
         )
     print(f"  logs and parameters in {spec.run_dir}; exit codes {codes}")
-    return 1 if verdict in ("lost", "extra") else 0
+    return ExitCode.FAILURE if verdict in ("lost", "extra") else ExitCode.OK

@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hopper_sim.common.contract import PARENT_FD_ENV
+from hopper_sim.common.contract import PARENT_FD_ENV, ExitCode
 
 # Fast DDS on Linux supports domain ids 0..232; with several participants per host the
 # port arithmetic stays valid up to 101. 0 is left to the user's own default graph.
@@ -153,7 +153,7 @@ class Graph:
     # -- watching -----------------------------------------------------------------
     def failed(self) -> list[NodeProcess]:
         """Nodes that exited with a non-zero code."""
-        return [n for n in self.nodes if n.returncode() not in (None, 0)]
+        return [n for n in self.nodes if n.returncode() not in (None, ExitCode.OK)]
 
     def exited(self) -> list[NodeProcess]:
         return [n for n in self.nodes if n.returncode() is not None]

@@ -29,6 +29,7 @@ import numpy as np
 from hopper_sim.analysis.motion import heading_rate_fit
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.calibrate import body
 from hopper_sim.experiments.characterize import run_constant
@@ -115,7 +116,7 @@ def main(argv=None) -> int:
         bodies(base, grid)  # every grid value checked before anything runs
     except (ParameterError, ValueError, TypeError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     rows = run(base, grid, args.duration, args.jobs)
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "steering.csv", "w", newline="") as f:
@@ -123,7 +124,7 @@ def main(argv=None) -> int:
         w.writeheader()
         w.writerows(rows)
     print(f"wrote {args.out / 'steering.csv'} ({len(rows)} runs)")
-    return 0
+    return ExitCode.OK
 
 
 if __name__ == "__main__":

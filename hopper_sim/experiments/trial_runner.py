@@ -190,7 +190,7 @@ class TrialGraph:
             if failed:
                 return Outcome(Status.FAILED, failed[0].name)
             others_exited = [n for n in self.graph.exited() if n is not sim]
-            if sim.returncode() == 0:
+            if sim.returncode() == contract.ExitCode.OK:
                 return Outcome(Status.FINISHED)
             if others_exited:
                 return Outcome(Status.FAILED, others_exited[0].name)

@@ -87,9 +87,9 @@ def run(roles: list[str]) -> int:
         except Exception:
             if rclpy.ok():
                 raise
-            return 0  # a signal shut the context down while a message was on its way out
+            return contract.ExitCode.OK  # a signal shut the context down as a message went out
 
-    code = 1  # an unexpected error: its traceback, after the bag is closed
+    code = contract.ExitCode.FAILURE  # an unexpected error: its traceback, after the close
     try:
         code = exit_code(contract.COMPOSED_PROCESS, body)
     finally:
@@ -112,7 +112,7 @@ def build_and_run(roles: list[str], intra: IntraProcess, nodes: dict) -> int:
         recorder = nodes["recorder"]
         wait_for_recorder(sim, recorder, intra, sim.p["startup_timeout_s"])
         sim.halt = lambda: "the recorder could not write the bag" if recorder.write_error else ""
-    return sim.run() or 0
+    return sim.run() or contract.ExitCode.OK
 
 
 def close(nodes: dict, code: int, intra: IntraProcess) -> int:

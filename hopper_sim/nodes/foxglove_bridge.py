@@ -90,7 +90,7 @@ class FoxgloveBridge(Node):
 
     def run(self) -> int:
         rclpy.spin(self)
-        return 0
+        return contract.ExitCode.OK
 
     def close(self) -> None:
         self.relay.close()

@@ -20,6 +20,7 @@ import yaml
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import BagError, ReadReport, bag_files, read_bag
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
@@ -177,7 +178,7 @@ def info_verb(bag: Path) -> int:
     for (topic, typ), n in sorted(counts.items()):
         print(f"{n:9d}  {topic}  [{typ}]  {extent['qos'][topic]}")
     print(report.describe())
-    return 0 if report.complete else 1
+    return ExitCode.OK if report.complete else ExitCode.FAILURE
 
 
 def check_verb(path: Path) -> int:
@@ -198,7 +199,7 @@ def check_verb(path: Path) -> int:
         detail = (f" lost {lost}" if lost else "") + (f" extra {extra}" if extra else "")
         print(f"{run.name}: {verdict}{detail}")
     print(", ".join(f"{n} {k}" for k, n in sorted(totals.items())))
-    return 1 if totals["lost"] or totals["extra"] else 0
+    return ExitCode.FAILURE if totals["lost"] or totals["extra"] else ExitCode.OK
 
 
 def recover_verb(bag: Path, out: Path | None) -> int:
@@ -206,7 +207,7 @@ def recover_verb(bag: Path, out: Path | None) -> int:
     out = out or bag.with_name(bag.name.removesuffix(".mcap") + "_recovered")
     report = recover(bag, out)
     print(f"recovered {report.messages} messages into {out} (source: {report.describe()})")
-    return 0
+    return ExitCode.OK
 
 
 def parser() -> argparse.ArgumentParser:
@@ -233,7 +234,7 @@ def main(argv=None) -> int:
         return args.run(args)
     except (BagError, FileExistsError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
 
 
 if __name__ == "__main__":

@@ -26,12 +26,12 @@ from rosgraph_msgs.msg import Clock
 
 from hopper_sim.common import contract, qos
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.ros_time import to_stamp
 from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
 from hopper_sim.recording.ros_types import message_class, qos_from_dicts
 
 PROG = "hopper-replay"
-EXIT_NO_SUBSCRIBER = 3
 
 
 @dataclass(frozen=True)
@@ -147,10 +147,10 @@ def replay(bag: Path, opts: PlayOptions) -> int:
         msgs, report = load(bag, opts)
     except BagError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     if not msgs:
         print(f"{PROG}: nothing to play ({report.describe()})", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     if not report.complete:
         print(f"{PROG}: warning: {report.describe()}", file=sys.stderr)
     rclpy.init(args=["--ros-args"])
@@ -163,7 +163,7 @@ def replay(bag: Path, opts: PlayOptions) -> int:
                 f"on {player.waits or 'any replayed topic'}",
                 file=sys.stderr,
             )
-            return EXIT_NO_SUBSCRIBER
+            return ExitCode.GRAPH_INCOMPLETE
         sent = player.play()
         print(f"{PROG}: published {sent} messages on {len(player.pubs)} topics")
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -175,7 +175,7 @@ def replay(bag: Path, opts: PlayOptions) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return ExitCode.OK
 
 
 def parse_args(argv) -> tuple[Path, PlayOptions]:

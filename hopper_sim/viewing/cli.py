@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.recording.bag_reader import BagError
 
@@ -55,10 +56,10 @@ def main(argv=None) -> int:
             load_robot_params(args.model)
         except ParameterError as e:
             print(f"{PROG}: {e}", file=sys.stderr)
-            return 2
+            return ExitCode.USAGE
         render(args.model, args.out)
         print(f"wrote {args.out}")
-        return 0
+        return ExitCode.OK
     from hopper_sim.viewing.video import VideoError, VideoOptions, render_bag
 
     opts = VideoOptions(
@@ -68,9 +69,9 @@ def main(argv=None) -> int:
         frames = render_bag(args.bag, opts, progress=True)
     except (VideoError, BagError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
     print(f"wrote {args.out} ({frames} frames)")
-    return 0
+    return ExitCode.OK
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from hopper_interfaces_msgs.msg import TrialStatus
 from hopper_sim.common import contract
-from hopper_sim.common.contract import Phase
+from hopper_sim.common.contract import ExitCode, Phase
 
 
 def test_phase_is_trial_status_phase_constants():
@@ -66,3 +66,21 @@ def test_option_parameters_allow_what_their_enum_decides_on():
         assert kind(node_params(role)[name]) in kind
     assert {s.name for specs in (SIM_SPECS, ASM_SPECS, RECORDER_SPECS) for s in specs
             if s.choices} == {name for _, _, name, _ in options}  # fmt: skip
+
+
+def test_exit_codes_are_the_contract_s():
+    """One table of exit codes: what the command lines and the nodes return is it (the
+    simulator's and the recorder's own constants included)."""
+    from hopper_sim.common.cli import OneLineParser
+    from hopper_sim.nodes import recorder_node, sim_node
+    from hopper_sim.recording.bag import main as bag_main
+
+    assert sim_node.EXIT_TRIAL_FAILED == ExitCode.TRIAL_FAILED
+    assert recorder_node.EXIT_WRITE_FAILED == ExitCode.WRITE_FAILED
+    assert bag_main(["info", "/nonexistent/bag"]) is ExitCode.USAGE
+    try:
+        OneLineParser(prog="x").parse_args(["--no-such-option"])
+    except SystemExit as e:
+        assert e.code is ExitCode.USAGE
+    else:
+        raise AssertionError("a bad argument did not exit")
