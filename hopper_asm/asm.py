@@ -126,7 +126,8 @@ class InvalidReading(ValueError):
 @dataclass(frozen=True)
 class AsmConfig:
     """The ASM's values. No defaults here: they come from the node's parameter file
-    (``hopper_asm/config/asm_node.yaml``, see ``asm_params.asm_config``)."""
+    (``hopper_asm/config/asm_node.yaml``; the control period the simulator's,
+    ``contract.ASM_FROM_SIM``; see ``asm_params.asm_config``)."""
 
     sigma: float  # std of eps (Sec. 4.2 uses 50, 100, 150, 200)
     k: float  # Eq. 14

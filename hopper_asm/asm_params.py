@@ -25,7 +25,8 @@ CONSTANT_SPECS = [Spec("omega_rad_s", float, -1e3, 1e3, unit="rad/s")]
 
 
 def asm_params(**overrides) -> dict:
-    """The ASM node's validated parameters: config/asm_node.yaml with ``overrides``."""
+    """The ASM node's validated parameters: config/asm_node.yaml (the values it shares
+    from sim_node.yaml) with ``overrides``."""
     return role_params("asm", ASM_SPECS, overrides)
 
 

@@ -8,10 +8,12 @@ hopper_asm:
     noise_model: "held"           # held (eps sampled each control period) | white (README)
     activity: "k_over_d"          # k_over_d (Eq. 14) | progress (README)
     d_floor_m: 0.001              # Sec. 4.1: small constant guarding A against d = 0
-    control_dt_s: 0.05            # Sec. 4.1: sample time; used for the first step only
     seed: 0                       # noise seed (run_demo derives it from sigma and trial)
     progress_v_ref_m_s: 0.01      # activity 'progress': approach speed giving A = k
     progress_tau_s: 2.0           # activity 'progress': low-pass of the approach speed
     progress_a_min: 0.05          # activity 'progress': floor of A / k
-    command_min_rad_s: 0.0        # commands sent are clipped to what the motor accepts
-    command_max_rad_s: 100.0
+    # control_dt_s (the first step's period; later ones from the stamps) and the command
+    # limits (command_min_rad_s / command_max_rad_s, the sent commands are clipped to) are
+    # the simulator's: control_dt_s, omega_min_rad_s / omega_max_rad_s in
+    # hopper_sim/config/sim_node.yaml (contract.ASM_FROM_SIM); --params may still set them
+    # for the ASM alone (asm: {command_max_rad_s: ...}).

@@ -130,8 +130,10 @@ FOXGLOVE_NODE = "hopper_foxglove"
 @dataclass(frozen=True)
 class NodeRole:
     """One node of the graph: its role, the module run as ``python -m`` and its node
-    class in it, the ROS node name, its parameter file (the one source of its defaults)
-    and the topics it publishes."""
+    class in it, the ROS node name, its parameter file (the one source of its defaults),
+    the topics it publishes and the values it shares with the simulator: (its parameter,
+    the simulator's) pairs, stated in the simulator's file alone and given to the node
+    with the simulator's overrides (``param_spec.role_params``, ``trial_runner``)."""
 
     role: str
     module: str
@@ -139,8 +141,13 @@ class NodeRole:
     node_name: str
     params_file: Path
     publishes: tuple[str, ...] = ()
+    from_sim: tuple[tuple[str, str], ...] = ()
 
 
+# The ASM's control period (the first step's; later ones from the stamps) and the limits
+# it clips its commands to are the simulator's: one value each, in sim_node.yaml.
+ASM_FROM_SIM = (("control_dt_s", "control_dt_s"), ("command_min_rad_s", "omega_min_rad_s"),
+                ("command_max_rad_s", "omega_max_rad_s"))  # fmt: skip
 SIM_TOPICS = (CLOCK, POSE, TIP_STATE, ROTOR_STATE, GOAL_DISTANCE, TRIAL_STATUS, MARKERS,
               ROBOT_DESCRIPTION, JOINT_STATES, TF, TF_STATIC)  # fmt: skip
 ROLES = {
@@ -149,7 +156,8 @@ ROLES = {
         NodeRole("sim", "hopper_sim.nodes.sim_node", "SimNode", SIM_NODE,
                  _ROOT / "hopper_sim" / "config" / "sim_node.yaml", SIM_TOPICS),
         NodeRole("asm", "hopper_asm.asm_node", "AsmNode", ASM_NODE,
-                 _ROOT / "hopper_asm" / "config" / "asm_node.yaml", (ROTOR_COMMAND, ASM_STATE)),
+                 _ROOT / "hopper_asm" / "config" / "asm_node.yaml", (ROTOR_COMMAND, ASM_STATE),
+                 ASM_FROM_SIM),
         NodeRole("constant", "hopper_asm.constant_node", "ConstantNode", CONSTANT_NODE,
                  _ROOT / "hopper_asm" / "config" / "constant_node.yaml", (ROTOR_COMMAND,)),
         NodeRole("recorder", "hopper_sim.nodes.recorder_node", "RecorderNode", RECORDER_NODE,

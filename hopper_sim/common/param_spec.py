@@ -115,11 +115,16 @@ def validate(values: dict[str, Any], specs: list[Spec], where: str = "") -> dict
 
 def role_params(role: str, specs: list[Spec], overrides: dict | None = None) -> dict[str, Any]:
     """The validated parameters a node of ``role`` runs with: its parameter file (the one
-    source of defaults, ``contract.ROLES``) with ``overrides`` merged in."""
+    source of defaults, ``contract.ROLES``), the values it shares with the simulator from
+    the simulator's file (``NodeRole.from_sim``), ``overrides`` merged in."""
     from hopper_sim.common.contract import ROLES
 
     r = ROLES[role]
     values = load_ros_params_yaml(r.params_file, r.node_name)
+    if r.from_sim:
+        sim = ROLES["sim"]
+        sim_values = load_ros_params_yaml(sim.params_file, sim.node_name)
+        values.update({name: sim_values[sim_name] for name, sim_name in r.from_sim})
     values.update(overrides or {})
     return validate(values, specs, r.node_name)
 

@@ -6,6 +6,7 @@ hopper_sim:
     goal_y_m: 1.0
     duration_s: 250.0           # Sec. 4.1: simulation time 250 s
     control_dt_s: 0.05          # Sec. 4.1: Simmechanics' average sample time ~0.05 s
+                                # (the ASM's first period too: contract.ASM_FROM_SIM)
     physics_dt_s: 0.0005        # stable for k_z = 1e5 N/m with this foot (docs/paper.md, "The physics step")
     physics_step: "native"      # native | python: the springs and Eqs. 2-7 inside PyBullet's step
                                 # (a plugin, ~2.5x faster) or in Python; bit-identical trajectories
@@ -21,6 +22,7 @@ hopper_sim:
     real_time_factor: 1.0       # realtime mode: sim seconds per wall second
     omega_min_rad_s: 0.0        # commands outside [min, max] are rejected (counted, logged)
     omega_max_rad_s: 100.0      # about 2x the paper's unstable range (> 50 rad/s)
+                                # (the ASM clips its commands to [min, max])
     command_timeout_s: 0.5      # realtime mode: watchdog, rotor stops without fresh commands
     controller_node: ""         # the only controller whose commands apply (run_demo sets
                                 # the one it started); "" = the first that answers, pinned

@@ -27,7 +27,12 @@ import yaml
 
 from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
 from hopper_sim.common.contract import Composition, Status
-from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
+from hopper_sim.experiments.trial_runner import (
+    TrialGraph,
+    TrialSpec,
+    node_params,
+    share_sim_values,
+)
 
 OUTCOME_FILE = "outcome.yaml"
 
@@ -57,7 +62,8 @@ def job_digest(job: Job) -> str:
     defaults and the job's overrides) and the robot model file's text. A complete run
     with another digest is stale (say, after a recalibration) and is run again."""
     roles = {"recorder", job.controller, "sim"} - {"none"}
-    resolved = {r: node_params(r, job.overrides.get(r)) for r in sorted(roles)}
+    overrides = share_sim_values(job.overrides, [job.controller])
+    resolved = {r: node_params(r, overrides.get(r)) for r in sorted(roles)}
     model = resolved["sim"]["model_file"] or str(DEFAULT_ROBOT_YAML)
     text = yaml.safe_dump(
         {"controller": job.controller, "params": resolved, "labels": job.labels}, sort_keys=True

@@ -54,6 +54,22 @@ def node_params(role: str, overrides: dict | None = None) -> dict:
     return role_params(role, ROLE_SPECS[role], overrides)
 
 
+def share_sim_values(overrides: dict[str, dict], roles) -> dict[str, dict]:
+    """``overrides`` with, for each of ``roles`` sharing values with the simulator
+    (``NodeRole.from_sim``), the simulator's values (its overrides included) where the
+    role's own overrides do not set them: a ``--params`` sim control period or command
+    limit reaches the controller too."""
+    out = {role: dict(v) for role, v in overrides.items()}
+    sharing = [r for r in dict.fromkeys(roles) if r in ROLES and ROLES[r].from_sim]
+    if sharing:
+        sim = node_params("sim", out.get("sim"))
+        for role in sharing:
+            own = out.setdefault(role, {})
+            for name, sim_name in ROLES[role].from_sim:
+                own.setdefault(name, sim[sim_name])
+    return out
+
+
 def wait_for_subscriber(sim: dict, node: str, topics: list[str]) -> None:
     """Hold the trial (the sim node's overrides ``sim``) until ``node`` subscribes to each
     of ``topics`` ("*": every topic published in the graph)."""
@@ -102,7 +118,7 @@ class TrialGraph:
                 "a composed trial holds its own nodes only: its controller must be "
                 f"{' or '.join(contract.CONTROLLER_ROLES)}, and no Foxglove bridge"
             )
-        overrides = {role: dict(v) for role, v in spec.overrides.items()}
+        overrides = share_sim_values(spec.overrides, [spec.controller])
         self.roles = (
             (["recorder"] if spec.record else [])
             + (["foxglove"] if spec.foxglove else [])
@@ -239,5 +255,6 @@ def check_jobs(jobs) -> None:
             if role in ROLE_SPECS and (values or role in ("sim", job.controller)):
                 node_params(role, values)
         if job.controller in contract.CONTROLLER_ROLES:
-            sim = node_params("sim", job.overrides.get("sim"))
-            check_command_range(job.controller, job.overrides.get(job.controller), sim)
+            overrides = share_sim_values(job.overrides, [job.controller])
+            sim = node_params("sim", overrides.get("sim"))
+            check_command_range(job.controller, overrides.get(job.controller), sim)
