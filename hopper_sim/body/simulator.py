@@ -25,14 +25,15 @@ from hopper_sim.common.param_spec import ParameterError
 
 @dataclass(frozen=True)
 class SimConfig:
-    """One trial's timing, goal and limits. The values come from the
-    sim node's parameter file (``config/sim_node.yaml``, see ``nodes.sim_params.sim_config``).
+    """One trial's timing, goal and limits. The values come from the sim node's parameter
+    file (``config/sim_node.yaml``, see ``nodes.sim_params.sim_config``); no defaults here,
+    so that none can disagree with it.
 
     physics_dt_s (s), control_dt_s (s, Sec. 4.1), duration_s (s), goal_x_m / goal_y_m (m),
     tip_rate_hz (Hz), state_rate_hz (Hz: joint states and frames, 0 = none; a whole
     divisor of tip_rate_hz), gravity_ramp_s and settle_s (s, before t = 0),
     omega_max_rad_s (rad/s: the largest |omega| the physics is ever given),
-    physics_step ("native" or "python": where a step's forces are computed; the same
+    physics_step (``PhysicsStep``, native or python: where a step's forces are computed; the same
     trajectory bit for bit, see ``body.native_step``), marker_rate_hz (Hz: the tip samples
     that carry the links' poses for the body markers, every nearest whole number of them;
     0 = none).
@@ -48,8 +49,8 @@ class SimConfig:
     gravity_ramp_s: float
     settle_s: float
     omega_max_rad_s: float
-    physics_step: str = PhysicsStep.NATIVE.value
-    marker_rate_hz: float = 0.0
+    physics_step: PhysicsStep
+    marker_rate_hz: float
 
     @classmethod
     def from_params(cls, p: dict) -> SimConfig:
@@ -65,7 +66,7 @@ class SimConfig:
             gravity_ramp_s=p["gravity_ramp_s"],
             settle_s=p["settle_s"],
             omega_max_rad_s=max(abs(p["omega_min_rad_s"]), abs(p["omega_max_rad_s"])),
-            physics_step=p["physics_step"],
+            physics_step=PhysicsStep(p["physics_step"]),
             marker_rate_hz=p["marker_rate_hz"],
         )
         cfg.steps_per_control()

@@ -43,3 +43,24 @@ def test_a_lower_simulator_limit_is_not_refused_for_the_asm_it_now_limits():
     """Before, the ASM kept its own 100 rad/s limit and a --params sim omega_max_rad_s of
     50 was refused as outside what the simulator accepts."""
     check_jobs([Job("low", "asm", {"sim": {"omega_max_rad_s": 50.0}})])
+
+
+def test_the_config_dataclasses_take_every_value_from_their_file():
+    """No dataclass default beside the YAML (the simulator's marker rate defaulted to 0
+    where sim_node.yaml says 25): every field has none, and each is the file's."""
+    import dataclasses
+
+    from hopper_asm.asm import AsmConfig
+    from hopper_asm.asm_params import asm_config
+    from hopper_sim.body.simulator import SimConfig
+    from hopper_sim.nodes.sim_params import sim_config
+
+    for cls in (SimConfig, AsmConfig):
+        defaulted = [f.name for f in dataclasses.fields(cls)
+                     if f.default is not dataclasses.MISSING
+                     or f.default_factory is not dataclasses.MISSING]  # fmt: skip
+        assert not defaulted, (cls.__name__, defaulted)
+    sim, cfg = node_params("sim"), sim_config()
+    assert cfg.marker_rate_hz == sim["marker_rate_hz"] == 25.0
+    assert cfg.physics_step.value == sim["physics_step"]
+    assert asm_config().dt_s == sim["control_dt_s"]
