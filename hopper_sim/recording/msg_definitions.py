@@ -5,6 +5,16 @@ on (depth first, each once), by a line of 80 ``=``, a line ``MSG: pkg/Type`` and
 type's text. The ``.msg`` files come from the installed packages' share directories
 (``<prefix>/share/<pkg>/msg/``) of each prefix in AMENT_PREFIX_PATH and of this
 interpreter's prefix (the venv is laid out as an ament prefix).
+
+Why not rosbags' generator (``Typestore.generate_msgdef``, rosbags 0.11.9): it writes the
+parsed fields again, not the files: no comments, no blank lines, constants as
+``uint8 PHASE_RUNNING=0``. For each of the graph's 13 types its text differs from the
+file's (std_msgs/String: 12 characters against 263; MarkerArray 2,525 against 9,244), with
+the same types and fields (tests/unit/test_msg_definitions.py). rosbag2's own recorder
+stores the files as they are, and the Foxglove app shows that text (the units and meanings
+are in its comments), so the bags keep it. rosbags also knows only its store's types (the
+files of hopper_interfaces_msgs and tf2_msgs would still be read here) and is a test
+dependency, not one of the recorder's.
 """
 
 from __future__ import annotations
