@@ -24,6 +24,9 @@ ROBOT_DESCRIPTION = "/robot_description"  # the URDF, transient local
 JOINT_STATES = "/joint_states"  # at state_rate_hz (sim time)
 TF = "/tf"  # world -> foot and every movable joint, at state_rate_hz
 TF_STATIC = "/tf_static"  # the fixed joint, once, transient local
+# The world-fixed frame (REP 105; z up, REP 103) every stamped message of the graph is in,
+# and the root of the frame tree (/tf: world -> foot).
+WORLD_FRAME = "world"
 GRAPH_TOPICS = (
     CLOCK,
     POSE,
@@ -105,6 +108,14 @@ class Phase(enum.IntEnum):
 TERMINAL_PHASES = frozenset({Phase.UNSTABLE, Phase.FINISHED, Phase.FAILED})
 
 
+class Mode(enum.Enum):
+    """How the simulator keeps time (sim_node.yaml ``mode``; the rules: body/stepper.py):
+    waiting for each reading's command, or against the wall clock."""
+
+    LOCKSTEP = "lockstep"
+    REALTIME = "realtime"
+
+
 # ---------------------------------------------------------------- nodes and their roles
 _ROOT = Path(__file__).resolve().parents[2]
 REPO_ROOT = _ROOT  # the checkout: bags/ and results/ live here
@@ -118,31 +129,40 @@ FOXGLOVE_NODE = "hopper_foxglove"
 
 @dataclass(frozen=True)
 class NodeRole:
-    """One node of the graph: its role, the module run as ``python -m``, the ROS node
-    name, its parameter file (the one source of its defaults) and the topics it
-    publishes."""
+    """One node of the graph: its role, the module run as ``python -m`` and its node
+    class in it, the ROS node name, its parameter file (the one source of its defaults),
+    the topics it publishes and the values it shares with the simulator: (its parameter,
+    the simulator's) pairs, stated in the simulator's file alone and given to the node
+    with the simulator's overrides (``param_spec.role_params``, ``trial_runner``)."""
 
     role: str
     module: str
+    node_class: str
     node_name: str
     params_file: Path
     publishes: tuple[str, ...] = ()
+    from_sim: tuple[tuple[str, str], ...] = ()
 
 
+# The ASM's control period (the first step's; later ones from the stamps) and the limits
+# it clips its commands to are the simulator's: one value each, in sim_node.yaml.
+ASM_FROM_SIM = (("control_dt_s", "control_dt_s"), ("command_min_rad_s", "omega_min_rad_s"),
+                ("command_max_rad_s", "omega_max_rad_s"))  # fmt: skip
 SIM_TOPICS = (CLOCK, POSE, TIP_STATE, ROTOR_STATE, GOAL_DISTANCE, TRIAL_STATUS, MARKERS,
               ROBOT_DESCRIPTION, JOINT_STATES, TF, TF_STATIC)  # fmt: skip
 ROLES = {
     r.role: r
     for r in (
-        NodeRole("sim", "hopper_sim.nodes.sim_node", SIM_NODE,
+        NodeRole("sim", "hopper_sim.nodes.sim_node", "SimNode", SIM_NODE,
                  _ROOT / "hopper_sim" / "config" / "sim_node.yaml", SIM_TOPICS),
-        NodeRole("asm", "hopper_asm.asm_node", ASM_NODE,
-                 _ROOT / "hopper_asm" / "config" / "asm_node.yaml", (ROTOR_COMMAND, ASM_STATE)),
-        NodeRole("constant", "hopper_asm.constant_node", CONSTANT_NODE,
+        NodeRole("asm", "hopper_asm.asm_node", "AsmNode", ASM_NODE,
+                 _ROOT / "hopper_asm" / "config" / "asm_node.yaml", (ROTOR_COMMAND, ASM_STATE),
+                 ASM_FROM_SIM),
+        NodeRole("constant", "hopper_asm.constant_node", "ConstantNode", CONSTANT_NODE,
                  _ROOT / "hopper_asm" / "config" / "constant_node.yaml", (ROTOR_COMMAND,)),
-        NodeRole("recorder", "hopper_sim.nodes.recorder_node", RECORDER_NODE,
+        NodeRole("recorder", "hopper_sim.nodes.recorder_node", "RecorderNode", RECORDER_NODE,
                  _ROOT / "hopper_sim" / "config" / "recorder_node.yaml", (TRIAL_METRICS,)),
-        NodeRole("foxglove", "hopper_sim.nodes.foxglove_bridge", FOXGLOVE_NODE,
+        NodeRole("foxglove", "hopper_sim.nodes.foxglove_bridge", "FoxgloveBridge", FOXGLOVE_NODE,
                  _ROOT / "hopper_sim" / "config" / "foxglove_bridge.yaml"),
     )
 }  # fmt: skip
@@ -160,6 +180,18 @@ class Composition(enum.Enum):
 
     PROCESSES = "processes"
     COMPOSED = "composed"
+
+
+class ExitCode(enum.IntEnum):
+    """The exit codes of every process and command line of the project."""
+
+    OK = 0
+    FAILURE = 1  # the run went wrong: a node failed, a bag incomplete, messages lost or extra
+    USAGE = 2  # bad input (argument, parameter, file): one line on stderr, nothing written
+    GRAPH_INCOMPLETE = 3  # what it needs is not there: a node's graph at start, no subscriber
+    TRIAL_FAILED = 4  # the simulator could not go on (PHASE_FAILED)
+    WRITE_FAILED = 5  # the recorder could not write the bag
+    INTERRUPTED = 130  # stopped by Ctrl-C / SIGTERM before its work was done (128 + SIGINT)
 
 
 # Environment variable naming a node's end of its graph's parent-liveness pipe.

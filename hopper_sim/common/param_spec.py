@@ -7,6 +7,7 @@ The values themselves live in the YAML files under ``*/config/``.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,6 +85,12 @@ class Spec:
         return int(v) if kind is int else float(v)
 
 
+def values(kind: type[enum.Enum]) -> tuple[str, ...]:
+    """The string values of an enum of options: a ``Spec``'s ``choices`` from the enum
+    the code decides on, so that the allowed strings are written once."""
+    return tuple(str(k.value) for k in kind)
+
+
 def _fmt(x: float | None, unbounded: str) -> str:
     return unbounded if x is None else f"{x:g}"
 
@@ -108,11 +115,16 @@ def validate(values: dict[str, Any], specs: list[Spec], where: str = "") -> dict
 
 def role_params(role: str, specs: list[Spec], overrides: dict | None = None) -> dict[str, Any]:
     """The validated parameters a node of ``role`` runs with: its parameter file (the one
-    source of defaults, ``contract.ROLES``) with ``overrides`` merged in."""
+    source of defaults, ``contract.ROLES``), the values it shares with the simulator from
+    the simulator's file (``NodeRole.from_sim``), ``overrides`` merged in."""
     from hopper_sim.common.contract import ROLES
 
     r = ROLES[role]
     values = load_ros_params_yaml(r.params_file, r.node_name)
+    if r.from_sim:
+        sim = ROLES["sim"]
+        sim_values = load_ros_params_yaml(sim.params_file, sim.node_name)
+        values.update({name: sim_values[sim_name] for name, sim_name in r.from_sim})
     values.update(overrides or {})
     return validate(values, specs, r.node_name)
 

@@ -17,6 +17,7 @@ middleware between the composed nodes).
 
 from __future__ import annotations
 
+import importlib
 import sys
 import time
 
@@ -33,13 +34,10 @@ PROG = "hopper-composed"
 
 
 def node_classes() -> dict:
-    """The composable roles and their node classes (imported here: they import rclpy)."""
-    from hopper_asm.asm_node import AsmNode
-    from hopper_asm.constant_node import ConstantNode
-    from hopper_sim.nodes.recorder_node import RecorderNode
-    from hopper_sim.nodes.sim_node import SimNode
-
-    return {"sim": SimNode, "asm": AsmNode, "constant": ConstantNode, "recorder": RecorderNode}
+    """The composable roles and their node classes, as ``contract.ROLES`` names them
+    (imported here: they import rclpy)."""
+    roles = (contract.ROLES[r] for r in contract.COMPOSABLE_ROLES)
+    return {r.role: getattr(importlib.import_module(r.module), r.node_class) for r in roles}
 
 
 def parse_roles(argv: list[str]) -> list[str]:
@@ -89,9 +87,9 @@ def run(roles: list[str]) -> int:
         except Exception:
             if rclpy.ok():
                 raise
-            return 0  # a signal shut the context down while a message was on its way out
+            return contract.ExitCode.OK  # a signal shut the context down as a message went out
 
-    code = 1  # an unexpected error: its traceback, after the bag is closed
+    code = contract.ExitCode.FAILURE  # an unexpected error: its traceback, after the close
     try:
         code = exit_code(contract.COMPOSED_PROCESS, body)
     finally:
@@ -114,7 +112,7 @@ def build_and_run(roles: list[str], intra: IntraProcess, nodes: dict) -> int:
         recorder = nodes["recorder"]
         wait_for_recorder(sim, recorder, intra, sim.p["startup_timeout_s"])
         sim.halt = lambda: "the recorder could not write the bag" if recorder.write_error else ""
-    return sim.run() or 0
+    return sim.run() or contract.ExitCode.OK
 
 
 def close(nodes: dict, code: int, intra: IntraProcess) -> int:

@@ -20,6 +20,7 @@ import yaml
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import BagError, ReadReport, bag_files, read_bag
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
@@ -125,7 +126,11 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
         return f"skipped: no params/{sim_file} (not a run_demo run directory)", {}
     report, counts = info(run_dir)
     by_topic = Counter({t: n for (t, _typ), n in counts.items()})
-    if sim.get("mode") != "lockstep" or not report.complete or not by_topic[contract.TRIAL_STATUS]:
+    if (
+        sim.get("mode") != contract.Mode.LOCKSTEP.value
+        or not report.complete
+        or not by_topic[contract.TRIAL_STATUS]
+    ):
         return "skipped: not a complete lockstep bag", {}
     want = contract.expected_counts(
         sim["duration_s"],
@@ -173,7 +178,7 @@ def info_verb(bag: Path) -> int:
     for (topic, typ), n in sorted(counts.items()):
         print(f"{n:9d}  {topic}  [{typ}]  {extent['qos'][topic]}")
     print(report.describe())
-    return 0 if report.complete else 1
+    return ExitCode.OK if report.complete else ExitCode.FAILURE
 
 
 def check_verb(path: Path) -> int:
@@ -194,7 +199,7 @@ def check_verb(path: Path) -> int:
         detail = (f" lost {lost}" if lost else "") + (f" extra {extra}" if extra else "")
         print(f"{run.name}: {verdict}{detail}")
     print(", ".join(f"{n} {k}" for k, n in sorted(totals.items())))
-    return 1 if totals["lost"] or totals["extra"] else 0
+    return ExitCode.FAILURE if totals["lost"] or totals["extra"] else ExitCode.OK
 
 
 def recover_verb(bag: Path, out: Path | None) -> int:
@@ -202,7 +207,7 @@ def recover_verb(bag: Path, out: Path | None) -> int:
     out = out or bag.with_name(bag.name.removesuffix(".mcap") + "_recovered")
     report = recover(bag, out)
     print(f"recovered {report.messages} messages into {out} (source: {report.describe()})")
-    return 0
+    return ExitCode.OK
 
 
 def parser() -> argparse.ArgumentParser:
@@ -229,7 +234,7 @@ def main(argv=None) -> int:
         return args.run(args)
     except (BagError, FileExistsError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
-        return 2
+        return ExitCode.USAGE
 
 
 if __name__ == "__main__":
