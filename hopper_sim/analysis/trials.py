@@ -17,6 +17,7 @@ from mcap_ros2.decoder import DecoderFactory
 from hopper_sim.analysis.characterization import characterization_row
 from hopper_sim.analysis.trial_metrics import TrialMetrics
 from hopper_sim.common import contract
+from hopper_sim.common.ros_time import stamp_ns, stamp_s
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 
 SUMMARY_COLUMNS = [
@@ -66,10 +67,6 @@ class Trial:
         return self.bag.name
 
 
-def _stamp_s(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
 def decoded_messages(bag: str | Path, wanted: set[str], report: ReadReport):
     """(topic, message) of every readable message of ``wanted`` topics, in log-time order,
     decoded with the bag's own schemas; an undecodable payload ends the usable part
@@ -117,8 +114,8 @@ def load_trial(bag: str | Path, tip: bool = False) -> Trial:
 
 
 def _feed(trial: Trial, name: str, msg) -> None:
-    t = _stamp_s(msg)
-    ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+    t = stamp_s(msg.header.stamp)
+    ns = stamp_ns(msg.header.stamp)
     if name == contract.GOAL_DISTANCE:
         trial.goal = (msg.goal.x, msg.goal.y)
         if trial.metrics.on_distance(ns, msg.distance_m):

@@ -15,3 +15,8 @@ def to_stamp(ns: int) -> Time:
 
 def stamp_ns(t: Time) -> int:
     return t.sec * NS_PER_S + t.nanosec
+
+
+def stamp_s(t: Time) -> float:
+    """A stamp in seconds (float: for figures and statistics, never for matching)."""
+    return t.sec + t.nanosec * 1e-9

@@ -23,6 +23,7 @@ import pybullet as pb
 
 from hopper_sim.analysis.trials import decoded_messages
 from hopper_sim.common import contract
+from hopper_sim.common.ros_time import stamp_s
 from hopper_sim.recording.bag_reader import ReadReport
 
 GOAL_RGBA = (0.1, 0.7, 0.2, 1.0)
@@ -68,10 +69,6 @@ class Motion:
     omega: list[float] = field(default_factory=list)
 
 
-def _stamp_s(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 def load_motion(bag: str | Path) -> Motion:
     """Read a trial's motion from its bag (VideoError if it holds no URDF or no state)."""
     wanted = {contract.ROBOT_DESCRIPTION, contract.TF, contract.JOINT_STATES,
@@ -85,15 +82,15 @@ def load_motion(bag: str | Path) -> Motion:
             for tr in msg.transforms:
                 if tr.child_frame_id == "foot":
                     p, q = tr.transform.translation, tr.transform.rotation
-                    feet[_stamp_s(tr.header.stamp)] = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+                    feet[stamp_s(tr.header.stamp)] = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
         elif topic == contract.JOINT_STATES:
-            joints[_stamp_s(msg.header.stamp)] = dict(zip(msg.name, msg.position, strict=True))
+            joints[stamp_s(msg.header.stamp)] = dict(zip(msg.name, msg.position, strict=True))
         elif topic == contract.GOAL_DISTANCE:
             m.goal = (msg.goal.x, msg.goal.y)
-            m.t_d.append(_stamp_s(msg.header.stamp))
+            m.t_d.append(stamp_s(msg.header.stamp))
             m.d.append(msg.distance_m)
         elif topic == contract.ROTOR_STATE:
-            m.t_w.append(_stamp_s(msg.header.stamp))
+            m.t_w.append(stamp_s(msg.header.stamp))
             m.omega.append(msg.commanded_omega_rad_s)
     m.t = sorted(set(feet) & set(joints))
     m.foot = [feet[t] for t in m.t]
