@@ -235,7 +235,6 @@ def analyse(params: RobotParams, rotor_angle: float = 0.0, fd_step: float = 1e-6
     ``fd_step`` (rad) for the gravity stiffness."""
     sim = HopperPhysics(params, DT, fixed_foot=True)
     try:
-        body, cid = sim.body, sim.cid
         lin = _Linearised(sim, rotor_angle)
         q0, res = lin.equilibrium()
         K, K_asym = lin.stiffness(q0, fd_step)
@@ -247,26 +246,8 @@ def analyse(params: RobotParams, rotor_angle: float = 0.0, fd_step: float = 1e-6
         c = params.joint_damping_n_m_s_per_rad
         zeta_modal = c * np.sum(V * V, axis=0) / (2 * omegas)
         zeta_exact, omega_d = _exact_damping(M, K, c, V)
-        # Jacobians at q0 (forward kinematics first: calculateJacobian uses the link state)
-        for qi, j in zip(lin.qfull(q0), lin.movable, strict=True):
-            pb.resetJointState(body, j, qi, 0.0, physicsClientId=cid)
-        tip, rotor_link = sim.tip_link, sim.rotor_idx  # the rotor link's index = its joint's
-        # localPosition: pybullet's docstring says "around its center of mass", but in this
-        # build it is measured from the URDF link frame (checked against finite differences
-        # of getLinkState positions for links 0, 3, 7, 8 and the rotor: check_jacobian()).
-        # Motor COM at (l_o, 0, 0) of the motor link; the beam tip is its frame origin.
-        J_motor = lin.jacobian(tip, [params.l_o_m, 0.0, 0.0], q0)
-        J_btip = lin.jacobian(tip, [0.0, 0.0, 0.0], q0)
-        J_rotor = lin.jacobian(rotor_link, [params.l_r_m, 0.0, 0.0], q0)
-        st = pb.getLinkState(body, tip, computeForwardKinematics=1, physicsClientId=cid)
-        motor_pos, btip_pos = np.array(st[0]), np.array(st[4])
-        rst = pb.getLinkState(body, rotor_link, computeForwardKinematics=1, physicsClientId=cid)
-        rotor_axis = np.array(rst[4])
-        clearance = min(
-            motor_pos[2] - params.motor_radius_m,
-            rotor_axis[2] - params.l_r_m - ROTOR_BALL_RADIUS_M,  # over a full turn
-        )
-        modes_out = _modes(V, omegas, zeta_modal, J_motor)
+        at_q0 = _posed(sim, lin, params, q0)
+        modes_out = _modes(V, omegas, zeta_modal, at_q0["J_motor"])
         return Analysis(
             params,
             rotor_angle,
@@ -280,17 +261,44 @@ def analyse(params: RobotParams, rotor_angle: float = 0.0, fd_step: float = 1e-6
             zeta_modal,
             zeta_exact,
             omega_d,
-            J_motor,
-            J_btip,
-            J_rotor,
-            motor_pos,
-            btip_pos,
-            rotor_axis,
-            float(clearance),
-            modes_out,
+            modes=modes_out,
+            **at_q0,
         )
     finally:
         sim.close()
+
+
+def _posed(sim: HopperPhysics, lin: _Linearised, params: RobotParams, q0) -> dict:
+    """The body posed at ``q0``: the Jacobians of the motor COM, the beam tip and the
+    rotor mass, their positions and the smallest ground clearance (Analysis fields)."""
+    body, cid = sim.body, sim.cid
+    # Jacobians at q0 (forward kinematics first: calculateJacobian uses the link state)
+    for qi, j in zip(lin.qfull(q0), lin.movable, strict=True):
+        pb.resetJointState(body, j, qi, 0.0, physicsClientId=cid)
+    tip, rotor_link = sim.tip_link, sim.rotor_idx  # the rotor link's index = its joint's
+    # localPosition: pybullet's docstring says "around its center of mass", but in this
+    # build it is measured from the URDF link frame (checked against finite differences
+    # of getLinkState positions for links 0, 3, 7, 8 and the rotor: check_jacobian()).
+    # Motor COM at (l_o, 0, 0) of the motor link; the beam tip is its frame origin.
+    jacobians = {
+        "J_motor": lin.jacobian(tip, [params.l_o_m, 0.0, 0.0], q0),
+        "J_btip": lin.jacobian(tip, [0.0, 0.0, 0.0], q0),
+        "J_rotor": lin.jacobian(rotor_link, [params.l_r_m, 0.0, 0.0], q0),
+    }
+    st = pb.getLinkState(body, tip, computeForwardKinematics=1, physicsClientId=cid)
+    motor_pos, btip_pos = np.array(st[0]), np.array(st[4])
+    rst = pb.getLinkState(body, rotor_link, computeForwardKinematics=1, physicsClientId=cid)
+    rotor_axis = np.array(rst[4])
+    clearance = min(
+        motor_pos[2] - params.motor_radius_m,
+        rotor_axis[2] - params.l_r_m - ROTOR_BALL_RADIUS_M,  # over a full turn
+    )
+    return jacobians | {
+        "motor_pos": motor_pos,
+        "btip_pos": btip_pos,
+        "rotor_axis_pos": rotor_axis,
+        "min_clearance_m": float(clearance),
+    }
 
 
 def check_jacobian(
