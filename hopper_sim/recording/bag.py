@@ -119,9 +119,9 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
     run_dir = Path(run_dir)
     sim_file = f"{contract.SIM_NODE}.yaml"
     try:
-        raw = yaml.safe_load((run_dir / "params" / sim_file).read_text())
-        sim = raw[contract.SIM_NODE]["ros__parameters"]
-    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        raw = yaml.safe_load((run_dir / "params" / sim_file).read_bytes().decode())
+        sim = dict(raw[contract.SIM_NODE]["ros__parameters"])
+    except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError):  # ValueError: not UTF-8
         return f"skipped: no params/{sim_file} (not a run_demo run directory)", {}
     report, counts = info(run_dir)
     by_topic = Counter({t: n for (t, _typ), n in counts.items()})

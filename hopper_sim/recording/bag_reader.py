@@ -61,19 +61,28 @@ def bag_files(path: str | Path) -> list[Path]:
         return [p]
     if not p.is_dir():
         raise BagError(f"{p}: no such bag (neither a directory nor a file)")
-    meta = p / "metadata.yaml"
-    if meta.is_file():
-        try:
-            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-            files = [p / f for f in info["relative_file_paths"]]
-            if all(f.is_file() for f in files):
-                return files
-        except (yaml.YAMLError, KeyError, TypeError):
-            pass  # fall back to the files themselves
+    files = _listed_files(p)
+    if files:
+        return files
     files = sorted(p.glob("*.mcap"), key=_split_index)
     if not files:
         raise BagError(f"{p}: no .mcap files in this directory")
     return files
+
+
+def _listed_files(bag_dir: Path) -> list[Path]:
+    """The files metadata.yaml lists, if it can be read and every one exists; else []
+    (the caller falls back to the .mcap files themselves): a damaged metadata.yaml (not
+    UTF-8, not YAML, another shape) never stops a bag from being read."""
+    try:
+        info = yaml.safe_load((bag_dir / "metadata.yaml").read_bytes().decode())
+        names = info["rosbag2_bagfile_information"]["relative_file_paths"]
+        files = [bag_dir / n for n in names if isinstance(n, str) and Path(n).name == n]
+        if files and len(files) == len(names) and all(f.is_file() for f in files):
+            return files
+    except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError, RecursionError):
+        pass  # ValueError: not UTF-8 (UnicodeDecodeError), or a YAML timestamp out of range
+    return []
 
 
 def _split_index(f: Path) -> tuple[int, str]:
