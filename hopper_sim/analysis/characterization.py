@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 
 from hopper_sim.analysis.motion import dominant_amplitudes, motion_stats
-from hopper_sim.common.param_spec import ParameterError
 
 COLUMNS = [
     "omega_rad_s",
@@ -70,18 +69,3 @@ def write_csv(rows: list[dict], path: Path) -> None:
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
-
-
-def parse_omegas(text: str) -> np.ndarray:
-    """'a:b:step' (inclusive of b, step > 0, a <= b) or a comma list, rad/s
-    (ParameterError otherwise)."""
-    bad = ParameterError(f"--omegas {text}: must be a:b:step (step > 0, a <= b) or a,b,...")
-    try:
-        if ":" in text:
-            a, b, s = (float(x) for x in text.split(":"))
-            if not (s > 0 and a <= b and np.isfinite([a, b, s]).all()):
-                raise bad
-            return np.round(np.arange(a, b + s / 2, s), 6)
-        return np.array([float(x) for x in text.split(",")])
-    except ValueError:
-        raise bad from None

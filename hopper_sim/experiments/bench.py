@@ -53,9 +53,8 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common import contract
 from hopper_sim.common.cdr import HEADER_FIELDS, reader
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, count_list, int_in, spec_value
 from hopper_sim.common.contract import Composition, Phase, expected_counts
-from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.experiments import instructions  # it imports this module inside functions
 from hopper_sim.experiments.calibrate import load_config, run_duration_s, run_list, variant
@@ -63,7 +62,7 @@ from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.experiments.characterize import run_constant
 from hopper_sim.experiments.overrides import lean_overrides
 from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
-from hopper_sim.nodes.sim_params import sim_config
+from hopper_sim.nodes.sim_params import SIM_SPECS, sim_config, sim_params
 from hopper_sim.recording.bag_reader import read_bag
 
 READ_HELD = reader(RotorState, [*HEADER_FIELDS[:2], "commanded_omega_rad_s"])
@@ -222,26 +221,32 @@ def bench_graph(
     }
     out["omegas"] = [node_params("constant", {})["omega_rad_s"]] if controller == "constant" else []
     if record:
-        counts, size = {}, 0
-        for m in read_bag(run_dir):
-            counts[m.topic.name] = counts.get(m.topic.name, 0) + 1
-            size += len(m.data)
-        out["omegas"] = applied_omegas(run_dir)
-        sim = node_params("sim", spec.overrides["sim"])
-        expected = expected_counts(
-            duration_s,
-            sim["control_dt_s"],
-            sim["tip_rate_hz"],
-            sim["marker_rate_hz"],
-            sim.get("state_rate_hz", 0.0),
-        )
-        out["recorded"] = counts
-        out["dropped"] = {
-            t: n - counts.get(t, 0) for t, n in expected.items() if counts.get(t, 0) < n
-        }
-        out["msgs_per_s"] = sum(counts.values()) / wall
-        out["mb_per_s"] = size / 1e6 / wall
+        out |= recorded_stats(spec, duration_s, wall)
     return out
+
+
+def recorded_stats(spec: TrialSpec, duration_s: float, wall_s: float) -> dict:
+    """What the recorder of a graph row took: the counts per topic, the losses against
+    what the trial published, the rates per wall second, the omegas the simulator applied."""
+    counts, size = {}, 0
+    for m in read_bag(spec.run_dir):
+        counts[m.topic.name] = counts.get(m.topic.name, 0) + 1
+        size += len(m.data)
+    sim = node_params("sim", spec.overrides["sim"])
+    expected = expected_counts(
+        duration_s,
+        sim["control_dt_s"],
+        sim["tip_rate_hz"],
+        sim["marker_rate_hz"],
+        sim.get("state_rate_hz", 0.0),
+    )
+    return {
+        "omegas": applied_omegas(spec.run_dir),
+        "recorded": counts,
+        "dropped": {t: n - counts.get(t, 0) for t, n in expected.items() if counts.get(t, 0) < n},
+        "msgs_per_s": sum(counts.values()) / wall_s,
+        "mb_per_s": size / 1e6 / wall_s,
+    }
 
 
 def applied_omegas(run_dir: Path) -> list[float]:
@@ -270,34 +275,65 @@ def bench_campaign(sizes: list[int], duration_s: float, tmp: Path) -> dict:
     return out
 
 
-def main(argv=None) -> int:
+def parse_args(argv=None):
+    """The options, every one checked before anything runs (one line, exit 2)."""
+    duration = spec_value(SIM_SPECS, "duration_s")  # a trial's duration the simulator accepts
     ap = OneLineParser(
         prog="hopper-bench", description=__doc__, formatter_class=argparse.RawTextHelpFormatter
     )
-    ap.add_argument("--duration", type=float, default=30.0, help="sim seconds per measured run")
-    ap.add_argument("--campaign", default="4,8,16", help="campaign sizes ('' to skip)")
-    ap.add_argument("--campaign-duration", type=float, default=5.0)
-    ap.add_argument("--repeats", type=int, default=3, help="runs of each graph row (medians)")
-    ap.add_argument("--calibration-jobs", type=int, default=2, help="workers of row 9 (0: skip it)")
+    ap.add_argument("--duration", type=duration, default=30.0, help="sim seconds per measured run")
+    ap.add_argument(
+        "--campaign", type=count_list, default="4,8,16", help="campaign sizes ('' to skip)"
+    )
+    ap.add_argument("--campaign-duration", type=duration, default=5.0)
+    ap.add_argument("--repeats", type=int_in(1), default=3, help="runs of each graph row (medians)")
+    ap.add_argument(
+        "--calibration-jobs", type=int_in(0), default=2, help="workers of row 9 (0: skip it)"
+    )
     ap.add_argument(
         "--instructions", action="store_true",
         help="count the instructions per sim second of the core and the composed graph under "
         "callgrind instead (no timed rows; valgrind needed; ~13 min here)",
     )  # fmt: skip
     ap.add_argument(
-        "--instructions-runs", default=",".join(f"{s:g}" for s in instructions.DEFAULT_RUNS_S),
+        "--instructions-runs", type=instruction_runs,
+        default=",".join(f"{s:g}" for s in instructions.DEFAULT_RUNS_S),
         help="sim s of the short and the long run of each path under callgrind",
     )  # fmt: skip
     args = ap.parse_args(argv)
     if args.instructions:
-        return instruction_rows(ap, args.instructions_runs)
-    if args.repeats < 1:
-        ap.error(f"--repeats {args.repeats}: at least 1")
-    if args.calibration_jobs < 0:
-        ap.error(f"--calibration-jobs {args.calibration_jobs}: 0 or more")
+        missing = instructions.missing_tools()
+        if missing:
+            ap.error(f"--instructions needs {' and '.join(missing)} (Debian's valgrind package)")
+    return args
+
+
+def instruction_runs(text: str) -> tuple[float, float]:
+    """``--instructions-runs short,long``: two trial durations the simulator accepts."""
+    try:
+        short, long = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: two sim durations in s, short,long (e.g. 2,8)"
+        ) from None
+    if not 0 < short < long:
+        raise argparse.ArgumentTypeError(f"{text!r}: 0 < short < long")
+    for value in text.split(","):  # each a trial's duration the simulator accepts
+        spec_value(SIM_SPECS, "duration_s")(value)
+    return short, long
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    if args.instructions:
+        runs = args.instructions_runs
+        instructions.print_instructions(instructions.bench_instructions(runs), runs)
+        return 0
+    sim = sim_params()
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-        f", pybullet {pb.getAPIVersion()}, physics dt 1/2000 s, control period 0.05 s"
+        f", pybullet {pb.getAPIVersion()}, physics dt 1/{round(1 / sim['physics_dt_s'])} s, "
+        f"control period {sim['control_dt_s']:g} s"
     )
     _, floor = bench_core(args.duration, PhysicsStep.PYTHON, floor=True)
     py_core, _ = bench_core(args.duration, PhysicsStep.PYTHON)
@@ -308,52 +344,41 @@ def main(argv=None) -> int:
             key: bench_row(args.duration, tmp / key, args.repeats, **kw)
             for key, kw in GRAPH_RUNS.items()
         }
-        sizes = [int(x) for x in args.campaign.split(",") if x.strip()]
-        camp = bench_campaign(sizes, args.campaign_duration, tmp) if sizes else {}
+        camp = bench_campaign(args.campaign, args.campaign_duration, tmp)
     cal_cfg = load_config()
     calibration = {
         step: bench_calibration(step, args.calibration_jobs, cal_cfg) for step in PhysicsStep
     } if args.calibration_jobs else {}  # fmt: skip
     print_table(floor, core, py_core, graphs)
     print_graphs(graphs)
-    if calibration:
-        runs = run_list(cal_cfg)
-        sim_s = sum(run_duration_s(cal_cfg, w) for _, w in runs)
-        rates = ", ".join(f"{step.value} step {v:.1f}" for step, v in calibration.items())
-        print(
-            f"calibration: body evaluations per minute on {args.calibration_jobs} workers "
-            f"(a body: {len(runs)} runs, {sim_s:g} "
-            f"sim s after their settles): {rates}"
-        )
+    print_calibration(calibration, cal_cfg, args.calibration_jobs)
+    print_campaign(camp, args.campaign, args.campaign_duration)
+    return 0
+
+
+def print_calibration(calibration: dict, cfg: dict, jobs: int) -> None:
+    """Row 9: body evaluations per minute with each physics step (nothing if skipped)."""
+    if not calibration:
+        return
+    runs = run_list(cfg)
+    sim_s = sum(run_duration_s(cfg, w) for _, w in runs)
+    rates = ", ".join(f"{step.value} step {v:.1f}" for step, v in calibration.items())
+    print(
+        f"calibration: body evaluations per minute on {jobs} workers "
+        f"(a body: {len(runs)} runs, {sim_s:g} "
+        f"sim s after their settles): {rates}"
+    )
+
+
+def print_campaign(camp: dict, sizes: list[int], duration_s: float) -> None:
+    """Row 8: each campaign size's wall time with --jobs 1 and 2, and the speed-up."""
     for n in sizes:
         for comp in Composition:
             one, two = camp[(n, comp, 1)], camp[(n, comp, 2)]
             print(
-                f"campaign of {n} x {args.campaign_duration:g} s trials, {comp.value}: --jobs 1 "
+                f"campaign of {n} x {duration_s:g} s trials, {comp.value}: --jobs 1 "
                 f"{one:.1f} s, --jobs 2 {two:.1f} s, speed-up {one / two:.2f}"
             )
-    return 0
-
-
-def instruction_rows(ap: OneLineParser, runs: str) -> int:
-    """``--instructions``: validate, then count and print (hopper_sim.experiments.instructions)."""
-    try:
-        short, long = (float(x) for x in runs.split(","))
-    except ValueError:
-        ap.error(f"--instructions-runs {runs!r}: two sim durations in s, short,long (e.g. 2,8)")
-    if not 0 < short < long:
-        ap.error(f"--instructions-runs {runs!r}: 0 < short < long")
-    try:  # each a trial's duration the simulator accepts
-        for duration_s in (short, long):
-            node_params("sim", {"duration_s": duration_s})
-    except ParameterError as e:
-        ap.error(f"--instructions-runs {runs!r}: {e}")
-    missing = instructions.missing_tools()
-    if missing:
-        ap.error(f"--instructions needs {' and '.join(missing)} (Debian's valgrind package)")
-    rows = instructions.bench_instructions((short, long))
-    instructions.print_instructions(rows, (short, long))
-    return 0
 
 
 _COMPOSED = Composition.COMPOSED

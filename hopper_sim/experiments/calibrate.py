@@ -40,7 +40,7 @@ from tqdm import tqdm
 
 from hopper_sim.analysis.motion import heading_rate_fit
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, int_in
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.characterize import run_constant
 
@@ -371,9 +371,16 @@ class Calibration:
         )
 
     def resume(self) -> None:
-        with open(self.state_path, "rb") as f:
-            state = pickle.load(f)
-        if state["reading"] != self.reading or state["seed"] != self.seed:
+        try:
+            with open(self.state_path, "rb") as f:
+                state = pickle.load(f)
+            same = state["reading"] == self.reading and state["seed"] == self.seed
+        except OSError:
+            raise
+        except Exception as e:  # a damaged state file: unpickling can raise almost anything
+            msg = f"{self.state_path}: not a calibration state ({type(e).__name__})"
+            raise ParameterError(msg) from None
+        if not same:
             raise ParameterError(
                 f"{self.state_path} is a run of reading '{state['reading']}' seed "
                 f"{state['seed']}: resume it with those"
@@ -557,6 +564,21 @@ def plot_tradeoff(rows: list[dict], cfg: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def load_start(path: Path) -> dict:
+    """The searched values to start from (a best.yaml or a plain mapping); ParameterError
+    if the file cannot be read, is not YAML or holds no mapping."""
+    try:
+        doc = yaml.safe_load(path.read_bytes().decode())
+    except OSError as e:
+        raise ParameterError(f"{path}: cannot be read: {e.strerror}") from None
+    except (ValueError, yaml.YAMLError):  # ValueError: not UTF-8
+        raise ParameterError(f"{path}: not valid YAML") from None
+    start = doc.get("search_values", doc) if isinstance(doc, dict) else None
+    if not isinstance(start, dict):
+        raise ParameterError(f"{path}: not a mapping of searched values")
+    return start
+
+
 def main(argv=None) -> int:
     ap = OneLineParser(
         prog="hopper-calibrate",
@@ -566,11 +588,14 @@ def main(argv=None) -> int:
     ap.add_argument("--model", default=None, help="base robot YAML (default config/robot.yaml)")
     ap.add_argument("--reading", default="body_without_rotor", help="a reading of the config")
     ap.add_argument(
-        "--generations", type=int, default=15, help="CMA-ES generations (0: score --start only)"
+        "--generations",
+        type=int_in(0),
+        default=15,
+        help="CMA-ES generations (0: score --start only)",
     )
     ap.add_argument("--start", type=Path, help="YAML of searched values to start from (best.yaml)")
     ap.add_argument("--seed", type=int, default=1, help="optimiser seed (default 1)")
-    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--jobs", type=int_in(1), default=2, help="worker processes (default 2)")
     ap.add_argument("--resume", action="store_true", help="go on from OUT/cma_state.pkl")
     ap.add_argument("--out", type=Path, required=True, help="output directory")
     args = ap.parse_args(argv)
@@ -579,14 +604,7 @@ def main(argv=None) -> int:
         base = load_robot_params(args.model)
         if args.reading not in cfg["readings"]:
             raise ParameterError(f"--reading must be one of {', '.join(cfg['readings'])}")
-        if args.generations < 0 or args.jobs < 1:
-            raise ParameterError("--generations must be >= 0 and --jobs >= 1")
-        start = None
-        if args.start:
-            doc = yaml.safe_load(args.start.read_text())
-            start = doc.get("search_values", doc) if isinstance(doc, dict) else None
-            if not isinstance(start, dict):
-                raise ParameterError(f"{args.start}: not a mapping of searched values")
+        start = load_start(args.start) if args.start else None
         cal = Calibration(cfg, base, args.reading, args.out, args.seed, start)
         if args.resume:
             cal.resume()

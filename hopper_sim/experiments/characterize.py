@@ -10,14 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
-from hopper_sim.analysis.characterization import characterization_row, parse_omegas, write_csv
+from hopper_sim.analysis.characterization import WINDOW_S, characterization_row, write_csv
 from hopper_sim.analysis.figures import fig_characterization
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, float_in, int_in, number_grid
 from hopper_sim.common.contract import Phase
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.nodes.sim_params import sim_config
+from hopper_sim.nodes.sim_params import SIM_SPECS, sim_config, sim_params
 
 
 def run_constant(
@@ -71,25 +71,38 @@ def sweep(params: RobotParams, omegas, duration_s=10.0, jobs=2) -> list[dict]:
 
 
 PROG = "hopper-characterize"
+STATS_END_S = WINDOW_S[1]  # a run must reach the end of the statistics window (s)
+
+
+def parse_args(argv=None):
+    """The options, each checked before anything runs or is written."""
+    sim = sim_params()
+    duration = next(s for s in SIM_SPECS if s.name == "duration_s")
+    omegas = number_grid(sim["omega_min_rad_s"], sim["omega_max_rad_s"])  # what it accepts
+    ap = OneLineParser(prog=PROG, description=__doc__)
+    ap.add_argument(
+        "--omegas", type=omegas, default="0:60:2.5", help="rad/s: a:b:step or a,b,... "
+        f"within the simulator's [{sim['omega_min_rad_s']:g}, {sim['omega_max_rad_s']:g}]",
+    )  # fmt: skip
+    ap.add_argument(
+        "--duration", type=float_in(STATS_END_S, duration.hi, "s", "statistics over 5-10 s"),
+        default=STATS_END_S, help="sim s per run",
+    )  # fmt: skip
+    ap.add_argument("--model", default=None, help="robot YAML (default config/robot.yaml)")
+    ap.add_argument("--jobs", type=int_in(1), default=2)
+    ap.add_argument("--out", type=Path, required=True)
+    return ap.parse_args(argv)
 
 
 def main(argv=None) -> int:
-    ap = OneLineParser(prog=PROG, description=__doc__)
-    ap.add_argument("--omegas", default="0:60:2.5")
-    ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--model", default=None, help="robot YAML (default config/robot.yaml)")
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", type=Path, required=True)
-    args = ap.parse_args(argv)
+    args = parse_args(argv)
     try:
-        params, omegas = load_robot_params(args.model), parse_omegas(args.omegas)
-        if args.duration < 10.0 or args.jobs < 1:
-            raise ParameterError("--duration must be >= 10 s (statistics over 5-10 s), --jobs >= 1")
+        params = load_robot_params(args.model)
     except ParameterError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = sweep(params, omegas, args.duration, args.jobs)
+    rows = sweep(params, args.omegas, args.duration, args.jobs)
     write_csv(rows, args.out / "characterization.csv")
     fig_characterization(rows, args.out)
     print(f"wrote {args.out / 'characterization.csv'} and Figs. 4-6")

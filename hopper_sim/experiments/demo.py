@@ -1,6 +1,6 @@
 """Run the hopper node graph (run_demo.py, hopper-demo): by default one trial of the
-paper's setting (goal (1, 1), sigma = 150, 250 s sim time, lockstep, ASM controller), one
-process per node.
+paper's setting (the node YAMLs' values, the last line here), ASM controller, one process
+per node.
 
 Experiments (each run its own recorded graph on its own ROS domain):
   --experiment characterize --omegas 0:60:2.5 --duration 10 --out DIR    (Sec. 3.2, Figs. 4-6)
@@ -26,7 +26,15 @@ from datetime import datetime
 from pathlib import Path
 
 from hopper_sim.common import contract
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import (
+    OneLineParser,
+    finite_float,
+    float_list,
+    grid_entry,
+    int_in,
+    number_grid,
+    yaml_default,
+)
 from hopper_sim.common.contract import Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
@@ -37,87 +45,14 @@ PROG = "run_demo"
 
 def parse_args(argv=None) -> argparse.Namespace:
     ap = OneLineParser(
-        prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog=PROG,
+        description=__doc__ + "\n" + defaults_line(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    ap.add_argument("--sigma", type=float, help="ASM noise std (default: asm_node.yaml, 150)")
-    ap.add_argument("--duration", type=float, help="sim seconds (default: sim_node.yaml, 250)")
-    ap.add_argument("--seed", type=int, help="ASM noise seed (default: asm_node.yaml, 0)")
-    ap.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal (m)")
-    ap.add_argument("--controller", choices=("asm", "constant", "none"), default="asm")
-    ap.add_argument("--omega", type=float, help="rad/s for --controller constant")
-    ap.add_argument("--realtime", action="store_true", help="pace the simulator by the wall clock")
-    ap.add_argument("--rtf", type=float, help="real-time factor for --realtime")
-    ap.add_argument("--bag", type=Path, help="run directory (default bags/trial_<time>)")
-    ap.add_argument("--no-record", action="store_true", help="start no recorder")
-    ap.add_argument(
-        "--record-all",
-        action="store_true",
-        help="record every topic on the domain, not only the graph's own",
-    )
-    ap.add_argument(
-        "--foxglove",
-        type=int,
-        nargs="?",
-        const=-1,
-        metavar="PORT",
-        help="watch live: a Foxglove WebSocket server (default port: foxglove_bridge.yaml, 8765)",
-    )
-    ap.add_argument(
-        "--foxglove-host",
-        metavar="HOST",
-        help="address the Foxglove server listens on (default 127.0.0.1: this machine only)",
-    )
-    ap.add_argument(
-        "--video",
-        nargs="?",
-        type=Path,
-        const=Path("trial.mp4"),
-        metavar="FILE",
-        help="render the trial's video from its bag afterwards (default <run dir>/trial.mp4)",
-    )
-    ap.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
-    ap.add_argument(
-        "--streams",
-        choices=[s.value for s in Streams],
-        default=Streams.FULL.value,
-        help="full: every topic of the contract; lean: no viewer topics, the tip once per "
-        "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 %% faster)",
-    )
-    ap.add_argument(
-        "--composition",
-        choices=[c.value for c in Composition],
-        help="processes: one process per node (default for a trial); composed: the trial's "
-        "nodes in one process with intra-process delivery, the same messages "
-        "(default for --experiment; not with --controller none or --foxglove)",
-    )
-    ap.add_argument("--quiet", action="store_true", help="no progress line")
-    ap.add_argument(
-        "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
-    )
-    ap.add_argument(
-        "--grid",
-        action="append",
-        default=[],
-        metavar="NAME=V1,V2",
-        help="grid: an ASM parameter and its values (repeat for more parameters)",
-    )
-    ap.add_argument(
-        "--attractors",
-        metavar="auto|A,B,...",
-        help="ASM attractors (rad/s), or 'auto': one per behavioural band of --characterization",
-    )
-    ap.add_argument(
-        "--characterization",
-        type=Path,
-        default=REPO / "results" / "characterize" / "characterization.csv",
-        help="characterization.csv for --attractors auto (default: the committed one)",
-    )
-    ap.add_argument("--omegas", default="0:60:2.5", help="characterize: a:b:step or a,b,...")
-    ap.add_argument("--sigmas", default="50,100,150,200", help="noise-sweep: comma list")
-    ap.add_argument("--trials", type=int, default=20, help="noise-sweep: trials per sigma")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="graphs at a time")
-    ap.add_argument("--dask-scheduler", metavar="ADDRESS", help="run trials on a Dask cluster")
-    ap.add_argument("--out", type=Path, help="experiment output directory")
+    add_trial_options(ap)
+    add_recording_options(ap)
+    add_viewing_options(ap)
+    add_experiment_options(ap)
     args = ap.parse_args(argv)
     args.streams = Streams(args.streams)
     default = Composition.PROCESSES if args.experiment == "trial" else Composition.COMPOSED
@@ -126,16 +61,154 @@ def parse_args(argv=None) -> argparse.Namespace:
     return args
 
 
+def defaults_line() -> str:
+    """The trial the defaults run, from the node YAMLs (so the help cannot disagree)."""
+    from hopper_sim.experiments.trial_runner import node_params
+
+    sim, asm = node_params("sim"), node_params("asm")
+    return (
+        f"defaults: goal ({sim['goal_x_m']:g}, {sim['goal_y_m']:g}), sigma = {asm['sigma']:g}, "
+        f"{sim['duration_s']:g} s sim time, {sim['mode']} (sim_node.yaml, asm_node.yaml)"
+    )
+
+
+def add_trial_options(ap: argparse.ArgumentParser) -> None:
+    """What one trial runs: the controller, its noise, the goal, the clock."""
+    g = ap.add_argument_group(
+        "trial", "What one trial runs: the controller, its noise, the goal, the clock"
+    )
+    g.add_argument(
+        "--sigma",
+        type=finite_float,
+        help=f"ASM noise std (default: {yaml_default('asm', 'sigma')})",
+    )
+    g.add_argument(
+        "--duration",
+        type=finite_float,
+        help=f"sim seconds (default: {yaml_default('sim', 'duration_s')})",
+    )
+    g.add_argument(
+        "--seed", type=int, help=f"ASM noise seed (default: {yaml_default('asm', 'seed')})"
+    )
+    g.add_argument("--goal", type=finite_float, nargs=2, metavar=("X", "Y"), help="goal (m)")
+    g.add_argument("--controller", choices=("asm", "constant", "none"), default="asm")
+    g.add_argument("--omega", type=finite_float, help="rad/s for --controller constant")
+    g.add_argument("--realtime", action="store_true", help="pace the simulator by the wall clock")
+    g.add_argument("--rtf", type=finite_float, help="real-time factor for --realtime")
+    g.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
+    g.add_argument(
+        "--attractors",
+        metavar="auto|A,B,...",
+        help="ASM attractors (rad/s), or 'auto': one per behavioural band of --characterization",
+    )
+    g.add_argument(
+        "--characterization",
+        type=Path,
+        default=REPO / "results" / "characterize" / "characterization.csv",
+        help="characterization.csv for --attractors auto (default: the committed one)",
+    )
+    g.add_argument(
+        "--composition",
+        choices=[c.value for c in Composition],
+        help="processes: one process per node (default for a trial); composed: the trial's "
+        "nodes in one process with intra-process delivery, the same messages "
+        "(default for --experiment; not with --controller none or --foxglove)",
+    )
+    g.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def add_recording_options(ap: argparse.ArgumentParser) -> None:
+    """Where the trial is recorded, and what."""
+    g = ap.add_argument_group("recording", "Where the trial is recorded, and what")
+    g.add_argument("--bag", type=Path, help="run directory (default bags/trial_<time>)")
+    g.add_argument("--no-record", action="store_true", help="start no recorder")
+    g.add_argument(
+        "--record-all",
+        action="store_true",
+        help="record every topic on the domain, not only the graph's own",
+    )
+    g.add_argument(
+        "--streams",
+        choices=[s.value for s in Streams],
+        default=Streams.FULL.value,
+        help="full: every topic of the contract; lean: no viewer topics, the tip once per "
+        "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 %% faster)",
+    )
+
+
+def add_viewing_options(ap: argparse.ArgumentParser) -> None:
+    """Watching the trial live (Foxglove) or afterwards (its video)."""
+    g = ap.add_argument_group(
+        "viewing", "Watching the trial live (Foxglove) or afterwards (its video)"
+    )
+    g.add_argument(
+        "--foxglove",
+        type=int,
+        nargs="?",
+        const=-1,
+        metavar="PORT",
+        help="watch live: a Foxglove WebSocket server "
+        f"(default port: {yaml_default('foxglove', 'port')})",
+    )
+    g.add_argument(
+        "--foxglove-host",
+        metavar="HOST",
+        help="address the Foxglove server listens on "
+        f"(default {yaml_default('foxglove', 'host')}: this machine only)",
+    )
+    g.add_argument(
+        "--video",
+        nargs="?",
+        type=Path,
+        const=Path("trial.mp4"),
+        metavar="FILE",
+        help="render the trial's video from its bag afterwards (default <run dir>/trial.mp4)",
+    )
+
+
+def add_experiment_options(ap: argparse.ArgumentParser) -> None:
+    """Campaigns of trials: which experiment, its values, where it runs."""
+    g = ap.add_argument_group(
+        "experiments", "Campaigns of trials: which experiment, its values, where it runs"
+    )
+    g.add_argument(
+        "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
+    )
+    g.add_argument(
+        "--grid",
+        type=grid_entry,
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2",
+        help="grid: an ASM parameter and its values (repeat for more parameters)",
+    )
+    g.add_argument(
+        "--omegas",
+        type=number_grid(),
+        default="0:60:2.5",
+        help="characterize: a:b:step or a,b,...",
+    )
+    g.add_argument(
+        "--sigmas", type=float_list, default="50,100,150,200", help="noise-sweep: comma list"
+    )
+    g.add_argument("--trials", type=int_in(1), default=20, help="noise-sweep: trials per sigma")
+    g.add_argument("--jobs", type=int_in(1), default=os.cpu_count() or 1, help="graphs at a time")
+    g.add_argument("--dask-scheduler", metavar="ADDRESS", help="run trials on a Dask cluster")
+    g.add_argument("--out", type=Path, help="experiment output directory")
+
+
 def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """The combinations of options that cannot work: one line (``ap.error``, exit 2)."""
     if args.experiment != "trial" and args.out is None:
         ap.error(f"--experiment {args.experiment} needs --out DIR")
-    if args.jobs < 1 or args.trials < 1:
-        ap.error("--jobs and --trials must be >= 1")
-    try:
-        args.grid = parse_grid(args.grid)
-    except ValueError as e:
-        ap.error(str(e))
+    args.grid = dict(args.grid)
+    known = grid_names()
+    unknown = [n for n in args.grid if n not in known]
+    if unknown:
+        ap.error(
+            f"--grid {unknown[0]}: not a numeric ASM parameter (sigma has --sigmas; "
+            f"known: {', '.join(known)})"
+        )
     if args.experiment == "grid" and not args.grid:
         ap.error("--experiment grid needs at least one --grid NAME=V1,V2")
     if args.experiment != "trial" and (args.foxglove is not None or args.video):
@@ -152,25 +225,12 @@ def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         ap.error("--streams lean samples the tip at the control rate; Fig. 4 needs it at 100 Hz")
 
 
-def parse_grid(items: list[str]) -> dict[str, list[float]]:
-    """['k=0.5,1,2', ...] -> {'k': [0.5, 1.0, 2.0], ...} (ASM parameters)."""
+def grid_names() -> list[str]:
+    """The ASM parameters a --grid may vary: the numeric ones but sigma (--sigmas) and
+    the seed."""
     from hopper_asm.asm_params import ASM_SPECS
 
-    known = {s.name: s for s in ASM_SPECS}
-    grid: dict[str, list[float]] = {}
-    for item in items:
-        name, _, values = item.partition("=")
-        spec = known.get(name)
-        if spec is None or spec.kind is not float or name in ("sigma", "seed"):
-            raise ValueError(
-                f"--grid {item}: not a numeric ASM parameter (sigma has --sigmas; "
-                f"known: {', '.join(sorted(n for n, s in known.items() if s.kind is float))})"
-            )
-        try:
-            grid[name] = [float(v) for v in values.split(",")]
-        except ValueError:
-            raise ValueError(f"--grid {item}: values must be numbers, e.g. k=0.5,1,2") from None
-    return grid
+    return sorted(s.name for s in ASM_SPECS if s.kind is float and s.name not in ("sigma", "seed"))
 
 
 def resolve_attractors(args) -> list[float] | None:
@@ -289,26 +349,17 @@ def render_video(run_dir: Path, out: Path, quiet: bool) -> None:
     print(f"  video {path} ({frames} frames)")
 
 
-def parse_numbers(text: str, option: str) -> list[float]:
-    """'a,b,...' as numbers (ParameterError naming ``option`` otherwise)."""
-    try:
-        return [float(x) for x in text.split(",")]
-    except ValueError:
-        raise ParameterError(f"{option} {text}: must be numbers separated by commas") from None
-
-
 def experiment_jobs(args) -> list:
     """The campaign's jobs of ``--experiment`` (ParameterError for a bad value)."""
-    from hopper_sim.analysis.characterization import parse_omegas
     from hopper_sim.experiments import campaign
     from hopper_sim.experiments.trial_runner import check_jobs
     from hopper_sim.nodes.sim_params import sim_params
 
     duration = args.duration if args.duration is not None else sim_params()["duration_s"]
     extra = overrides_from(args)
-    sigmas = parse_numbers(args.sigmas, "--sigmas")
+    sigmas = args.sigmas
     if args.experiment == "characterize":
-        jobs = campaign.characterize_jobs(parse_omegas(args.omegas), duration, extra)
+        jobs = campaign.characterize_jobs(args.omegas, duration, extra)
     elif args.experiment == "grid":
         jobs = campaign.grid_jobs(sigmas, args.grid, args.trials, duration, extra)
     else:

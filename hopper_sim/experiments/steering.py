@@ -28,10 +28,11 @@ import numpy as np
 
 from hopper_sim.analysis.motion import heading_rate_fit
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, float_in, grid_entry, int_in
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.experiments.calibrate import body
 from hopper_sim.experiments.characterize import run_constant
+from hopper_sim.nodes.sim_params import SIM_SPECS
 
 OMEGAS_RAD_S = (27.5, 42.5)  # Eq. 13's attractors
 START_ANGLES_RAD = (0.0, math.pi / 2, math.pi)
@@ -85,33 +86,26 @@ def run(base: RobotParams, grid, duration_s: float, jobs: int) -> list[dict]:
         return list(ex.map(_one, tasks))
 
 
-def parse_grid(items: list[str]) -> dict[str, list[float]]:
-    grid = {}
-    for item in items:
-        name, _, values = item.partition("=")
-        try:
-            grid[name] = [float(v) for v in values.split(",")]
-        except ValueError:
-            raise ParameterError(f"--grid {item}: NAME=V1,V2,... with numbers") from None
-    return grid
-
-
 PROG = "hopper-steering"
 
 
 def main(argv=None) -> int:
     ap = OneLineParser(prog=PROG, description=__doc__)
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--duration", type=float, default=60.0, help="sim s per run (>= 20)")
-    ap.add_argument("--grid", action="append", default=[], metavar="NAME=V1,V2")
+    longest = next(s for s in SIM_SPECS if s.name == "duration_s").hi
+    ap.add_argument(
+        "--duration",
+        type=float_in(2 * FIT_FROM_S, longest, "s"),
+        default=60.0,
+        help="sim s per run",
+    )
+    ap.add_argument("--grid", type=grid_entry, action="append", default=[], metavar="NAME=V1,V2")
     ap.add_argument("--model", help="robot YAML (default config/robot.yaml)")
-    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--jobs", type=int_in(1), default=2)
     args = ap.parse_args(argv)
     try:
-        if args.duration < 2 * FIT_FROM_S or args.jobs < 1:
-            raise ParameterError("--duration must be >= 20 s and --jobs >= 1")
         base = load_robot_params(args.model)
-        grid = parse_grid(args.grid)
+        grid = dict(args.grid)
         bodies(base, grid)  # every grid value checked before anything runs
     except (ParameterError, ValueError, TypeError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)

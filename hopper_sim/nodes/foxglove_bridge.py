@@ -106,15 +106,15 @@ def main() -> int:
 def standalone(argv=None) -> int:
     """``hopper-foxglove [--port P] [--host H]``: the bridge on its own (beside a replay or
     a graph started elsewhere, on this shell's ROS_DOMAIN_ID), with its package YAML."""
-    from hopper_sim.common.cli import OneLineParser
+    from hopper_sim.common.cli import OneLineParser, int_in, yaml_default
 
     ap = OneLineParser(prog="hopper-foxglove", description=standalone.__doc__)
-    ap.add_argument("--port", type=int, help="default: foxglove_bridge.yaml (8765)")
-    ap.add_argument("--host", help="default: foxglove_bridge.yaml (127.0.0.1)")
+    ap.add_argument(
+        "--port", type=int_in(0, 65535), help=f"default: {yaml_default('foxglove', 'port')}"
+    )
+    ap.add_argument("--host", help=f"default: {yaml_default('foxglove', 'host')}")
     ap.add_argument("--relay-all", action="store_true", help="every topic, not only the graph's")
     args = ap.parse_args(argv)
-    if args.port is not None and not 0 <= args.port <= 65535:
-        ap.error(f"--port {args.port}: a port is 0..65535")
     ros = ["--ros-args", "--params-file", str(contract.ROLES["foxglove"].params_file)]
     for name, value in (("port", args.port), ("host", args.host)):
         if value is not None:

@@ -12,6 +12,7 @@ until a subscriber is matched on the ``--wait-for`` topics (default: any replaye
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -25,13 +26,14 @@ from rclpy.executors import ExternalShutdownException
 from rosgraph_msgs.msg import Clock
 
 from hopper_sim.common import contract, qos
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, float_in, positive_float
 from hopper_sim.common.ros_time import to_stamp
 from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
 from hopper_sim.recording.ros_types import message_class, qos_from_dicts
 
 PROG = "hopper-replay"
 EXIT_NO_SUBSCRIBER = 3
+MAX_OFFSET_S = 9.2e9  # a bag's times are int64 ns: an offset beyond them is no offset
 
 
 @dataclass(frozen=True)
@@ -54,8 +56,13 @@ class PlayOptions:
     wait_timeout_s: float = 30.0
 
     def check(self) -> None:
-        if not self.rate > 0 or self.start_offset_s < 0 or (self.clock_hz or 1) <= 0:
-            raise ValueError("--rate and --clock must be > 0 and --start-offset >= 0")
+        clock = 1.0 if self.clock_hz is None else self.clock_hz
+        if not all(0 < v < math.inf for v in (self.rate, clock, self.wait_timeout_s)) or not (
+            0 <= self.start_offset_s <= MAX_OFFSET_S
+        ):
+            raise ValueError(
+                "--rate, --clock and --wait-timeout must be > 0 and --start-offset >= 0"
+            )
 
 
 def load(bag: Path, opts: PlayOptions):
@@ -181,13 +188,18 @@ def replay(bag: Path, opts: PlayOptions) -> int:
 def parse_args(argv) -> tuple[Path, PlayOptions]:
     ap = OneLineParser(prog=PROG, description="Replay a recorded bag onto a live graph.")
     ap.add_argument("bag", type=Path)
-    ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (> 0)")
+    ap.add_argument("--rate", type=positive_float, default=1.0, help="playback speed factor (> 0)")
     ap.add_argument("--loop", action="store_true", help="play again from the start when done")
     ap.add_argument("--topics", nargs="*", default=[], help="topics to play (default all)")
-    ap.add_argument("--start-offset", type=float, default=0.0, help="skip the first S seconds")
+    ap.add_argument(
+        "--start-offset",
+        type=float_in(0.0, MAX_OFFSET_S, "s"),
+        default=0.0,
+        help="skip the first S seconds",
+    )
     ap.add_argument(
         "--clock",
-        type=float,
+        type=positive_float,
         nargs="?",
         const=100.0,
         default=None,
@@ -195,7 +207,9 @@ def parse_args(argv) -> tuple[Path, PlayOptions]:
         help="publish /clock from the bag's time at HZ (default 100)",
     )
     ap.add_argument("--wait-for", nargs="*", default=[], help="topics needing a subscriber; *: all")
-    ap.add_argument("--wait-timeout", type=float, default=30.0, help="s to wait for subscribers")
+    ap.add_argument(
+        "--wait-timeout", type=positive_float, default=30.0, help="s to wait for subscribers (> 0)"
+    )
     a = ap.parse_args(argv)
     opts = PlayOptions(
         rate=a.rate,

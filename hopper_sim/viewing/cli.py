@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, finite_float, float_in, int_in
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.recording.bag_reader import BagError
 
@@ -25,21 +25,23 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument(
         "--out", type=Path, required=True, help=".mp4 or .gif (a bag); .png (rest pose)"
     )
-    ap.add_argument("--speed", type=float, default=10.0, help="sim seconds per video second")
-    ap.add_argument("--fps", type=int, default=25, help="frames per video second")
-    ap.add_argument("--start", type=float, help="first sim second (default: the trial's start)")
-    ap.add_argument("--end", type=float, help="last sim second (default: the trial's end)")
-    ap.add_argument("--width", type=int, default=640, help="3D view width (px)")
-    ap.add_argument("--height", type=int, default=480, help="3D view height (px)")
+    # 1e-3: 25,000 frames per sim second at 25 fps (6 million for a 250 s trial); far
+    # below it the list of frame times alone would not fit in memory
+    ap.add_argument(
+        "--speed", type=float_in(1e-3, 1e4), default=10.0, help="sim seconds per video second"
+    )
+    ap.add_argument("--fps", type=int_in(1, 240), default=25, help="frames per video second")
+    ap.add_argument(
+        "--start", type=finite_float, help="first sim second (default: the trial's start)"
+    )
+    ap.add_argument("--end", type=finite_float, help="last sim second (default: the trial's end)")
+    ap.add_argument("--width", type=int_in(64, 3840), default=640, help="3D view width (px)")
+    ap.add_argument("--height", type=int_in(64, 2160), default=480, help="3D view height (px)")
     ap.add_argument("--rest-pose", action="store_true", help="the rest pose picture, no bag")
     ap.add_argument("--model", help="--rest-pose: robot YAML (default: config/robot.yaml)")
     args = ap.parse_args(argv)
     if args.rest_pose == (args.bag is not None):
         ap.error("give a BAG to render, or --rest-pose (not both)")
-    if not 0 < args.speed <= 1e4 or not 1 <= args.fps <= 240:
-        ap.error("--speed must lie in (0, 1e4] and --fps in [1, 240]")
-    if not (64 <= args.width <= 3840 and 64 <= args.height <= 2160):
-        ap.error("--width must lie in [64, 3840] and --height in [64, 2160]")
     if args.start is not None and args.end is not None and args.end < args.start:
         ap.error(f"--end {args.end:g} lies before --start {args.start:g}")
     return args

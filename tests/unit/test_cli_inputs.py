@@ -3,36 +3,80 @@ traceback, a bad input is exit 2 with one line on stderr, and nothing is written
 
 from __future__ import annotations
 
+import dataclasses
+import shutil
+
 import pytest
+import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from rclpy.serialization import serialize_message
 
+from hopper_interfaces_msgs.msg import GoalDistance
 from hopper_sim.analysis.cli import main as analyze_main
+from hopper_sim.body import modal
+from hopper_sim.common import contract
+from hopper_sim.experiments import bench, calibrate, campaign, characterize, steering, trial_runner
 from hopper_sim.experiments.calibrate import main as calibrate_main
 from hopper_sim.experiments.characterize import main as characterize_main
 from hopper_sim.experiments.demo import main as demo_main
 from hopper_sim.experiments.steering import main as steering_main
+from hopper_sim.nodes import composed, foxglove_bridge
+from hopper_sim.recording import replay
 from hopper_sim.recording.bag import main as bag_main
+from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.replay import main as replay_main
+from hopper_sim.viewing import video
 from hopper_sim.viewing.cli import main as render_main
 
-WORDS = st.sampled_from(["-1", "0", "nan", "1e9", "x", "5:1:0", "a,b", "", "*", "--", "-"])
+# NaN, infinities, beyond a double, huge, negative, zero: every number an option may meet
+NUMBERS = ["nan", "-nan", "inf", "-inf", "1e400", "1e308", "1e9", "-1", "-1e9", "0", "-0"]
+WORDS = st.sampled_from([*NUMBERS, "x", "5:1:0", "0:1e9:1e-9", "a,b", "1,nan", "", "*", "--", "-"])
 TEXT = st.text(alphabet=st.characters(blacklist_categories=("Cs", "Cc", "Zl", "Zp")), max_size=12)
 TOKEN = st.one_of(WORDS, TEXT)
+
+
+class WorkStarted(Exception):
+    """A command line got past its checks and began its work (a run, a server, a video)."""
+
+
+def started(*_a, **_k):
+    raise WorkStarted
+
+
+@pytest.fixture(autouse=True)
+def no_work(monkeypatch):
+    """Where each command line's work begins raises instead: every test here is parse-only,
+    and an input that got through would fail it at once rather than run for minutes."""
+
+    for owner, name in [
+        (bench, "bench_core"), (bench, "bench_row"), (bench, "bench_campaign"),
+        (bench, "bench_calibration"), (bench.instructions, "bench_instructions"),
+        (characterize, "sweep"), (calibrate.Calibration, "run"), (steering, "run"),
+        (campaign, "run_campaign"), (trial_runner.TrialGraph, "start"),
+        (video, "frame_times"), (replay.rclpy, "init"), (foxglove_bridge, "main"),
+        (composed, "init"), (modal, "check_jacobian"), (modal, "analyse"),
+    ]:  # fmt: skip
+        monkeypatch.setattr(owner, name, started)
+
 
 # name -> (main, its options, what every argv must hold so that no valid run can start)
 CLIS = {
     "hopper-bag": (bag_main, ["--out", "{work}"], ["{verb}", "{junk}"]),
-    "hopper-replay": (replay_main, ["--rate", "--clock", "--topics", "--wait-for"], ["{junk}"]),
+    "hopper-replay": (
+        replay_main,
+        ["--rate", "--clock", "--topics", "--wait-for", "--start-offset", "--wait-timeout"],
+        ["{junk}"],
+    ),
     "hopper-analyze": (analyze_main, ["--out", "--no-figures", "--characterization"], ["{junk}"]),
     "hopper-calibrate": (
         calibrate_main,
-        ["--generations", "--reading", "--out"],
+        ["--generations", "--reading", "--jobs", "--seed", "--out"],
         ["--config", "{junk}"],
     ),
     "hopper-characterize": (
         characterize_main,
-        ["--omegas", "--duration", "--out"],
+        ["--omegas", "--duration", "--jobs", "--out"],
         ["--model", "{junk}"],
     ),
     "hopper-steering": (
@@ -42,23 +86,48 @@ CLIS = {
     ),
     "hopper-render": (
         render_main,
-        ["--speed", "--fps", "--start", "--end"],
+        ["--speed", "--fps", "--start", "--end", "--width", "--height"],
         ["{junk}", "--out", "{work}/trial.mp4"],
     ),
     "hopper-demo": (
         demo_main,
-        ["--sigma", "--duration", "--experiment", "--out"],
+        ["--sigma", "--duration", "--experiment", "--out", "--sigmas", "--omegas", "--grid"],
         ["--params", "{junk}"],
     ),
+    "hopper-bench": (
+        bench.main,
+        [
+            "--duration",
+            "--campaign",
+            "--campaign-duration",
+            "--calibration-jobs",
+            "--instructions",
+            "--instructions-runs",
+        ],
+        ["--repeats", "0"],
+    ),  # fmt: skip
+    "hopper-foxglove": (foxglove_bridge.standalone, ["--host", "--relay-all"], ["--port", "-1"]),
+    "hopper-modal": (modal.main, ["--model"], ["--model", "{junk}"]),
+    "hopper-composed": (composed.main, ["--nodes"], ["--nodes", "{junk}"]),
 }
 
 
+YAML_INPUTS = ("hopper-demo", "hopper-steering", "hopper-modal", "hopper-characterize",
+               "hopper-calibrate")  # fmt: skip
+
+
 def run_cli(main, argv, capsys) -> tuple[int, str]:
+    code, _out, err = run_cli_out(main, argv, capsys)
+    return code, err
+
+
+def run_cli_out(main, argv, capsys) -> tuple[int, str, str]:
     try:
         code = main(argv)
     except SystemExit as e:
         code = e.code if isinstance(e.code, int) else 2
-    return code, capsys.readouterr().err
+    out = capsys.readouterr()
+    return code, out.out, out.err
 
 
 @pytest.mark.parametrize("name", list(CLIS))
@@ -71,9 +140,9 @@ def test_random_arguments_and_files_never_end_in_a_traceback(name, data, junk, t
     work = tmp_path / "w"
     work.mkdir(exist_ok=True)
     junk_file = work / "junk.yaml"
-    # hopper-demo must never find a valid run in it (it would start one): a NUL byte is
-    # never valid YAML, whatever follows
-    junk_file.write_bytes(b"\0" + junk if name in ("hopper-demo", "hopper-steering") else junk)
+    # a YAML input must never be a valid one (the run would start): a NUL byte is never
+    # valid YAML, whatever follows
+    junk_file.write_bytes(b"\0" + junk if name in YAML_INPUTS else junk)
     before = sorted(p.name for p in work.rglob("*"))
     tokens = data.draw(
         st.lists(
@@ -112,3 +181,165 @@ def test_viewing_options_that_cannot_work_are_refused_before_anything_runs(argv,
     code, err = run_cli(demo_main, [*argv, "--bag", str(tmp_path / "run")], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "run").exists()
+
+
+# ------------------------------------------------------------ damaged metadata files
+YAML_LEAF = st.one_of(
+    st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=8),
+    st.sampled_from(["bag_0.mcap", "/etc/hostname", "../bag_0.mcap", "", "a\0b"]),
+)  # fmt: skip
+YAML_VALUE = st.recursive(
+    YAML_LEAF,
+    lambda inner: (
+        st.lists(inner, max_size=3)
+        | st.dictionaries(
+            st.sampled_from(["rosbag2_bagfile_information", "relative_file_paths", "files", "x"]),
+            inner,
+            max_size=3,
+        )
+    ),
+    max_leaves=8,
+)
+# not UTF-8, not YAML, YAML of any shape, and rosbag2's own shape holding anything
+METADATA = st.one_of(
+    st.binary(max_size=120),
+    st.text(max_size=120).map(str.encode),
+    YAML_VALUE.map(lambda v: yaml.safe_dump(v).encode()),
+    YAML_VALUE.map(
+        lambda v: yaml.safe_dump(
+            {"rosbag2_bagfile_information": {"relative_file_paths": v}}
+        ).encode()
+    ),
+    st.just(b"rosbag2_bagfile_information: {relative_file_paths: [a.mcap]}\nwhen: 2001-13-45\n"),
+)
+# a bag directory's readers: (main, argv after the bag directory, exit codes allowed)
+BAG_READERS = {
+    "hopper-bag info": (bag_main, ["info"], [], {2}),
+    "hopper-bag check": (bag_main, ["check"], [], {0, 2}),  # 0: skipped, not a run
+    "hopper-bag recover": (bag_main, ["recover"], ["--out", "{work}/recovered"], {2}),
+    "hopper-replay": (replay_main, [], [], {2}),
+    "hopper-analyze": (analyze_main, [], ["--out", "{work}/out"], {2}),
+    "hopper-render": (render_main, [], ["--out", "{work}/trial.mp4"], {2}),
+}
+
+
+@pytest.mark.parametrize("name", list(BAG_READERS))
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    metadata=METADATA,
+    params=st.one_of(METADATA, st.just(contract.ROLES["sim"].params_file.read_bytes())),
+    mcap=st.binary(max_size=100),
+)
+def test_damaged_metadata_files_are_one_line_never_a_traceback(
+    name, metadata, params, mcap, tmp_path, capsys
+):
+    main, before_bag, after_bag, codes = BAG_READERS[name]
+    work = tmp_path / "w"
+    shutil.rmtree(work, ignore_errors=True)
+    run = work / "run"
+    (run / "params").mkdir(parents=True)
+    (run / "metadata.yaml").write_bytes(metadata)
+    (run / "run_0.mcap").write_bytes(b"\x89MCAP0\r\n" + mcap)  # the magic, then garbage
+    (run / "params" / f"{contract.SIM_NODE}.yaml").write_bytes(params)
+    before = sorted(p.name for p in work.rglob("*"))
+    argv = [*before_bag, str(run), *(a.format(work=work) for a in after_bag)]
+    code, err = run_cli(main, argv, capsys)
+    assert "Traceback" not in err, (argv, err)
+    assert code in codes, (argv, code, err)
+    assert len(err.strip().splitlines()) == (1 if code else 0), (argv, err)
+    assert sorted(p.name for p in work.rglob("*")) == before, argv
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    """A small complete bag: 20 goal distances."""
+    path = tmp_path_factory.mktemp("bag") / "bag"
+    w = BagWriter(path)
+    w.add_topic(TopicInfo(contract.GOAL_DISTANCE, "hopper_interfaces_msgs/msg/GoalDistance", []))
+    for k in range(20):
+        g = GoalDistance(distance_m=1.4 - k * 1e-3)
+        g.header.stamp.sec, g.header.stamp.nanosec = divmod(k * 50_000_000, 10**9)
+        w.write(contract.GOAL_DISTANCE, serialize_message(g), k * 50_000_000)
+    w.close()
+    return path
+
+
+@pytest.mark.parametrize(
+    "metadata",
+    [b"\xff\xfe\x00binary", b"rosbag2_bagfile_information: [1, 2\n", b"- just\n- a list\n",
+     b"rosbag2_bagfile_information: {relative_file_paths: []}\n",
+     b"rosbag2_bagfile_information: {relative_file_paths: [/etc/hostname]}\n"],
+)  # fmt: skip
+def test_a_damaged_metadata_yaml_does_not_stop_a_bag_from_being_read(
+    metadata, bag, tmp_path, capsys
+):
+    """The reader falls back to the bag's .mcap files: every message is still there."""
+    copy = tmp_path / "bag"
+    shutil.copytree(bag, copy)
+    (copy / "metadata.yaml").write_bytes(metadata)
+    code, out, err = run_cli_out(bag_main, ["info", str(copy)], capsys)
+    assert code == 0 and not err, err
+    assert "Messages:          20" in out and "bag_0.mcap" in out, out
+
+
+# ------------------------------------------------ each option checked before any work
+@pytest.mark.parametrize(
+    "main, argv, says",
+    [
+        (render_main, ["{bag}", "--out", "{work}/v.mp4", "--start", "nan"], "--start"),
+        (render_main, ["{bag}", "--out", "{work}/v.mp4", "--end", "inf"], "--end"),
+        (render_main, ["{bag}", "--out", "{work}/v.mp4", "--speed", "1e-300"], "--speed"),
+        (replay_main, ["{bag}", "--start-offset", "nan"], "--start-offset"),
+        (replay_main, ["{bag}", "--start-offset", "1e300"], "--start-offset"),
+        (replay_main, ["{bag}", "--clock", "0"], "--clock"),
+        (replay_main, ["{bag}", "--wait-timeout", "nan"], "--wait-timeout"),
+        (replay_main, ["{bag}", "--rate", "inf"], "--rate"),
+        (characterize_main, ["--duration", "nan", "--out", "{work}/c"], "--duration"),
+        (characterize_main, ["--omegas", "1e9", "--out", "{work}/c"], "--omegas"),
+        (characterize_main, ["--omegas", "0:50:1e-9", "--out", "{work}/c"], "--omegas"),
+        (bench.main, ["--duration", "nan"], "--duration"),
+        (bench.main, ["--duration", "-1"], "--duration"),
+        (bench.main, ["--campaign", "a,b"], "--campaign"),
+        (bench.main, ["--campaign-duration", "inf"], "--campaign-duration"),
+        (demo_main, ["--experiment", "noise-sweep", "--sigmas", "nan", "--out", "{work}/o"],
+         "--sigmas"),
+        (demo_main, ["--experiment", "grid", "--grid", "k=1,nan", "--out", "{work}/o"], "--grid"),
+        (demo_main, ["--experiment", "characterize", "--omegas", "0:inf:1", "--out", "{work}/o"],
+         "--omegas"),
+        (steering_main, ["--grid", "l_o_m=nan", "--out", "{work}/s"], "--grid"),
+        (steering_main, ["--duration", "nan", "--out", "{work}/s"], "--duration"),
+        (calibrate_main, ["--start", "{binary}", "--out", "{work}/cal"], "not valid YAML"),
+        (foxglove_bridge.standalone, ["--port", "1e9"], "--port"),
+    ],
+)  # fmt: skip
+def test_a_bad_option_is_refused_in_one_line_before_any_work(main, argv, says, bag, tmp_path,
+                                                             capsys, monkeypatch):  # fmt: skip
+    """Each of these once ran (or began to) before its value was looked at, or ended in
+    a traceback: now one line, exit 2, nothing written."""
+    monkeypatch.setattr(video, "load_motion", started)  # a video's work begins at its bag
+    work = tmp_path / "w"
+    work.mkdir()
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"\xff\xfe\x00")
+    code, err = run_cli(main, [a.format(bag=bag, work=work, binary=binary) for a in argv], capsys)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and says in lines[0], (code, err)
+    assert list(work.iterdir()) == []
+
+
+def test_the_help_texts_say_the_defaults_of_the_node_yamls(tmp_path, monkeypatch, capsys):
+    """The defaults in run_demo's help are read from the node YAMLs: change a YAML and
+    the help says so."""
+    asm = contract.ROLES["asm"]
+    doc = yaml.safe_load(asm.params_file.read_text())
+    doc[asm.node_name]["ros__parameters"]["sigma"] = 77.5
+    changed = tmp_path / "asm_node.yaml"
+    changed.write_text(yaml.safe_dump(doc))
+    monkeypatch.setitem(contract.ROLES, "asm", dataclasses.replace(asm, params_file=changed))
+    with pytest.raises(SystemExit):
+        demo_main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "ASM noise std (default: 77.5 in asm_node.yaml)" in out, out
+    assert "sigma = 77.5" in out, out

@@ -224,7 +224,7 @@ BAD_DEMO_INPUTS = [
     (["--params", "{params}"], "sim: [1, 2\n", "not valid YAML"),
     (["--params", "{params}"], "- sim\n- asm\n", "must be a mapping of roles"),
     (["--params", "{missing}"], None, "No such file"),
-    (["--experiment", "noise-sweep", "--sigmas", "a,b", "--out", "{out}"], None, "--sigmas a,b"),
+    (["--experiment", "noise-sweep", "--sigmas", "a,b", "--out", "{out}"], None, "--sigmas: 'a,b'"),
     (["--experiment", "characterize", "--omegas", "5:1:0", "--out", "{out}"], None, "--omegas"),
     (["--controller", "constant", "--omega", "500"], None, "outside what the simulator accepts"),
 ]

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hopper_sim.analysis.characterization import parse_omegas
 from hopper_sim.analysis.motion import dominant_amplitudes, motion_stats
+from hopper_sim.common.cli import parse_number_grid as parse_omegas
 
 
 def test_straight_line_motion_stats():
