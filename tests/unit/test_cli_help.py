@@ -32,3 +32,28 @@ def test_run_demo_help_prints_the_usage(monkeypatch, capsys):
     with pytest.raises(SystemExit) as e:
         run_demo.main()
     assert e.value.code == 0 and "usage:" in capsys.readouterr().out
+
+
+def cli_modules() -> list[Path]:
+    """The files of every console script's entry, run_demo.py and steering's."""
+    files = {REPO / "run_demo.py", REPO / "hopper_sim" / "experiments" / "steering.py"}
+    for target in SCRIPTS.values():
+        files.add(REPO / (target.split(":")[0].replace(".", "/") + ".py"))
+    return sorted(files)
+
+
+MAX_FUNCTION_LINES = 60
+
+
+@pytest.mark.parametrize("path", cli_modules(), ids=lambda p: p.name)
+def test_no_function_of_a_command_line_is_longer_than_60_lines(path):
+    import ast
+
+    tree = ast.parse(path.read_text())
+    long = [
+        f"{n.name} ({n.end_lineno - n.lineno + 1} lines)"
+        for n in ast.walk(tree)
+        if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
+        and n.end_lineno - n.lineno + 1 > MAX_FUNCTION_LINES
+    ]
+    assert not long, f"{path.name}: {', '.join(long)}"
