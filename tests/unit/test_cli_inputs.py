@@ -107,7 +107,7 @@ CLIS = {
         ["--repeats", "0"],
     ),  # fmt: skip
     "hopper-foxglove": (foxglove_bridge.standalone, ["--host", "--relay-all"], ["--port", "-1"]),
-    "hopper-modal": (modal.main, ["--model"], ["--model", "{junk}"]),
+    "hopper-modal": (modal.main, [], ["--model", "{junk}"]),  # --model '': the default body
     "hopper-composed": (composed.main, ["--nodes"], ["--nodes", "{junk}"]),
 }
 
@@ -147,7 +147,7 @@ def test_random_arguments_and_files_never_end_in_a_traceback(name, data, junk, t
     tokens = data.draw(
         st.lists(
             st.one_of(
-                st.sampled_from(options),
+                st.sampled_from(options) if options else st.nothing(),
                 TOKEN.map(lambda t: t.replace("{", "(").replace("}", ")")),
                 st.just(str(work / "out")),
             ),
