@@ -38,8 +38,9 @@ def recover(src: str | Path, dst: str | Path) -> ReadReport:
                 writer = BagWriter(dst, custom_data=report.custom_data)
             t = m.topic
             if t.name not in writer.topics:
-                qos = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
-                writer.add_topic(TopicInfo(t.name, t.type, qos or [], t.type_hash, t.definition))
+                writer.add_topic(
+                    TopicInfo(t.name, t.type, t.offered_qos, t.type_hash, t.definition)
+                )
             writer.write(t.name, m.data, m.log_time_ns)
         if writer is not None:
             writer.close()

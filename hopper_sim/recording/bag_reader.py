@@ -34,6 +34,19 @@ class BagTopic:
     offered_qos_profiles: str  # YAML, as stored in the channel metadata
     type_hash: str
 
+    @property
+    def offered_qos(self) -> list[dict]:
+        """The offered QoS profiles as dicts; [] where the channel's YAML is damaged (not
+        YAML, not a list of mappings): the topic is then played and rewritten best-effort,
+        volatile, never a traceback."""
+        try:
+            profiles = yaml.safe_load(self.offered_qos_profiles or "[]")
+        except (yaml.YAMLError, ValueError, RecursionError):
+            return []
+        if not isinstance(profiles, list):
+            return []
+        return [p for p in profiles if isinstance(p, dict)]
+
 
 @dataclass
 class BagMessage:

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import rclpy
-import yaml
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
@@ -87,9 +86,8 @@ class Player:
         for m in msgs:
             t = m.topic
             if t.name not in self.pubs:
-                offered = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
                 self.pubs[t.name] = node.create_publisher(
-                    message_class(t.type), t.name, qos_from_dicts(offered or [])
+                    message_class(t.type), t.name, qos_from_dicts(t.offered_qos)
                 )
         self.clock_pub = (
             node.create_publisher(Clock, contract.CLOCK, qos.STREAM)

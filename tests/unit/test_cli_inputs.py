@@ -343,3 +343,26 @@ def test_the_help_texts_say_the_defaults_of_the_node_yamls(tmp_path, monkeypatch
     out = " ".join(capsys.readouterr().out.split())
     assert "ASM noise std (default: 77.5 in asm_node.yaml)" in out, out
     assert "sigma = 77.5" in out, out
+
+
+@pytest.mark.parametrize("qos_yaml", ["[: {", "- 1\n- 2\n", "just a string", "{a: 1}"])
+def test_a_damaged_qos_in_a_bags_channel_is_rewritten_best_effort_by_recover(
+    qos_yaml, tmp_path, monkeypatch, capsys
+):
+    """A channel's offered_qos_profiles that is not YAML or not a list of mappings: the
+    topic's QoS reads as none offered (best effort, volatile) and recover rewrites it."""
+    from hopper_sim.recording import bag_writer
+    from hopper_sim.recording.bag_reader import read_bag
+
+    monkeypatch.setattr(bag_writer, "dump_qos_yaml", lambda _profiles: qos_yaml)
+    src = tmp_path / "src"
+    w = BagWriter(src)
+    w.add_topic(TopicInfo(contract.GOAL_DISTANCE, "hopper_interfaces_msgs/msg/GoalDistance", []))
+    w.write(contract.GOAL_DISTANCE, serialize_message(GoalDistance(distance_m=1.0)), 0)
+    w.close()
+    monkeypatch.undo()
+    assert next(iter(read_bag(src))).topic.offered_qos == []
+    code, out, err = run_cli_out(bag_main, ["recover", str(src), "--out", str(tmp_path / "r")],
+                                 capsys)  # fmt: skip
+    assert code == 0 and not err and "recovered 1 messages" in out, err
+    assert next(iter(read_bag(tmp_path / "r"))).topic.offered_qos == []
