@@ -39,8 +39,9 @@ def recover(src: str | Path, dst: str | Path) -> ReadReport:
                 writer = BagWriter(dst, custom_data=report.custom_data)
             t = m.topic
             if t.name not in writer.topics:
-                qos = yaml.safe_load(t.offered_qos_profiles) if t.offered_qos_profiles else []
-                writer.add_topic(TopicInfo(t.name, t.type, qos or [], t.type_hash, t.definition))
+                writer.add_topic(
+                    TopicInfo(t.name, t.type, t.offered_qos, t.type_hash, t.definition)
+                )
             writer.write(t.name, m.data, m.log_time_ns)
         if writer is not None:
             writer.close()
@@ -120,9 +121,9 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
     run_dir = Path(run_dir)
     sim_file = f"{contract.SIM_NODE}.yaml"
     try:
-        raw = yaml.safe_load((run_dir / "params" / sim_file).read_text())
-        sim = raw[contract.SIM_NODE]["ros__parameters"]
-    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        raw = yaml.safe_load((run_dir / "params" / sim_file).read_bytes().decode())
+        sim = dict(raw[contract.SIM_NODE]["ros__parameters"])
+    except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError):  # ValueError: not UTF-8
         return f"skipped: no params/{sim_file} (not a run_demo run directory)", {}
     report, counts = info(run_dir)
     by_topic = Counter({t: n for (t, _typ), n in counts.items()})
