@@ -5,8 +5,12 @@ Every parameter is declared with a ``ParameterDescriptor`` built from its ``Spec
 (description with unit and allowed values, numeric range, read-only), so ``ros2 param
 describe`` and any other ROS tool see what is allowed. None of them can change while a
 node runs, so all are read-only: a ``set_parameters`` call is refused with that reason
-instead of reading back a value the node ignores. A bad, missing or unknown parameter
-ends the node at start: one FATAL log line naming it and its allowed range, exit code 2.
+instead of reading back a value the node ignores. ROS's own parameters that a trial
+depends on (``FIXED_ROS_OWN``: ``use_sim_time``) are declared by rclpy itself, writable;
+``node_parameters`` refuses a change of them too, with the reason, once the node's own are
+declared (one callback per node, so composed nodes and processes alike). A bad, missing or
+unknown parameter ends the node at start: one FATAL log line naming it and its allowed
+range, exit code 2.
 """
 
 from __future__ import annotations
@@ -17,12 +21,18 @@ from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
+    SetParametersResult,
 )
 
 from hopper_sim.common.param_spec import ParameterError, Spec, validate
 
 EXIT_BAD_PARAMETER = 2
 _ROS_OWN = {"use_sim_time", "start_type_description_service"}
+# ROS's own parameters rclpy declares writable that a running trial depends on: switching
+# the recorder's use_sim_time to false mid-trial moved its log times to the wall clock
+# (a 250 s trial's bag then spanned 1.8e9 s, and its replay waited as long between two
+# messages). start_type_description_service is declared read-only by rclpy already.
+FIXED_ROS_OWN = ("use_sim_time",)
 
 
 class ParameterExit(SystemExit):
@@ -70,4 +80,24 @@ def node_parameters(node, specs: list[Spec]) -> dict:
         value = values[spec.name]
         # rclpy cannot type an empty list: declare it unset (the spec reads that as [])
         node.declare_parameter(spec.name, value if value != [] else None, descriptor(spec))
+    fix_ros_own(node)
     return values
+
+
+def fix_ros_own(node) -> None:
+    """Refuse, from now on, any change of ``FIXED_ROS_OWN`` on ``node``, saying why. rclpy
+    asks the callback added last first and stops at the first refusal, so the time
+    source's own callback (which would switch the clock) is never reached."""
+    started = {name: node.get_parameter(name).value for name in FIXED_ROS_OWN}
+
+    def refuse(parameters) -> SetParametersResult:
+        for p in parameters:
+            if p.name in started:
+                return SetParametersResult(
+                    successful=False,
+                    reason=f"{p.name} is fixed while the node runs (started with "
+                    f"{started[p.name]}): the trial's clock and its bag's log times follow it",
+                )
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(refuse)

@@ -334,3 +334,53 @@ def test_a_stop_signal_inside_rclpys_lock_still_shuts_the_context_down():
         capture_output=True, text=True, timeout=60, cwd=REPO,
     )  # fmt: skip
     assert out.returncode == 0 and out.stdout.strip() == "shut down", out.stdout + out.stderr
+
+
+@pytest.mark.parametrize(
+    "composition, controller",
+    [("processes", "asm"), ("composed", "constant")],
+)
+def test_use_sim_time_is_refused_on_every_node_while_it_runs(tmp_path, composition, controller):
+    """ROS's own use_sim_time cannot be switched under a running trial, on any node
+    (simulator, both controllers, recorder, Foxglove bridge; as processes and composed):
+    the set is refused with the reason, the node keeps the clock it started with."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    from ros_helpers import TestParticipant
+
+    from hopper_sim.common.contract import Composition
+    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+
+    composed = composition == "composed"
+    spec = TrialSpec(
+        run_dir=tmp_path / "run",
+        controller=controller,
+        foxglove=not composed,  # no bridge beside a composed trial (nothing to relay)
+        # real time: the trial runs at wall speed, still running while it is asked
+        overrides={"sim": {"duration_s": 300.0, "mode": "realtime"}, "foxglove": {"port": 0}},
+        composition=Composition(composition),
+    )
+    trial = TrialGraph(spec)
+    ros = None
+    try:
+        trial.start()
+        ros = TestParticipant(trial.domain_id)
+        nodes = {contract.SIM_NODE: False, ROLES[controller].node_name: True}
+        nodes[contract.RECORDER_NODE] = True
+        if not composed:
+            nodes[contract.FOXGLOVE_NODE] = True
+        for name, sim_time in nodes.items():
+            client = AsyncParameterClient(ros.node, name)
+            assert client.wait_for_services(timeout_sec=60.0), (name, trial.graph.failed())
+            future = client.set_parameters([Parameter("use_sim_time", value=not sim_time)])
+            wait_for(future.done, 10, f"{name} to answer the set")
+            res = future.result().results[0]
+            assert not res.successful and "use_sim_time is fixed" in res.reason, (name, res)
+            future = client.get_parameters(["use_sim_time"])
+            wait_for(future.done, 10, f"{name} to answer the get")
+            assert future.result().values[0].bool_value is sim_time, name
+        assert not trial.graph.exited(), "the trial ended before every node was asked"
+    finally:
+        if ros is not None:
+            ros.close()
+        trial.stop()
