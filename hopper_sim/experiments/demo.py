@@ -231,9 +231,9 @@ def overrides_from(args) -> dict[str, dict]:
     return o
 
 
-def summarize_bag(run_dir: Path) -> str:
+def summarize_bag(run_dir: Path):
     """The trial's numbers from its bag (the offline analysis), its figure beside it, and
-    the bag check (recorded against published counts); returns the check's verdict."""
+    the bag check (recorded against published counts); returns the check's ``Verdict``."""
     from hopper_sim.analysis.figures import fig_trial
     from hopper_sim.analysis.trials import load_trial, summary_row
     from hopper_sim.recording.bag import check
@@ -251,10 +251,10 @@ def summarize_bag(run_dir: Path) -> str:
     fig = run_dir / "trajectory.png"
     fig_trial(trial, fig)
     print(f"  figure {fig}")
-    verdict, rows = check(run_dir)
-    off = {t: got - n for t, (n, got) in rows.items() if got != n}
-    print(f"  bag check: {verdict}" + (f" (recorded - published: {off})" if off else ""))
-    return verdict
+    result = check(run_dir)
+    off = {t: got - n for t, (n, got) in result.rows.items() if got != n}
+    print(f"  bag check: {result}" + (f" (recorded - published: {off})" if off else ""))
+    return result.verdict
 
 
 def print_foxglove(spec) -> None:
@@ -478,9 +478,9 @@ def main(argv=None) -> int:
             f"{st.rejected_non_finite}, out of range {st.rejected_out_of_range}, stale "
             f"{st.rejected_stale}, from another controller {st.rejected_foreign}"
         )
-    verdict = "ok"
+    failed = False  # the bag checked and not ok (lost, extra, its clock)
     if spec.record:
-        verdict = summarize_bag(spec.run_dir)
+        failed = summarize_bag(spec.run_dir).failed
         if args.video:
             render_video(spec.run_dir, args.video, args.quiet)
     else:
@@ -490,4 +490,4 @@ def main(argv=None) -> int:
             f"min distance {m.min_distance_m:.3f} m, final distance {m.distance_m:.3f} m"
         )
     print(f"  logs and parameters in {spec.run_dir}; exit codes {codes}")
-    return 1 if verdict in ("lost", "extra") else 0
+    return 1 if failed else 0

@@ -1,6 +1,8 @@
 """Bag tools: ``python -m hopper_sim.recording.bag info BAG``, ``python -m hopper_sim.recording.bag
-recover BAG [--out DIR]`` and ``python -m hopper_sim.recording.bag check RUN_OR_CAMPAIGN_DIR``
-(recorded against published message counts of finished trials: zero lost expected).
+recover BAG [--out DIR]`` and ``python -m hopper_sim.recording.bag check RUN_OR_CAMPAIGN_DIR
+[--skip-unverifiable]`` (recorded against published message counts of finished trials,
+zero lost expected, and log times against sim stamps; ``check`` returns a
+``CheckResult``, exit 0 only when every run was checked and is ok).
 
 ``recover`` reads what a killed recorder left (every chunk it flushed, at most
 ``flush_period_s`` old when it died) and writes a complete bag: MCAP with footer and
@@ -11,9 +13,12 @@ from the damaged file itself, not from the installed packages.
 from __future__ import annotations
 
 import argparse
+import enum
 import shutil
+import struct
 import sys
 from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
@@ -70,11 +75,17 @@ def info(path: str | Path) -> tuple[ReadReport, Counter]:
     return report, counts
 
 
+# The topics whose log time must follow their sim stamp (the header's, /clock's value).
+STAMPED = (contract.CLOCK, contract.GOAL_DISTANCE)
+
+
 def _scan(path: str | Path) -> tuple[ReadReport, Counter, dict]:
-    """Counts per (topic, type), the first and last log time (ns) and each topic's QoS."""
+    """Counts per (topic, type), the first and last log time (ns), each topic's QoS and
+    the log time furthest from its message's sim stamp (``STAMPED``): (|offset| ns,
+    topic, stamp ns, log time ns), or None."""
     report = ReadReport()
     counts: Counter = Counter()
-    extent: dict = {"start_ns": None, "end_ns": None, "qos": {}}
+    extent: dict = {"start_ns": None, "end_ns": None, "qos": {}, "clock_off": None}
     for m in read_bag(path, report):
         counts[(m.topic.name, m.topic.type)] += 1
         if extent["start_ns"] is None:
@@ -82,7 +93,22 @@ def _scan(path: str | Path) -> tuple[ReadReport, Counter, dict]:
         extent["end_ns"] = m.log_time_ns
         if m.topic.name not in extent["qos"]:  # parsed once per topic, not per message
             extent["qos"][m.topic.name] = _qos_words(m.topic.offered_qos_profiles)
+        if m.topic.name in STAMPED:
+            stamp = _stamp_ns(m.data)
+            off = None if stamp is None else (abs(m.log_time_ns - stamp), m.topic.name)
+            if off is not None and (extent["clock_off"] is None or off > extent["clock_off"][:2]):
+                extent["clock_off"] = (*off, stamp, m.log_time_ns)
     return report, counts, extent
+
+
+def _stamp_ns(data: bytes) -> int | None:
+    """The stamp leading a CDR message (a header's or /clock's ``builtin_interfaces/Time``),
+    ns; None if too short to hold one."""
+    if len(data) < 12:
+        return None
+    order = "<" if data[1] & 1 else ">"  # the encapsulation: CDR little or big endian
+    sec, nsec = struct.unpack_from(order + "iI", data, 4)
+    return sec * 10**9 + nsec
 
 
 def _qos_words(offered: str) -> str:
@@ -110,23 +136,85 @@ def _chunk_compression(files: list[Path]) -> str:
     return ", ".join(sorted(kinds)) or "none"
 
 
-def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
+class Verdict(enum.Enum):
+    """What ``check`` found of a run. Verified: ok, lost (a topic has fewer messages than
+    the trial published), extra (none lost, one has more: a stranger on the topic, or
+    duplicates), clock (the log times left the messages' sim stamps). Not verifiable: the
+    rest, the result's reason says why."""
+
+    OK = "ok"
+    LOST = "lost"
+    EXTRA = "extra"
+    CLOCK = "clock"
+    INCOMPLETE = "incomplete"  # the bag is truncated, damaged or missing
+    ENDED_EARLY = "ended early"  # unstable or stopped: the trial itself published less
+    NOT_LOCKSTEP = "not lockstep"  # a real-time trial: its counts are not fixed
+    NOT_A_RUN = "not a run"  # no simulator parameter file: not a run_demo run directory
+
+    @property
+    def verified(self) -> bool:
+        """Whether the run's bag was checked against its trial (ok or not)."""
+        return self in (Verdict.OK, Verdict.LOST, Verdict.EXTRA, Verdict.CLOCK)
+
+    @property
+    def failed(self) -> bool:
+        """Checked and not ok."""
+        return self.verified and self is not Verdict.OK
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """``check``'s answer: the verdict, why (for the verdicts that need one) and the
+    counts, {topic: (published, recorded)} (empty where they could not be taken)."""
+
+    verdict: Verdict
+    reason: str = ""
+    rows: dict[str, tuple[int, int]] = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        return self.verdict.value + (f": {self.reason}" if self.reason else "")
+
+
+# How far a log time may be from its message's sim stamp. The recorder logs at its own
+# sim clock, which its time source moves on the /clock it takes: behind the messages
+# while that subscription waits for the recorder's draining of the others, ahead while
+# the recorder works through a backlog. Measured over a 250 s trial as processes (10,002
+# stamped messages): -3.15 .. +1.95 s, 340 beyond 1 s; composed: 0 (one /clock path).
+# A recorder switched to the wall clock is ~1.8e9 s away.
+CLOCK_TOLERANCE_S = 30.0
+
+
+def check(run_dir: str | Path) -> CheckResult:
     """Recorded against published counts of a finished lockstep trial's run directory
-    (the simulator's parameters are read from ``run_dir/params``): ('ok' | 'lost' |
-    'extra' | 'skipped: why', {topic: (expected, recorded)}). 'lost': a topic has fewer
-    messages than the trial published; 'extra': none lost, but a topic has more (a
-    stranger publishing on it, or duplicates)."""
+    (the simulator's parameters are read from ``run_dir/params``), and the log times
+    against the sim stamps."""
     run_dir = Path(run_dir)
     sim_file = f"{contract.SIM_NODE}.yaml"
     try:
         raw = yaml.safe_load((run_dir / "params" / sim_file).read_text())
         sim = raw[contract.SIM_NODE]["ros__parameters"]
     except (OSError, KeyError, TypeError, yaml.YAMLError):
-        return f"skipped: no params/{sim_file} (not a run_demo run directory)", {}
-    report, counts = info(run_dir)
+        return CheckResult(Verdict.NOT_A_RUN, f"no readable params/{sim_file}")
+    if sim.get("mode") != "lockstep":
+        return CheckResult(Verdict.NOT_LOCKSTEP, "a real-time trial: its counts are not fixed")
+    try:
+        report, counts, extent = _scan(run_dir)
+    except BagError as e:
+        return CheckResult(Verdict.INCOMPLETE, str(e))
     by_topic = Counter({t: n for (t, _typ), n in counts.items()})
-    if sim.get("mode") != "lockstep" or not report.complete or not by_topic[contract.TRIAL_STATUS]:
-        return "skipped: not a complete lockstep bag", {}
+    if not report.complete:
+        return CheckResult(Verdict.INCOMPLETE, report.describe())
+    if not by_topic[contract.TRIAL_STATUS]:
+        return CheckResult(Verdict.INCOMPLETE, f"no {contract.TRIAL_STATUS} recorded")
+    off = extent["clock_off"]
+    if off is not None and off[0] > CLOCK_TOLERANCE_S * 1e9:
+        _, topic, stamp, logged = off
+        return CheckResult(
+            Verdict.CLOCK,
+            f"a {topic} message stamped {stamp * 1e-9:.3f} s was logged at "
+            f"{logged * 1e-9:.3f} s (more than {CLOCK_TOLERANCE_S} s apart: the "
+            "recorder's clock left the sim time)",
+        )
     want = contract.expected_counts(
         sim["duration_s"],
         sim["control_dt_s"],
@@ -135,18 +223,17 @@ def check(run_dir: str | Path) -> tuple[str, dict[str, tuple[int, int]]]:
         sim.get("state_rate_hz", 0.0),
     )
     rows = {t: (n, by_topic.get(t, 0)) for t, n in want.items()}
-    ended_early = by_topic[contract.GOAL_DISTANCE] < want[contract.GOAL_DISTANCE]
-    if ended_early:  # unstable or stopped: the trial itself published less
-        return "skipped: the trial ended before its duration", rows
-    return verdict(rows), rows
+    if by_topic[contract.GOAL_DISTANCE] < want[contract.GOAL_DISTANCE]:
+        return CheckResult(Verdict.ENDED_EARLY, "the trial ended before its duration", rows)
+    return CheckResult(verdict(rows), "", rows)
 
 
-def verdict(rows: dict[str, tuple[int, int]]) -> str:
-    """'lost' if a topic has fewer messages than published, else 'extra' if one has more,
-    else 'ok' (rows: topic -> (expected, recorded))."""
+def verdict(rows: dict[str, tuple[int, int]]) -> Verdict:
+    """LOST if a topic has fewer messages than published, else EXTRA if one has more,
+    else OK (rows: topic -> (expected, recorded))."""
     if any(got < n for n, got in rows.values()):
-        return "lost"
-    return "extra" if any(got > n for n, got in rows.values()) else "ok"
+        return Verdict.LOST
+    return Verdict.EXTRA if any(got > n for n, got in rows.values()) else Verdict.OK
 
 
 # ---------------------------------------------------------------------- the verbs
@@ -176,8 +263,12 @@ def info_verb(bag: Path) -> int:
     return 0 if report.complete else 1
 
 
-def check_verb(path: Path) -> int:
-    """Recorded vs published counts of one run directory or of every run in a campaign."""
+def check_verb(path: Path, skip_unverifiable: bool = False) -> int:
+    """Check one run directory or every run of a campaign: one line a run, then the
+    totals. Exit 0 when every run is ok, 1 when one is not or could not be checked
+    (incomplete, damaged, real time, ended early, not a run: its line says which), unless
+    ``skip_unverifiable``: those are counted as skipped. 2 (BagError): not a run or a
+    campaign directory at all."""
     if not path.is_dir():
         raise BagError(f"{path}: not a run directory or a campaign directory")
     runs = (
@@ -185,16 +276,20 @@ def check_verb(path: Path) -> int:
         if (path / "params").is_dir()
         else sorted(p for p in path.iterdir() if (p / "params").is_dir())
     )
+    if not runs:
+        raise BagError(f"{path}: no run here (neither params/ nor a run directory holding one)")
     totals = Counter()
     for run in runs:
-        verdict, rows = check(run)
-        totals[verdict.split(":")[0]] += 1
+        result = check(run)
+        skipped = skip_unverifiable and not result.verdict.verified
+        totals["skipped" if skipped else result.verdict.value] += 1
+        rows = result.rows
         lost = {t: n - got for t, (n, got) in rows.items() if got < n}
         extra = {t: got - n for t, (n, got) in rows.items() if got > n}
         detail = (f" lost {lost}" if lost else "") + (f" extra {extra}" if extra else "")
-        print(f"{run.name}: {verdict}{detail}")
+        print(f"{run.name}: {'skipped: ' if skipped else ''}{result}{detail}")
     print(", ".join(f"{n} {k}" for k, n in sorted(totals.items())))
-    return 1 if totals["lost"] or totals["extra"] else 0
+    return 0 if set(totals) <= {Verdict.OK.value, "skipped"} else 1
 
 
 def recover_verb(bag: Path, out: Path | None) -> int:
@@ -215,7 +310,13 @@ def parser() -> argparse.ArgumentParser:
         "check", help="recorded vs published counts of finished trials (a run dir or a campaign)"
     )
     p.add_argument("bag", type=Path)
-    p.set_defaults(run=lambda a: check_verb(a.bag))
+    p.add_argument(
+        "--skip-unverifiable",
+        action="store_true",
+        help="count runs that cannot be checked (incomplete or damaged bag, real time, "
+        "ended early, not a run) as skipped, not as a failure",
+    )
+    p.set_defaults(run=lambda a: check_verb(a.bag, a.skip_unverifiable))
     p = sub.add_parser("recover", help="rewrite a damaged bag as a complete one")
     p.add_argument("bag", type=Path)
     p.add_argument("--out", type=Path, help="output bag directory (default BAG_recovered)")

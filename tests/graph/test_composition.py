@@ -18,7 +18,7 @@ from process_helpers import DEMO, exit_codes, run_to_end
 
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Composition
-from hopper_sim.recording.bag import check
+from hopper_sim.recording.bag import Verdict, check
 from hopper_sim.recording.bag_reader import read_bag
 
 
@@ -29,7 +29,7 @@ def _run(tmp_path, composition: Composition, overrides: dict) -> dict:
     spec = TrialSpec(run_dir=run, controller="asm", overrides=overrides, composition=composition)
     codes, _ = run_to_end(spec)  # asserts the trial finished
     assert set(codes.values()) == {0}, codes
-    assert check(run)[0] == "ok"
+    assert check(run).verdict is Verdict.OK
     topics: dict[str, list[bytes]] = {}
     for m in read_bag(run):
         topics.setdefault(m.topic.name, []).append(m.data)

@@ -376,7 +376,7 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
     summary and the bag check all say so."""
     from hopper_sim.analysis.trials import summary_row
     from hopper_sim.experiments.trial_runner import TrialSpec
-    from hopper_sim.recording.bag import check
+    from hopper_sim.recording.bag import Verdict, check
 
     spec = TrialSpec(
         run_dir=tmp_path / "run",
@@ -403,8 +403,8 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
     assert status.sim_time_s == pytest.approx(row["unstable_time_s"], abs=0.05)
     live = deserialize_message(msgs[contract.TRIAL_METRICS].data, TrialMetrics)
     assert live.unstable
-    verdict, _rows = check(spec.run_dir)
-    assert verdict == "skipped: the trial ended before its duration"
+    result = check(spec.run_dir)
+    assert result.verdict is Verdict.ENDED_EARLY and not result.verdict.verified, result
 
 
 def test_bench_smoke_prints_every_row_and_loses_nothing():

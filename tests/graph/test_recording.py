@@ -24,7 +24,7 @@ from hopper_sim.common import contract, qos
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params, write_params
-from hopper_sim.recording.bag import check, recover
+from hopper_sim.recording.bag import Verdict, check, recover
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 
 # tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
@@ -86,10 +86,9 @@ def test_bag_layout_and_metadata(recorded):
     steps = round(DURATION_S / 0.05)
     assert actual[contract.GOAL_DISTANCE] == steps + 1
     assert actual[contract.TIP_STATE] == steps * TIPS_PER_PERIOD
-    verdict, rows = check(
-        recorded
-    )  # the same contract, as `python -m hopper_sim.recording.bag check`
-    assert verdict == "ok" and rows[contract.TIP_STATE] == (steps * TIPS_PER_PERIOD,) * 2
+    result = check(recorded)  # the same contract, as `python -m hopper_sim.recording.bag check`
+    assert result.verdict is Verdict.OK
+    assert result.rows[contract.TIP_STATE] == (steps * TIPS_PER_PERIOD,) * 2
     assert meta["custom_data"]["sigma"] == "200.0" and meta["custom_data"]["trial"] == "0"
 
 
@@ -337,8 +336,8 @@ def test_a_strangers_flood_is_not_recorded_and_the_trial_loses_nothing(tmp_path)
         if flood is not None:  # it stops itself after 8 s (or 500k messages)
             sent = int((flood.communicate(timeout=60)[0] or "0").split()[0])
     assert sent > 1000  # the flood did run alongside
-    verdict, rows = check(run_dir)
-    assert verdict == "ok", rows
+    result = check(run_dir)
+    assert result.verdict is Verdict.OK, result
     topics = {m.topic.name for m in read_bag(run_dir)}
     assert "/flood" not in topics and topics <= set(contract.GRAPH_TOPICS)
 
