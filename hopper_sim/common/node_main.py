@@ -53,6 +53,7 @@ def stop_with_parent() -> None:
 
 _stop = threading.Event()  # a stop signal came
 _started = threading.Event()  # rclpy.init has returned: the context can be shut down
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def _shut_down(_signum, _frame) -> None:
@@ -64,6 +65,20 @@ def _shut_down(_signum, _frame) -> None:
     _stop.set()
     if _started.is_set():
         threading.Thread(target=rclpy.try_shutdown, daemon=True, name="stop").start()
+
+
+def install_stop_handlers() -> None:
+    """SIGINT and SIGTERM note the stop (``stop_requested``) and, once ``init`` has
+    started rclpy, shut its context down. For a tool that has work to do before ``init``
+    (the replay reads its bag first)."""
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _shut_down)
+
+
+def stop_requested() -> bool:
+    """Whether SIGINT or SIGTERM came. Reads the flag alone (no lock): safe in the main
+    thread's loops, which the handler interrupts."""
+    return _stop.is_set()
 
 
 def init(args: list[str], stop_handlers: bool = True) -> None:
@@ -78,8 +93,7 @@ def init(args: list[str], stop_handlers: bool = True) -> None:
     installed first; rclpy's, installed by ``rclpy.init`` after them, chain to them and
     wake every executor's wait, so an idle ``spin`` ends too (probed: in 0.5 s)."""
     if stop_handlers:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, _shut_down)
+        install_stop_handlers()
     options = SignalHandlerOptions.ALL if stop_handlers else SignalHandlerOptions.NO
     rclpy.init(args=args, signal_handler_options=options)
     _started.set()

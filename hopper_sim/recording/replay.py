@@ -8,10 +8,17 @@ the QoS its publishers offered when it was recorded, at the recorded timing scal
 ``--rate``. ``--clock`` publishes /clock from the bag's time (instead of the recorded
 /clock messages) so use_sim_time nodes follow the replay. Before sending, the replay waits
 until a subscriber is matched on the ``--wait-for`` topics (default: any replayed topic).
+
+SIGINT and SIGTERM stop it within ``STOP_POLL_S`` wherever it is (reading the bag, waiting
+for a subscriber, between two messages however far apart, waiting for the last acks),
+exit 0 as every node of the project after a clean stop; it says how far it got. Before,
+``--rate 1e-6`` waited between two messages through SIGTERM (alive 16 s after
+``timeout 8``).
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -21,17 +28,23 @@ import rclpy
 import yaml
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
+from rclpy.exceptions import NotInitializedException
 from rclpy.executors import ExternalShutdownException
 from rosgraph_msgs.msg import Clock
 
 from hopper_sim.common import contract, qos
 from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.node_main import STOP_SIGNALS, init, install_stop_handlers, stop_requested
 from hopper_sim.common.ros_time import to_stamp
 from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
 from hopper_sim.recording.ros_types import message_class, qos_from_dicts
 
 PROG = "hopper-replay"
 EXIT_NO_SUBSCRIBER = 3
+# The longest a wait goes without looking for a stop signal (s): each wait is cut into
+# steps no longer than this (a sleep resumes after the handler has run, PEP 475).
+STOP_POLL_S = 0.05
+ACK_TIMEOUT_S = 5.0  # how long the end waits for the subscribers' acks (s)
 
 
 @dataclass(frozen=True)
@@ -62,12 +75,14 @@ def load(bag: Path, opts: PlayOptions):
     """The messages to play, in log-time order, and the reader's report."""
     report = ReadReport()
     wanted, skip_clock = set(opts.topics), opts.clock_hz is not None
-    msgs = [
-        m
-        for m in read_bag(bag, report)
-        if (not wanted or m.topic.name in wanted)
-        and not (skip_clock and m.topic.name == contract.CLOCK)
-    ]
+    msgs = []
+    for m in read_bag(bag, report):
+        if stop_requested():  # a large bag takes seconds to read
+            break
+        if (not wanted or m.topic.name in wanted) and not (
+            skip_clock and m.topic.name == contract.CLOCK
+        ):
+            msgs.append(m)
     return msgs, report
 
 
@@ -76,6 +91,7 @@ class Player:
 
     def __init__(self, node, msgs, opts: PlayOptions):
         self.node, self.msgs, self.opts = node, msgs, opts
+        self.sent = 0  # messages published so far, every pass
         self.pubs = {}
         for m in msgs:
             t = m.topic
@@ -98,34 +114,40 @@ class Player:
         """Until the ``wait_for`` topics (or any topic) have a subscriber, or the timeout."""
         deadline = time.monotonic() + self.opts.wait_timeout_s
         waits = self.waits
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not stop_requested():
             counts = {t: p.get_subscription_count() for t, p in self.pubs.items()}
             if all(counts.get(t, 0) > 0 for t in waits) if waits else any(counts.values()):
                 return True
-            rclpy.spin_once(self.node, timeout_sec=0.05)
+            rclpy.spin_once(self.node, timeout_sec=STOP_POLL_S)
         return False
 
     def play(self) -> int:
-        """Play (again and again with ``loop``); the number of messages sent."""
-        sent = self.play_once()
-        while self.opts.loop:
-            sent += self.play_once()
+        """Play (again and again with ``loop``) until done or stopped; the number of
+        messages sent."""
+        self.play_once()
+        while self.opts.loop and not stop_requested():
+            self.play_once()
+        deadline = time.monotonic() + ACK_TIMEOUT_S
         for pub in self.pubs.values():
-            pub.wait_for_all_acked(Duration(seconds=5.0))
-        return sent
+            while not stop_requested() and time.monotonic() < deadline:
+                if pub.wait_for_all_acked(Duration(seconds=STOP_POLL_S)):
+                    break
+        return self.sent
 
-    def play_once(self) -> int:
+    def play_once(self) -> None:
         msgs, rate, clock_pub = self.msgs, self.opts.rate, self.clock_pub
         t0 = msgs[0].log_time_ns + round(self.opts.start_offset_s * 1e9)
         wall0 = time.monotonic()
         clock_period = 1.0 / self.opts.clock_hz if clock_pub else None
         next_clock = wall0
-        sent = 0
+        step = STOP_POLL_S if clock_pub is None else min(clock_period / 4, STOP_POLL_S)
         for m in msgs:
             if m.log_time_ns < t0:
                 continue
             due = wall0 + (m.log_time_ns - t0) * 1e-9 / rate
             while True:
+                if stop_requested():
+                    return
                 now = time.monotonic()
                 if clock_pub and now >= next_clock:
                     bag_ns = t0 + round((now - wall0) * rate * 1e9)
@@ -133,31 +155,55 @@ class Player:
                     next_clock += clock_period
                 if now >= due:
                     break
-                time.sleep(min(due - now, 0.002 if clock_pub is None else clock_period / 4))
+                time.sleep(min(due - now, step))
             if clock_pub:
                 clock_pub.publish(Clock(clock=to_stamp(m.log_time_ns)))
             self.pubs[m.topic.name].publish(m.data)
-            sent += 1
-        return sent
+            self.sent += 1
 
 
 def replay(bag: Path, opts: PlayOptions) -> int:
-    """Play ``bag`` on a fresh node; the exit code (2 bad bag, 3 no subscriber)."""
+    """Play ``bag`` on a fresh node; the exit code (2 bad bag, 3 no subscriber, 0 played
+    or stopped by SIGINT/SIGTERM). The stop handlers are the nodes' (``node_main``),
+    installed before the bag is read; the caller's are put back at the end."""
+    previous = {sig: signal.getsignal(sig) for sig in STOP_SIGNALS}
+    install_stop_handlers()
+    try:
+        return _replay(bag, opts)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+WAITING = "while waiting for a subscriber"
+
+
+def _stopped(what: str) -> int:
+    print(f"{PROG}: stopped by a signal {what}", flush=True)
+    return 0
+
+
+def _replay(bag: Path, opts: PlayOptions) -> int:
     try:
         msgs, report = load(bag, opts)
     except BagError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
+    if stop_requested():
+        return _stopped("while reading the bag")
     if not msgs:
         print(f"{PROG}: nothing to play ({report.describe()})", file=sys.stderr)
         return 2
     if not report.complete:
         print(f"{PROG}: warning: {report.describe()}", file=sys.stderr)
-    rclpy.init(args=["--ros-args"])
-    node = rclpy.create_node("hopper_replay")
+    init(["--ros-args"])
+    node = player = None
     try:
+        node = rclpy.create_node("hopper_replay")
         player = Player(node, msgs, opts)
         if not player.wait_for_subscribers():
+            if stop_requested():
+                return _stopped(WAITING)
             print(
                 f"{PROG}: no subscriber within {opts.wait_timeout_s} s "
                 f"on {player.waits or 'any replayed topic'}",
@@ -165,15 +211,18 @@ def replay(bag: Path, opts: PlayOptions) -> int:
             )
             return EXIT_NO_SUBSCRIBER
         sent = player.play()
+        if stop_requested():
+            return _stopped(f"after {sent} messages")
         print(f"{PROG}: published {sent} messages on {len(player.pubs)} topics")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # SIGINT between two publishes: rclpy's handler shut the context down under us
-        if rclpy.ok():
+    except (KeyboardInterrupt, ExternalShutdownException, RCLError, NotInitializedException):
+        # a spin or publish racing the context's shutdown by a stop signal
+        if not stop_requested() and rclpy.ok():
             raise
+        sent = player.sent if player is not None else 0
+        return _stopped(f"after {sent} messages" if sent else WAITING)
     finally:
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

@@ -304,6 +304,42 @@ def test_replay_start_offset_and_loop(recorded, graph, ros):
     assert stamp_ns(got[per_pass].header.stamp) == first[0]  # the loop starts over
 
 
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+@pytest.mark.parametrize("phase", ["between two messages", "while waiting for a subscriber"])
+def test_a_signal_stops_a_waiting_replay(recorded, graph, ros, sig, phase):
+    """Between two messages 50,000 s apart (--rate 1e-6) or waiting for a subscriber that
+    never comes, SIGTERM and SIGINT stop the replay: exit 0 (the nodes' clean stop), the
+    log saying where it stopped. (Before, SIGTERM left it waiting: alive 16 s after
+    ``timeout 8``.)"""
+    between = phase == "between two messages"
+    # The readings logged at the first one's log time go out at once; the next is at
+    # least a control period (50 ms) of the recorder's clock later: 50,000 s at 1e-6.
+    logged = [m.log_time_ns for m in read_bag(recorded) if m.topic.name == contract.GOAL_DISTANCE]
+    at_once = logged.count(logged[0]) if between else 0
+    got = ros.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+    wait = contract.GOAL_DISTANCE if between else "/nobody_subscribes_here"
+    replay = graph.start_module(
+        "replay",
+        "hopper_sim.recording.replay",
+        [str(recorded), "--topics", contract.GOAL_DISTANCE, "--rate", "1e-6"]
+        + ["--wait-for", wait, "--wait-timeout", "600"],
+    )
+    if between:
+        wait_for(lambda: len(got) >= at_once, 60, "the replay's first messages")
+    else:
+        wait_for(
+            lambda: ros.node.count_publishers(contract.GOAL_DISTANCE), 60, "the replay's publisher"
+        )
+    t0 = time.monotonic()
+    os.kill(replay.pid, sig)
+    wait_for(lambda: replay.returncode() is not None, 10, "the replay to stop")
+    print(f"stopped in {time.monotonic() - t0:.3f} s")
+    assert replay.returncode() == 0, replay.log_tail()
+    where = f"after {at_once} messages" if between else phase
+    assert f"stopped by a signal {where}" in replay.log_tail(), replay.log_tail()
+    assert len(got) == at_once
+
+
 def test_a_strangers_flood_is_not_recorded_and_the_trial_loses_nothing(tmp_path):
     """A std_msgs/String flood on another topic of the domain during a lockstep trial:
     the bag holds the graph's topics only, every message the trial published
