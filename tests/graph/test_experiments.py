@@ -282,6 +282,38 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, compos
     assert counts == {t: actual.get(t, 0) for t in counts}
 
 
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_stops_the_tools_that_wait_for_others(tmp_path, graph, sig):
+    """run_demo waiting for an outside controller (``--controller none``, up to an hour)
+    and the standalone Foxglove bridge (until stopped) end on SIGINT or SIGTERM: exit 0,
+    every process gone."""
+    run = tmp_path / "run"
+    demo = subprocess.Popen(
+        [*DEMO, "--controller", "none", "--no-record", "--bag", str(run), "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        sim_log = run / "logs" / "sim.log"
+        wait_for(
+            lambda: sim_log.exists() and "waiting for a controller" in sim_log.read_text(),
+            90,
+            "the simulator to wait for a controller",
+        )
+        kids = children(demo.pid)
+        demo.send_signal(sig)
+        wait_for(lambda: not any(alive(k) for k in kids), 10, "run_demo's nodes to stop")
+    finally:
+        out, err = finish(demo, 30)
+    assert demo.returncode == 0 and set(exit_codes(out).values()) == {0}, out + err
+    code = "import sys; from hopper_sim.nodes.foxglove_bridge import standalone; "
+    code += "sys.exit(standalone(['--port', '0']))"
+    bridge = graph.start("foxglove", [sys.executable, "-c", code])
+    wait_for(lambda: "Foxglove: open" in bridge.log_path.read_text(), 60, "the bridge to serve")
+    bridge.popen.send_signal(sig)
+    wait_for(lambda: bridge.returncode() is not None, 10, "the bridge to stop")
+    assert bridge.returncode() == 0, bridge.log_tail()
+
+
 @pytest.mark.parametrize("composition", ["processes", "composed"])
 def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path, composition):
     out_dir = tmp_path / "stopped"
