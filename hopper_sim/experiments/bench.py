@@ -24,6 +24,9 @@ the same trial's physics), run just before and just after it. Rows:
  9. calibration throughput: body evaluations per minute, the runs ``hopper-calibrate``
     makes of one body (config/calibration.yaml) on ``--calibration-jobs`` workers, with
     each physics step
+10. goal-search throughput: the wall time of one candidate's score
+    (``hopper-goal-search``: the statements' probes, the proxies and the reduced sweep,
+    4 sigmas x the tuning seeds x 250 s) of the robot.yaml body on ``--goal-jobs`` workers
 
 ``--instructions`` counts instead of timing (hopper_sim.experiments.instructions): the
 instructions per sim second of the core and of the composed graph under callgrind, the
@@ -290,6 +293,7 @@ def parse_args(argv=None):
     ap.add_argument(
         "--calibration-jobs", type=int_in(0), default=2, help="workers of row 9 (0: skip it)"
     )
+    ap.add_argument("--goal-jobs", type=int_in(0), default=2, help="workers of row 10 (0: skip it)")
     ap.add_argument(
         "--instructions", action="store_true",
         help="count the instructions per sim second of the core and the composed graph under "
@@ -353,7 +357,28 @@ def main(argv=None) -> int:
     print_graphs(graphs)
     print_calibration(calibration, cal_cfg, args.calibration_jobs)
     print_campaign(camp, args.campaign, args.campaign_duration)
+    if args.goal_jobs:
+        print_goal_score(args.goal_jobs)
     return ExitCode.OK
+
+
+def print_goal_score(jobs: int) -> None:
+    """Row 10: one goal-search candidate's score, timed (a store of its own, so all runs)."""
+    from hopper_sim.experiments import goal_search as gs
+
+    cfg = gs.load_config()
+    x = gs.find_candidate(Path("."), cfg, "start")
+    with tempfile.TemporaryDirectory(prefix="hopper-bench-goal-") as tmp:
+        store = gs.TrialStore(Path(tmp) / "trials.jsonl")
+        t0 = time.perf_counter()
+        with ProcessPoolExecutor(jobs) as pool:
+            gs.evaluate(pool, load_robot_params(), cfg, [x], store, gate=False)
+        wall = time.perf_counter() - t0
+    trials = len(gs.seeds(cfg, held_out=False))
+    print(
+        f"goal search: one candidate's score ({trials} trials x {cfg['duration_s']:g} s "
+        f"and 5 short runs) in {wall:.1f} s on {jobs} workers"
+    )
 
 
 def print_calibration(calibration: dict, cfg: dict, jobs: int) -> None:
