@@ -16,7 +16,9 @@ import yaml
 from conftest import wait_for
 from mcap.reader import make_reader
 from process_helpers import run_to_end
+from rclpy.serialization import deserialize_message
 from ros_helpers import participant_waits
+from rosgraph_msgs.msg import Clock
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState, TrialStatus
 from hopper_sim.analysis.trials import load_trial, summary_row
@@ -77,7 +79,16 @@ def test_bag_layout_and_metadata(recorded):
         records = {m.name: m.metadata for m in reader.iter_metadata()}
         assert "serialized_metadata" in records["rosbag2"]
         times = [msg.log_time for _s, _c, msg in reader.iter_messages(log_time_order=False)]
-    assert times == sorted(times) and times[-1] == pytest.approx(DURATION_S * 1e9, rel=0.01)
+    # The log times are the recorder's sim time: 0 before its first /clock, then the
+    # last /clock it took, which lags the graph (the last message of a 3 s trial logged
+    # at 2.95 s in 2 of 4 trials measured: not the trial's duration).
+    clocks = {
+        stamp_ns(deserialize_message(m.data, Clock).clock)
+        for m in read_bag(recorded)
+        if m.topic.name == contract.CLOCK
+    }
+    assert times == sorted(times) and set(times) <= clocks | {0}
+    assert max(clocks) == round(DURATION_S * 1e9)
     counts = {
         t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
     }
@@ -182,7 +193,6 @@ def test_replay_into_a_live_controller_reproduces_its_commands(recorded, graph, 
     )
     wait_for(lambda: replay.returncode() is not None, 120, "the replay to end")
     assert replay.returncode() == 0, replay.log_tail()
-    from rclpy.serialization import deserialize_message
 
     def key(c):  # padding bytes between CDR fields are undefined: compare the values
         return (stamp_ns(c.header.stamp), c.omega_rad_s)
@@ -278,8 +288,29 @@ def test_recorder_options_exclude_no_compression_and_split(tmp_path):
         assert r.message_count == sum(len(v) for v in recorded.values())
 
 
+def logged_goal_readings(bag) -> list[tuple[int, int]]:
+    """(log time, header stamp) of each GoalDistance of the bag, in log-time order. The
+    two differ: a recorder of a multi-process graph logs a message at its own clock when
+    it takes it: from 0.15 s before the stamp to 0.45 s after it in four 3 s trials
+    measured here."""
+    return [
+        (m.log_time_ns, stamp_ns(deserialize_message(m.data, GoalDistance).header.stamp))
+        for m in read_bag(bag)
+        if m.topic.name == contract.GOAL_DISTANCE
+    ]
+
+
 def test_replay_start_offset_and_loop(recorded, graph, ros):
-    got = ros.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+    """--start-offset skips by the bag's log time, as ``ros2 bag play``: the replay starts
+    at the first reading logged 2 s or more after the first played one, whatever its
+    stamp; --loop starts over there. Expected from the bag itself: expecting the reading
+    stamped 2.0 s failed in 4 of 8 runs (the first came stamped 1.55 to 2.3 s)."""
+    logged = logged_goal_readings(recorded)
+    t0 = logged[0][0] + round(2e9)
+    expected = [stamp for log_ns, stamp in logged if log_ns >= t0]
+    assert 0 < len(expected) < len(logged)  # the offset skips some, not all
+    # the loop sends ~200 a wall second: a deep history, so a slow test process drops none
+    got = ros.collect(GoalDistance, contract.GOAL_DISTANCE, 1000)
     replay = graph.start_module(
         "replay",
         "hopper_sim.recording.replay",
@@ -296,12 +327,12 @@ def test_replay_start_offset_and_loop(recorded, graph, ros):
             contract.GOAL_DISTANCE,
         ],
     )
-    per_pass = round((DURATION_S - 2.0) / 0.05) + 1  # readings at t = 2.0 .. 3.0 s
+    per_pass = len(expected)
     wait_for(lambda: len(got) >= 2 * per_pass + 1, 60, "two passes of the replay")
     assert graph.stop_node(replay) == 0
-    first = [stamp_ns(m.header.stamp) for m in got[:per_pass]]
-    assert first == [round(2e9) + k * 50_000_000 for k in range(per_pass)]
-    assert stamp_ns(got[per_pass].header.stamp) == first[0]  # the loop starts over
+    stamps = [stamp_ns(m.header.stamp) for m in got[: 2 * per_pass + 1]]
+    assert stamps[:per_pass] == expected
+    assert stamps[per_pass:] == expected + expected[:1]  # the loop starts over, the same
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
@@ -472,10 +503,9 @@ def test_replay_paces_by_rate_publishes_clock_and_keeps_the_recorded_qos(recorde
     """--rate 2 plays the 3 s bag in ~1.5 s of wall time; --clock 50 publishes the bag's
     time at least 50 times a wall second (and at each message's time); each topic is
     offered with the QoS it was recorded with."""
-    from rosgraph_msgs.msg import Clock
-
     arrivals: list[tuple[float, int]] = []  # (wall time of receipt, reading stamp)
-    clocks = ros.collect(Clock, contract.CLOCK, 100)
+    clocks = ros.collect(Clock, contract.CLOCK, 1000)  # ~130 a wall second
+    replayed = (contract.GOAL_DISTANCE, contract.TRIAL_STATUS)
 
     def on_goal(msg):
         arrivals.append((time.monotonic(), stamp_ns(msg.header.stamp)))
@@ -484,8 +514,8 @@ def test_replay_paces_by_rate_publishes_clock_and_keeps_the_recorded_qos(recorde
     replay = graph.start_module(
         "replay",
         "hopper_sim.recording.replay",
-        [str(recorded), "--topics", contract.GOAL_DISTANCE, contract.TRIAL_STATUS, "--rate", "2",
-         "--clock", "50", "--wait-for", contract.GOAL_DISTANCE],
+        [str(recorded), "--topics", *replayed, "--rate", "2", "--clock", "50",
+         "--wait-for", contract.GOAL_DISTANCE],
     )  # fmt: skip
     offered = wait_for(
         lambda: ros.node.get_publishers_info_by_topic(contract.TRIAL_STATUS), 30, "the replay"
@@ -493,13 +523,19 @@ def test_replay_paces_by_rate_publishes_clock_and_keeps_the_recorded_qos(recorde
     assert offered[0].qos_profile.durability.name == "TRANSIENT_LOCAL"  # as recorded
     wait_for(lambda: replay.returncode() is not None, 60, "the replay to end")
     assert replay.returncode() == 0, replay.log_tail()
-    n = round(DURATION_S / 0.05) + 1
+    logged = logged_goal_readings(recorded)
+    played = [m.log_time_ns for m in read_bag(recorded) if m.topic.name in replayed]
+    n = len(logged)
     wait_for(lambda: len(arrivals) >= n, 10, "every reading")
     (t0, s0), (t1, s1) = arrivals[0], arrivals[n - 1]
-    assert (s1 - s0) * 1e-9 == pytest.approx(DURATION_S)
-    assert t1 - t0 == pytest.approx(DURATION_S / 2, abs=0.3)  # bag time / rate, paced
+    assert (s0, s1) == (logged[0][1], logged[-1][1]) and s1 - s0 == round(DURATION_S * 1e9)
+    # paced by the bag's log times / rate, not by the stamps (they differ: see
+    # logged_goal_readings)
+    span_s = (logged[-1][0] - logged[0][0]) * 1e-9
+    assert t1 - t0 == pytest.approx(span_s / 2, abs=0.3)
     ticks = [stamp_ns(c.clock) for c in clocks if c.clock.sec or c.clock.nanosec]
-    assert ticks == sorted(ticks) and ticks[-1] - ticks[0] >= 0.9 * DURATION_S * 1e9
+    assert ticks == sorted(ticks) and ticks[-1] == played[-1]
+    assert set(played) - {0} <= set(ticks)  # one at each played message's own time
     steps = np.diff(ticks) * 1e-9
     # at least 50 ticks a wall second (2 / 50 s of bag time at rate 2), and one at each
     # played message's own time besides
