@@ -5,9 +5,13 @@ command line only parses).
 
 Payloads are published as recorded (serialized CDR, no re-serialization), each topic with
 the QoS its publishers offered when it was recorded, at the recorded timing scaled by
-``--rate``. ``--clock`` publishes /clock from the bag's time (instead of the recorded
-/clock messages) so use_sim_time nodes follow the replay. Before sending, the replay waits
-until a subscriber is matched on the ``--wait-for`` topics (default: any replayed topic).
+``--rate``. The timing is the bag's log time, as ``ros2 bag play``'s: ``--start-offset S``
+starts S seconds of log time after the first played message, whatever the messages'
+header stamps (a recorder of a multi-process graph logs a message at its own clock when it
+takes it: -0.15 to +0.45 s from the stamp, measured in 3 s trials). ``--clock`` publishes
+/clock from the bag's time (instead of the recorded /clock messages) so use_sim_time nodes
+follow the replay. Before sending, the replay waits until a subscriber is matched on the
+``--wait-for`` topics (default: any replayed topic).
 
 SIGINT and SIGTERM stop it within ``STOP_POLL_S`` wherever it is (reading the bag, waiting
 for a subscriber, between two messages however far apart, waiting for the last acks),
@@ -53,7 +57,8 @@ class PlayOptions:
     """How to play a bag.
 
     rate: playback speed factor (> 0); loop: play again from the start when done;
-    topics: topics to play (empty: all); start_offset_s: skip the first seconds (s);
+    topics: topics to play (empty: all); start_offset_s: skip the messages logged less
+    than this after the first played one (s of log time);
     clock_hz: publish /clock from the bag's time at this rate (Hz; None: the recorded
     /clock is played as it is); wait_for: topics that need a subscriber before sending
     ("*": every replayed topic; empty: any one); wait_timeout_s: how long to wait (s).
@@ -242,7 +247,7 @@ def parse_args(argv) -> tuple[Path, PlayOptions]:
         "--start-offset",
         type=float_in(0.0, MAX_OFFSET_S, "s"),
         default=0.0,
-        help="skip the first S seconds",
+        help="start this many s of log time after the first played message",
     )
     ap.add_argument(
         "--clock",
