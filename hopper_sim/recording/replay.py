@@ -8,7 +8,7 @@ the QoS its publishers offered when it was recorded, at the recorded timing scal
 ``--rate``. The timing is the bag's log time, as ``ros2 bag play``'s: ``--start-offset S``
 starts S seconds of log time after the first played message, whatever the messages'
 header stamps (a recorder of a multi-process graph logs a message at its own clock when it
-takes it: -0.15 to +0.45 s from the stamp, measured in 3 s trials). ``--clock`` publishes
+takes it: -0.3 to +0.65 s from the stamp, measured in 3 s trials). ``--clock`` publishes
 /clock from the bag's time (instead of the recorded /clock messages) so use_sim_time nodes
 follow the replay. Before sending, the replay waits until a subscriber is matched on the
 ``--wait-for`` topics (default: any replayed topic).

@@ -81,7 +81,7 @@ def test_bag_layout_and_metadata(recorded):
         times = [msg.log_time for _s, _c, msg in reader.iter_messages(log_time_order=False)]
     # The log times are the recorder's sim time: 0 before its first /clock, then the
     # last /clock it took, which lags the graph (the last message of a 3 s trial logged
-    # at 2.95 s in 2 of 4 trials measured: not the trial's duration).
+    # at 2.95 s in 3 of 9 trials measured: not the trial's duration).
     clocks = {
         stamp_ns(deserialize_message(m.data, Clock).clock)
         for m in read_bag(recorded)
@@ -291,7 +291,7 @@ def test_recorder_options_exclude_no_compression_and_split(tmp_path):
 def logged_goal_readings(bag) -> list[tuple[int, int]]:
     """(log time, header stamp) of each GoalDistance of the bag, in log-time order. The
     two differ: a recorder of a multi-process graph logs a message at its own clock when
-    it takes it: from 0.15 s before the stamp to 0.45 s after it in four 3 s trials
+    it takes it: from 0.3 s before the stamp to 0.65 s after it in nine 3 s trials
     measured here."""
     return [
         (m.log_time_ns, stamp_ns(deserialize_message(m.data, GoalDistance).header.stamp))
