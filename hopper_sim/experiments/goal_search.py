@@ -452,9 +452,29 @@ def cmd_score(args, cfg, base) -> int:
                 goal_score(trials, cfg["score"]["margin_m"], cfg["score"]["switches_200"]).lines()
             )
         )
+        write_sweep(args.out / row["cid"], f"{which}{scale_label(x)}", trials)
     names = list(cfg["search"])
     append_rows(args.out / f"scores_{which}.csv", columns(names), [row], -1, names)
     return 0
+
+
+def scale_label(x: dict) -> str:
+    """``_motor1.1_damping0.9``-style suffix of a perturbed check ('' for the body)."""
+    return "".join(f"_{k.split('_')[0]}{x[k]:g}" for k in SCALES if k in x)
+
+
+def write_sweep(d: Path, name: str, trials: list[dict]) -> None:
+    """A sweep's trials as ``summary_<name>.csv`` and its Fig. 9 ``fig9_<name>.png`` in d."""
+    from hopper_sim.analysis.figures import fig_noise
+
+    d.mkdir(parents=True, exist_ok=True)
+    cols = ["sigma", "seed", "unstable", "mean_distance_m", "min_distance_m", "final_distance_m",
+            "switches"]  # fmt: skip
+    with open(d / f"summary_{name}.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, cols, extrasaction="ignore")
+        w.writeheader()
+        w.writerows({k: _fmt(v) for k, v in t.items()} for t in trials)
+    fig_noise(trials, d / f"fig9_{name}.png")
 
 
 def cmd_screen(args, cfg, base) -> int:
