@@ -4,11 +4,13 @@ Trials run ``jobs`` at a time on this machine (threads that each watch one graph
 processes), or on a Dask distributed cluster (``scheduler=ADDRESS``): each worker runs its
 trial's graph locally into a temporary directory and returns the run directory's files,
 which are written here. A trial whose run directory holds ``outcome.yaml`` with status
-finished is complete and is not run again (resumable).
+finished is complete and is not run again (resumable). One campaign at a time holds an
+output directory (``hold_out_dir``): a second one into it is refused before it writes.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import itertools
 import os
@@ -19,6 +21,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,10 +33,71 @@ from hopper_sim.common.contract import Composition, Status
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
 
 OUTCOME_FILE = "outcome.yaml"
+# The output directory's lock (its holder's pid inside): kept after the campaign, since
+# removing it would let a third campaign lock a new file while a second holds the old one.
+LOCK_FILE = ".campaign.lock"
 
 
 class Stopped(Exception):
     """The campaign was asked to stop (Ctrl-C / SIGTERM): running graphs are stopped."""
+
+
+class Busy(Exception):
+    """Another campaign holds the output directory."""
+
+
+_held: dict[Path, int] = {}  # output directories this process holds -> how many holds
+_held_lock = threading.Lock()
+
+
+@contextmanager
+def hold_out_dir(out: Path):
+    """Hold ``out`` for one campaign: an exclusive ``flock`` on ``out/.campaign.lock``,
+    which the OS releases when the holder ends, even by SIGKILL (a killed campaign's rerun
+    resumes). Raises ``Busy`` at once, having written nothing, while another process holds
+    it (the lock file then exists, so opening it creates nothing). Re-entrant within a
+    process (run_demo holds it over the campaign and its analysis, ``run_campaign`` too)."""
+    key = out.resolve()
+    with _held_lock:
+        if key in _held:
+            _held[key] += 1
+            fd = None
+        else:
+            fd = _lock(out)
+            _held[key] = 1
+    try:
+        yield
+    finally:
+        with _held_lock:
+            _held[key] -= 1
+            if not _held[key]:
+                del _held[key]
+                if fd is not None:
+                    os.close(fd)  # releases the flock
+
+
+def _lock(out: Path) -> int:
+    """The locked descriptor of ``out``'s lock file (not inherited by the graphs' nodes)."""
+    if (out / LOCK_FILE).exists():
+        fd = os.open(out / LOCK_FILE, os.O_RDWR)
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        fd = os.open(out / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+        os.close(fd)
+        raise Busy(
+            f"{out} is held by another campaign (pid {holder}): wait for it to end or "
+            "choose another --out"
+        ) from None
+    except BaseException:
+        os.close(fd)
+        raise
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    return fd
 
 
 def trial_seed(sigma: float, trial: int) -> int:
@@ -154,9 +218,12 @@ def run_campaign(
     queued jobs and raises ``Stopped``. The caller's handler should only set it: an
     exception raised by a handler inside the futures' lock handling (KeyboardInterrupt)
     can leave a future's lock held, and the pool then never finishes (seen here under
-    load: Ctrl-C hung a campaign)."""
-    out.mkdir(parents=True, exist_ok=True)
-    jobs = list(jobs)
+    load: Ctrl-C hung a campaign). Raises ``Busy`` while another campaign holds ``out``."""
+    with hold_out_dir(out):
+        return _run_campaign(list(jobs), out, n_jobs, scheduler, on_done, stop)
+
+
+def _run_campaign(jobs, out, n_jobs, scheduler, on_done, stop) -> list[dict]:
     todo = [j for j in jobs if not is_complete(out / j.name, j)]
     done = [
         yaml.safe_load((out / j.name / OUTCOME_FILE).read_text()) for j in jobs if j not in todo

@@ -22,6 +22,7 @@ import signal
 import sys
 import threading
 import time
+from contextlib import ExitStack
 from datetime import datetime
 from pathlib import Path
 
@@ -320,9 +321,8 @@ def experiment_jobs(args) -> list:
 
 
 def run_experiment(args) -> int:
-    """A campaign of recorded graphs, then its analysis from the bags."""
-    from tqdm import tqdm
-
+    """A campaign of recorded graphs, then its analysis from the bags; ``--out`` held by
+    this campaign alone (another one into it: one line, exit 2)."""
     from hopper_sim.experiments import campaign
 
     try:
@@ -330,6 +330,25 @@ def run_experiment(args) -> int:
     except ParameterError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
+    with ExitStack() as held:
+        # Held over the campaign and its analysis, taken before the progress bar or any file.
+        try:
+            held.enter_context(campaign.hold_out_dir(args.out))
+        except campaign.Busy as e:
+            print(f"{PROG}: {e}", file=sys.stderr)
+            return 2
+        except OSError as e:
+            print(f"{PROG}: --out {args.out}: {e.strerror or e}", file=sys.stderr)
+            return 2
+        return run_held_experiment(args, jobs)
+
+
+def run_held_experiment(args, jobs) -> int:
+    """run_experiment's campaign and report, ``args.out`` held."""
+    from tqdm import tqdm
+
+    from hopper_sim.experiments import campaign
+
     bar = tqdm(total=len(jobs), desc=args.experiment, unit="run", disable=args.quiet)
     failed = []
     t0 = time.monotonic()

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import re
 import signal
 import subprocess
@@ -29,7 +30,7 @@ from process_helpers import (
 
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
-from hopper_sim.experiments.campaign import OUTCOME_FILE, trial_seed
+from hopper_sim.experiments.campaign import LOCK_FILE, OUTCOME_FILE, trial_seed
 from hopper_sim.recording.bag_reader import read_bag
 
 
@@ -365,6 +366,80 @@ def test_a_stopped_campaign_resumes_with_the_trials_it_had_not_finished(tmp_path
     after = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
     assert len(after) == 3 and all(after[p] == t for p, t in done.items())
     assert len(read_csv(out_dir / "summary.csv")) == 3
+
+
+def tree(root: Path) -> dict[str, tuple[int, int]]:
+    """Every path under ``root`` with its size and modification time (ns)."""
+    return {str(p.relative_to(root)): (p.lstat().st_size, p.lstat().st_mtime_ns)
+            for p in root.rglob("*")}  # fmt: skip
+
+
+def signal_family(pid: int, sig: int) -> set[int]:
+    """``sig`` to ``pid`` first (so it starts no more), then to every process it started."""
+    os.kill(pid, sig)
+    family = descendants(pid)
+    for k in family:
+        try:
+            os.kill(k, sig)
+        except ProcessLookupError:
+            pass  # ended meanwhile
+    return family
+
+
+TINY_SWEEP = ["--experiment", "noise-sweep", "--sigmas", "100", "--trials", "2",
+              "--duration", "1", "--jobs", "2", "--quiet"]  # fmt: skip
+
+
+def test_a_second_campaign_into_a_held_out_dir_is_refused_and_touches_nothing(tmp_path):
+    """The same sweep started twice into one --out: the second says so in one line, exit 2,
+    and changes nothing (the first and its graphs are stopped meanwhile, so the tree is
+    still); the first, continued, finishes both trials."""
+    out_dir = tmp_path / "shared"
+    args = [*TINY_SWEEP, "--out", str(out_dir)]
+    first = subprocess.Popen(
+        [*DEMO, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        wait_for(lambda: descendants(first.pid), 90, "the first campaign's graph")
+        signal_family(first.pid, signal.SIGSTOP)
+        try:
+            before = tree(out_dir)
+            second = run_demo(*args, timeout=120)
+            after = tree(out_dir)
+        finally:
+            signal_family(first.pid, signal.SIGCONT)
+    finally:
+        _out, err = finish(first, 180)
+    assert second.returncode == 2, second.stderr
+    assert len(second.stderr.strip().splitlines()) == 1, second.stderr
+    assert "held by another campaign" in second.stderr and f"pid {first.pid}" in second.stderr
+    assert after == before
+    assert first.returncode == 0, err
+    assert len(read_csv(out_dir / "summary.csv")) == 2
+    for p in out_dir.glob(f"*/{OUTCOME_FILE}"):
+        assert yaml.safe_load(p.read_text())["status"] == "finished"
+
+
+def test_a_campaign_killed_holding_its_out_dir_does_not_block_its_rerun(tmp_path):
+    """SIGKILL leaves the lock file but not the lock: the rerun resumes and completes."""
+    out_dir = tmp_path / "killed"
+    args = [*TINY_SWEEP, "--out", str(out_dir)]
+    first = subprocess.Popen(
+        [*DEMO, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    lock = out_dir / LOCK_FILE
+    try:
+        wait_for(lambda: descendants(first.pid), 90, "the campaign's graph")
+        assert lock.read_text().strip() == str(first.pid)
+        family = descendants(first.pid)
+        first.kill()
+        first.wait()
+        wait_for(lambda: not [k for k in family if alive(k)], 30, "the killed campaign's graphs")
+    finally:
+        finish(first)  # kills what is left, if a wait failed
+    again = run_demo(*args, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert lock.exists() and len(read_csv(out_dir / "summary.csv")) == 2
 
 
 UNSTABLE_BODY = Path(__file__).resolve().parents[1] / "data" / "unstable_robot.yaml"
