@@ -15,9 +15,12 @@ from __future__ import annotations
 import math
 from bisect import bisect_left
 from dataclasses import dataclass, field
-from itertools import pairwise
 
 from hopper_sim.common.contract import TERMINAL_PHASES, Phase
+
+# Basins kept in stamp order for out-of-order arrivals (50 s of readings at 20 Hz; between
+# one and two windows are kept, ~100 B each)
+BASIN_WINDOW = 1000
 
 
 @dataclass
@@ -31,11 +34,16 @@ class TrialMetrics:
     end_time_s: float = math.nan
     end_ns: int | None = None  # stamp of the terminal TrialStatus
     last_reading_ns: int = -1
-    _basins: dict[int, int] = field(default_factory=dict)  # reading stamp -> basin
-    # the basins in stamp order: their stamps, and the switches up to each one (a metric
-    # is published per reading: counting from the start each time cost O(n) a reading)
+    # The basins of the newest readings in stamp order: their stamps, basins and the
+    # switches up to each one (a metric is published per reading: counting from the start
+    # each time cost O(n) a reading). Older ones are folded into ``_folded_*``: kept all,
+    # they grew ~2 kB per sim second (a 1e6 s trial: 2 GB).
     _times: list[int] = field(default_factory=list)
+    _seq: list[int] = field(default_factory=list)
     _prefix: list[int] = field(default_factory=list)
+    _folded_ns: int = -1  # the newest stamp folded; a basin at or before it is dropped
+    _folded_basin: int | None = None
+    _folded_switches: int = 0  # switches up to and including that basin
 
     @property
     def mean_distance_m(self) -> float:
@@ -49,7 +57,7 @@ class TrialMetrics:
     def switches(self) -> int:
         # the answer to the final reading is never applied
         n = bisect_left(self._times, self.end_ns) if self.ended else len(self._times)
-        return self._prefix[n - 1] if n else 0
+        return self._prefix[n - 1] if n else self._folded_switches
 
     def on_distance(self, stamp_ns: int, distance_m: float) -> bool:
         """A GoalDistance reading; True if it was new and counted."""
@@ -63,20 +71,45 @@ class TrialMetrics:
         return True
 
     def on_basin(self, stamp_ns: int, basin: int) -> None:
-        """The ASM's basin index after the step answering the reading at ``stamp_ns``."""
-        if stamp_ns in self._basins:
+        """The ASM's basin index after the step answering the reading at ``stamp_ns`` (the
+        first one for a stamp stands). Any order within the newest ``BASIN_WINDOW``
+        readings; one older than that is dropped (AsmState comes from one publisher, in
+        order; a recorder is never more than ``recorder_max_lag_s``, 40 readings, behind)."""
+        times = self._times
+        if stamp_ns <= self._folded_ns:
             return
-        self._basins[stamp_ns] = basin
-        if self._times and stamp_ns < self._times[-1]:  # out of stamp order: count again
-            self._times = sorted(self._basins)
-            seq = [self._basins[t] for t in self._times]
-            self._prefix = [0]
-            for a, b in pairwise(seq):
-                self._prefix.append(self._prefix[-1] + (a != b))
-            return
-        last = self._basins[self._times[-1]] if self._times else basin
-        self._times.append(stamp_ns)
-        self._prefix.append((self._prefix[-1] if self._prefix else 0) + (basin != last))
+        if not times or stamp_ns > times[-1]:
+            last = self._seq[-1] if times else self._folded_basin
+            before = self._prefix[-1] if times else self._folded_switches
+            times.append(stamp_ns)
+            self._seq.append(basin)
+            self._prefix.append(before + (last is not None and basin != last))
+        else:
+            i = bisect_left(times, stamp_ns)
+            if times[i] == stamp_ns:
+                return
+            times.insert(i, stamp_ns)
+            self._seq.insert(i, basin)
+            self._prefix.insert(i, 0)
+            self._recount(i)
+        if len(times) > 2 * BASIN_WINDOW:
+            self._fold(len(times) - BASIN_WINDOW)
+
+    def _recount(self, i: int) -> None:
+        """The switch counts from index ``i`` on (after a basin came out of order)."""
+        seq, prefix = self._seq, self._prefix
+        last = seq[i - 1] if i else self._folded_basin
+        count = prefix[i - 1] if i else self._folded_switches
+        for k in range(i, len(seq)):
+            count += last is not None and seq[k] != last
+            prefix[k], last = count, seq[k]
+
+    def _fold(self, n: int) -> None:
+        """Fold the oldest ``n`` basins into the counts (amortised O(1) a basin)."""
+        self._folded_ns = self._times[n - 1]
+        self._folded_basin = self._seq[n - 1]
+        self._folded_switches = self._prefix[n - 1]
+        del self._times[:n], self._seq[:n], self._prefix[:n]
 
     def on_status(self, phase: int, stamp_ns: int) -> None:
         if self.ended or phase not in TERMINAL_PHASES:

@@ -14,6 +14,7 @@ holds the rules and the accounts, so they are unit tested without ROS:
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +36,45 @@ class Watchdog(enum.Enum):
     RESUMED = "resumed"  # fresh commands again after a time-out
 
 
+class RoundTrips:
+    """The lockstep round trips (s) as a histogram of fixed size: a list of every one grew
+    ~0.65 kB per sim second (32 B a step). Log-spaced bins, ``BINS_PER_DECADE`` a decade
+    from ``LOW_S`` to ``HIGH_S`` (values outside go to the end bins): a percentile is
+    within 0.25 % of the exact one."""
+
+    LOW_S, HIGH_S, BINS_PER_DECADE = 1e-7, 1e3, 500
+
+    def __init__(self, values_s=()):
+        self._decades = math.log10(self.HIGH_S / self.LOW_S)
+        self.counts = [0] * (round(self._decades * self.BINS_PER_DECADE) + 1)
+        self.n = 0
+        for v in values_s:
+            self.append(v)
+
+    def append(self, value_s: float) -> None:
+        k = math.log10(value_s / self.LOW_S) * self.BINS_PER_DECADE if value_s > 0 else 0
+        self.counts[min(max(round(k), 0), len(self.counts) - 1)] += 1
+        self.n += 1
+
+    def __len__(self) -> int:
+        return self.n
+
+    def percentiles(self, qs: list[float]) -> list[float]:
+        """As ``np.percentile`` (linear between ranks), each value its bin's centre."""
+        cum = np.cumsum(self.counts)
+        centres = self.LOW_S * 10.0 ** (np.arange(len(self.counts)) / self.BINS_PER_DECADE)
+
+        def at(rank: int) -> float:  # the value of the rank-th smallest (from 0)
+            return float(centres[np.searchsorted(cum, rank, side="right")])
+
+        out = []
+        for q in qs:
+            rank = q / 100 * (self.n - 1)
+            lo, hi = at(math.floor(rank)), at(math.ceil(rank))
+            out.append(lo + (hi - lo) * (rank - math.floor(rank)))
+        return out
+
+
 @dataclass
 class WallTime:
     """Wall seconds spent per activity over a trial, and the lockstep round trips (s)."""
@@ -43,7 +83,11 @@ class WallTime:
     publish_s: float = 0.0
     wait_s: float = 0.0
     recorder_wait_s: float = 0.0  # lockstep: held for a recorder behind its publishers
-    round_trips_s: list[float] = field(default_factory=list)
+    round_trips_s: RoundTrips = field(default_factory=RoundTrips)
+
+    def __post_init__(self):
+        if not isinstance(self.round_trips_s, RoundTrips):  # a list of values (s)
+            self.round_trips_s = RoundTrips(self.round_trips_s)
 
     def report(self, sim_time_s: float, trial_wall_s: float) -> dict:
         """The timing report (YAML-ready): seconds, and round-trip percentiles in ms."""
@@ -56,8 +100,8 @@ class WallTime:
             "recorder_wait_s": self.recorder_wait_s,
         }
         if self.round_trips_s:
-            p50, p99 = np.percentile(self.round_trips_s, [50, 99]) * 1e3
-            out.update(round_trip_median_ms=float(p50), round_trip_p99_ms=float(p99))
+            p50, p99 = self.round_trips_s.percentiles([50, 99])
+            out.update(round_trip_median_ms=p50 * 1e3, round_trip_p99_ms=p99 * 1e3)
         return out
 
 

@@ -131,3 +131,57 @@ def test_recorder_killed_at_random_times_keeps_all_older_than_the_flush(tmp_path
         f"\n{KILLS} recorder SIGKILLs at random times: {KILLS} bags recovered "
         f"({recovered_total} messages), 0 readings lost beyond the flush interval"
     )
+
+
+def rss_bytes(pid: int) -> int:
+    status = Path(f"/proc/{pid}/status").read_text()
+    return int(re.search(r"VmRSS:\s+(\d+) kB", status).group(1)) * 1024
+
+
+# Memory a composed lean trial may gain per sim second once warm: before the metrics'
+# basins and the round trips were bounded it gained ~4.4 kB (measured: 186.7 -> 199.8 MB
+# over 3000 s); what remains is the bag's chunk index, a few bytes a chunk.
+GROWTH_B_PER_SIM_S = 1000.0
+WARM_S, SPAN_S = 200.0, 1500.0  # sim seconds
+
+
+def test_a_long_lean_trial_keeps_its_memory_flat(tmp_path):
+    """A composed lean trial (the campaigns' kind): its process's resident memory over
+    SPAN_S sim seconds after WARM_S grows by less than GROWTH_B_PER_SIM_S a sim second."""
+    from ros_helpers import TestParticipant
+
+    from hopper_interfaces_msgs.msg import TrialStatus
+    from hopper_sim.common import qos
+    from hopper_sim.common.contract import Composition
+    from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, read_overrides
+
+    overrides: dict[str, dict] = {role: {} for role in ROLES}
+    read_overrides(LEAN_STREAMS, overrides)
+    overrides["sim"]["duration_s"] = 100_000.0  # stopped after the span
+    trial = TrialGraph(
+        TrialSpec(run_dir=tmp_path / "long", overrides=overrides, composition=Composition.COMPOSED)
+    )
+    part = TestParticipant(trial.domain_id)
+    sim_s = [0.0]  # the newest TrialStatus's sim time
+
+    def on_status(msg):
+        sim_s[0] = msg.sim_time_s
+
+    part.node.create_subscription(TrialStatus, contract.TRIAL_STATUS, on_status, qos.CONTROL)
+    try:
+        trial.start()
+        (proc,) = trial.graph.nodes
+        wait_for(lambda: sim_s[0] >= WARM_S, 180, f"{WARM_S} s of sim time")
+        t0, rss0 = sim_s[0], rss_bytes(proc.pid)
+        wait_for(lambda: sim_s[0] >= t0 + SPAN_S, 300, f"{SPAN_S} s more", poll_s=0.2)
+        t1, rss1 = sim_s[0], rss_bytes(proc.pid)
+        assert proc.returncode() is None, proc.log_tail()
+    finally:
+        trial.stop()
+        part.close()
+    growth = (rss1 - rss0) / (t1 - t0)
+    report(
+        f"\nlong lean composed trial: {rss0 / 2**20:.1f} -> {rss1 / 2**20:.1f} MB over "
+        f"{t1 - t0:.0f} sim s ({growth:.0f} B per sim s)"
+    )
+    assert growth < GROWTH_B_PER_SIM_S

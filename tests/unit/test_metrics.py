@@ -96,3 +96,39 @@ def test_trial_metrics_switches_whatever_order_the_basins_arrive_in(basins, orde
         m.on_basin(t, b)
     cut = [b for t, b in enumerate(basins) if end is None or t < end]
     assert m.switches == sum(1 for a, b in pairwise(cut) if a != b)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    basins=st.lists(st.integers(0, 2), min_size=1, max_size=400),
+    order=st.randoms(use_true_random=False),
+    end=st.none() | st.integers(0, 400),
+)
+def test_trial_metrics_keep_a_bounded_window_and_count_every_switch(basins, order, end):
+    """A long trial through a small window (8): the kept basins stay within two windows,
+    and the count over the folded ones and the window equals the count over them all,
+    with arrivals shuffled within blocks of 4 and some sent again (the first stands)."""
+    from itertools import pairwise
+
+    from hopper_sim.analysis import trial_metrics
+    from hopper_sim.analysis.trial_metrics import TrialMetrics
+    from hopper_sim.common.contract import Phase
+
+    window = 8
+    arrivals = []
+    for start in range(0, len(basins), 4):
+        block = [(t, basins[t]) for t in range(start, min(start + 4, len(basins)))]
+        order.shuffle(block)
+        arrivals += block + [(t, (b + 1) % 3) for t, b in block[:1]]
+    m = TrialMetrics()
+    original, trial_metrics.BASIN_WINDOW = trial_metrics.BASIN_WINDOW, window
+    try:
+        for t, b in arrivals:
+            m.on_basin(t, b)
+            assert len(m._times) == len(m._seq) == len(m._prefix) <= 2 * window
+        if end is not None:
+            m.on_status(int(Phase.FINISHED), len(basins) - 1 - end % window)
+    finally:
+        trial_metrics.BASIN_WINDOW = original
+    cut = [b for t, b in enumerate(basins) if m.end_ns is None or t < m.end_ns]
+    assert m.switches == sum(1 for a, b in pairwise(cut) if a != b)

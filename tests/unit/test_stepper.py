@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from hopper_sim.body.command_filter import CommandFilter
@@ -86,3 +87,22 @@ def test_with_no_controller_named_the_first_that_answers_is_pinned(sim):
     assert not st.offer(99.0, 3, 0.1, "stranger")
     assert st.realtime_command(0.2) == (30.0, Watchdog.QUIET)
     assert st.filter.rejected["foreign"] == 1
+
+
+def test_round_trips_keep_a_fixed_size_and_their_percentiles():
+    """A million round trips take no more room than one; the percentiles stay within the
+    bins' 0.25 % of numpy's exact ones."""
+    from hopper_sim.body.stepper import RoundTrips
+
+    rng = np.random.default_rng(3)
+    values = rng.lognormal(math.log(2e-3), 0.6, 200_000)
+    r = RoundTrips()
+    size = len(r.counts)
+    for v in values:
+        r.append(float(v))
+    assert len(r.counts) == size and len(r) == len(values)
+    for got, exact in zip(r.percentiles([50, 99]), np.percentile(values, [50, 99]), strict=True):
+        assert got == pytest.approx(exact, rel=2.5e-3)
+    r.append(0.0)  # outside the bins' range: counted at the ends
+    r.append(1e9)
+    assert sum(r.counts) == len(r) == len(values) + 2
