@@ -46,6 +46,20 @@ class TestParticipant(Participant):
                 raise TimeoutError(f"no subscriber matched {pub.topic_name} within {timeout_s} s")
             time.sleep(0.02)
 
+    def wait_publishers_matched(self, topic: str, count: int = 1, timeout_s: float = 20.0):
+        """Until each of this node's subscriptions to ``topic`` has matched ``count``
+        publishers: the middleware's match, which a volatile topic needs before its first
+        message. The graph's view (``count_publishers``) can list a publisher earlier."""
+        subs = [s for s in self.node.subscriptions if s.topic_name == topic]
+        assert subs, f"no subscription to {topic}"
+        deadline = time.monotonic() + timeout_s
+        while min(s.get_publisher_count() for s in subs) < count:
+            if time.monotonic() > deadline:
+                raise TimeoutError(
+                    f"{topic}: not matched with {count} publisher(s) in {timeout_s} s"
+                )
+            time.sleep(0.02)
+
 
 def participant_waits(*topics: str, node: str = "test_participant") -> dict:
     """Sim parameters that hold the trial until ``node`` subscribes to each of ``topics``."""

@@ -72,7 +72,7 @@ def test_lockstep_sim_and_asm(graph, ros, tmp_path):
     got = collect_all(ros)
     start(graph, "asm", tmp_path, {"sigma": 150.0, "seed": 4}, True)
     # AsmState is volatile: be matched with the ASM's publisher before the first step.
-    wait_for(lambda: ros.node.count_publishers(contract.ASM_STATE) >= 1, 30, "the ASM's publisher")
+    ros.wait_publishers_matched(contract.ASM_STATE, timeout_s=30)
     sim = start(graph, "sim", tmp_path, sim_overrides(), False)
     wait_finished(got, graph)
     wait_for(lambda: sim.returncode() is not None, 30, "the simulator to exit")
@@ -99,7 +99,7 @@ def test_constant_controller_swaps_in(graph, ros, tmp_path):
     start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
     # matched with the controller's publisher before the first step (a 2 s trial takes
     # well under a second here: a late match would see its commands only as history)
-    wait_for(lambda: ros.node.count_publishers(contract.ROTOR_COMMAND) >= 1, 30, "its publisher")
+    ros.wait_publishers_matched(contract.ROTOR_COMMAND, timeout_s=30)
     start(graph, "sim", tmp_path, sim_overrides(), False)
     wait_finished(got, graph)
     # every reading answered (the answer to the final one may come after the final
@@ -138,7 +138,7 @@ def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
     start(graph, "asm", tmp_path, {"sigma": 200.0, "seed": 9}, True)
     pub = ros.publisher(GD, contract.GOAL_DISTANCE, qos.CONTROL)
     ros.wait_matched(pub)
-    wait_for(lambda: ros.node.count_publishers(contract.ASM_STATE) >= 1, 30, "ASM state publisher")
+    ros.wait_publishers_matched(contract.ASM_STATE, timeout_s=30)  # volatile: before reading 0
     distances = np.linspace(1.4, 0.6, 60)
     resent = set(range(5, 60, 10))  # the lockstep simulator re-sends a reading it waits on
     for k, d in enumerate(distances):

@@ -46,7 +46,7 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
     cmds = ros.collect(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
     ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
     # matched with the controller's publisher first: its commands are the measure
-    wait_for(lambda: ros.node.count_publishers(contract.ROTOR_COMMAND) >= 1, 30, "its publisher")
+    ros.wait_publishers_matched(contract.ROTOR_COMMAND, timeout_s=30)
     start(
         graph,
         "sim",
@@ -381,32 +381,37 @@ def stranger(ros, omega: float = 99.0):
 @pytest.mark.parametrize("mode", ["lockstep", "realtime"])
 def test_a_stranger_never_drives_the_rotor_and_is_reported(graph, ros, tmp_path, mode):
     """The graph's controller (constant, 30 rad/s) and a stranger answering every reading
-    (omega 99, and in real time a burst each period): no command of the stranger is ever
-    applied, each is counted in TrialStatus.rejected_foreign."""
+    (omega 99, and in real time a burst of fresh stamps too): no command of the stranger
+    is ever applied, each is counted in TrialStatus.rejected_foreign. The trial is long
+    and is stopped once the count is reached: a count expected by the trial's end would
+    depend on when the stranger's publisher matched and how fast this process answers."""
     from test_graph import start
 
     status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
     rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
     pub = stranger(ros)
     start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, mode == "lockstep")
-    sim_p = {"duration_s": 4.0, "mode": mode, "controller_node": contract.CONSTANT_NODE}
+    sim_p = {"duration_s": 3600.0, "mode": mode, "controller_node": contract.CONSTANT_NODE}
     waits = participant_waits(contract.GOAL_DISTANCE, contract.ROTOR_STATE, contract.TRIAL_STATUS)
     sim = start(graph, "sim", tmp_path, {**sim_p, **waits}, False)
+    wanted = 40 if mode == "lockstep" else 100
+
+    def counted() -> bool:  # and the controller's omega on the rotor (a volatile topic)
+        assert sim.returncode() is None, sim.log_tail()  # the trial outlasts the wait
+        driven = any(r.commanded_omega_rad_s == 30.0 for r in list(rotor))
+        return driven and max((s.rejected_foreign for s in list(status)), default=0) >= wanted
+
     if mode == "realtime":  # also a flood of fresh stamps, newer than any the controller sends
         wait_for(lambda: rotor, 30, "the trial to start")
-        deadline = time.monotonic() + 3.0
-        while sim.returncode() is None and time.monotonic() < deadline:
+        deadline = time.monotonic() + 30.0
+        while not counted() and time.monotonic() < deadline:
             cmd = RotorCommand(omega_rad_s=99.0, controller="stranger")
             cmd.header.stamp.sec = 10**6
             pub.publish(cmd)
             time.sleep(0.001)
-    wait_for(lambda: sim.returncode() is not None, 60, "the trial to end")
-    assert sim.returncode() == 0, sim.log_tail()
-    wait_for(lambda: any(s.phase == TrialStatus.PHASE_FINISHED for s in status), 5, "the end")
-    final = next(s for s in status if s.phase == TrialStatus.PHASE_FINISHED)
+    wait_for(counted, 60, f"30 rad/s on the rotor and {wanted} stranger's commands counted")
+    assert graph.stop_node(sim) == 0, sim.log_tail()
     assert {r.commanded_omega_rad_s for r in rotor} <= {0.0, 30.0}
-    assert any(r.commanded_omega_rad_s == 30.0 for r in rotor)
-    assert final.rejected_foreign >= (40 if mode == "lockstep" else 100)
     assert "rejected rotor command (foreign" in sim.log_path.read_text()
 
 
