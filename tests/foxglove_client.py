@@ -87,3 +87,70 @@ def decoder(channel: dict):
         types.update(get_types_from_msg(text, f"{pkg}/msg/{typ}"))
     store.register(types)
     return lambda payload: store.deserialize_cdr(payload, name)
+
+
+async def _unknown_channels(url: str, ids: int, timeout_s: float) -> int:
+    """One subscribe naming ``ids`` channels that do not exist; the status replies read
+    until all came or the server closed the connection (it drops a client whose control
+    queue fills); how many came."""
+    got = 0
+    deadline = time.monotonic() + timeout_s
+    subs = [{"id": i, "channelId": 1_000_000 + i} for i in range(ids)]
+    async with websockets.connect(url, subprotocols=SUBPROTOCOLS, max_size=None) as ws:
+        await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+        while got < ids and time.monotonic() < deadline:
+            try:
+                raw = await asyncio.wait_for(ws.recv(), max(0.01, deadline - time.monotonic()))
+            except (TimeoutError, websockets.ConnectionClosed):
+                break
+            got += isinstance(raw, str) and json.loads(raw)["op"] == "status"
+    return got
+
+
+def subscribe_unknown(port: int, rounds: int, ids: int, timeout_s: float = 30.0) -> int:
+    """``rounds`` connections, each subscribing to ``ids`` unknown channels: the status
+    replies received in all."""
+    url = f"ws://127.0.0.1:{port}"
+    return sum(asyncio.run(_unknown_channels(url, ids, timeout_s)) for _ in range(rounds))
+
+
+class NonReader:
+    """A client that subscribes to ``topic`` and then never reads again (its event loop
+    is not run after the subscription): its socket's receive window fills and closes."""
+
+    def __init__(self, port: int, topic: str):
+        self.loop = asyncio.new_event_loop()
+        self.ws = self.loop.run_until_complete(self._subscribe(f"ws://127.0.0.1:{port}", topic))
+        self.sock = self.ws.transport.get_extra_info("socket")
+
+    @staticmethod
+    async def _subscribe(url: str, topic: str):
+        ws = await websockets.connect(url, subprotocols=SUBPROTOCOLS, max_size=None, max_queue=1)
+        while True:
+            msg = json.loads(await ws.recv())
+            if msg["op"] == "advertise":
+                ch = next(c for c in msg["channels"] if c["topic"] == topic)
+                sub = {"op": "subscribe", "subscriptions": [{"id": 1, "channelId": ch["id"]}]}
+                await ws.send(json.dumps(sub))
+                return ws
+
+    def unread_bytes(self) -> int:
+        import fcntl
+        import termios
+
+        return struct.unpack("i", fcntl.ioctl(self.sock.fileno(), termios.FIONREAD, b"\0" * 4))[0]
+
+    def server_backlog_bytes(self) -> int:
+        """What the server's end of this connection has queued and not had acknowledged
+        (``tx_queue`` of its row in /proc/net/tcp)."""
+        here, there = self.sock.getsockname()[1], self.sock.getpeername()[1]
+        for line in open("/proc/net/tcp").read().splitlines()[1:]:
+            f = line.split()
+            if int(f[1].split(":")[1], 16) == there and int(f[2].split(":")[1], 16) == here:
+                return int(f[4].split(":")[0], 16)
+        return 0
+
+    def close(self) -> None:
+        self.ws.transport.abort()  # the connection's tasks then end on the loop
+        self.loop.run_until_complete(asyncio.wait_for(self.ws.wait_closed(), 10))
+        self.loop.close()

@@ -93,7 +93,13 @@ class FoxgloveBridge(Node):
         return 0
 
     def close(self) -> None:
-        self.relay.close()
+        if not self.relay.close():  # on stderr: after a signal, rclpy's logger has no /rosout
+            print(
+                f"[WARN] [{contract.FOXGLOVE_NODE}]: a viewer stopped reading: the server "
+                "ends without waiting for it",
+                file=sys.stderr,
+                flush=True,
+            )
         self.destroy_node()
 
 

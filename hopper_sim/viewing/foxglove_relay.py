@@ -14,7 +14,10 @@ mid-trial still shows the robot.
 
 from __future__ import annotations
 
+import logging
+import sys
 import threading
+import time
 
 import foxglove
 from foxglove import Channel, Schema
@@ -24,10 +27,55 @@ from hopper_sim.recording.msg_definitions import full_definition
 
 LOCAL_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
 SERVER_NAME = "hopper"
+# foxglove-sdk logs through Python's logging under this name, one line per bad request
+# item: one subscribe naming 10,000 unknown channels wrote 10,000 lines (730 KB; a client
+# repeating it, 13 MB in 20 s). Its lines pass at LOG_BURST at once, then LOG_PER_S.
+SDK_LOGGER = "foxglove"
+LOG_BURST, LOG_PER_S = 10, 1.0
+# The SDK's server.stop() waits for every client's connection to close, which a client
+# that stopped reading never lets happen (measured: still waiting after 8 s; the bridge
+# had to be SIGKILLed). It runs on a thread of its own, waited for this long.
+STOP_WAIT_S = 2.0
 
 
 class RelayError(RuntimeError):
     """The server could not start (the port taken, a bad host)."""
+
+
+class RateLimit(logging.Filter):
+    """A token bucket over log records: ``burst`` at once, ``per_s`` a second after; the
+    next line that passes says how many were left out."""
+
+    def __init__(self, burst: int, per_s: float, clock=time.monotonic):
+        super().__init__()
+        self.burst, self.per_s, self.clock = burst, per_s, clock
+        self.tokens, self.last, self.dropped = float(burst), clock(), 0
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        now = self.clock()
+        self.tokens = min(self.burst, self.tokens + (now - self.last) * self.per_s)
+        self.last = now
+        if self.tokens < 1:
+            self.dropped += 1
+            return False
+        self.tokens -= 1
+        if self.dropped:
+            record.msg = f"{record.getMessage()} ({self.dropped} more lines not shown)"
+            record.args, self.dropped = (), 0
+        return True
+
+
+def bound_sdk_log() -> None:
+    """The SDK's warnings and errors to stderr as before (Python's last-resort handler
+    showed them, bare), rate limited; once per process."""
+    sdk = logging.getLogger(SDK_LOGGER)
+    if any(isinstance(f, RateLimit) for h in sdk.handlers for f in h.filters):
+        return
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(logging.WARNING)
+    handler.addFilter(RateLimit(LOG_BURST, LOG_PER_S))
+    sdk.addHandler(handler)
+    sdk.propagate = False
 
 
 class _Subscriptions(ServerListener):
@@ -57,6 +105,7 @@ class FoxgloveRelay:
     message is read, so those are safe; the graph's own topics are made so."""
 
     def __init__(self, host: str, port: int, topics: dict[str, str] | None = None):
+        bound_sdk_log()
         self.listener = _Subscriptions()
         self.channels: dict[str, Channel] = {}
         self.types: dict[str, str] = {}
@@ -121,7 +170,12 @@ class FoxgloveRelay:
     def broadcast_time(self, time_ns: int) -> None:
         self.server.broadcast_time(time_ns)
 
-    def close(self) -> None:
+    def close(self) -> bool:
+        """Close the channels and stop the server; False if the server was still waiting
+        for a client after ``STOP_WAIT_S`` (left to end with the process)."""
         for ch in self.channels.values():
             ch.close()
-        self.server.stop()
+        stopper = threading.Thread(target=self.server.stop, name="foxglove-stop", daemon=True)
+        stopper.start()
+        stopper.join(STOP_WAIT_S)
+        return not stopper.is_alive()

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 import subprocess
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -14,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 from conftest import wait_for
-from foxglove_client import decoder, watch
+from foxglove_client import NonReader, decoder, subscribe_unknown, watch
 from process_helpers import run_to_end
 
 from hopper_sim.common import contract
@@ -174,3 +176,76 @@ def test_foxglove_javascript_readers_decode_every_message(live):
     tf = seen["sample"][contract.TF]["transforms"]
     assert {t["child_frame_id"] for t in tf} == MOVING_FRAMES
     assert seen["sample"][contract.JOINT_STATES]["name"] == JOINTS
+
+
+def start_bridge(graph, tmp_path: Path):
+    """The bridge alone on the test graph's domain, on a free port of 127.0.0.1."""
+    port_file = tmp_path / "port"
+    params = write_params("foxglove", tmp_path, {"port": 0, "port_file": str(port_file)})
+    node = graph.start_module(
+        "foxglove", contract.ROLES["foxglove"].module, ["--ros-args", "--params-file", str(params)]
+    )
+    return node, read_port(port_file)
+
+
+def test_requests_naming_unknown_channels_do_not_fill_the_bridges_log(graph, tmp_path):
+    """20 subscribes of 10,000 unknown channel ids each (the SDK logs a line per id: 730 KB
+    a request): the SDK's lines stay within its rate limit, the rest are counted, and the
+    bridge serves on and stops cleanly."""
+    from hopper_sim.viewing.foxglove_relay import LOG_BURST, LOG_PER_S
+
+    t0 = time.monotonic()
+    node, port = start_bridge(graph, tmp_path)
+    replies = subscribe_unknown(port, rounds=20, ids=10_000)
+    assert replies > 0  # the server answered (and logged) them
+    log = node.log_path.read_text()
+    lines = [ln for ln in log.splitlines() if "unknown channel" in ln]
+    assert len(lines) <= LOG_BURST + LOG_PER_S * (time.monotonic() - t0) + 1, len(lines)
+    assert len(log) < 50_000 and "more lines not shown" in log, len(log)
+    assert node.returncode() is None
+    assert graph.stop_node(node) == 0, node.log_tail()
+
+
+def test_a_viewer_that_stops_reading_does_not_hold_the_bridges_stop(graph, ros, tmp_path):
+    """A client subscribed to /tf (10 KB messages, ~1000 a second) that never reads: once
+    its receive window and the server's send queue are full and the SDK's per-client
+    queue (1024 messages) is three times over, SIGTERM still ends the bridge, exit 0,
+    within a deadline (before, the SDK's stop waited for that client: SIGKILL)."""
+    import threading
+
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+
+    from hopper_sim.common import qos
+    from hopper_sim.viewing.foxglove_relay import STOP_WAIT_S
+
+    node, port = start_bridge(graph, tmp_path)
+    pub = ros.publisher(TFMessage, contract.TF, qos.STREAM)
+    frames = [TransformStamped(child_frame_id=f"f{i:04d}") for i in range(200)]
+    msg, stop, sent = TFMessage(transforms=frames), threading.Event(), [0]
+
+    def feed():
+        while not stop.is_set():
+            pub.publish(msg)
+            sent[0] += 1
+            stop.wait(0.001)
+
+    feeder = threading.Thread(target=feed, daemon=True)
+    feeder.start()
+    viewer = NonReader(port, contract.TF)
+    try:
+        wait_for(lambda: viewer.unread_bytes() >= 64 * 1024, 30, "the viewer's window to fill")
+        wait_for(lambda: viewer.server_backlog_bytes() >= 2 * 2**20, 30, "the server's queue")
+        n0 = sent[0]
+        wait_for(lambda: sent[0] >= n0 + 3 * 1024, 60, "the SDK's client queue full")
+        t0 = time.monotonic()
+        node.popen.send_signal(signal.SIGTERM)
+        wait_for(lambda: node.returncode() is not None, STOP_WAIT_S + 8, "the bridge to stop")
+        stopped_s = time.monotonic() - t0
+    finally:
+        stop.set()
+        feeder.join()
+        viewer.close()
+    assert node.returncode() == 0, node.log_tail()
+    assert "a viewer stopped reading" in node.log_path.read_text()
+    print(f"bridge stopped {stopped_s:.2f} s after SIGTERM with a non-reading viewer")

@@ -41,3 +41,19 @@ def test_every_topic_and_field_path_of_the_layout_exists():
             text = full_definition(TYPES[topic])
             for name in fields.split("."):
                 assert re.search(rf"^\S+\s+{name}\b", text, re.M), path
+
+
+def test_the_sdk_log_rate_limit_passes_a_burst_then_a_rate_and_counts_the_rest():
+    import logging
+
+    from hopper_sim.viewing.foxglove_relay import RateLimit
+
+    now = [0.0]
+    limit = RateLimit(burst=3, per_s=2.0, clock=lambda: now[0])
+    records = [
+        logging.LogRecord("foxglove", logging.ERROR, "", 0, f"m{i}", (), None) for i in range(10)
+    ]
+    assert [limit.filter(r) for r in records[:5]] == [True, True, True, False, False]
+    now[0] = 0.5  # one token back
+    assert limit.filter(records[5]) and records[5].getMessage() == "m5 (2 more lines not shown)"
+    assert not limit.filter(records[6])
