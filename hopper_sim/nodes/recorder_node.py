@@ -32,7 +32,7 @@ from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.recorder_core import RecorderCore
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
 
-EXIT_WRITE_FAILED = 5
+EXIT_WRITE_FAILED = contract.ExitCode.WRITE_FAILED
 
 
 class RecorderNode(ComposableNode):
@@ -208,7 +208,7 @@ def spin_and_drain(r: RecorderNode) -> int:
             if core.write_error or idle >= DRAIN_IDLE_S or now - core.stop_requested >= DRAIN_MAX_S:
                 break
     executor.shutdown(timeout_sec=1.0)
-    return EXIT_WRITE_FAILED if core.write_error else 0
+    return EXIT_WRITE_FAILED if core.write_error else contract.ExitCode.OK
 
 
 def main() -> int:

@@ -25,7 +25,7 @@ from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.body.simulator import HopperSimulator, Reading, TipSample
 from hopper_sim.common import contract, qos
 from hopper_sim.common.cdr import HEADER_FIELDS, packer
-from hopper_sim.common.contract import Phase
+from hopper_sim.common.contract import WORLD_FRAME, Phase
 from hopper_sim.common.ros_time import NS_PER_S, to_stamp
 from hopper_sim.nodes.body_markers import BodyMarkers
 from hopper_sim.nodes.body_tf import BodyStateMessages
@@ -79,7 +79,7 @@ class SimMessages:
         self._clock_msg = Clock()
         cfg = sim.cfg
         self._goal_msg = GoalDistance(goal=Point(x=cfg.goal_x_m, y=cfg.goal_y_m, z=0.0))
-        self._goal_msg.header.frame_id = "world"
+        self._goal_msg.header.frame_id = WORLD_FRAME
 
     def publish_description(self, static_frames: bool) -> None:
         """The URDF, and with ``static_frames`` the fixed transforms (latched, once)."""
@@ -100,7 +100,7 @@ class SimMessages:
         x, y, z = r.j_xyz.tolist()  # floats (numpy's scalars pack one by one, slower)
         half = r.heading_rad / 2
         self.pub_pose.publish(
-            _PACK_POSE(sec, nsec, "world", x, y, z, 0.0, 0.0, math.sin(half), math.cos(half))
+            _PACK_POSE(sec, nsec, WORLD_FRAME, x, y, z, 0.0, 0.0, math.sin(half), math.cos(half))
         )
         angle, omega = self.sim.physics.rotor_state()
         self.pub_rotor.publish(
@@ -122,7 +122,7 @@ class SimMessages:
         sec, nsec = divmod(self.sim.stamp_ns(), NS_PER_S)
         self.pub_status.publish(
             _PACK_STATUS(
-                sec, nsec, "world", int(phase), self.sim.time_s(), reason, f.applied,
+                sec, nsec, WORLD_FRAME, int(phase), self.sim.time_s(), reason, f.applied,
                 *(rejected[k] for k in _REJECTED),
             )
         )  # fmt: skip
@@ -136,7 +136,7 @@ class SimMessages:
         for s in samples:
             sec, nsec = divmod(s.stamp_ns, NS_PER_S)
             p, v, a = s.position.tolist(), s.velocity.tolist(), s.acceleration.tolist()
-            self.pub_tip.publish(_PACK_TIP(sec, nsec, "world", *p, *v, *a))
+            self.pub_tip.publish(_PACK_TIP(sec, nsec, WORLD_FRAME, *p, *v, *a))
             if s.body is not None:
                 self.pub_joints.publish(self.body_msgs.joint_state(s.body))
                 self.pub_tf.publish(self.body_msgs.transforms(s.body))

@@ -37,7 +37,7 @@ from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.nodes.sim_messages import SimMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
 
-EXIT_TRIAL_FAILED = 4
+EXIT_TRIAL_FAILED = contract.ExitCode.TRIAL_FAILED
 _READ_COMMAND = reader(RotorCommand, [*HEADER_FIELDS[:2], "omega_rad_s", "controller"])
 _READ_METRICS_STAMP = reader(TrialMetrics, HEADER_FIELDS[:2])
 # Composed (one process, intra-process delivery): the command is there as soon as the
@@ -192,7 +192,7 @@ class SimNode(ComposableNode):
         self.get_logger().info(f"starting trial: mode {self.p['mode']}, {self.p['duration_s']:g} s")
         self.loop.run(hold_for_recorder=recorder)
         self._finish()
-        return EXIT_TRIAL_FAILED if self.failure else 0
+        return EXIT_TRIAL_FAILED if self.failure else contract.ExitCode.OK
 
     def _finish(self) -> None:
         report = self.loop.finish()

@@ -23,6 +23,7 @@ from pathlib import Path
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.common import contract
 from hopper_sim.common.cdr import HEADER_FIELDS, packer, reader
+from hopper_sim.common.contract import WORLD_FRAME
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
@@ -158,7 +159,7 @@ class RecorderCore:
         sec, nsec = divmod(stamp_ns, NS_PER_S)
         self.publish_metrics_cdr(
             PACK_METRICS(
-                sec, nsec, "world", m.distance_m, m.mean_distance_m, m.min_distance_m,
+                sec, nsec, WORLD_FRAME, m.distance_m, m.mean_distance_m, m.min_distance_m,
                 m.readings, m.switches, m.unstable,
             )
         )  # fmt: skip
