@@ -346,6 +346,15 @@ class Search:
             for k, v in zip(self.names, self.lo + np.asarray(u) * (self.hi - self.lo), strict=True)
         }
 
+    def write_asked(self) -> None:
+        """The pending generation's candidates, id and exact values, into candidates.jsonl
+        (what a candidate id of trials.jsonl is before its generation ends)."""
+        with open(self.out / "candidates.jsonl", "a") as f:
+            for u in self.pending:
+                x = self.values(u)
+                f.write(json.dumps({"generation": self.generation, "cid": candidate_id(x), **x}))
+                f.write("\n")
+
     def resume(self) -> None:
         with open(self.state_path, "rb") as f:
             st = pickle.load(f)
@@ -381,6 +390,7 @@ class Search:
                 if self.pending is None:  # asked and kept before it runs: a resume asks nothing new
                     self.pending = [self.cma.ask() for _ in range(self.cma.population_size)]
                     self._save()
+                    self.write_asked()
                 cands = [self.values(u) for u in self.pending]
                 rows = evaluate(pool, self.base, self.cfg, cands, self.store, progress=progress)
                 self.cma.tell(
