@@ -215,7 +215,8 @@ METADATA = st.one_of(
 # a bag directory's readers: (main, argv after the bag directory, exit codes allowed)
 BAG_READERS = {
     "hopper-bag info": (bag_main, ["info"], [], {2}),
-    "hopper-bag check": (bag_main, ["check"], [], {0, 2}),  # 0: skipped, not a run
+    # 1: a run it cannot verify, its verdict line on stdout; 2: no run there at all
+    "hopper-bag check": (bag_main, ["check"], [], {1, 2}),
     "hopper-bag recover": (bag_main, ["recover"], ["--out", "{work}/recovered"], {2}),
     "hopper-replay": (replay_main, [], [], {2}),
     "hopper-analyze": (analyze_main, [], ["--out", "{work}/out"], {2}),
@@ -248,7 +249,7 @@ def test_damaged_metadata_files_are_one_line_never_a_traceback(
     code, err = run_cli(main, argv, capsys)
     assert "Traceback" not in err, (argv, err)
     assert code in codes, (argv, code, err)
-    assert len(err.strip().splitlines()) == (1 if code else 0), (argv, err)
+    assert len(err.strip().splitlines()) == (1 if code == 2 else 0), (argv, err)
     assert sorted(p.name for p in work.rglob("*")) == before, argv
 
 
