@@ -8,11 +8,12 @@ from hopper_asm.asm import Asm, AsmConfig, InvalidReading
 from hopper_asm.asm_params import ASM_SPECS
 from hopper_asm.controller_node import ControllerNode, run
 from hopper_interfaces_msgs.msg import AsmState
-from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import HEADER_FIELDS, packer
-from hopper_sim.common.node_params import fail_parameter
+from hopper_sim.common import contract
+from hopper_sim.ros import qos
+from hopper_sim.ros.node_params import fail_parameter
+from hopper_sim.wire.cdr import HEADER_FIELDS, packer
 
-# The state as CDR bytes packed from its values (common.cdr.packer): ~0.5 us against ~8 us
+# The state as CDR bytes packed from its values (wire.cdr.packer): ~0.5 us against ~8 us
 # for the message object and its packing, once a control period.
 PACK_STATE = packer(AsmState, [
     *HEADER_FIELDS, "distance_m", "activity", "omega_rad_s", "noise_rad_s2", "drift_rad_s2",

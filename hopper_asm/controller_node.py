@@ -10,15 +10,16 @@ from __future__ import annotations
 import rclpy
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
-from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import HEADER_FIELDS, packer
-from hopper_sim.common.intra_process import ComposableNode, IntraProcess
-from hopper_sim.common.node_main import run_node
-from hopper_sim.common.node_params import node_parameters
+from hopper_sim.common import contract
 from hopper_sim.common.param_spec import Spec
 from hopper_sim.common.ros_time import stamp_ns
+from hopper_sim.ros import qos
+from hopper_sim.ros.intra_process import ComposableNode, IntraProcess
+from hopper_sim.ros.node_main import run_node
+from hopper_sim.ros.node_params import node_parameters
+from hopper_sim.wire.cdr import HEADER_FIELDS, packer
 
-# The command as CDR bytes packed from its values (common.cdr.packer): ~0.3 us against
+# The command as CDR bytes packed from its values (wire.cdr.packer): ~0.3 us against
 # ~4 us for the message object and its packing, once a control period.
 PACK_COMMAND = packer(RotorCommand, [*HEADER_FIELDS, "omega_rad_s", "controller"])
 

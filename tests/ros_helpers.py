@@ -7,7 +7,7 @@ import time
 
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from hopper_sim.common.participant import Participant
+from hopper_sim.ros.participant import Participant
 
 # Reliable + transient local: a late subscriber still gets the last 100 messages.
 LATCHED = QoSProfile(

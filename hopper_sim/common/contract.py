@@ -1,7 +1,7 @@
 """The graph's contract in one place (no rclpy): topic names, node names and their
 roles, the trial phases of ``TrialStatus.msg`` and the outcome of a trial's graph. Every
 module that names a topic, a node or a phase takes it from here; the QoS of each topic is
-in ``hopper_sim.common.qos``. See README "Topic contract".
+in ``hopper_sim.ros.qos``. See README "Topic contract".
 """
 
 from __future__ import annotations

@@ -55,7 +55,6 @@ from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common import contract
-from hopper_sim.common.cdr import HEADER_FIELDS, reader
 from hopper_sim.common.cli import OneLineParser, count_list, int_in, spec_value
 from hopper_sim.common.contract import Composition, ExitCode, Phase, expected_counts
 from hopper_sim.common.ros_time import NS_PER_S
@@ -67,6 +66,7 @@ from hopper_sim.experiments.overrides import lean_overrides
 from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
 from hopper_sim.nodes.sim_params import SIM_SPECS, sim_config, sim_params
 from hopper_sim.recording.bag_reader import read_bag
+from hopper_sim.wire.cdr import HEADER_FIELDS, reader
 
 READ_HELD = reader(RotorState, [*HEADER_FIELDS[:2], "commanded_omega_rad_s"])
 

@@ -8,7 +8,7 @@ Used by ``run_demo.py``, the campaign runner and the tests, so that every graph:
   closed), then SIGTERM, then SIGKILL after a deadline;
 - never outlives its parent: each child inherits the read end of a pipe whose write end
   only the parent holds (``PARENT_FD_ENV``); when the parent dies, however it dies, the
-  child reads EOF and stops itself (``common.node_main``), and each child holds the
+  child reads EOF and stops itself (``ros.node_main``), and each child holds the
   domain lease too, so the domain is not handed out again before the last child is gone.
 """
 

@@ -10,9 +10,10 @@ import time
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorState, TrialStatus
 from hopper_sim.analysis.trial_metrics import TrialMetrics
-from hopper_sim.common import contract, qos
-from hopper_sim.common.participant import Participant
+from hopper_sim.common import contract
 from hopper_sim.common.ros_time import stamp_ns
+from hopper_sim.ros import qos
+from hopper_sim.ros.participant import Participant
 
 
 class TrialMonitor(Participant):

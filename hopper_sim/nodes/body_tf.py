@@ -13,7 +13,7 @@ from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
 from hopper_sim.body.body_state import BodyState, Frame
-from hopper_sim.common.cdr import JointStateCdr, TFMessageCdr
+from hopper_sim.wire.cdr import JointStateCdr, TFMessageCdr
 
 
 def _transform(frame: Frame) -> TransformStamped:
@@ -32,7 +32,7 @@ def _set(t: TransformStamped, frame: Frame) -> None:
 class BodyStateMessages:
     """JointState and TFMessage for the body's states, in the joint order ``joint_names``
     and the frame order ``frame_pairs`` (``BodyFrames``' (parent, child) pairs), as CDR
-    bytes to publish (``common.cdr``: the names and frame pairs never change, so only
+    bytes to publish (``wire.cdr``: the names and frame pairs never change, so only
     the numbers are written; byte for byte what rclpy would serialize)."""
 
     def __init__(self, joint_names: list[str], frame_pairs: list[tuple[str, str]]):

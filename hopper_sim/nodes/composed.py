@@ -1,5 +1,5 @@
 """One trial's nodes composed into one process and one executor, as ROS 2 composition
-does, with intra-process delivery between them (``common.intra_process``).
+does, with intra-process delivery between them (``ros.intra_process``).
 
     python -m hopper_sim.nodes.composed --nodes sim,asm,recorder --ros-args \\
         --params-file <each node's file> ... -p hopper_asm:use_sim_time:=true ...
@@ -27,8 +27,8 @@ from rclpy.utilities import remove_ros_args
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
-from hopper_sim.common.intra_process import IntraProcess
-from hopper_sim.common.node_main import exit_code, init, stop_with_parent
+from hopper_sim.ros.intra_process import IntraProcess
+from hopper_sim.ros.node_main import exit_code, init, stop_with_parent
 
 PROG = "hopper-composed"
 

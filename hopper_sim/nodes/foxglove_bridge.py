@@ -21,11 +21,11 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
 from hopper_sim.common import contract
-from hopper_sim.common.node_main import run_node
-from hopper_sim.common.node_params import fail_parameter, node_parameters
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
+from hopper_sim.ros.node_main import run_node
+from hopper_sim.ros.node_params import fail_parameter, node_parameters
 from hopper_sim.viewing.foxglove_relay import FoxgloveRelay, RelayError
 
 VIEW_DEPTH = 100  # samples a stream subscription holds for the relay

@@ -23,14 +23,15 @@ from rclpy.executors import SingleThreadedExecutor
 
 from hopper_interfaces_msgs.msg import TrialMetrics
 from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
-from hopper_sim.common import contract, qos
-from hopper_sim.common.intra_process import ComposableNode, IntraProcess
-from hopper_sim.common.node_main import run_node
-from hopper_sim.common.node_params import fail_parameter, node_parameters
+from hopper_sim.common import contract
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.recorder_core import RecorderCore
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
+from hopper_sim.ros import qos
+from hopper_sim.ros.intra_process import ComposableNode, IntraProcess
+from hopper_sim.ros.node_main import run_node
+from hopper_sim.ros.node_params import fail_parameter, node_parameters
 
 EXIT_WRITE_FAILED = contract.ExitCode.WRITE_FAILED
 

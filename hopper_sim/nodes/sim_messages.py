@@ -3,7 +3,7 @@ status or a period's samples turned into their messages (``nodes.sim_node``'s po
 ``body.trial_loop.TrialLoop``).
 
 The messages only recorders, viewers and monitors read go out as CDR bytes packed from
-their values (``common.cdr.packer``) or patched in place (``body_tf``, ``body_markers``):
+their values (``wire.cdr.packer``) or patched in place (``body_tf``, ``body_markers``):
 rclpy's conversion of a message to C costs more than the message itself. The clock and
 the goal distance, which the time sources and controllers read, are message objects.
 """
@@ -23,15 +23,16 @@ from hopper_interfaces_msgs.msg import GoalDistance, RotorState, TipState, Trial
 from hopper_sim.body.command_filter import CommandFilter
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.body.simulator import HopperSimulator, Reading, TipSample
-from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import HEADER_FIELDS, packer
+from hopper_sim.common import contract
 from hopper_sim.common.contract import WORLD_FRAME, Phase
 from hopper_sim.common.ros_time import NS_PER_S, to_stamp
 from hopper_sim.nodes.body_markers import BodyMarkers
 from hopper_sim.nodes.body_tf import BodyStateMessages
+from hopper_sim.ros import qos
+from hopper_sim.wire.cdr import HEADER_FIELDS, packer
 
 # The messages only recorders, viewers and monitors read, packed from their values
-# (common.cdr.packer), in these fields' order
+# (wire.cdr.packer), in these fields' order
 _REJECTED = ("non_finite", "out_of_range", "stale", "foreign")
 _PACK_STATUS = packer(TrialStatus, [
     *HEADER_FIELDS, "phase", "sim_time_s", "reason", "commands_applied",
@@ -128,7 +129,7 @@ class SimMessages:
         )  # fmt: skip
 
     def samples(self, samples: list[TipSample]) -> None:
-        # The stream topics go out as CDR bytes, packed or patched in place (common.cdr).
+        # The stream topics go out as CDR bytes, packed or patched in place (wire.cdr).
         # Each sample's body and markers as the body was at its stamp (the simulator read
         # them then), not as it is now, at the period's end.
         # (the samples' arrays as lists: packing numpy's scalars one by one cost ~1.6 us

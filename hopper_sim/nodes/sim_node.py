@@ -27,15 +27,16 @@ from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.body.simulator import HopperSimulator, SimConfig
 from hopper_sim.body.stepper import Mode, Stepper
 from hopper_sim.body.trial_loop import ACK_BUDGET_S, TrialLoop, TrialPorts
-from hopper_sim.common import contract, qos
-from hopper_sim.common.cdr import HEADER_FIELDS, reader
-from hopper_sim.common.intra_process import ComposableNode, IntraProcess
-from hopper_sim.common.node_main import run_node
-from hopper_sim.common.node_params import fail_parameter, node_parameters
+from hopper_sim.common import contract
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.nodes.sim_messages import SimMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
+from hopper_sim.ros import qos
+from hopper_sim.ros.intra_process import ComposableNode, IntraProcess
+from hopper_sim.ros.node_main import run_node
+from hopper_sim.ros.node_params import fail_parameter, node_parameters
+from hopper_sim.wire.cdr import HEADER_FIELDS, reader
 
 EXIT_TRIAL_FAILED = contract.ExitCode.TRIAL_FAILED
 _READ_COMMAND = reader(RotorCommand, [*HEADER_FIELDS[:2], "omega_rad_s", "controller"])

@@ -22,10 +22,10 @@ from pathlib import Path
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.common import contract
-from hopper_sim.common.cdr import HEADER_FIELDS, packer, reader
 from hopper_sim.common.contract import WORLD_FRAME
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
+from hopper_sim.wire.cdr import HEADER_FIELDS, packer, reader
 
 # The live metrics' fields, read from the bytes (~1 us; deserialize_message ~10-17 us)
 _STAMP = HEADER_FIELDS[:2]

@@ -14,10 +14,11 @@ from ros_helpers import participant_waits
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
 from hopper_sim.body.native_step import PLUGIN_ENV
-from hopper_sim.common import contract, qos
+from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.experiments.trial_runner import write_params
+from hopper_sim.ros import qos
 
 DURATION_S = 2.0
 
@@ -266,7 +267,7 @@ def test_parameters_are_described_and_read_only(graph, ros, tmp_path):
 
 def test_the_simulators_topics_are_offered_with_the_contracts_qos(graph, ros, tmp_path):
     """Every topic of the simulator is offered as README's topic contract says (one QoS
-    per kind, common/qos.py); the latched ones reach a subscriber that comes late."""
+    per kind, ros/qos.py); the latched ones reach a subscriber that comes late."""
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
     from std_msgs.msg import String
     from tf2_msgs.msg import TFMessage
@@ -312,7 +313,7 @@ STOP_INSIDE_RCLPYS_LOCK = """
 import os, signal, time
 import rclpy
 from rclpy.utilities import get_default_context
-from hopper_sim.common.node_main import init
+from hopper_sim.ros.node_main import init
 init([])
 with get_default_context()._lock:  # where Context.ok() holds it, ~once an executor round
     os.kill(os.getpid(), signal.SIGINT)

@@ -105,7 +105,7 @@ def test_packed_stream_messages_are_what_rclpy_serializes():
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from hopper_sim.common.cdr import HEADER_FIELDS, canonical, field_names, packer
+    from hopper_sim.wire.cdr import HEADER_FIELDS, canonical, field_names, packer
 
     def check(msg, values) -> None:
         cls = type(msg)
@@ -135,7 +135,7 @@ def test_packed_stream_messages_are_what_rclpy_serializes():
 
 
 def test_cdr_templates_are_what_rclpy_serializes():
-    """The simulator's stream topics are published as CDR bytes built by common.cdr:
+    """The simulator's stream topics are published as CDR bytes built by wire.cdr:
     for random values, names of every length (each string's padding differs) and large
     stamps, they have rclpy's own serialization's length and bytes everywhere but the
     alignment padding (zeros here, left unset by rclpy), and rclpy reads every field back."""
@@ -143,7 +143,7 @@ def test_cdr_templates_are_what_rclpy_serializes():
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
 
-    from hopper_sim.common.cdr import JointStateCdr, TFMessageCdr
+    from hopper_sim.wire.cdr import JointStateCdr, TFMessageCdr
 
     rng = random.Random(7)
     stamp, same = _stamp, _same

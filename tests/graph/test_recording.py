@@ -22,12 +22,13 @@ from rosgraph_msgs.msg import Clock
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, TipState, TrialStatus
 from hopper_sim.analysis.trials import load_trial, summary_row
-from hopper_sim.common import contract, qos
+from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params, write_params
 from hopper_sim.recording.bag import Verdict, check, recover
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
+from hopper_sim.ros import qos
 
 # tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
 TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])

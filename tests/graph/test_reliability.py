@@ -20,12 +20,13 @@ from ros_helpers import participant_waits, send_command
 
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand, RotorState, TrialStatus
 from hopper_sim.analysis.trials import load_trial
-from hopper_sim.common import contract, qos
+from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
 from hopper_sim.recording.bag import recover
 from hopper_sim.recording.bag_reader import read_bag
+from hopper_sim.ros import qos
 
 TIMEOUT_S = 0.5
 PERIOD_S = 0.05

@@ -86,7 +86,7 @@ def test_recorder_killed_at_random_times_keeps_all_older_than_the_flush(tmp_path
     from ros_helpers import TestParticipant
 
     from hopper_interfaces_msgs.msg import GoalDistance
-    from hopper_sim.common import qos
+    from hopper_sim.ros import qos
 
     rng = random.Random(4)
     recovered_total = 0
@@ -151,9 +151,9 @@ def test_a_long_lean_trial_keeps_its_memory_flat(tmp_path):
     from ros_helpers import TestParticipant
 
     from hopper_interfaces_msgs.msg import TrialStatus
-    from hopper_sim.common import qos
     from hopper_sim.common.contract import Composition
     from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, read_overrides
+    from hopper_sim.ros import qos
 
     overrides: dict[str, dict] = {role: {} for role in ROLES}
     read_overrides(LEAN_STREAMS, overrides)

@@ -216,7 +216,7 @@ def test_a_viewer_that_stops_reading_does_not_hold_the_bridges_stop(graph, ros, 
     from geometry_msgs.msg import TransformStamped
     from tf2_msgs.msg import TFMessage
 
-    from hopper_sim.common import qos
+    from hopper_sim.ros import qos
     from hopper_sim.viewing.foxglove_relay import STOP_WAIT_S
 
     node, port = start_bridge(graph, tmp_path)

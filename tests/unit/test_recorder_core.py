@@ -13,10 +13,10 @@ from geometry_msgs.msg import Point
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, TrialMetrics, TrialStatus
 from hopper_sim.analysis.trial_metrics import TrialMetrics as Metrics
 from hopper_sim.common import contract
-from hopper_sim.common.cdr import HEADER_FIELDS, encoder, field_names, reader
 from hopper_sim.recording.bag_reader import read_bag
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.recorder_core import BATCH_MESSAGES, RecorderCore, padded
+from hopper_sim.wire.cdr import HEADER_FIELDS, encoder, field_names, reader
 
 READ_METRICS = reader(TrialMetrics, field_names(TrialMetrics))
 _HEADER = len(HEADER_FIELDS)

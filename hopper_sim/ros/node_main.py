@@ -21,7 +21,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
 from hopper_sim.common.contract import PARENT_FD_ENV, ExitCode
-from hopper_sim.common.node_params import ParameterExit
+from hopper_sim.ros.node_params import ParameterExit
 
 
 def stop_with_parent() -> None:

@@ -30,9 +30,9 @@ serialization, the middleware and an executor round.
   not yet count the command that answers it), and every run delivers in the same order.
   A message goes to the subscriptions that existed when it was published.
 - A raw subscription (the recorder) gets the CDR bytes the middleware would carry: a
-  message object is packed by ``common.cdr.encoder`` (its padding zeroed, its length
+  message object is packed by ``wire.cdr.encoder`` (its padding zeroed, its length
   the message's, as Fast DDS sends it), or for a type it cannot pack serialized with
-  rclpy's ``serialize_message`` and made canonical (``common.cdr.canonical``); bytes
+  rclpy's ``serialize_message`` and made canonical (``wire.cdr.canonical``); bytes
   are passed as they are; a typed one gets the object (bytes are
   deserialized). Transient-local publishers also keep their last ``depth`` messages for
   transient-local subscriptions created later in the process (the recorder's).
@@ -49,7 +49,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 
-from hopper_sim.common.cdr import canonical, encoder
+from hopper_sim.wire.cdr import canonical, encoder
 
 
 @dataclass
@@ -83,7 +83,7 @@ def _durable(qos) -> bool:
 def _cdr(msg) -> bytes:
     if isinstance(msg, bytes):
         return msg
-    fast = encoder(type(msg))  # the same bytes, ~1-2 us against ~10 (common.cdr)
+    fast = encoder(type(msg))  # the same bytes, ~1-2 us against ~10 (wire.cdr)
     return fast(msg) if fast else canonical(serialize_message(msg), type(msg))
 
 
