@@ -14,7 +14,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # before any graph starts
 
-from hopper_sim.experiments.graph import Graph  # noqa: E402
+from hopper_sim.launch.graph import Graph  # noqa: E402
 
 
 @pytest.fixture

@@ -119,7 +119,7 @@ def run_to_end(spec, during=None):
     every node whatever happens; ``during()`` runs while the trial does. Asserts the trial
     finished; returns (each node's exit code, what ``during`` returned)."""
     from hopper_sim.common.contract import Outcome, Status
-    from hopper_sim.experiments.trial_runner import TrialGraph
+    from hopper_sim.launch.trial_runner import TrialGraph
 
     trial = TrialGraph(spec)
     seen = None

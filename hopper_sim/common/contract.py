@@ -167,10 +167,10 @@ ROLES = {
     )
 }  # fmt: skip
 CONTROLLER_ROLES = ("asm", "constant")
-# A trial's nodes in one process (hopper_sim.nodes.composed): the roles it can hold and
+# A trial's nodes in one process (hopper_sim.launch.composed): the roles it can hold and
 # the name of its process in a graph.
 COMPOSABLE_ROLES = ("sim", *CONTROLLER_ROLES, "recorder")
-COMPOSED_MODULE = "hopper_sim.nodes.composed"
+COMPOSED_MODULE = "hopper_sim.launch.composed"
 COMPOSED_PROCESS = "composed"
 
 

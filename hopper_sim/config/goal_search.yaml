@@ -1,4 +1,4 @@
-# The body identification against the paper's outcome (hopper_sim.experiments.goal_search).
+# The body identification against the paper's outcome (hopper_sim.science.goal_search).
 # The unknowns are the values the paper leaves open (config/robot.yaml says what each is);
 # the objective is Fig. 9's shape on the TUNING seeds (hopper_sim.analysis.goal_score);
 # Sec. 3.2's statements are constraints. The HELD-OUT seeds are fixed here, before any
@@ -24,7 +24,7 @@ start:
   rotor_shaft_tilt_rad: 0.0
   facing: 0.25
 
-# Noise seeds: hopper_sim.experiments.campaign.trial_seed(sigma, trial) of these trial
+# Noise seeds: hopper_sim.launch.campaign.trial_seed(sigma, trial) of these trial
 # numbers. Held-out: the paper's campaign (20 trials per sigma, trials 0-19), which
 # `hopper-demo --experiment noise-sweep --trials 20` runs through the graph.
 seeds:

@@ -1,4 +1,4 @@
-"""Intra-process delivery for nodes composed into one process (``nodes.composed``).
+"""Intra-process delivery for nodes composed into one process (``launch.composed``).
 
 What rclcpp's ``use_intra_process_comms`` does for composed C++ nodes, which rclpy has
 not: a message published on one of the composition's topics goes straight to the

@@ -1,4 +1,4 @@
-"""A trial's nodes composed into one process (hopper_sim.nodes.composed): the same bag as
+"""A trial's nodes composed into one process (hopper_sim.launch.composed): the same bag as
 the multi-process graph, byte for byte; the intra-process delivery it rests on; the
 canonical CDR form the recorder stores."""
 
@@ -23,7 +23,7 @@ from hopper_sim.recording.bag_reader import read_bag
 
 
 def _run(tmp_path, composition: Composition, overrides: dict) -> dict:
-    from hopper_sim.experiments.trial_runner import TrialSpec
+    from hopper_sim.launch.trial_runner import TrialSpec
 
     run = tmp_path / composition.value
     spec = TrialSpec(run_dir=run, controller="asm", overrides=overrides, composition=composition)

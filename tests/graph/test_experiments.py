@@ -30,7 +30,7 @@ from process_helpers import (
 
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
-from hopper_sim.experiments.campaign import LOCK_FILE, OUTCOME_FILE, trial_seed
+from hopper_sim.launch.campaign import LOCK_FILE, OUTCOME_FILE, trial_seed
 from hopper_sim.recording.bag_reader import read_bag
 
 
@@ -182,7 +182,7 @@ def test_characterize_through_the_graph(tmp_path):
     # through the graph (lockstep, recorded, analysed from the bags) as on the physics
     # core alone: the same numbers
     from hopper_sim.body.robot_params import load_robot_params
-    from hopper_sim.experiments.characterize import run_constant
+    from hopper_sim.science.characterize import run_constant
 
     for r in rows:
         core = run_constant(load_robot_params(), float(r["omega_rad_s"]), 10.0)
@@ -355,7 +355,7 @@ def test_sigint_stops_a_running_campaign_and_its_graphs(tmp_path, composition):
 
 
 def test_a_complete_run_with_other_parameters_is_stale(tmp_path):
-    from hopper_sim.experiments.campaign import Job, is_complete, job_digest
+    from hopper_sim.launch.campaign import Job, is_complete, job_digest
 
     job = Job("sigma150_trial00", "asm", {"asm": {"sigma": 150.0, "seed": 1}})
     run = tmp_path / job.name
@@ -482,7 +482,7 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
     PHASE_UNSTABLE naming the link, the trial ends early, the live metrics, the offline
     summary and the bag check all say so."""
     from hopper_sim.analysis.trials import summary_row
-    from hopper_sim.experiments.trial_runner import TrialSpec
+    from hopper_sim.launch.trial_runner import TrialSpec
     from hopper_sim.recording.bag import Verdict, check
 
     spec = TrialSpec(
@@ -519,7 +519,7 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     ratios and the recorder's counts, nothing dropped with the full or the lean streams,
     as processes or composed."""
     out = subprocess.run(
-        [sys.executable, "-m", "hopper_sim.experiments.bench", "--duration", "2", "--campaign", "",
+        [sys.executable, "-m", "hopper_sim.bench.bench", "--duration", "2", "--campaign", "",
          "--repeats", "1", "--calibration-jobs", "0"],  # row 9: tests/unit/test_calibrate.py
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
@@ -549,10 +549,10 @@ def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp
     from rclpy.serialization import deserialize_message
 
     from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
+    from hopper_sim.bench.bench import bench_graph
     from hopper_sim.body.robot_params import load_robot_params
     from hopper_sim.body.simulator import HopperSimulator
     from hopper_sim.common.contract import Composition
-    from hopper_sim.experiments.bench import bench_graph
     from hopper_sim.nodes.sim_params import sim_config
 
     run = bench_graph(2.0, "asm", True, tmp_path, composition=Composition.COMPOSED)
@@ -583,7 +583,7 @@ def test_a_trials_prefix_runs_before_its_node_in_the_same_process(tmp_path):
     import shlex
 
     from hopper_sim.common.contract import Composition, Status
-    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+    from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec
 
     seen = tmp_path / "prefix_pid"
     prefix = ("sh", "-c", f'echo $$ > {shlex.quote(str(seen))}; exec "$@"', "prefix")

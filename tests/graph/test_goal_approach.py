@@ -1,4 +1,4 @@
-"""The goal search's one-loop trial (experiments.goal_approach.asm_trial) is the graph's
+"""The goal search's one-loop trial (science.goal_approach.asm_trial) is the graph's
 trial: a composed lean trial through real rclpy gives the same distances, omegas and
 summary, bit for bit, for a body and a start reading other than the defaults."""
 
@@ -11,11 +11,11 @@ from process_helpers import run_to_end
 from hopper_sim.analysis.trials import load_trial, summary_row
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common.contract import Composition
-from hopper_sim.experiments.goal_approach import asm_trial, facing_goal
+from hopper_sim.science.goal_approach import asm_trial, facing_goal
 
 
 def test_the_one_loop_trial_is_the_graphs_trial_bit_for_bit(tmp_path):
-    from hopper_sim.experiments.trial_runner import TrialSpec
+    from hopper_sim.launch.trial_runner import TrialSpec
 
     base = load_robot_params()
     body = base.replace(rotor_shaft_tilt_rad=0.3, rotor_offset_y_m=-0.04)

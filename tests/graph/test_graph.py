@@ -17,7 +17,7 @@ from hopper_sim.body.native_step import PLUGIN_ENV
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES
 from hopper_sim.common.ros_time import stamp_ns
-from hopper_sim.experiments.trial_runner import write_params
+from hopper_sim.launch.trial_runner import write_params
 from hopper_sim.ros import qos
 
 DURATION_S = 2.0
@@ -350,7 +350,7 @@ def test_use_sim_time_is_refused_on_every_node_while_it_runs(tmp_path, compositi
     from ros_helpers import TestParticipant
 
     from hopper_sim.common.contract import Composition
-    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+    from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec
 
     composed = composition == "composed"
     spec = TrialSpec(

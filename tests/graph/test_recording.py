@@ -25,7 +25,7 @@ from hopper_sim.analysis.trials import load_trial, summary_row
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
-from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params, write_params
+from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, node_params, write_params
 from hopper_sim.recording.bag import Verdict, check, recover
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 from hopper_sim.ros import qos

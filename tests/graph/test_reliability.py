@@ -23,7 +23,7 @@ from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
-from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec
+from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec
 from hopper_sim.recording.bag import recover
 from hopper_sim.recording.bag_reader import read_bag
 from hopper_sim.ros import qos
@@ -222,7 +222,7 @@ def test_sigkill_of_run_demo_leaves_no_node_and_frees_the_domain_only_after(tmp_
     """run_demo killed with SIGKILL: its nodes see their parent's pipe close and stop
     within 2 s, and the domain is free again once they are gone (a new graph may take it:
     no old node is left to answer it or to record into the old bag)."""
-    from hopper_sim.experiments.graph import DomainLease
+    from hopper_sim.launch.graph import DomainLease
 
     run = tmp_path / "run"
     demo = start_demo_trial(run, composition=composition)
@@ -334,7 +334,7 @@ def test_a_full_disk_ends_a_composed_trial_in_one_line(graph, tmp_path, tiny_dis
     """Composed, the recorder's full disk ends the whole trial at once (the simulator is in
     its process): exit 5, the recorder's one line, no traceback; the trial stopped long
     before its 600 s, and the flushed part of the bag recovers."""
-    from hopper_sim.experiments.trial_runner import write_params
+    from hopper_sim.launch.trial_runner import write_params
 
     bag = tiny_disk / "bag"
     files = {

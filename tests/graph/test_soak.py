@@ -19,7 +19,7 @@ from ros_helpers import participant_waits
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
-from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, node_params
+from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, node_params
 from hopper_sim.recording.bag import recover
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 from hopper_sim.recording.replay import PlayOptions
@@ -152,7 +152,7 @@ def test_a_long_lean_trial_keeps_its_memory_flat(tmp_path):
 
     from hopper_interfaces_msgs.msg import TrialStatus
     from hopper_sim.common.contract import Composition
-    from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, read_overrides
+    from hopper_sim.launch.overrides import LEAN_STREAMS, ROLES, read_overrides
     from hopper_sim.ros import qos
 
     overrides: dict[str, dict] = {role: {} for role in ROLES}

@@ -20,7 +20,7 @@ from foxglove_client import NonReader, decoder, subscribe_unknown, watch
 from process_helpers import run_to_end
 
 from hopper_sim.common import contract
-from hopper_sim.experiments.trial_runner import TrialSpec, write_params
+from hopper_sim.launch.trial_runner import TrialSpec, write_params
 from hopper_sim.recording.bag_reader import read_bag
 from hopper_sim.viewing.cli import main as render_main
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import csv
 
-from hopper_sim.experiments.characterize import main as characterize_main
+from hopper_sim.science.characterize import main as characterize_main
 
 
 def test_characterize_writes_one_row_per_omega_and_the_rotor_moves_the_tip(tmp_path, capsys):

@@ -36,7 +36,7 @@ def test_run_demo_help_prints_the_usage(monkeypatch, capsys):
 
 def cli_modules() -> list[Path]:
     """The files of every console script's entry, run_demo.py and steering's."""
-    files = {REPO / "run_demo.py", REPO / "hopper_sim" / "experiments" / "steering.py"}
+    files = {REPO / "run_demo.py", REPO / "hopper_sim" / "science" / "steering.py"}
     for target in SCRIPTS.values():
         files.add(REPO / (target.split(":")[0].replace(".", "/") + ".py"))
     return sorted(files)

@@ -14,18 +14,20 @@ from rclpy.serialization import serialize_message
 
 from hopper_interfaces_msgs.msg import GoalDistance
 from hopper_sim.analysis.cli import main as analyze_main
+from hopper_sim.bench import bench
 from hopper_sim.body import modal
 from hopper_sim.common import contract
-from hopper_sim.experiments import bench, calibrate, campaign, characterize, steering, trial_runner
-from hopper_sim.experiments.calibrate import main as calibrate_main
-from hopper_sim.experiments.characterize import main as characterize_main
-from hopper_sim.experiments.demo import main as demo_main
-from hopper_sim.experiments.steering import main as steering_main
-from hopper_sim.nodes import composed, foxglove_bridge
+from hopper_sim.launch import campaign, composed, trial_runner
+from hopper_sim.launch.demo import main as demo_main
+from hopper_sim.nodes import foxglove_bridge
 from hopper_sim.recording import replay
 from hopper_sim.recording.bag import main as bag_main
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.replay import main as replay_main
+from hopper_sim.science import calibrate, characterize, steering
+from hopper_sim.science.calibrate import main as calibrate_main
+from hopper_sim.science.characterize import main as characterize_main
+from hopper_sim.science.steering import main as steering_main
 from hopper_sim.viewing import video
 from hopper_sim.viewing.cli import main as render_main
 

@@ -22,7 +22,7 @@ def test_every_role_names_its_node_class():
     builds (``node_classes``) and what ``python -m <module>`` runs are the same class."""
     import importlib
 
-    from hopper_sim.nodes.composed import node_classes
+    from hopper_sim.launch.composed import node_classes
 
     for r in contract.ROLES.values():
         cls = getattr(importlib.import_module(r.module), r.node_class)
@@ -33,7 +33,7 @@ def test_every_role_names_its_node_class():
 
 
 def test_override_files_name_the_roles_of_the_contract():
-    from hopper_sim.experiments.overrides import ROLES, lean_overrides
+    from hopper_sim.launch.overrides import ROLES, lean_overrides
 
     assert ROLES == tuple(contract.ROLES)
     assert set(lean_overrides()) == set(contract.ROLES)
@@ -47,7 +47,7 @@ def test_option_parameters_allow_what_their_enum_decides_on():
     from hopper_asm.asm_params import ASM_SPECS
     from hopper_sim.body.native_step import PhysicsStep
     from hopper_sim.common.contract import Mode
-    from hopper_sim.experiments.trial_runner import node_params
+    from hopper_sim.launch.trial_runner import node_params
     from hopper_sim.nodes.recorder_params import RECORDER_SPECS
     from hopper_sim.nodes.sim_params import SIM_SPECS
     from hopper_sim.recording.bag_writer import Compression

@@ -7,8 +7,8 @@ import math
 import pytest
 
 from hopper_sim.analysis.goal_score import SIGMAS, goal_score
-from hopper_sim.experiments import goal_search
-from hopper_sim.experiments.goal_approach import facing_goal
+from hopper_sim.science import goal_search
+from hopper_sim.science.goal_approach import facing_goal
 
 
 def rows(avg: dict, mins: dict, switches: dict, n: int = 4, spread: float = 0.01) -> list[dict]:

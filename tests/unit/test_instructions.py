@@ -1,4 +1,4 @@
-"""Counting instructions under callgrind (hopper_sim.experiments.instructions): every
+"""Counting instructions under callgrind (hopper_sim.bench.instructions): every
 process of a tree counted, large copies counted as the vector moves they are, the
 difference over sim time, and the bench's refusals before anything runs."""
 
@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from hopper_sim.experiments import instructions
-from hopper_sim.experiments.instructions import (
+from hopper_sim.bench import instructions
+from hopper_sim.bench.instructions import (
     PLUGIN_FN,
     STEP_FN,
     Counts,
@@ -89,7 +89,7 @@ def test_large_copies_are_counted_as_vector_moves_not_byte_by_byte(tmp_path):
 )  # fmt: skip
 def test_the_bench_refuses_bad_instruction_runs_in_one_line(runs, says, capsys, tmp_path,
                                                             monkeypatch):  # fmt: skip
-    from hopper_sim.experiments.bench import main
+    from hopper_sim.bench.bench import main
 
     monkeypatch.chdir(tmp_path)
     with pytest.raises(SystemExit) as stop:
@@ -101,7 +101,7 @@ def test_the_bench_refuses_bad_instruction_runs_in_one_line(runs, says, capsys, 
 
 
 def test_the_bench_says_in_one_line_when_valgrind_is_missing(capsys, monkeypatch):
-    from hopper_sim.experiments.bench import main
+    from hopper_sim.bench.bench import main
 
     monkeypatch.setattr(instructions.shutil, "which", lambda tool: None)
     with pytest.raises(SystemExit) as stop:

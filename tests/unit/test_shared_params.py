@@ -8,8 +8,8 @@ import yaml
 
 from hopper_sim.common import contract
 from hopper_sim.common.param_spec import load_ros_params_yaml
-from hopper_sim.experiments.campaign import Job
-from hopper_sim.experiments.trial_runner import (
+from hopper_sim.launch.campaign import Job
+from hopper_sim.launch.trial_runner import (
     check_jobs,
     node_params,
     share_sim_values,

@@ -30,7 +30,7 @@ import yaml
 
 from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
 from hopper_sim.common.contract import Composition, Status
-from hopper_sim.experiments.trial_runner import (
+from hopper_sim.launch.trial_runner import (
     TrialGraph,
     TrialSpec,
     node_params,

@@ -1,7 +1,7 @@
 """One trial's nodes composed into one process and one executor, as ROS 2 composition
 does, with intra-process delivery between them (``ros.intra_process``).
 
-    python -m hopper_sim.nodes.composed --nodes sim,asm,recorder --ros-args \\
+    python -m hopper_sim.launch.composed --nodes sim,asm,recorder --ros-args \\
         --params-file <each node's file> ... -p hopper_asm:use_sim_time:=true ...
 
 The nodes are the same classes as in the multi-process graph, with the same parameter

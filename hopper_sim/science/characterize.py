@@ -1,6 +1,6 @@
 """Characterization of the body (paper Sec. 3.2, Figs. 4-6) with the physics core alone:
 constant omega per run, 10 s; Eqs. 10-11 over t = 5..10 s in 1 s intervals; FFT of the
-tip over the same window. ``python -m hopper_sim.experiments.characterize --out DIR``."""
+tip over the same window. ``python -m hopper_sim.science.characterize --out DIR``."""
 
 from __future__ import annotations
 

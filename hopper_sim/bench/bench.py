@@ -1,7 +1,7 @@
 """Benchmark: the whole path against the bare physics, side by side in one run.
 
-    python -m hopper_sim.experiments.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
-    python -m hopper_sim.experiments.bench --instructions [--instructions-runs 2,8]
+    python -m hopper_sim.bench.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
+    python -m hopper_sim.bench.bench --instructions [--instructions-runs 2,8]
 
 Prints a table (real-time factor = sim s / wall s), then the ratios: each graph row against
 the bare core (row 2's path) on the same commands (the rotor omegas the graph applied:
@@ -28,7 +28,7 @@ the same trial's physics), run just before and just after it. Rows:
     (``hopper-goal-search``: the statements' probes, the proxies and the reduced sweep,
     4 sigmas x the tuning seeds x 250 s) of the robot.yaml body on ``--goal-jobs`` workers
 
-``--instructions`` counts instead of timing (hopper_sim.experiments.instructions): the
+``--instructions`` counts instead of timing (hopper_sim.bench.instructions): the
 instructions per sim second of the core and of the composed graph under callgrind, the
 same count whatever the VM's speed.
 """
@@ -49,63 +49,19 @@ from pathlib import Path
 import pybullet as pb
 import yaml
 
-from hopper_interfaces_msgs.msg import RotorState
-from hopper_sim.body import physics as physics_mod
+from hopper_sim.bench import instructions
+from hopper_sim.bench.core_runs import applied_omegas, bench_core
 from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.body.simulator import HopperSimulator
-from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser, count_list, int_in, spec_value
-from hopper_sim.common.contract import Composition, ExitCode, Phase, expected_counts
-from hopper_sim.common.ros_time import NS_PER_S
-from hopper_sim.experiments import instructions  # it imports this module inside functions
-from hopper_sim.experiments.calibrate import load_config, run_duration_s, run_list, variant
-from hopper_sim.experiments.campaign import noise_sweep_jobs, run_campaign
-from hopper_sim.experiments.characterize import run_constant
-from hopper_sim.experiments.overrides import lean_overrides
-from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
-from hopper_sim.nodes.sim_params import SIM_SPECS, sim_config, sim_params
+from hopper_sim.common.contract import Composition, ExitCode, expected_counts
+from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
+from hopper_sim.launch.overrides import lean_overrides
+from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
+from hopper_sim.nodes.sim_params import SIM_SPECS, sim_params
 from hopper_sim.recording.bag_reader import read_bag
-from hopper_sim.wire.cdr import HEADER_FIELDS, reader
-
-READ_HELD = reader(RotorState, [*HEADER_FIELDS[:2], "commanded_omega_rad_s"])
-
-
-def bench_core(
-    duration_s: float,
-    physics_step: PhysicsStep,
-    omega: float = 42.5,
-    floor: bool = False,
-    omegas: list[float] | None = None,
-) -> tuple[float, float | None]:
-    """RTF of the bare core holding ``omega`` (rad/s), or ``omegas[k]`` over period k (a
-    graph's commands: the same trial's physics); with ``floor``, also of stepSimulation
-    alone inside the same run (timed by a wrapper around each call, which slows the run it
-    times: the core's reference runs go without it)."""
-    inside = [0.0]
-    real_step = pb.stepSimulation
-
-    def timed(physicsClientId):
-        t = time.perf_counter()
-        real_step(physicsClientId=physicsClientId)
-        inside[0] += time.perf_counter() - t
-
-    cfg = sim_config(duration_s=duration_s, physics_step=physics_step.value)
-    sim = HopperSimulator(load_robot_params(), cfg)
-    if floor:
-        physics_mod.pb.stepSimulation = timed
-    try:
-        inside[0] = 0.0
-        held = iter(omegas or ())
-        t0 = time.perf_counter()
-        while sim.phase is Phase.RUNNING:
-            sim.reading()
-            sim.advance(next(held, omega))
-        wall = time.perf_counter() - t0
-    finally:
-        physics_mod.pb.stepSimulation = real_step
-        sim.close()
-    return duration_s / wall, (duration_s / inside[0] if floor else None)
+from hopper_sim.science.calibrate import load_config, run_duration_s, run_list, variant
+from hopper_sim.science.characterize import run_constant
 
 
 def bench_calibration(physics_step: PhysicsStep, jobs: int, cfg: dict) -> float:
@@ -252,17 +208,6 @@ def recorded_stats(spec: TrialSpec, duration_s: float, wall_s: float) -> dict:
     }
 
 
-def applied_omegas(run_dir: Path) -> list[float]:
-    """The rotor omegas (rad/s) a recorded trial's simulator applied, control period by
-    control period (each rotor state carries the omega held over the period before it)."""
-    applied = {}
-    for m in read_bag(run_dir):
-        if m.topic.name == contract.ROTOR_STATE:
-            sec, nsec, held = READ_HELD(m.data)
-            applied[sec * NS_PER_S + nsec] = held
-    return [applied[t] for t in sorted(applied)][1:]  # t_0: none held yet
-
-
 def bench_campaign(sizes: list[int], duration_s: float, tmp: Path) -> dict:
     """Wall s of each campaign size with --jobs 1 and 2, composed and as processes."""
     out = {}
@@ -364,7 +309,7 @@ def main(argv=None) -> int:
 
 def print_goal_score(jobs: int) -> None:
     """Row 10: one goal-search candidate's score, timed (a store of its own, so all runs)."""
-    from hopper_sim.experiments import goal_search as gs
+    from hopper_sim.science import goal_search as gs
 
     cfg = gs.load_config()
     x = gs.find_candidate(Path("."), cfg, "start")

@@ -38,9 +38,9 @@ from hopper_sim.analysis.goal_score import goal_score
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.experiments import calibrate
-from hopper_sim.experiments.campaign import trial_seed
-from hopper_sim.experiments.goal_approach import asm_trial, facing_goal, proxies
+from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.science import calibrate
+from hopper_sim.science.goal_approach import asm_trial, facing_goal, proxies
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "goal_search.yaml"
 NOT_SWEPT = 10.0  # objective floor of a candidate the statements' gate stops

@@ -38,7 +38,7 @@ from hopper_sim.common.cli import (
 )
 from hopper_sim.common.contract import Composition, ExitCode, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.experiments.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
+from hopper_sim.launch.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
 
 REPO = contract.REPO_ROOT
 PROG = "run_demo"
@@ -64,7 +64,7 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def defaults_line() -> str:
     """The trial the defaults run, from the node YAMLs (so the help cannot disagree)."""
-    from hopper_sim.experiments.trial_runner import node_params
+    from hopper_sim.launch.trial_runner import node_params
 
     sim, asm = node_params("sim"), node_params("asm")
     return (
@@ -320,7 +320,7 @@ def summarize_bag(run_dir: Path):
 
 def print_foxglove(spec) -> None:
     """Where the live view is, and a warning when it is open beyond this machine."""
-    from hopper_sim.experiments.trial_runner import node_params
+    from hopper_sim.launch.trial_runner import node_params
     from hopper_sim.viewing.foxglove_relay import LOCAL_HOSTS
 
     p = node_params("foxglove", spec.overrides.get("foxglove"))
@@ -352,8 +352,8 @@ def render_video(run_dir: Path, out: Path, quiet: bool) -> None:
 
 def experiment_jobs(args) -> list:
     """The campaign's jobs of ``--experiment`` (ParameterError for a bad value)."""
-    from hopper_sim.experiments import campaign
-    from hopper_sim.experiments.trial_runner import check_jobs
+    from hopper_sim.launch import campaign
+    from hopper_sim.launch.trial_runner import check_jobs
     from hopper_sim.nodes.sim_params import sim_params
 
     duration = args.duration if args.duration is not None else sim_params()["duration_s"]
@@ -374,7 +374,7 @@ def experiment_jobs(args) -> list:
 def run_experiment(args) -> int:
     """A campaign of recorded graphs, then its analysis from the bags; ``--out`` held by
     this campaign alone (another one into it: one line, exit 2)."""
-    from hopper_sim.experiments import campaign
+    from hopper_sim.launch import campaign
 
     try:
         jobs = experiment_jobs(args)
@@ -398,7 +398,7 @@ def run_held_experiment(args, jobs) -> int:
     """run_experiment's campaign and report, ``args.out`` held."""
     from tqdm import tqdm
 
-    from hopper_sim.experiments import campaign
+    from hopper_sim.launch import campaign
 
     bar = tqdm(total=len(jobs), desc=args.experiment, unit="run", disable=args.quiet)
     failed = []
@@ -461,7 +461,7 @@ def report_experiment(args, wall_s: float) -> None:
 
 def build_trial(args):
     """The trial's spec and graph, every parameter checked; nothing started yet."""
-    from hopper_sim.experiments.trial_runner import TrialGraph, TrialSpec, wait_for_subscriber
+    from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, wait_for_subscriber
 
     run_dir = args.bag or REPO / "bags" / datetime.now().strftime("trial_%Y%m%d_%H%M%S")
     spec = TrialSpec(
@@ -517,7 +517,7 @@ def main(argv=None) -> int:
     except (ParameterError, OSError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return ExitCode.USAGE
-    from hopper_sim.experiments.monitor import TrialMonitor
+    from hopper_sim.launch.monitor import TrialMonitor
 
     monitor = TrialMonitor(trial.domain_id)
     print(f"hopper: run directory {spec.run_dir} (ROS_DOMAIN_ID={trial.domain_id})", flush=True)

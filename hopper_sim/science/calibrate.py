@@ -15,7 +15,7 @@ goes), ``cma_state.pkl`` (the optimiser after each generation: ``--resume`` goes
 it), ``best.yaml`` (robot.yaml values of the best candidate), ``search.png``; with
 ``--generations 0`` the start alone is scored and every probe run goes to ``probes.csv``.
 
-    python -m hopper_sim.experiments.calibrate --out results/calibration --generations 15 --seed 1
+    python -m hopper_sim.science.calibrate --out results/calibration --generations 15 --seed 1
 
 Arguments: ``--reading`` one of the config's discrete readings; ``--generations`` CMA-ES
 generations of ``optimizer.population`` candidates; ``--seed`` the optimiser's seed
@@ -43,7 +43,7 @@ from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.experiments.characterize import run_constant
+from hopper_sim.science.characterize import run_constant
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "calibration.yaml"
 PENALTY_CAP = 3.0  # one criterion can cost at most this much (keeps the landscape smooth)

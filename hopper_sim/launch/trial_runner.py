@@ -20,7 +20,7 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES, Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError, role_params
-from hopper_sim.experiments.graph import Graph
+from hopper_sim.launch.graph import Graph
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.nodes.sim_params import SIM_SPECS
@@ -45,7 +45,7 @@ class TrialSpec:
     foxglove: bool = False  # a Foxglove bridge beside the graph (overrides["foxglove"])
     labels: dict[str, str] = field(default_factory=dict)  # e.g. trial index, into the bag
     overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
-    composition: Composition = Composition.PROCESSES  # composed: one process (nodes.composed)
+    composition: Composition = Composition.PROCESSES  # composed: one process (launch.composed)
     prefix: tuple[str, ...] = ()  # before each node's command (Graph's prefix), e.g. valgrind
 
 

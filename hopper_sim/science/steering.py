@@ -11,7 +11,7 @@ it (docs/calibration.md). This probe runs each body at the ASM's attractors for
 - travel_deg: the direction of the net displacement in the robot's start frame
   (0 = forward, +-180 = backward).
 
-``python -m hopper_sim.experiments.steering --out DIR [--duration 60] [--grid NAME=A,B ...]``
+``python -m hopper_sim.science.steering --out DIR [--duration 60] [--grid NAME=A,B ...]``
 writes ``steering.csv``: one row per body, omega and start angle.
 """
 
@@ -31,9 +31,9 @@ from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser, float_in, grid_entry, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.experiments.calibrate import body
-from hopper_sim.experiments.characterize import run_constant
 from hopper_sim.nodes.sim_params import SIM_SPECS
+from hopper_sim.science.calibrate import body
+from hopper_sim.science.characterize import run_constant
 
 OMEGAS_RAD_S = (27.5, 42.5)  # Eq. 13's attractors
 START_ANGLES_RAD = (0.0, math.pi / 2, math.pi)

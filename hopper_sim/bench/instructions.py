@@ -49,9 +49,10 @@ from pathlib import Path
 
 import yaml
 
-from hopper_sim.body.native_step import POSTFIX
+from hopper_sim.bench.core_runs import applied_omegas, bench_core
+from hopper_sim.body.native_step import POSTFIX, PhysicsStep
 from hopper_sim.common.contract import Composition, Status
-from hopper_sim.experiments.trial_runner import TIMING_FILE, TrialGraph, TrialSpec
+from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec
 
 TOOLS = ("valgrind", "callgrind_annotate")  # Debian's valgrind package has both
 NO_REP_MOVSB = "GLIBC_TUNABLES=glibc.cpu.x86_rep_movsb_threshold=4294967295"
@@ -114,8 +115,6 @@ def read_counts(out_dir: Path) -> Counts:
 def count_graph(duration_s: float, tmp: Path) -> tuple[Counts, list[float], float]:
     """A composed, recorded ASM trial of ``duration_s`` sim s under callgrind: its counts,
     the omegas its simulator applied and the trial's wall s (under callgrind)."""
-    from hopper_sim.experiments.bench import applied_omegas  # the bench imports this module
-
     out = tmp / f"graph_{duration_s:g}_callgrind"
     out.mkdir(parents=True)
     run_dir = tmp / f"graph_{duration_s:g}"
@@ -202,9 +201,6 @@ def print_instructions(rows: dict, runs_s: tuple[float, float]) -> None:
 
 def _core_worker(argv: list[str]) -> None:
     """Run under callgrind by ``count_core``: DURATION_S OMEGAS_JSON."""
-    from hopper_sim.body.native_step import PhysicsStep
-    from hopper_sim.experiments.bench import bench_core
-
     omegas = json.loads(Path(argv[1]).read_text())
     bench_core(float(argv[0]), PhysicsStep.NATIVE, omegas=omegas)
 
