@@ -51,8 +51,8 @@ def parse_args(argv=None) -> argparse.Namespace:
 def main(argv=None) -> int:
     args = parse_args(argv)
     if args.rest_pose:
-        from hopper_sim.body.render import render
         from hopper_sim.body.robot_params import load_robot_params
+        from hopper_sim.viewing.render import render
 
         try:
             load_robot_params(args.model)

@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 from rclpy.serialization import serialize_message
 
 from hopper_interfaces_msgs.msg import GoalDistance
+from hopper_sim.analysis import modal
 from hopper_sim.analysis.cli import main as analyze_main
 from hopper_sim.bench import bench
-from hopper_sim.body import modal
 from hopper_sim.common import contract
 from hopper_sim.launch import campaign, composed, trial_runner
 from hopper_sim.launch.demo import main as demo_main

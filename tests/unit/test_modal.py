@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hopper_sim.body.modal import analyse, free_vibration, spectral_peak
+from hopper_sim.analysis.modal import analyse, free_vibration, spectral_peak
 from hopper_sim.body.robot_params import load_robot_params
 
 

@@ -223,7 +223,7 @@ def test_quasi_static_settle_meets_the_static_solve_without_overshoot(params):
     (foot welded, solved from the spring and gravity torques) and never pass it by more
     than 8 % (measured: 5.2 % on the calibrated body, on P1, whose sag is the smallest);
     released under full gravity at once, the same body overshoots by over 40 %."""
-    from hopper_sim.body.modal import analyse
+    from hopper_sim.analysis.modal import analyse
 
     q_static = np.array(analyse(params).q0)
     pitch = [i for i, s in enumerate(spring_joints_of(params)) if s.kind == "pitch"]
