@@ -1,7 +1,7 @@
 """The graph's contract in one place (no rclpy): topic names, node names and their
 roles, the trial phases of ``TrialStatus.msg`` and the outcome of a trial's graph. Every
 module that names a topic, a node or a phase takes it from here; the QoS of each topic is
-in ``hopper_sim.common.qos``. See README "Topic contract".
+in ``hopper_sim.ros.qos``. See README "Topic contract".
 """
 
 from __future__ import annotations
@@ -167,10 +167,10 @@ ROLES = {
     )
 }  # fmt: skip
 CONTROLLER_ROLES = ("asm", "constant")
-# A trial's nodes in one process (hopper_sim.nodes.composed): the roles it can hold and
+# A trial's nodes in one process (hopper_sim.launch.composed): the roles it can hold and
 # the name of its process in a graph.
 COMPOSABLE_ROLES = ("sim", *CONTROLLER_ROLES, "recorder")
-COMPOSED_MODULE = "hopper_sim.nodes.composed"
+COMPOSED_MODULE = "hopper_sim.launch.composed"
 COMPOSED_PROCESS = "composed"
 
 
