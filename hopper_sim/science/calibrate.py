@@ -440,18 +440,20 @@ class Calibration:
                 w.writerow({k: _fmt(row.get(k, "")) for k in self.columns})
 
     def _save_state(self) -> None:
-        tmp = self.state_path.with_suffix(".tmp")
-        with open(tmp, "wb") as f:
-            pickle.dump(
-                {
-                    "cma": self.cma,
-                    "generation": self.generation,
-                    "reading": self.reading,
-                    "seed": self.seed,
-                },
-                f,
-            )
-        tmp.replace(self.state_path)
+        save_state(
+            self.state_path,
+            {"cma": self.cma, "generation": self.generation, "reading": self.reading,
+             "seed": self.seed},
+        )  # fmt: skip
+
+
+def save_state(path: Path, state: dict) -> None:
+    """A search's state pickled to ``path`` through a temporary file: a kill while
+    writing leaves the previous state whole (what ``--resume`` reads)."""
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "wb") as f:
+        pickle.dump(state, f)
+    tmp.replace(path)
 
 
 def write_probes(probes: list[dict], path: Path) -> None:

@@ -365,19 +365,11 @@ class Search:
         self.cma, self.generation, self.pending = st["cma"], st["generation"], st["pending"]
 
     def _save(self) -> None:
-        tmp = self.state_path.with_suffix(".tmp")
-        with open(tmp, "wb") as f:
-            pickle.dump(
-                {
-                    "cma": self.cma,
-                    "generation": self.generation,
-                    "pending": self.pending,
-                    "seed": self.seed,
-                    "names": self.names,
-                },
-                f,
-            )
-        tmp.replace(self.state_path)
+        calibrate.save_state(
+            self.state_path,
+            {"cma": self.cma, "generation": self.generation, "pending": self.pending,
+             "seed": self.seed, "names": self.names},
+        )  # fmt: skip
 
     def run(self, generations: int, jobs: int, log=print) -> None:
         def progress(kind, n=[0]):  # noqa: B006 - a counter across the run
