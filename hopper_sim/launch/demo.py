@@ -73,24 +73,22 @@ def defaults_line() -> str:
     )
 
 
+def _group(ap: argparse.ArgumentParser, title: str, adder) -> argparse._ArgumentGroup:
+    """The option group ``title``, described by its adder's docstring."""
+    return ap.add_argument_group(title, adder.__doc__)
+
+
+def _from_yaml(g, flag: str, kind, what: str, role: str, key: str) -> None:
+    """``flag`` overriding ``role``'s YAML ``key``; the help shows the YAML's default."""
+    g.add_argument(flag, type=kind, help=f"{what} (default: {yaml_default(role, key)})")
+
+
 def add_trial_options(ap: argparse.ArgumentParser) -> None:
     """What one trial runs: the controller, its noise, the goal, the clock."""
-    g = ap.add_argument_group(
-        "trial", "What one trial runs: the controller, its noise, the goal, the clock"
-    )
-    g.add_argument(
-        "--sigma",
-        type=finite_float,
-        help=f"ASM noise std (default: {yaml_default('asm', 'sigma')})",
-    )
-    g.add_argument(
-        "--duration",
-        type=finite_float,
-        help=f"sim seconds (default: {yaml_default('sim', 'duration_s')})",
-    )
-    g.add_argument(
-        "--seed", type=int, help=f"ASM noise seed (default: {yaml_default('asm', 'seed')})"
-    )
+    g = _group(ap, "trial", add_trial_options)
+    _from_yaml(g, "--sigma", finite_float, "ASM noise std", "asm", "sigma")
+    _from_yaml(g, "--duration", finite_float, "sim seconds", "sim", "duration_s")
+    _from_yaml(g, "--seed", int, "ASM noise seed", "asm", "seed")
     g.add_argument("--goal", type=finite_float, nargs=2, metavar=("X", "Y"), help="goal (m)")
     g.add_argument("--controller", choices=("asm", "constant", "none"), default="asm")
     g.add_argument("--omega", type=finite_float, help="rad/s for --controller constant")
@@ -120,7 +118,7 @@ def add_trial_options(ap: argparse.ArgumentParser) -> None:
 
 def add_recording_options(ap: argparse.ArgumentParser) -> None:
     """Where the trial is recorded, and what."""
-    g = ap.add_argument_group("recording", "Where the trial is recorded, and what")
+    g = _group(ap, "recording", add_recording_options)
     g.add_argument("--bag", type=Path, help="run directory (default bags/trial_<time>)")
     g.add_argument("--no-record", action="store_true", help="start no recorder")
     g.add_argument(
@@ -139,9 +137,7 @@ def add_recording_options(ap: argparse.ArgumentParser) -> None:
 
 def add_viewing_options(ap: argparse.ArgumentParser) -> None:
     """Watching the trial live (Foxglove) or afterwards (its video)."""
-    g = ap.add_argument_group(
-        "viewing", "Watching the trial live (Foxglove) or afterwards (its video)"
-    )
+    g = _group(ap, "viewing", add_viewing_options)
     g.add_argument(
         "--foxglove",
         type=int,
@@ -169,9 +165,7 @@ def add_viewing_options(ap: argparse.ArgumentParser) -> None:
 
 def add_experiment_options(ap: argparse.ArgumentParser) -> None:
     """Campaigns of trials: which experiment, its values, where it runs."""
-    g = ap.add_argument_group(
-        "experiments", "Campaigns of trials: which experiment, its values, where it runs"
-    )
+    g = _group(ap, "experiments", add_experiment_options)
     g.add_argument(
         "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
     )

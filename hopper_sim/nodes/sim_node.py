@@ -149,8 +149,11 @@ class SimNode(ComposableNode):
 
     # ------------------------------------------------------------------ start-up
     def _graph_ready(self) -> tuple[bool, str]:
-        if self.stepper.mode is Mode.LOCKSTEP and self.count_publishers(contract.ROTOR_COMMAND) < 1:
-            return False, "a controller publishing " + contract.ROTOR_COMMAND
+        if self.stepper.mode is Mode.LOCKSTEP and not self._controller_ready():
+            named = self.p["controller_node"]
+            return False, (f"'{named}'" if named else "a controller") + " publishing " + (
+                contract.ROTOR_COMMAND
+            )
         for node_name, topic in zip(
             self.p["wait_for_nodes"], self.p["wait_for_topics"], strict=True
         ):
@@ -166,6 +169,20 @@ class SimNode(ComposableNode):
                 if node_name not in {i.node_name for i in self.get_subscriptions_info_by_topic(t)}:
                     return False, f"subscription of '{node_name}' to {t}"
         return True, ""
+
+    def _controller_ready(self) -> bool:
+        """Lockstep starts once its controller can answer step 0. With a named controller
+        (``controller_node``) that is its own publisher and reading subscription: any other
+        publisher (a stranger on the domain) would start the trial early, and a lockstep
+        step answered only by strangers fails after the give-up time."""
+        named = self.p["controller_node"]
+        if not named:
+            return self.count_publishers(contract.ROTOR_COMMAND) >= 1
+        pubs = {i.node_name for i in self.get_publishers_info_by_topic(contract.ROTOR_COMMAND)}
+        if self.composes(contract.GOAL_DISTANCE):  # delivered in-process: not on the graph
+            return named in pubs
+        subs = {i.node_name for i in self.get_subscriptions_info_by_topic(contract.GOAL_DISTANCE)}
+        return named in pubs and named in subs
 
     def wait_for_graph(self) -> None:
         deadline = time.monotonic() + self.p["startup_timeout_s"]

@@ -16,10 +16,14 @@ one loop (``goal_approach.asm_trial``: the graph's trajectories bit for bit).
     One candidate of DIR (or the start) swept on the tuning or the held-out seeds.
 ``hopper-goal-search export --out DIR --candidate ID``
     The candidate's model file and the ``hopper-demo --params`` file that runs it.
+``hopper-goal-search map --out DIR [--points N] [--steps K]``
+    Where in the box sigma 150 beats sigma 50 (``goal_map``): a Sobol sample of the
+    volume and a slice over its two most influential unknowns.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import json
@@ -34,6 +38,7 @@ import numpy as np
 import yaml
 from cmaes import CMA
 
+from hopper_asm.asm import NoiseModel
 from hopper_sim.analysis.goal_score import goal_score
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
@@ -58,13 +63,17 @@ def facing_rad(x: dict) -> float:
 
 
 SCALES = ("motor_scale", "damping_scale")  # a check's perturbations (calibrate.variant)
+# A check's other reading of Eq. 12's noise (asm.py, NoiseModel): 1 = ``white``; absent,
+# asm_node.yaml's (``held``). Part of the candidate's id, not of its body.
+WHITE = "white_noise"
+NOT_BODY = ("facing", WHITE, *SCALES)
 
 
 def candidate_body(base: RobotParams, x: dict) -> RobotParams:
     """The robot of searched values ``x`` (``facing`` is a reading of the start, not of
     the body); the motor mass becomes the foot's density, M kept (``calibrate.body``);
     ``motor_scale`` / ``damping_scale``, where given, perturb the result (M kept)."""
-    p = calibrate.body(base, {}, {k: v for k, v in x.items() if k not in ("facing", *SCALES)})
+    p = calibrate.body(base, {}, {k: v for k, v in x.items() if k not in NOT_BODY})
     scales = {k: x[k] for k in SCALES if k in x}
     return calibrate.variant(p, scales)[0] if scales else p
 
@@ -112,8 +121,16 @@ def proxies_task(params: RobotParams) -> dict:
     return proxies(params, seed=trial_seed(50.0, 2000))
 
 
-def trial_task(params: RobotParams, sigma: float, seed: int, goal: tuple, duration_s: float):
-    return asm_trial(params, sigma, seed, duration_s, goal_m=goal).row
+def trial_task(
+    params: RobotParams, sigma: float, seed: int, goal: tuple, duration_s: float, asm=None
+):  # fmt: skip
+    """One trial's summary row; ``asm``: asm_node.yaml overrides (``noise_of``)."""
+    return asm_trial(params, sigma, seed, duration_s, goal_m=goal, asm_overrides=asm).row
+
+
+def noise_of(x: dict) -> dict | None:
+    """The ASM overrides of a candidate's noise reading (``WHITE``), or None."""
+    return {"noise_model": NoiseModel.WHITE.value} if x.get(WHITE) else None
 
 
 def _safe(fn, *args):
@@ -121,6 +138,21 @@ def _safe(fn, *args):
         return fn(*args)
     except RuntimeError as e:  # the body cannot stand (settle) or the ASM failed
         return {"error": str(e)}
+
+
+@contextlib.contextmanager
+def executor(jobs: int = 2, scheduler: str | None = None):
+    """Where the tasks run: ``jobs`` local worker processes, or the Dask cluster at the
+    ``scheduler`` address (its executor gives the same futures; nothing is shared but the
+    tasks' arguments and results)."""
+    if scheduler:
+        from distributed import Client
+
+        with Client(scheduler) as client, client.get_executor(pure=False) as pool:
+            yield pool
+    else:
+        with ProcessPoolExecutor(jobs) as pool:
+            yield pool
 
 
 # ------------------------------------------------------------------- the store
@@ -219,7 +251,7 @@ def evaluate(
         for sigma, _trial, seed in seeds(cfg, held_out):
             sweep[(c, "trial", sigma, seed)] = (
                 trial_task,
-                (bodies[c], sigma, seed, goal, cfg["duration_s"]),
+                (bodies[c], sigma, seed, goal, cfg["duration_s"], noise_of(row)),
             )
     run_tasks(pool, sweep, store, progress)
     for row in rows:
@@ -371,31 +403,30 @@ class Search:
              "seed": self.seed, "names": self.names},
         )  # fmt: skip
 
-    def run(self, generations: int, jobs: int, log=print) -> None:
+    def run(self, generations: int, pool, log=print) -> None:
+        """Generations up to ``generations`` in all, their tasks on ``pool``."""
+
         def progress(kind, n=[0]):  # noqa: B006 - a counter across the run
             n[0] += 1
             if kind == "trial" and n[0] % 8 == 0:
                 log(f"  {n[0]} tasks done")
 
-        with ProcessPoolExecutor(jobs) as pool:
-            while self.generation < generations:
-                if self.pending is None:  # asked and kept before it runs: a resume asks nothing new
-                    self.pending = [self.cma.ask() for _ in range(self.cma.population_size)]
-                    self._save()
-                    self.write_asked()
-                cands = [self.values(u) for u in self.pending]
-                rows = evaluate(pool, self.base, self.cfg, cands, self.store, progress=progress)
-                self.cma.tell(
-                    [(u, r["objective"]) for u, r in zip(self.pending, rows, strict=True)]
-                )
-                append_rows(self.csv_path, columns(self.names), rows, self.generation, self.names)
-                best = min(rows, key=lambda r: r["objective"])
-                log(
-                    f"generation {self.generation}: best objective "
-                    f"{best['objective']:.3f} ({best['cid']})"
-                )
-                self.generation, self.pending = self.generation + 1, None
+        while self.generation < generations:
+            if self.pending is None:  # asked and kept before it runs: a resume asks nothing new
+                self.pending = [self.cma.ask() for _ in range(self.cma.population_size)]
                 self._save()
+                self.write_asked()
+            cands = [self.values(u) for u in self.pending]
+            rows = evaluate(pool, self.base, self.cfg, cands, self.store, progress=progress)
+            self.cma.tell([(u, r["objective"]) for u, r in zip(self.pending, rows, strict=True)])
+            append_rows(self.csv_path, columns(self.names), rows, self.generation, self.names)
+            best = min(rows, key=lambda r: r["objective"])
+            log(
+                f"generation {self.generation}: best objective "
+                f"{best['objective']:.3f} ({best['cid']})"
+            )
+            self.generation, self.pending = self.generation + 1, None
+            self._save()
 
 
 # ------------------------------------------------------------------- command line
@@ -423,7 +454,8 @@ def cmd_search(args, cfg, base) -> int:
     elif s.csv_path.exists():
         raise ParameterError(f"{s.csv_path} exists: pass --resume or another --out")
     args.out.mkdir(parents=True, exist_ok=True)
-    s.run(args.generations, args.jobs)
+    with executor(args.jobs, args.dask_scheduler) as pool:
+        s.run(args.generations, pool)
     return 0
 
 
@@ -431,11 +463,13 @@ def cmd_score(args, cfg, base) -> int:
     x = find_candidate(args.out, cfg, args.candidate)
     x.update({k: v for k, v in (("motor_scale", args.motor_scale),
                                 ("damping_scale", args.damping_scale)) if v != 1.0})  # fmt: skip
+    if args.noise_model == NoiseModel.WHITE.value:
+        x[WHITE] = 1.0
     args.out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(args.out / "trials.jsonl")
     before = len(store.rows)
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.jobs) as pool:
+    with executor(args.jobs, args.dask_scheduler) as pool:
         row = evaluate(pool, base, cfg, [x], store, held_out=args.held_out, gate=False)[0]
     wall = time.perf_counter() - t0
     which = "held-out" if args.held_out else "tuning"
@@ -462,7 +496,9 @@ def cmd_score(args, cfg, base) -> int:
 
 def scale_label(x: dict) -> str:
     """``_motor1.1_damping0.9``-style suffix of a perturbed check ('' for the body)."""
-    return "".join(f"_{k.split('_')[0]}{x[k]:g}" for k in SCALES if k in x)
+    return "".join(f"_{k.split('_')[0]}{x[k]:g}" for k in SCALES if k in x) + (
+        "_white" if x.get(WHITE) else ""
+    )
 
 
 def write_sweep(d: Path, name: str, trials: list[dict]) -> None:
@@ -500,7 +536,7 @@ def cmd_screen(args, cfg, base) -> int:
             bodies[candidate_id(x)] = (x, candidate_body(base, x))
         except ParameterError:
             continue
-    with ProcessPoolExecutor(args.jobs) as pool:
+    with executor(args.jobs, args.dask_scheduler) as pool:
         run_tasks(
             pool,
             {(c, "proxies", None, None): (proxies_task, (p,)) for c, (_x, p) in bodies.items()},
@@ -545,6 +581,9 @@ def parse_args(argv):
     )
     common.add_argument("--model", default=None, help="base robot YAML (config/robot.yaml)")
     common.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    common.add_argument(
+        "--dask-scheduler", metavar="ADDRESS", help="run the tasks on a Dask cluster instead"
+    )
     s = sub.add_parser("search", parents=[common], help="CMA-ES on the tuning seeds")
     s.add_argument(
         "--generations", type=int, default=10, help="generations in all (resumed ones count)"
@@ -556,6 +595,12 @@ def parse_args(argv):
     c.add_argument("--held-out", action="store_true", help="on the held-out seeds (the check)")
     c.add_argument("--motor-scale", type=float, default=1.0, help="motor mass x this (M kept)")
     c.add_argument("--damping-scale", type=float, default=1.0, help="joint damping x this")
+    c.add_argument(
+        "--noise-model",
+        choices=[m.value for m in NoiseModel],
+        default=NoiseModel.HELD.value,
+        help="Eq. 12's noise reading (asm_node.yaml noise_model; default held)",
+    )
     h = sub.add_parser("shape", help="the goal score of a noise sweep's summary.csv")
     h.add_argument("summary", type=Path, help="summary.csv of hopper-demo --experiment noise-sweep")
     r = sub.add_parser("screen", parents=[common], help="proxies of bodies listed in a CSV")
@@ -565,12 +610,19 @@ def parse_args(argv):
     r.add_argument("--limit", type=int, default=None, help="the first N rows only")
     e = sub.add_parser("export", parents=[common], help="a candidate's robot.yaml and --params")
     e.add_argument("--candidate", default="best", help="start | best | a candidate id of OUT")
+    m = sub.add_parser("map", parents=[common], help="where sigma 150 beats 50 (goal_map)")
+    m.add_argument("--points", type=int, default=32, help="Sobol bodies over the box (32)")
+    m.add_argument("--steps", type=int, default=5, help="the slice's grid per axis (5)")
+    m.add_argument("--seed", type=int, default=1, help="the Sobol scramble's seed (1)")
+    m.add_argument("--centre", default="best", help="the slice's other values: start | best | ID")
     args = ap.parse_args(argv)
     scales = [getattr(args, k, 1.0) for k in SCALES]
     if not all(math.isfinite(v) and 0.5 <= v <= 2.0 for v in scales):
         ap.error("--motor-scale and --damping-scale must be in [0.5, 2]")
     if getattr(args, "jobs", 1) < 1 or getattr(args, "generations", 0) < 0:
         ap.error("--jobs must be >= 1 and --generations >= 0")
+    if getattr(args, "points", 2) < 2 or getattr(args, "steps", 2) < 2:
+        ap.error("--points and --steps must be >= 2")
     return args
 
 
@@ -589,11 +641,14 @@ def main(argv=None) -> int:
             return cmd_shape(args)
         cfg = load_config(args.config)
         base = load_robot_params(args.model)
+        from hopper_sim.science.goal_map import run_map  # it builds on this module
+
         return {
             "search": cmd_search,
             "score": cmd_score,
             "screen": cmd_screen,
             "export": cmd_export,
+            "map": run_map,
         }[args.verb](args, cfg, base)
     except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
         print(f"hopper-goal-search: {e}", file=sys.stderr)

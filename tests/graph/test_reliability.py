@@ -391,10 +391,14 @@ def test_a_stranger_never_drives_the_rotor_and_is_reported(graph, ros, tmp_path,
     status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
     rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
     pub = stranger(ros)
-    start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, mode == "lockstep")
     sim_p = {"duration_s": 3600.0, "mode": mode, "controller_node": contract.CONSTANT_NODE}
     waits = participant_waits(contract.GOAL_DISTANCE, contract.ROTOR_STATE, contract.TRIAL_STATUS)
     sim = start(graph, "sim", tmp_path, {**sim_p, **waits}, False)
+    if mode == "lockstep":  # the stranger is there first: the simulator waits for its own
+        ros.wait_matched(pub)
+        waiting = f"waiting for '{contract.CONSTANT_NODE}' publishing {contract.ROTOR_COMMAND}"
+        wait_for(lambda: waiting in sim.log_path.read_text(), 30, "the wait for the controller")
+    start(graph, "constant", tmp_path, {"omega_rad_s": 30.0}, mode == "lockstep")
     wanted = 40 if mode == "lockstep" else 100
 
     def counted() -> bool:  # and the controller's omega on the rotor (a volatile topic)
