@@ -32,7 +32,7 @@ from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.nodes.sim_messages import SimMessages
 from hopper_sim.nodes.sim_params import SIM_SPECS
-from hopper_sim.ros import qos
+from hopper_sim.ros import graph_wait, qos
 from hopper_sim.ros.intra_process import ComposableNode, IntraProcess
 from hopper_sim.ros.node_main import run_node
 from hopper_sim.ros.node_params import fail_parameter, node_parameters
@@ -148,41 +148,16 @@ class SimNode(ComposableNode):
         self.loop.on_recorder(sec * NS_PER_S + nsec)
 
     # ------------------------------------------------------------------ start-up
-    def _graph_ready(self) -> tuple[bool, str]:
-        if self.stepper.mode is Mode.LOCKSTEP and not self._controller_ready():
-            named = self.p["controller_node"]
-            return False, (f"'{named}'" if named else "a controller") + " publishing " + (
-                contract.ROTOR_COMMAND
-            )
-        for node_name, topic in zip(
-            self.p["wait_for_nodes"], self.p["wait_for_topics"], strict=True
-        ):
-            if topic == "*":
-                wanted = [
-                    t
-                    for t, _ in self.get_topic_names_and_types()
-                    if t not in contract.ROS_OWN_TOPICS and self.get_publishers_info_by_topic(t)
-                ]
-            else:
-                wanted = [topic]
-            for t in wanted:
-                if node_name not in {i.node_name for i in self.get_subscriptions_info_by_topic(t)}:
-                    return False, f"subscription of '{node_name}' to {t}"
-        return True, ""
-
-    def _controller_ready(self) -> bool:
-        """Lockstep starts once its controller can answer step 0. With a named controller
-        (``controller_node``) that is its own publisher and reading subscription: any other
-        publisher (a stranger on the domain) would start the trial early, and a lockstep
-        step answered only by strangers fails after the give-up time."""
-        named = self.p["controller_node"]
-        if not named:
-            return self.count_publishers(contract.ROTOR_COMMAND) >= 1
-        pubs = {i.node_name for i in self.get_publishers_info_by_topic(contract.ROTOR_COMMAND)}
-        if self.composes(contract.GOAL_DISTANCE):  # delivered in-process: not on the graph
-            return named in pubs
-        subs = {i.node_name for i in self.get_subscriptions_info_by_topic(contract.GOAL_DISTANCE)}
-        return named in pubs and named in subs
+    def _graph_missing(self) -> str:
+        """What the trial still waits for on the graph (``ros.graph_wait``), or ""."""
+        return graph_wait.missing(
+            self,
+            lockstep=self.stepper.mode is Mode.LOCKSTEP,
+            controller=self.p["controller_node"],
+            readings_composed=self.composes(contract.GOAL_DISTANCE),
+            wait_nodes=self.p["wait_for_nodes"],
+            wait_topics=self.p["wait_for_topics"],
+        )
 
     def wait_for_graph(self) -> None:
         deadline = time.monotonic() + self.p["startup_timeout_s"]
@@ -190,8 +165,8 @@ class SimNode(ComposableNode):
         while True:
             if not rclpy.ok():  # stopped by a signal while waiting: nothing to run
                 raise ExternalShutdownException
-            ok, what = self._graph_ready()
-            if ok:
+            what = self._graph_missing()
+            if not what:
                 return
             if time.monotonic() > deadline:
                 raise TimeoutError(

@@ -430,21 +430,26 @@ class Search:
 
 
 # ------------------------------------------------------------------- command line
+CANDIDATE_FILES = ("evaluations.csv", "screen.csv", "map.csv")  # where OUT lists bodies
+
+
 def find_candidate(out: Path, cfg: dict, which: str) -> dict:
     """Searched values of ``which``: "start" (the config's), "best" (the lowest objective
-    in OUT/evaluations.csv) or a candidate id there."""
+    in OUT/evaluations.csv) or a candidate id of OUT's evaluations, screen or map (a
+    screened body has no ``facing`` column: the calibration's reading, 0)."""
     names = list(cfg["search"])
     if which == "start":
         return {k: float(cfg["start"][k]) for k in names}
-    path = out / "evaluations.csv"
-    rows = list(csv.DictReader(open(path))) if path.exists() else []
-    if which == "best":
-        rows = sorted(rows, key=lambda r: float(r["objective"]))[:1]
-    else:
-        rows = [r for r in rows if r["cid"] == which][:1]
-    if not rows:
-        raise ParameterError(f"no candidate '{which}' in {path}")
-    return {k: float(rows[0][k]) for k in names}
+    for name in CANDIDATE_FILES if which != "best" else CANDIDATE_FILES[:1]:
+        path = out / name
+        rows = list(csv.DictReader(open(path))) if path.exists() else []
+        if which == "best":
+            rows = sorted(rows, key=lambda r: float(r["objective"]))[:1]
+        else:
+            rows = [r for r in rows if r["cid"] == which][:1]
+        if rows:
+            return {k: float(rows[0].get(k) or 0.0) for k in names}
+    raise ParameterError(f"no candidate '{which}' in {out} ({', '.join(CANDIDATE_FILES)})")
 
 
 def cmd_search(args, cfg, base) -> int:
