@@ -30,9 +30,7 @@ from scipy.stats import qmc, spearmanr
 
 from hopper_sim.analysis.goal_score import sigma_stats
 from hopper_sim.body.robot_params import RobotParams
-from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.science import goal_search as gs
-from hopper_sim.science.goal_approach import facing_goal
 
 CONTRAST = (50.0, 150.0)  # Fig. 9: sigma 150 closer to the goal than sigma 50
 PROXY_COLUMNS = ["fast_travel_deg", "fast_radius_m", "fast_speed_mm_s", "slow_heading_sd_deg",
@@ -59,26 +57,12 @@ def slice_points(cfg: dict, centre: dict, axes: tuple[str, str], steps: int) -> 
 def measure(pool, base: RobotParams, cfg: dict, cands: list[dict], store) -> list[dict]:
     """Per body: its statements, proxies and the contrast's two sigmas on the tuning seeds
     (no gate: the map covers the statements' failures too)."""
-    rows, bodies = [], {}
-    for x in cands:
-        cid = gs.candidate_id(x)
-        try:
-            bodies[cid] = gs.candidate_body(base, x)
-        except ParameterError as e:
-            rows.append({"cid": cid, **x, "note": f"invalid body: {e}"})
-            continue
-        rows.append({"cid": cid, **x})
+    rows, bodies = gs.bodies_of(base, cands)
     trials = [(s, seed) for s, _t, seed in gs.seeds(cfg, held_out=False) if s in CONTRAST]
-    tasks = {}
-    for cid, p in bodies.items():
-        tasks[(cid, "statements", None, None)] = (gs.statements_task, (p, cfg))
-        tasks[(cid, "proxies", None, None)] = (gs.proxies_task, (p,))
+    tasks = gs.probe_tasks(bodies, cfg)
     for r in rows:
         if r["cid"] in bodies:
-            goal = facing_goal(gs.facing_rad(r))
-            for s, seed in trials:
-                args = (bodies[r["cid"]], s, seed, goal, cfg["duration_s"])
-                tasks[(r["cid"], "trial", s, seed)] = (gs.trial_task, args)
+            tasks.update(gs.sweep_tasks(r, bodies[r["cid"]], cfg, trials))
     gs.run_tasks(pool, tasks, store)
     for r in rows:
         if r["cid"] in bodies:

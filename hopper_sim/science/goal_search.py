@@ -201,6 +201,38 @@ def run_tasks(pool, tasks: dict[tuple, tuple], store: TrialStore, progress=None)
 
 
 # ------------------------------------------------------------------- evaluation
+def bodies_of(base: RobotParams, cands: list[dict]) -> tuple[list[dict], dict]:
+    """One row per candidate (its id, values and facing reading, a ``note`` where the
+    model refuses the body) and the bodies the model takes, by id."""
+    rows, bodies = [], {}
+    for x in cands:
+        cid = candidate_id(x)
+        row = {"cid": cid, **x, "facing_rad": facing_rad(x)}
+        try:
+            bodies[cid] = candidate_body(base, x)
+        except ParameterError as e:
+            row["note"] = f"invalid body: {e}"
+        rows.append(row)
+    return rows, bodies
+
+
+def probe_tasks(bodies: dict, cfg: dict) -> dict[tuple, tuple]:
+    """Each body's statements runs and proxies: the seconds-long tasks before a sweep."""
+    tasks = {(c, "statements", None, None): (statements_task, (p, cfg)) for c, p in bodies.items()}
+    tasks.update({(c, "proxies", None, None): (proxies_task, (p,)) for c, p in bodies.items()})
+    return tasks
+
+
+def sweep_tasks(row: dict, body: RobotParams, cfg: dict, trials) -> dict[tuple, tuple]:
+    """The 250 s trials of one candidate's sweep, one per (sigma, seed) of ``trials``,
+    from its facing reading and noise reading (``row``)."""
+    goal, asm = facing_goal(row["facing_rad"]), noise_of(row)
+    return {
+        (row["cid"], "trial", s, seed): (trial_task, (body, s, seed, goal, cfg["duration_s"], asm))
+        for s, seed in trials
+    }
+
+
 def evaluate(
     pool, base, cfg: dict, cands: list[dict], store: TrialStore, held_out=False, progress=None,
     gate=True,
@@ -208,27 +240,12 @@ def evaluate(
     """One row per candidate: its statements, proxies and (under the gate, or always
     where ``gate`` is False) its sweep's score on the tuning (or held-out) seeds; the
     objective the search minimises."""
-    bodies, rows = {}, []
-    for x in cands:
-        cid = candidate_id(x)
-        row = {"cid": cid, **x, "facing_rad": facing_rad(x)}
-        try:
-            bodies[cid] = candidate_body(base, x)
-        except ParameterError as e:
-            row.update(objective=INVALID, note=f"invalid body: {e}")
-        rows.append(row)
-    run_tasks(
-        pool,
-        {
-            **{
-                (c, "statements", None, None): (statements_task, (p, cfg))
-                for c, p in bodies.items()
-            },
-            **{(c, "proxies", None, None): (proxies_task, (p,)) for c, p in bodies.items()},
-        },
-        store,
-        progress,
-    )
+    rows, bodies = bodies_of(base, cands)
+    for row in rows:
+        if row["cid"] not in bodies:
+            row["objective"] = INVALID
+    run_tasks(pool, probe_tasks(bodies, cfg), store, progress)
+    trials = [(sigma, seed) for sigma, _trial, seed in seeds(cfg, held_out)]
     sweep = {}
     for row in rows:
         c = row["cid"]
@@ -247,12 +264,7 @@ def evaluate(
                 objective=NOT_SWEPT + st.get("statements", INVALID), note="not swept: statements"
             )
             continue
-        goal = facing_goal(row["facing_rad"])
-        for sigma, _trial, seed in seeds(cfg, held_out):
-            sweep[(c, "trial", sigma, seed)] = (
-                trial_task,
-                (bodies[c], sigma, seed, goal, cfg["duration_s"], noise_of(row)),
-            )
+        sweep.update(sweep_tasks(row, bodies[c], cfg, trials))
     run_tasks(pool, sweep, store, progress)
     for row in rows:
         if "objective" not in row:
@@ -431,6 +443,7 @@ class Search:
 
 # ------------------------------------------------------------------- command line
 CANDIDATE_FILES = ("evaluations.csv", "screen.csv", "map.csv")  # where OUT lists bodies
+SCREENED = {"facing": 0.0}  # the calibration's reading of the start for a screened body
 
 
 def find_candidate(out: Path, cfg: dict, which: str) -> dict:
@@ -440,15 +453,16 @@ def find_candidate(out: Path, cfg: dict, which: str) -> dict:
     names = list(cfg["search"])
     if which == "start":
         return {k: float(cfg["start"][k]) for k in names}
-    for name in CANDIDATE_FILES if which != "best" else CANDIDATE_FILES[:1]:
+    for name in CANDIDATE_FILES[:1] if which == "best" else CANDIDATE_FILES:
         path = out / name
         rows = list(csv.DictReader(open(path))) if path.exists() else []
         if which == "best":
             rows = sorted(rows, key=lambda r: float(r["objective"]))[:1]
         else:
             rows = [r for r in rows if r["cid"] == which][:1]
-        if rows:
-            return {k: float(rows[0].get(k) or 0.0) for k in names}
+        if rows:  # a screened body has no facing column: SCREENED's
+            return {k: float(rows[0].get(k) or SCREENED[k] if k in SCREENED else rows[0][k])
+                    for k in names}  # fmt: skip
     raise ParameterError(f"no candidate '{which}' in {out} ({', '.join(CANDIDATE_FILES)})")
 
 
@@ -530,26 +544,18 @@ def cmd_screen(args, cfg, base) -> int:
                 n: float(r[n]) if r.get(n) not in (None, "") else float(cfg["start"][n])
                 for n in names
             },
-            "facing": 0.0,
+            **SCREENED,
         }
         for r in src
     ]
     store = TrialStore(args.out / "trials.jsonl")
-    bodies = {}
-    for x in cands:
-        try:
-            bodies[candidate_id(x)] = (x, candidate_body(base, x))
-        except ParameterError:
-            continue
+    rows, bodies = bodies_of(base, cands)  # a body the model refuses is left out
     with executor(args.jobs, args.dask_scheduler) as pool:
-        run_tasks(
-            pool,
-            {(c, "proxies", None, None): (proxies_task, (p,)) for c, (_x, p) in bodies.items()},
-            store,
-        )
+        tasks = {(c, "proxies", None, None): (proxies_task, (p,)) for c, p in bodies.items()}
+        run_tasks(pool, tasks, store)
     cols = ["cid", *names, *PROXIES[4:]]
     rows = [
-        {"cid": c, **x, **store.rows[(c, "proxies", None, None)]} for c, (x, _p) in bodies.items()
+        {**r, **store.rows[(r["cid"], "proxies", None, None)]} for r in rows if r["cid"] in bodies
     ]
     append_rows(args.out / "screen.csv", ["generation", "index", *cols, "error"], rows, -1, names)
     print(f"screened {len(rows)} bodies into {args.out / 'screen.csv'}")
