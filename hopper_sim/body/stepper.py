@@ -79,6 +79,7 @@ class WallTime:
     publish_s: float = 0.0
     wait_s: float = 0.0
     recorder_wait_s: float = 0.0  # lockstep: held for a recorder behind its publishers
+    behind_s: float = 0.0  # real time: lag dropped in periods that ran late
     round_trips_s: RoundTrips = field(default_factory=RoundTrips)
 
     def __post_init__(self):
@@ -94,6 +95,7 @@ class WallTime:
             "publish_s": self.publish_s,
             "wait_s": self.wait_s,
             "recorder_wait_s": self.recorder_wait_s,
+            "behind_s": self.behind_s,
         }
         if self.round_trips_s:
             p50, p99 = self.round_trips_s.percentiles([50, 99])

@@ -13,8 +13,9 @@ still running, a wall clock, a logger. The loop holds the rules and the trial's 
 - the hold: before each reading, a lockstep trial waits while the recorder's live metrics
   are more than ``recorder_max_lag_s`` behind; a recorder that takes nothing for
   ``RECORDER_STALL_S`` is not waited for again;
-- real time: the periods are paced by the wall clock; the stepper's watchdog stops and
-  resumes the rotor;
+- real time: the periods are paced by the wall clock (a period that runs late takes the
+  commands that came, and a lag of more than a period is dropped, not caught up); the
+  stepper's watchdog stops and resumes the rotor;
 - the finish: the final status, the wait for the recorder to take it, the timing report.
 """
 
@@ -220,12 +221,24 @@ class TrialLoop:
             if sim.phase is not Phase.RUNNING:
                 return
             ports.deliver()  # composed: now, even in a period that runs late
+            if (lag := now() - wall0 - r.time_s / rtf) > self.control_dt_s / rtf:
+                # more than a period behind: the lag is dropped, not caught up, so sim time
+                # never runs ahead of the wall clock (a burst would age the controller's
+                # commands in sim time faster than the watchdog's wall clock does)
+                wall0 += lag
+                stepper.wall.behind_s += lag
             target = wall0 + (r.time_s + self.control_dt_s) / rtf
+            if target <= now():
+                ports.spin(0.0)  # a period that runs late still takes the commands that came
             while (remaining := target - now()) > 0:
                 ports.spin(min(remaining, 0.01))
-            omega, event = stepper.realtime_command(now())
+            omega, event = stepper.realtime_command(t := now())
             if event is Watchdog.TIMED_OUT:
-                ports.log.warning(f"no rotor command for {stepper.timeout_s:g} s: rotor stopped")
+                age_s = t - stepper.last_command_s
+                ports.log.warning(
+                    f"no rotor command for {age_s:.3f} s (limit {stepper.timeout_s:g} s): "
+                    "rotor stopped"
+                )
                 ports.publish_status(Phase.COMMAND_TIMEOUT, "command_timeout")
             elif event is Watchdog.RESUMED:
                 ports.log.info("fresh rotor commands: resuming")

@@ -73,6 +73,9 @@ def ros_env(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str
     env["PYTHONUNBUFFERED"] = "1"
     # Line-buffered node logs so a failing node's last words reach its log file.
     env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "1")
+    # A node that dies on a signal (a crash in a native library) leaves the Python stack
+    # of every thread in its log.
+    env.setdefault("PYTHONFAULTHANDLER", "1")
     return env
 
 

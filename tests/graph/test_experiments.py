@@ -520,7 +520,8 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     as processes or composed."""
     out = subprocess.run(
         [sys.executable, "-m", "hopper_sim.bench.bench", "--duration", "2", "--campaign", "",
-         "--repeats", "1", "--calibration-jobs", "0"],  # row 9: tests/unit/test_calibrate.py
+         "--repeats", "1", "--calibration-jobs", "0", "--goal-jobs", "0"],
+        # row 9: tests/unit/test_calibrate.py; row 10: tests/graph/test_goal_search.py
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr

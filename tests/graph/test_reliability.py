@@ -30,25 +30,25 @@ from hopper_sim.ros import qos
 
 TIMEOUT_S = 0.5
 PERIOD_S = 0.05
+STOP_LINE = re.compile(r"no rotor command for ([0-9.]+) s \(limit ")
 
 
 def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
-    """Real-time mode: SIGSTOP of the controller -> rotor 0 within timeout + one period
-    and PHASE_COMMAND_TIMEOUT; SIGCONT -> commands resume; SIGKILL -> stopped again.
+    """Real-time mode: SIGSTOP of the controller -> rotor 0 and PHASE_COMMAND_TIMEOUT, never
+    before the limit; SIGCONT -> commands resume; SIGKILL -> stopped again.
 
-    The delay is measured on the simulator's own clock (stamps, real-time factor 1):
-    from the newest command it was sent to the first RotorState with the rotor at 0. A
-    wall-clock measure in this process would add its own scheduling delays on a loaded
-    machine; the wall clock still bounds the whole thing loosely."""
+    The command's age at the stop is the simulator's own measure (its log line): from the
+    wall time it took the newest command to the check that stopped the rotor, so it is
+    above the limit whatever the load. How soon after the limit the check comes (the next
+    period) is pinned with a fake clock in the trial loop's unit test; here the wall clock
+    only bounds the whole thing loosely, since stamps and this process's own clock both
+    carry the load's scheduling delays (the controller's stamps are its reading's time)."""
     from test_graph import start
 
     rotor = ros.collect(RotorState, contract.ROTOR_STATE, qos.STREAM)
     status = ros.collect(TrialStatus, contract.TRIAL_STATUS, qos.CONTROL)
-    cmds = ros.collect(RotorCommand, contract.ROTOR_COMMAND, qos.CONTROL)
     ctl = start(graph, "constant", tmp_path, {"omega_rad_s": 33.0}, True)
-    # matched with the controller's publisher first: its commands are the measure
-    ros.wait_publishers_matched(contract.ROTOR_COMMAND, timeout_s=30)
-    start(
+    sim = start(
         graph,
         "sim",
         tmp_path,
@@ -56,7 +56,7 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
             "mode": "realtime",
             "duration_s": 60.0,
             "command_timeout_s": TIMEOUT_S,
-            **participant_waits(contract.ROTOR_STATE, contract.ROTOR_COMMAND),
+            **participant_waits(contract.ROTOR_STATE, contract.TRIAL_STATUS),
         },
         False,
     )
@@ -66,18 +66,19 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
         zeros = [r for r in rotor[n_before:] if r.commanded_omega_rad_s == 0.0]
         return zeros[0] if zeros else None
 
+    def stop_ages_s() -> list[float]:
+        return [float(a) for a in STOP_LINE.findall(sim.log_path.read_text())]
+
     for how in ("SIGSTOP", "SIGKILL"):
         n, n_status = len(rotor), len(status)  # this round's reports, not the previous one's
+        n_lines = len(stop_ages_s())
         t_kill = time.monotonic()
         os.kill(ctl.pid, getattr(signal, how))
-        stop = wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
+        wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
         assert time.monotonic() - t_kill < 5.0, how
-        last_cmd_ns = max(stamp_ns(c.header.stamp) for c in cmds)
-        delay_s = (stamp_ns(stop.header.stamp) - last_cmd_ns) / 1e9
-        # The watchdog waits its timeout (wall time: under load sim time may lag it, hence
-        # half of it as the floor) and acts within a period; RotorState is sampled once a
-        # period, so the stop may show a period late.
-        assert TIMEOUT_S / 2 <= delay_s <= TIMEOUT_S + 2 * PERIOD_S, (how, delay_s)
+        wait_for(lambda k=n_lines: stop_ages_s()[k:], 5, f"the simulator's stop line ({how})")
+        # every stop the simulator made, at start-up too, came after the limit
+        assert all(age > TIMEOUT_S for age in stop_ages_s()), (how, stop_ages_s())
         wait_for(
             lambda n_status=n_status: any(
                 s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status[n_status:]

@@ -30,10 +30,11 @@ TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["
 
 pytestmark = pytest.mark.slow
 # The knobs may make a soak longer, never vacuous: at least 10 cycles and 5 kills. The
-# defaults keep the whole suite under ~12 min on CI's 2 cores (measured: 50 cycles took
-# 248 s and 20 kills 129 s, half the suite); HOPPER_SOAK_CYCLES=200 for a long soak.
-CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 35)))
-KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 14)))
+# defaults keep the whole suite well inside CI's budget on its 2 cores (measured here: a
+# cold-start cycle 5.7 s, a kill 7.3 s; 35 cycles and 14 kills were 300 s of a 17 min
+# suite, and CI's machine ran 1.27x slower); HOPPER_SOAK_CYCLES=200 for a long soak.
+CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 20)))
+KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 8)))
 DURATION_S = 1.0
 
 
@@ -58,7 +59,8 @@ def test_cold_starts_lose_nothing_and_leave_nothing(tmp_path):
             assert trial.wait() == Outcome(Status.FINISHED), i
         finally:
             codes = trial.stop()
-        assert set(codes.values()) == {0}, (i, codes)
+        tails = {n.name: n.log_tail(40) for n in trial.graph.nodes if codes.get(n.name)}
+        assert set(codes.values()) == {0}, (i, codes, tails)
         assert not trial.graph.alive()
         log = (run / "logs" / "sim.log").read_text()
         started = float(re.search(r"\[(\d+\.\d+)\] \[hopper_sim\]: starting trial", log).group(1))

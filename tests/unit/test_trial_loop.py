@@ -305,5 +305,27 @@ def test_realtime_is_paced_by_the_wall_clock_and_the_watchdog_stops_and_resumes(
     # 0.075 s old at period 6's, stopped; fresh again with reading 10
     assert loop.sim.applied == [30.0] * 6 + [0.0] * 4 + [30.0] * 2
     assert world.of("status") == [("status", Phase.COMMAND_TIMEOUT, "command_timeout")]
-    assert world.warnings() == ["no rotor command for 0.06 s: rotor stopped"]
+    assert world.warnings() == ["no rotor command for 0.075 s (limit 0.06 s): rotor stopped"]
     assert ("info", "fresh rotor commands: resuming") in world.logs
+
+
+def test_realtime_drops_a_lag_instead_of_catching_up_and_still_takes_commands():
+    """A period that takes 0.2 s of wall time (four periods at real time): the periods after
+    it are paced from where it ended, not run back to back, and the commands that came
+    during it are taken in the late period (no false watchdog stop)."""
+    world = World(answer(), composed=False)
+    loop = make(world, steps=8, mode=Mode.REALTIME, timeout_s=0.5)
+
+    def slow_once(omega: float, advance=loop.sim.advance) -> list:
+        if loop.sim.step == 2:
+            world.t += 0.2
+        return advance(omega)
+
+    loop.sim.advance = slow_once
+    loop.run()
+    starts = [t - 100.0 for _k, _step, t in world.of("reading")]
+    # periods 0-2 on time; period 2 ends 0.2 s late; from there every 0.05 s again
+    assert starts[:3] == pytest.approx([0.0, 0.05, 0.10])
+    assert list(np.diff(starts[3:])) == pytest.approx([DT_S] * 5)
+    assert loop.stepper.wall.behind_s == pytest.approx(0.2)
+    assert loop.sim.applied == [30.0] * 8 and not world.warnings()
