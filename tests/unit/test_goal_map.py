@@ -71,3 +71,19 @@ def test_the_picture_is_written(tmp_path):
     vol = [_body(0.3, 0.6, -0.1), _body(0.7, 0.2, 0.1)]
     goal_map.plot(tmp_path / "map.png", vol, sl, ("a", "b"), 2)
     assert (tmp_path / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_body_read_back_from_the_map_is_the_one_it_ran(tmp_path):
+    """``score --candidate <map id>`` finds the map's row and rebuilds the same values, so
+    the same id: the map writes its unknowns to the last bit."""
+    from hopper_sim.science.goal_search import candidate_id, find_candidate
+
+    cfg = load_config()
+    names = list(cfg["search"])
+    rows = []
+    for p in goal_map.sobol_points(cfg, 4, seed=5):
+        rows.append({"part": "volume", "cid": candidate_id(p), **p, "statements": 0.1})
+    goal_map.write_csv(tmp_path / "map.csv", rows, names)
+    for r in rows:
+        x = find_candidate(tmp_path, cfg, r["cid"])
+        assert x == {k: r[k] for k in names} and candidate_id(x) == r["cid"]
