@@ -36,6 +36,10 @@ pytestmark = pytest.mark.slow
 CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 20)))
 KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 8)))
 DURATION_S = 1.0
+# pytest-timeout's limit grows with the knobs (a cycle takes ~6 s, a kill ~7 s here), so a
+# long soak is not cut off by the suite's 600 s; a hung cycle still ends the test.
+CYCLES_TIMEOUT = pytest.mark.timeout(max(600, 30 * CYCLES))
+KILLS_TIMEOUT = pytest.mark.timeout(max(600, 40 * KILLS))
 
 
 def shm_files() -> set[str]:
@@ -46,6 +50,7 @@ def report(line: str) -> None:
     print(line, file=sys.__stdout__, flush=True)  # shown even when pytest captures output
 
 
+@CYCLES_TIMEOUT
 def test_cold_starts_lose_nothing_and_leave_nothing(tmp_path):
     steps = round(DURATION_S / 0.05)
     shm_before = shm_files()
@@ -81,6 +86,7 @@ def test_cold_starts_lose_nothing_and_leave_nothing(tmp_path):
     )
 
 
+@KILLS_TIMEOUT
 def test_recorder_killed_at_random_times_keeps_all_older_than_the_flush(tmp_path):
     """SIGKILL of the recorder at a random time, KILLS times: every reading the test
     participant had 1.3 s (one flush period and a margin) before the kill is in the bag;
