@@ -10,6 +10,7 @@ shrinks, switch to the other one when it grows.
         .venv/bin/python hopper_asm/examples/outside_controller.py
 """
 
+import signal
 import sys
 
 import rclpy
@@ -26,6 +27,11 @@ FREQUENCIES_RAD_S = (27.5, 42.5)  # the paper's two behavioural primitives (Sec.
 
 
 def main() -> int:
+    # Ctrl-C / SIGTERM: rclpy's own handler shuts the context down and spin ends with
+    # ExternalShutdownException. Python's handler is silenced first, so no KeyboardInterrupt
+    # is raised at a random point inside rclpy, which can leave the process unable to stop.
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: None)
     rclpy.init(args=sys.argv)
     node = rclpy.create_node("outside_controller")
     pub = node.create_publisher(RotorCommand, "/hopper/rotor_command", CONTROL_QOS)
