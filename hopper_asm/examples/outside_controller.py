@@ -27,9 +27,10 @@ FREQUENCIES_RAD_S = (27.5, 42.5)  # the paper's two behavioural primitives (Sec.
 
 
 def main() -> int:
-    # Ctrl-C / SIGTERM: rclpy's own handler shuts the context down and spin ends with
-    # ExternalShutdownException. Python's handler is silenced first, so no KeyboardInterrupt
-    # is raised at a random point inside rclpy, which can leave the process unable to stop.
+    # Ctrl-C / SIGTERM: rclpy's own handler shuts the context down and the loop below ends.
+    # Python's handler is silenced, so no KeyboardInterrupt is raised at a random point
+    # inside rclpy; the bounded waits end the loop even if the wake-up is lost (seen once:
+    # a plain rclpy.spin waited for ever after a SIGINT).
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: None)
     rclpy.init(args=sys.argv)
@@ -51,7 +52,8 @@ def main() -> int:
 
     node.create_subscription(GoalDistance, "/hopper/goal_distance", on_reading, CONTROL_QOS)
     try:
-        rclpy.spin(node)
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.5)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

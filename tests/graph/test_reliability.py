@@ -504,7 +504,13 @@ def test_run_demo_with_an_outside_controller_and_no_recorder(tmp_path):
             finish(demo, timeout_s=0)
         if outside is not None:
             outside.send_signal(signal.SIGINT)
-            outside.wait(timeout=30)
+            try:
+                outside.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                outside.kill()  # nothing left running, then the failure
+                outside.wait()
+                pytest.fail("the outside controller did not stop within 30 s of SIGINT")
+    assert outside.returncode == 0, outside.stderr.read()
     assert demo.returncode == 0, err
     assert "commands applied 20; rejected: non-finite 0, out of range 0, stale 0" in out
     assert "readings 21," in out  # the monitor's live metrics (no bag to read)
