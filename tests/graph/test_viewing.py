@@ -49,7 +49,15 @@ def live(tmp_path_factory):
         controller="constant",
         foxglove=True,
         overrides={
-            "sim": {"duration_s": DURATION_S, "mode": "realtime"},
+            # real time does not wait for a controller: the trial starts once the constant
+            # controller takes the readings, so the rotor turns from the first period, not
+            # after a controller slow to start (seen: a view's first 1 s with the rotor still)
+            "sim": {
+                "duration_s": DURATION_S,
+                "mode": "realtime",
+                "wait_for_nodes": [contract.CONSTANT_NODE],
+                "wait_for_topics": [contract.GOAL_DISTANCE],
+            },
             "constant": {"omega_rad_s": 42.5},
             "foxglove": {"port": 0, "port_file": str(port_file)},
         },
