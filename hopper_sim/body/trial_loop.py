@@ -13,9 +13,9 @@ still running, a wall clock, a logger. The loop holds the rules and the trial's 
 - the hold: before each reading, a lockstep trial waits while the recorder's live metrics
   are more than ``recorder_max_lag_s`` behind; a recorder that takes nothing for
   ``RECORDER_STALL_S`` is not waited for again;
-- real time: the periods are paced by the wall clock (a period that runs late takes the
-  commands that came, and a lag of more than a period is dropped, not caught up); the
-  stepper's watchdog stops and resumes the rotor;
+- real time: the periods are paced by the wall clock (a lag of more than a period is
+  dropped, not caught up, so every period waits for and takes the commands that came);
+  the stepper's watchdog stops and resumes the rotor;
 - the finish: the final status, the wait for the recorder to take it, the timing report.
 """
 
@@ -228,8 +228,6 @@ class TrialLoop:
                 wall0 += lag
                 stepper.wall.behind_s += lag
             target = wall0 + (r.time_s + self.control_dt_s) / rtf
-            if target <= now():
-                ports.spin(0.0)  # a period that runs late still takes the commands that came
             while (remaining := target - now()) > 0:
                 ports.spin(min(remaining, 0.01))
             omega, event = stepper.realtime_command(t := now())

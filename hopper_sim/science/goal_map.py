@@ -140,16 +140,9 @@ def write_csv(path: Path, rows: list[dict], names: list[str]) -> None:
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, cols, extrasaction="ignore")
         w.writeheader()
-        # the unknowns to the last bit: a row read back (``score --candidate``) is the body
-        # the map ran, with the map's id
-        exact = set(names)
-        w.writerows(
-            {
-                k: repr(v) if k in exact and isinstance(v, float) else gs._fmt(v)
-                for k, v in r.items()
-            }
-            for r in rows
-        )
+        # the unknowns to the last bit: a map id read back (``score --candidate``) is the
+        # body the map ran
+        w.writerows(gs.csv_row(r, set(names)) for r in rows)
 
 
 def plot(path: Path, vol: list[dict], sl: list[dict], axes: tuple[str, str], steps: int) -> None:

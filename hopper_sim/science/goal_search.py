@@ -345,22 +345,21 @@ def _fmt(v):
     return f"{v:.6g}" if isinstance(v, float) else v
 
 
+def csv_row(row: dict, exact=()) -> dict:
+    """A row's cells: the ``exact`` columns (the searched values) to the last bit, so that
+    a candidate read back is the body that ran; other floats to 6 digits."""
+    return {k: repr(v) if k in exact and isinstance(v, float) else _fmt(v) for k, v in row.items()}
+
+
 def append_rows(path: Path, cols: list[str], rows: list[dict], generation: int, exact=()) -> None:
-    """Rows appended to a CSV (header first); the ``exact`` columns (the searched values)
-    written to the last bit, so that a candidate read back is the body that ran."""
+    """Rows appended to a CSV (header first), the ``exact`` columns to the last bit."""
     new = not path.exists()
     with open(path, "a", newline="") as f:
         w = csv.DictWriter(f, cols, extrasaction="ignore")
         if new:
             w.writeheader()
         for i, r in enumerate(rows):
-            row = {"generation": generation, "index": i, **r}
-            w.writerow(
-                {
-                    k: repr(v) if k in exact and isinstance(v, float) else _fmt(v)
-                    for k, v in row.items()
-                }
-            )
+            w.writerow(csv_row({"generation": generation, "index": i, **r}, exact))
 
 
 class Search:
