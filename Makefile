@@ -25,7 +25,7 @@ ROS_BUILD_ENV := AMENT_PREFIX_PATH=$(CURDIR)/$(VENV) _ROS_WHEELS_BOOTSTRAP_COMPL
 DEMO_ARGS ?=
 TEST_ARGS ?=
 
-.PHONY: setup demo test lint clean distclean foxglove-js check-foxglove
+.PHONY: setup demo test soak lint clean distclean foxglove-js check-foxglove
 
 setup: $(MSGS_STAMP) $(TF2_STAMP) $(STEP_LIB) $(FLOW_LIB)
 
@@ -71,8 +71,13 @@ $(FLOW_LIB): $(DEPS_STAMP) $(FLOW_SRC) hopper_asm/native_flow.py
 demo: setup
 	$(PY) run_demo.py $(DEMO_ARGS)
 
+# --durations: the slowest tests in every run's output, to keep the suite inside CI's budget
 test: setup foxglove-js
-	$(PY) -m pytest $(TEST_ARGS)
+	$(PY) -m pytest --durations=15 $(TEST_ARGS)
+
+# The soak tests at length (100 cold starts, 30 recorder kills: about 15 min here).
+soak: setup
+	HOPPER_SOAK_CYCLES=100 HOPPER_SOAK_KILLS=30 $(PY) -m pytest tests/graph/test_soak.py $(TEST_ARGS)
 
 # Foxglove's JavaScript readers for the bag check (tests/foxglove_js, locked by its
 # package-lock.json); only where Node.js is installed, as the test says when it is not.

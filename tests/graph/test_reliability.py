@@ -77,8 +77,10 @@ def test_watchdog_stops_the_rotor_and_resumes(graph, ros, tmp_path):
         wait_for(lambda n=n: stopped_after(n), 10, f"the rotor stopped after {how}")
         assert time.monotonic() - t_kill < 5.0, how
         wait_for(lambda k=n_lines: stop_ages_s()[k:], 5, f"the simulator's stop line ({how})")
-        # every stop the simulator made, at start-up too, came after the limit
-        assert all(age > TIMEOUT_S for age in stop_ages_s()), (how, stop_ages_s())
+        # every stop the simulator made, at start-up too, came after the limit; the line
+        # prints the age to the millisecond, so an age just above the limit reads as the
+        # limit itself ("0.500"), while one a millisecond short of it reads below it
+        assert all(age >= TIMEOUT_S for age in stop_ages_s()), (how, stop_ages_s())
         wait_for(
             lambda n_status=n_status: any(
                 s.phase == TrialStatus.PHASE_COMMAND_TIMEOUT for s in status[n_status:]

@@ -31,10 +31,10 @@ TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["
 pytestmark = pytest.mark.slow
 # The knobs may make a soak longer, never vacuous: at least 10 cycles and 5 kills. The
 # defaults keep the whole suite well inside CI's budget on its 2 cores (measured here: a
-# cold-start cycle 5.7 s, a kill 7.3 s; 35 cycles and 14 kills were 300 s of a 17 min
-# suite, and CI's machine ran 1.27x slower); HOPPER_SOAK_CYCLES=200 for a long soak.
-CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 20)))
-KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 8)))
+# cold-start cycle 5.7 s, a kill 7.3 s; 20 cycles and 8 kills were 180 s of a 12 min
+# suite, and CI's machine has run it up to 1.8x slower); `make soak` runs the long ones.
+CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 12)))
+KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 5)))
 DURATION_S = 1.0
 # pytest-timeout's limit grows with the knobs (a cycle takes ~6 s, a kill ~7 s here), so a
 # long soak is not cut off by the suite's 600 s; a hung cycle still ends the test.
