@@ -71,11 +71,13 @@ $(FLOW_LIB): $(DEPS_STAMP) $(FLOW_SRC) hopper_asm/native_flow.py
 demo: setup
 	$(PY) run_demo.py $(DEMO_ARGS)
 
-# --durations: the slowest tests in every run's output, to keep the suite inside CI's budget
+# Everything but the soaks of many minutes (marker soak); --durations prints the slowest
+# tests in every run's output, to keep the suite inside CI's budget.
 test: setup foxglove-js
-	$(PY) -m pytest --durations=15 $(TEST_ARGS)
+	$(PY) -m pytest -m "not soak" --durations=15 $(TEST_ARGS)
 
-# The soak tests at length (100 cold starts, 30 recorder kills: about 15 min here).
+# The soak tests at length: 100 cold starts, 30 recorder kills, a 1700 s trial's memory
+# (about 15 min here).
 soak: setup
 	HOPPER_SOAK_CYCLES=100 HOPPER_SOAK_KILLS=30 $(PY) -m pytest tests/graph/test_soak.py $(TEST_ARGS)
 

@@ -1,5 +1,7 @@
-"""Long fault runs (marker ``slow``; .ci/run runs them): repeated cold starts and stops,
-and the recorder killed at random times."""
+"""Long fault runs (marker ``slow``): repeated cold starts and stops, the recorder killed
+at random times, and a long trial's memory. ``make test`` runs the first two at smoke
+length (their assertions, a few cycles) and leaves the memory run (marker ``soak``) out;
+``make soak`` runs all three at length."""
 
 from __future__ import annotations
 
@@ -29,12 +31,13 @@ from hopper_sim.recording.replay import load as replay_load
 TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])
 
 pytestmark = pytest.mark.slow
-# The knobs may make a soak longer, never vacuous: at least 10 cycles and 5 kills. The
-# defaults keep the whole suite well inside CI's budget on its 2 cores (measured here: a
-# cold-start cycle 5.7 s, a kill 7.3 s; 20 cycles and 8 kills were 180 s of a 12 min
-# suite, and CI's machine has run it up to 1.8x slower); `make soak` runs the long ones.
-CYCLES = max(10, int(os.environ.get("HOPPER_SOAK_CYCLES", 12)))
-KILLS = max(5, int(os.environ.get("HOPPER_SOAK_KILLS", 5)))
+# The knobs may make a soak longer, never vacuous: at least 2 cycles and 1 kill. The
+# defaults are smoke length, to keep the whole suite inside CI's budget on its 2 cores
+# (measured here: a cold-start cycle 5.6 s, a kill 6 s, the memory run 87 s; with 12
+# cycles and 5 kills the three were 185 s of a 12.2 min suite, and CI's machine has run
+# the suite up to 1.8x slower); `make soak` runs 100 cycles and 30 kills.
+CYCLES = max(2, int(os.environ.get("HOPPER_SOAK_CYCLES", 4)))
+KILLS = max(1, int(os.environ.get("HOPPER_SOAK_KILLS", 2)))
 DURATION_S = 1.0
 # pytest-timeout's limit grows with the knobs (a cycle takes ~6 s, a kill ~7 s here), so a
 # long soak is not cut off by the suite's 600 s; a hung cycle still ends the test.
@@ -153,6 +156,7 @@ GROWTH_B_PER_SIM_S = 1000.0
 WARM_S, SPAN_S = 200.0, 1500.0  # sim seconds
 
 
+@pytest.mark.soak
 def test_a_long_lean_trial_keeps_its_memory_flat(tmp_path):
     """A composed lean trial (the campaigns' kind): its process's resident memory over
     SPAN_S sim seconds after WARM_S grows by less than GROWTH_B_PER_SIM_S a sim second."""
