@@ -7,15 +7,13 @@ command again; a reading older than the last one answered is ignored.
 
 from __future__ import annotations
 
-import rclpy
-
 from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
 from hopper_sim.common import contract
 from hopper_sim.common.param_spec import Spec
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.ros import qos
 from hopper_sim.ros.intra_process import ComposableNode, IntraProcess
-from hopper_sim.ros.node_main import run_node
+from hopper_sim.ros.node_main import run_node, spin
 from hopper_sim.ros.node_params import node_parameters
 from hopper_sim.wire.cdr import HEADER_FIELDS, packer
 
@@ -66,4 +64,4 @@ class ControllerNode(ComposableNode):
 
 
 def run(node_cls) -> int:
-    return run_node(node_cls.name, node_cls, rclpy.spin, node_cls.destroy_node)
+    return run_node(node_cls.name, node_cls, spin, node_cls.destroy_node)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import rclpy
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -24,7 +23,7 @@ from hopper_sim.common import contract
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.recording.ros_types import message_class, new_topics, qos_from_dicts
-from hopper_sim.ros.node_main import run_node
+from hopper_sim.ros.node_main import run_node, spin
 from hopper_sim.ros.node_params import fail_parameter, node_parameters
 from hopper_sim.viewing.foxglove_relay import FoxgloveRelay, RelayError
 
@@ -89,7 +88,7 @@ class FoxgloveBridge(Node):
         self.relay.relay(topic, data, self.sim_ns)
 
     def run(self) -> int:
-        rclpy.spin(self)
+        spin(self)
         return contract.ExitCode.OK
 
     def close(self) -> None:

@@ -99,6 +99,24 @@ def init(args: list[str], stop_handlers: bool = True) -> None:
         rclpy.try_shutdown()
 
 
+SPIN_WAIT_S = 0.5  # the longest a node's idle wait lasts before it looks at its context
+
+
+def spin(node) -> None:
+    """``rclpy.spin`` with bounded waits: the executor waits at most SPIN_WAIT_S, then
+    checks the context, so a stop whose wake-up is lost still ends the spin within that.
+    Why: a controller blocked in rclpy.spin's untimed wait (inside Fast DDS) missed its
+    SIGINT's wake-up once and was still running 30 s later; a bounded wait costs an
+    idle node two wake-ups a second."""
+    executor = rclpy.get_global_executor()
+    executor.add_node(node)
+    try:
+        while executor.context.ok():
+            executor.spin_once(timeout_sec=SPIN_WAIT_S)
+    finally:
+        executor.remove_node(node)
+
+
 def run_node(
     name: str, make: Callable, run: Callable, close: Callable, signal_handlers: bool = True
 ) -> int:

@@ -606,3 +606,41 @@ def test_a_lockstep_trial_is_held_for_a_recorder_behind_it(graph, ros, tmp_path)
     # the metrics of reading k - 2 have come before reading k goes out
     assert max(ahead_ns[3:]) <= round(lag_s * 1e9) + 50_000_000
     assert report["recorder_wait_s"] >= 0.5 * delay_s * (periods - 2) / 2
+
+
+LOST_WAKE_UP = """
+import threading
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from hopper_sim.ros.node_main import spin
+rclpy.init()
+node = rclpy.create_node("lost_wake_up")
+rclpy.get_global_executor()._context._callbacks.clear()  # nothing wakes the executor
+threading.Timer(0.3, rclpy.shutdown).start()
+try:
+    spin(node)
+except ExternalShutdownException:  # what run_node takes as a clean stop
+    pass
+print("returned", flush=True)
+"""
+
+
+def test_a_nodes_spin_ends_when_its_stop_loses_the_wake_up(graph):
+    """The nodes' spin (``node_main.spin``) ends on a shut-down context even when nothing
+    wakes its wait: the shutdown's wake-up is taken away before the context is shut down.
+    rclpy.spin's untimed wait would not return at all; a bounded one returns within it."""
+    from hopper_sim.launch.graph import ros_env
+
+    proc = subprocess.Popen(
+        [sys.executable, "-c", LOST_WAKE_UP],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=ros_env(graph.domain_id),
+    )
+    try:
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0 and "returned" in out
