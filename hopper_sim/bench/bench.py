@@ -43,7 +43,6 @@ import statistics
 import tempfile
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pybullet as pb
@@ -58,6 +57,7 @@ from hopper_sim.common.contract import Composition, ExitCode, expected_counts
 from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.launch.overrides import lean_overrides
 from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
+from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.nodes.sim_params import SIM_SPECS, sim_params
 from hopper_sim.recording.bag_reader import read_bag
 from hopper_sim.science.calibrate import load_config, run_duration_s, run_list, variant
@@ -70,7 +70,7 @@ def bench_calibration(physics_step: PhysicsStep, jobs: int, cfg: dict) -> float:
     each settled, then run its duration) of the robot.yaml body, on ``jobs`` worker
     processes started before the clock starts, with ``physics_step``."""
     base = load_robot_params()
-    with ProcessPoolExecutor(jobs) as pool:
+    with worker_pool(jobs) as pool:
         list(pool.map(abs, range(jobs)))  # the workers up before the clock starts
         t0 = time.perf_counter()
         futures = []
@@ -272,6 +272,7 @@ def instruction_runs(text: str) -> tuple[float, float]:
     return short, long
 
 
+@interruptible("hopper-bench")
 def main(argv=None) -> int:
     args = parse_args(argv)
     if args.instructions:
@@ -316,7 +317,7 @@ def print_goal_score(jobs: int) -> None:
     with tempfile.TemporaryDirectory(prefix="hopper-bench-goal-") as tmp:
         store = gs.TrialStore(Path(tmp) / "trials.jsonl")
         t0 = time.perf_counter()
-        with ProcessPoolExecutor(jobs) as pool:
+        with worker_pool(jobs) as pool:
             gs.evaluate(pool, load_robot_params(), cfg, [x], store, gate=False)
         wall = time.perf_counter() - t0
     trials = len(gs.seeds(cfg, held_out=False))

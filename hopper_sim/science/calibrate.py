@@ -29,7 +29,7 @@ import math
 import pickle
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -43,6 +43,7 @@ from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.science.characterize import run_constant
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "calibration.yaml"
@@ -402,7 +403,7 @@ class Calibration:
         bodies evaluated."""
         if generations == 0:
             probes: list[dict] = []
-            with ProcessPoolExecutor(jobs) as pool, tqdm(desc="evaluation", unit="run") as bar:
+            with worker_pool(jobs) as pool, tqdm(desc="evaluation", unit="run") as bar:
                 rows = evaluate(pool, self.base, self.fixed, [self.start], self.cfg, bar, probes)
             self._append([self.start], rows)
             write_probes(probes, self.out / "probes.csv")
@@ -411,7 +412,7 @@ class Calibration:
         todo = max(0, generations - self.generation)
         bodies = todo * self.cma.population_size
         bar = tqdm(total=todo * per_gen, desc=f"calibration {self.reading}", unit="run")
-        with ProcessPoolExecutor(jobs) as pool, bar:
+        with worker_pool(jobs) as pool, bar:
             while self.generation < generations:
                 us = [self.cma.ask() for _ in range(self.cma.population_size)]
                 cands = [self.space.values(u) for u in us]
@@ -582,6 +583,7 @@ def load_start(path: Path) -> dict:
     return start
 
 
+@interruptible("hopper-calibrate")
 def main(argv=None) -> int:
     ap = OneLineParser(
         prog="hopper-calibrate",

@@ -5,7 +5,6 @@ tip over the same window. ``python -m hopper_sim.science.characterize --out DIR`
 from __future__ import annotations
 
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.cli import OneLineParser, float_in, int_in, number_grid
 from hopper_sim.common.contract import ExitCode, Phase
 from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.nodes.sim_params import SIM_SPECS, sim_config, sim_params
 
 
@@ -65,7 +65,7 @@ def run_constant(
 
 
 def sweep(params: RobotParams, omegas, duration_s=10.0, jobs=2) -> list[dict]:
-    with ProcessPoolExecutor(jobs) as ex:
+    with worker_pool(jobs) as ex:
         futures = [ex.submit(run_constant, params, float(w), duration_s) for w in omegas]
         return [f.result() for f in futures]
 
@@ -94,6 +94,7 @@ def parse_args(argv=None):
     return ap.parse_args(argv)
 
 
+@interruptible(PROG)
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:

@@ -31,7 +31,7 @@ import math
 import pickle
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +44,7 @@ from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.science import calibrate
 from hopper_sim.science.goal_approach import asm_trial, facing_goal, proxies
 
@@ -151,7 +152,7 @@ def executor(jobs: int = 2, scheduler: str | None = None):
         with Client(scheduler) as client, client.get_executor(pure=False) as pool:
             yield pool
     else:
-        with ProcessPoolExecutor(jobs) as pool:
+        with worker_pool(jobs) as pool:
             yield pool
 
 
@@ -644,6 +645,7 @@ def cmd_shape(args) -> int:
     return 0
 
 
+@interruptible("hopper-goal-search")
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:

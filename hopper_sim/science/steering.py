@@ -21,7 +21,6 @@ import csv
 import itertools
 import math
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +30,7 @@ from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser, float_in, grid_entry, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.nodes.sim_params import SIM_SPECS
 from hopper_sim.science.calibrate import body
 from hopper_sim.science.characterize import run_constant
@@ -83,13 +83,14 @@ def bodies(base: RobotParams, grid: dict[str, list[float]]) -> list[tuple[str, R
 def run(base: RobotParams, grid, duration_s: float, jobs: int) -> list[dict]:
     tasks = [(label, p, w, a, duration_s) for label, p in bodies(base, grid)
              for w in OMEGAS_RAD_S for a in START_ANGLES_RAD]  # fmt: skip
-    with ProcessPoolExecutor(jobs) as ex:
+    with worker_pool(jobs) as ex:
         return list(ex.map(_one, tasks))
 
 
 PROG = "hopper-steering"
 
 
+@interruptible(PROG)
 def main(argv=None) -> int:
     ap = OneLineParser(prog=PROG, description=__doc__)
     ap.add_argument("--out", type=Path, required=True)

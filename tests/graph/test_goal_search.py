@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
 import subprocess
 import sys
 
@@ -70,3 +72,60 @@ def test_search_resume_dask_and_map(tmp_path):
     mapped = list(csv.DictReader(open(out / "map.csv")))
     assert [r["part"] for r in mapped] == ["volume"] * 2 + ["slice"] * 4
     assert all(r["d_avg_m"] for r in mapped) and (out / "map.png").stat().st_size > 0
+
+
+def long_search(tmp_path):
+    """A search whose trials take seconds each (250 s of sim time; the 8 of its one
+    generation about 40 s on two cores), started in the background: (the process, its
+    store)."""
+    tmp_path.mkdir(parents=True)
+    cfg = yaml.safe_load(tiny_config(tmp_path).read_text())
+    cfg["duration_s"] = 250.0
+    path = tmp_path / "long.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "search"
+    args = ["search", "--out", str(out), "--config", str(path), "--generations", "1"]
+    proc = subprocess.Popen(
+        [*CLI, *args, "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    return proc, out / "trials.jsonl"
+
+
+def test_a_signal_stops_the_search_and_its_workers_at_once(tmp_path):
+    """SIGINT, SIGTERM and SIGKILL of a search (one search each) once its trials run: it
+    ends at once, not after the trials it had submitted (exit 130 and one line for the
+    first two); none of its workers is left running; its store loads for a resume."""
+    from conftest import wait_for
+    from process_helpers import alive, children
+
+    from hopper_sim.science.goal_search import TrialStore
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        proc, store = long_search(tmp_path / sig.name)
+        workers: set[int] = set()
+        try:
+            wait_for(lambda p=proc: len(children(p.pid)) >= 2, 60, "the two workers")
+            workers = children(proc.pid)
+            # the 2 bodies' statements and proxies are in: the 8 trials are submitted
+            wait_for(
+                lambda s=store: s.exists() and len(s.read_text().splitlines()) >= 4,
+                120,
+                "the short tasks",
+            )
+            proc.send_signal(sig)
+            _, err = proc.communicate(timeout=20)  # the submitted trials: about 40 s
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        try:
+            wait_for(lambda w=workers: not any(map(alive, w)), 20, f"workers gone ({sig.name})")
+        finally:  # a failing run leaves nothing behind either
+            for pid in filter(alive, workers):
+                os.kill(pid, signal.SIGKILL)
+        if sig is not signal.SIGKILL:
+            assert proc.returncode == 130, (sig.name, err[-2000:])
+            last = err.strip().splitlines()[-1]
+            assert last == "hopper-goal-search: stopped before its work was done", err[-2000:]
+        kinds = {k[1] for k in TrialStore(store).rows}
+        assert kinds == {"statements", "proxies"}, (sig.name, kinds)  # no trial had ended
