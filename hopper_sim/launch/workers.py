@@ -28,6 +28,7 @@ from concurrent.futures import ProcessPoolExecutor
 from hopper_sim.common.contract import ExitCode
 
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 JOIN_S = 5.0  # how long a terminated worker is given to go before SIGKILL (s)
 
 
@@ -85,14 +86,18 @@ def interruptible(prog: str) -> Callable[[Callable[..., int]], Callable[..., int
     def wrap(main: Callable[..., int]) -> Callable[..., int]:
         @functools.wraps(main)
         def run(*args, **kwargs) -> int:
-            previous = signal.signal(signal.SIGTERM, _interrupt)
+            # SIGINT too, explicitly: a command started in the background by a shell
+            # without job control (`cmd &`, `nohup`) inherits SIGINT ignored, and Python
+            # then installs no handler of its own (seen: a search that ran on after it)
+            previous = {sig: signal.signal(sig, _interrupt) for sig in STOP_SIGNALS}
             try:
                 return main(*args, **kwargs)
             except KeyboardInterrupt:
                 print(f"{prog}: stopped before its work was done", file=sys.stderr, flush=True)
                 return ExitCode.INTERRUPTED
             finally:
-                signal.signal(signal.SIGTERM, previous)
+                for sig, handler in previous.items():
+                    signal.signal(sig, handler)
 
         return run
 
