@@ -7,6 +7,7 @@ in ``hopper_sim.ros.qos``. See README "Topic contract".
 from __future__ import annotations
 
 import enum
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -193,6 +194,9 @@ class ExitCode(enum.IntEnum):
     WRITE_FAILED = 5  # the recorder could not write the bag
     INTERRUPTED = 130  # stopped by Ctrl-C / SIGTERM before its work was done (128 + SIGINT)
 
+
+# The signals that stop every process and command line of the project (Ctrl-C, SIGTERM).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 # Environment variable naming a node's end of its graph's parent-liveness pipe.
 PARENT_FD_ENV = "HOPPER_PARENT_FD"

@@ -25,10 +25,9 @@ import sys
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 
-from hopper_sim.common.contract import ExitCode
+from hopper_sim.common.contract import STOP_SIGNALS, ExitCode
 
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 JOIN_S = 5.0  # how long a terminated worker is given to go before SIGKILL (s)
 
 

@@ -38,12 +38,12 @@ from rosgraph_msgs.msg import Clock
 
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser, float_in, positive_float
-from hopper_sim.common.contract import ExitCode
+from hopper_sim.common.contract import STOP_SIGNALS, ExitCode
 from hopper_sim.common.ros_time import to_stamp
 from hopper_sim.recording.bag_reader import BagError, ReadReport, read_bag
 from hopper_sim.recording.ros_types import message_class, qos_from_dicts
 from hopper_sim.ros import qos
-from hopper_sim.ros.node_main import STOP_SIGNALS, init, install_stop_handlers, stop_requested
+from hopper_sim.ros.node_main import init, install_stop_handlers, stop_requested
 
 PROG = "hopper-replay"
 MAX_OFFSET_S = 9.2e9  # a bag's times are int64 ns: an offset beyond them is no offset

@@ -20,7 +20,7 @@ from rclpy.exceptions import NotInitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
-from hopper_sim.common.contract import PARENT_FD_ENV, ExitCode
+from hopper_sim.common.contract import PARENT_FD_ENV, STOP_SIGNALS, ExitCode
 from hopper_sim.ros.node_params import ParameterExit
 
 
@@ -51,7 +51,6 @@ def stop_with_parent() -> None:
 
 _stop = threading.Event()  # a stop signal came
 _started = threading.Event()  # rclpy.init has returned: the context can be shut down
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def _shut_down(_signum, _frame) -> None:
@@ -141,7 +140,7 @@ def run_node(
         # Closing: further signals (the graph's SIGINT after a SIGTERM) are ignored, the
         # stop is under way. Before the stop handlers, one raised KeyboardInterrupt inside
         # close and lost the node's last words (seen: the simulator's exit -2).
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in STOP_SIGNALS:
             signal.signal(sig, signal.SIG_IGN)
         if made:
             code = close(made[0]) or code  # a code from close: what closing found
