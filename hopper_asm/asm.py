@@ -129,7 +129,8 @@ class AsmConfig:
     (``hopper_asm/config/asm_node.yaml``; the control period the simulator's,
     ``contract.ASM_FROM_SIM``; see ``asm_params.asm_config``)."""
 
-    sigma: float  # std of eps (Sec. 4.2 uses 50, 100, 150, 200)
+    sigma: float  # Eq. 12's noise level in the paper's units (Sec. 4.2: 50, 100, 150, 200)
+    noise_gain: float  # eps ~ N(0, (noise_gain * sigma)^2): the paper's unit of sigma, identified
     k: float  # Eq. 14
     attractors_rad_s: tuple[float, ...]  # Eq. 13
     initial: Initial
@@ -146,6 +147,7 @@ class AsmConfig:
         """From the ASM node's validated parameters."""
         return cls(
             sigma=p["sigma"],
+            noise_gain=p["noise_gain"],
             k=p["k"],
             attractors_rad_s=tuple(p["attractors_rad_s"]),
             initial=Initial(p["initial"]),
@@ -176,6 +178,11 @@ class Asm:
     def __init__(self, cfg: AsmConfig, rng: int | np.random.Generator | None = 0):
         if cfg.sigma < 0 or not math.isfinite(cfg.sigma):
             raise ValueError(f"sigma must be finite and >= 0, got {cfg.sigma}")
+        if cfg.noise_gain < 0 or not math.isfinite(cfg.noise_gain):
+            raise ValueError(f"noise_gain must be finite and >= 0, got {cfg.noise_gain}")
+        # eps's standard deviation in rad/s^2: Eq. 12 does not fix the unit of its sigma
+        # (docs/paper.md, "The noise scale"); the gain is identified on Fig. 8's ladder.
+        self.noise_std = cfg.noise_gain * cfg.sigma
         self.cfg = cfg
         self.potential = Potential(list(cfg.attractors_rad_s))
         self._flow = flow(self.potential)
@@ -207,7 +214,7 @@ class Asm:
             raise InvalidReading(f"time step {dt_s!r} s is not a finite number > 0")
         a = self.activity(float(d_m), dt)
         drift0 = -self.potential.gradient(self.omega) * a
-        sigma = self.cfg.sigma
+        sigma = self.noise_std
         if self.noise_model is NoiseModel.HELD:
             eps = float(self.rng.normal(0.0, sigma)) if sigma > 0 else 0.0
             w = self._integrate(self.omega, a, eps, dt)

@@ -5,7 +5,8 @@ from hopper_asm.asm import AsmConfig, Initial, NoiseModel
 from hopper_sim.common.param_spec import Spec, role_params, values
 
 ASM_SPECS = [
-    Spec("sigma", float, 0.0, 1e4, unit="rad/s^2"),
+    Spec("sigma", float, 0.0, 1e4, unit="rad/s^2", help="eps has std noise_gain * sigma"),
+    Spec("noise_gain", float, 0.0, 10.0, help="eps ~ N(0, (noise_gain * sigma)^2)"),
     Spec("k", float, 1e-9, 1e6, unit="m"),
     Spec("attractors_rad_s", list, -1e3, 1e3, length=(1, 16), unit="rad/s"),
     Spec("initial", str, choices=values(Initial)),
