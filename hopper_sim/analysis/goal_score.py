@@ -123,4 +123,4 @@ def goal_score(rows: list[dict], margin_m: float = 0.02, switches_200: float = 2
         "still_at_50": s50.switched_share,
         "switching_at_200": max(0.0, 1.0 - s200.switches_median / switches_200),
     }
-    return GoalScore(terms, {s: st[s] for s in SIGMAS})
+    return GoalScore(terms, st)  # every sigma swept: the axis runs past Sec. 4.2's four

@@ -41,7 +41,7 @@ from cmaes import CMA
 from hopper_asm.asm import NoiseModel
 from hopper_sim.analysis.goal_score import goal_score
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, float_in
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.campaign import trial_seed
 from hopper_sim.launch.workers import interruptible, worker_pool
@@ -67,7 +67,10 @@ SCALES = ("motor_scale", "damping_scale")  # a check's perturbations (calibrate.
 # A check's other reading of Eq. 12's noise (asm.py, NoiseModel): 1 = ``white``; absent,
 # asm_node.yaml's (``held``). Part of the candidate's id, not of its body.
 WHITE = "white_noise"
-NOT_BODY = ("facing", WHITE, *SCALES)
+# The scale of Eq. 12's noise (asm_node.yaml ``noise_gain``, identified on Fig. 8:
+# config/noise_scale.yaml); absent, asm_node.yaml's. Part of the id, not of the body.
+NOISE_GAIN = "noise_gain"
+NOT_BODY = ("facing", WHITE, NOISE_GAIN, *SCALES)
 
 
 def candidate_body(base: RobotParams, x: dict) -> RobotParams:
@@ -130,8 +133,12 @@ def trial_task(
 
 
 def noise_of(x: dict) -> dict | None:
-    """The ASM overrides of a candidate's noise reading (``WHITE``), or None."""
-    return {"noise_model": NoiseModel.WHITE.value} if x.get(WHITE) else None
+    """The ASM overrides of a candidate's noise reading (``WHITE``, ``NOISE_GAIN``), or
+    None where it has none."""
+    out = {"noise_model": NoiseModel.WHITE.value} if x.get(WHITE) else {}
+    if NOISE_GAIN in x:
+        out[NOISE_GAIN] = float(x[NOISE_GAIN])
+    return out or None
 
 
 def _safe(fn, *args):
@@ -484,6 +491,8 @@ def cmd_score(args, cfg, base) -> int:
                                 ("damping_scale", args.damping_scale)) if v != 1.0})  # fmt: skip
     if args.noise_model == NoiseModel.WHITE.value:
         x[WHITE] = 1.0
+    if args.noise_gain is not None:
+        x[NOISE_GAIN] = args.noise_gain
     args.out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(args.out / "trials.jsonl")
     before = len(store.rows)
@@ -515,8 +524,11 @@ def cmd_score(args, cfg, base) -> int:
 
 def scale_label(x: dict) -> str:
     """``_motor1.1_damping0.9``-style suffix of a perturbed check ('' for the body)."""
-    return "".join(f"_{k.split('_')[0]}{x[k]:g}" for k in SCALES if k in x) + (
-        "_white" if x.get(WHITE) else ""
+    gain = f"_gain{x[NOISE_GAIN]:g}" if NOISE_GAIN in x else ""
+    return (
+        "".join(f"_{k.split('_')[0]}{x[k]:g}" for k in SCALES if k in x)
+        + gain
+        + ("_white" if x.get(WHITE) else "")
     )
 
 
@@ -566,6 +578,8 @@ def cmd_export(args, cfg, base) -> int:
     """A candidate as the graph runs it: OUT/<cid>/robot.yaml (the whole model) and
     OUT/<cid>/params.yaml (the sim's model file and goal: ``hopper-demo --params``)."""
     x = find_candidate(args.out, cfg, args.candidate)
+    if args.noise_gain is not None:
+        x[NOISE_GAIN] = args.noise_gain
     cid, body = candidate_id(x), candidate_body(base, x)
     d = args.out / cid
     d.mkdir(parents=True, exist_ok=True)
@@ -576,8 +590,9 @@ def cmd_export(args, cfg, base) -> int:
         + yaml.safe_dump(body.to_dict(), sort_keys=False)
     )
     gx, gy = facing_goal(facing_rad(x))
-    sim = {"model_file": str(model), "goal_x_m": float(gx), "goal_y_m": float(gy)}
-    (d / "params.yaml").write_text(yaml.safe_dump({"sim": sim}, sort_keys=False))
+    params = {"sim": {"model_file": str(model), "goal_x_m": float(gx), "goal_y_m": float(gy)}}
+    params.update({"asm": noise_of(x)} if noise_of(x) else {})
+    (d / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     print(f"wrote {model} and {d / 'params.yaml'}")
     return 0
 
@@ -621,6 +636,13 @@ def parse_args(argv):
     r.add_argument("--limit", type=int, default=None, help="the first N rows only")
     e = sub.add_parser("export", parents=[common], help="a candidate's robot.yaml and --params")
     e.add_argument("--candidate", default="best", help="start | best | a candidate id of OUT")
+    for p in (c, e):
+        p.add_argument(
+            "--noise-gain",
+            type=float_in(0.0, 10.0),
+            default=None,
+            help="Eq. 12's noise scale (asm_node.yaml noise_gain; config/noise_scale.yaml)",
+        )
     m = sub.add_parser("map", parents=[common], help="where sigma 150 beats 50 (goal_map)")
     m.add_argument("--points", type=int, default=32, help="Sobol bodies over the box (32)")
     m.add_argument("--steps", type=int, default=5, help="the slice's grid per axis (5)")

@@ -1,0 +1,121 @@
+"""Fig. 9 as a curve: one body's goal approach over a fine sigma axis on the physics and
+ASM cores in one loop (``goal_approach.asm_trial``, the graph's trials bit for bit), with
+the reading a ``hopper-demo --params`` file gives (the sim's model file and goal, the
+ASM's values, the noise gain among them). Every trial is kept as it ends
+(``DIR/curve_trials.jsonl``: a stopped curve resumes re-running nothing).
+
+The curve steers nothing: it is drawn for a body and gain already fixed, on the trials
+``0..N-1`` of each sigma (``trial_seed(sigma, t)``, the campaign's numbering).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from hopper_sim.analysis.goal_score import sigma_stats
+from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.science.goal_search import TrialStore, executor, run_tasks, trial_task
+
+
+def reading(params_file: Path | None) -> tuple[str, dict, tuple[float, float], dict]:
+    """``(label, body, goal (m), asm overrides)`` of a ``--params`` file (its ``sim``
+    model_file, goal_x_m, goal_y_m and its ``asm`` values; absent: the YAMLs' defaults).
+    The label names the reading: 12 hex digits of the file's text."""
+    from hopper_sim.nodes.sim_params import sim_config
+
+    p = yaml.safe_load(params_file.read_text()) if params_file else {}
+    sim, asm = (p or {}).get("sim") or {}, (p or {}).get("asm") or {}
+    cfg = sim_config(**{k: sim[k] for k in ("goal_x_m", "goal_y_m") if k in sim})
+    body = load_robot_params(sim.get("model_file"))
+    text = yaml.safe_dump({"body": body.to_dict(), "goal": [cfg.goal_x_m, cfg.goal_y_m],
+                           "asm": asm}, sort_keys=True)  # fmt: skip
+    label = hashlib.sha1(text.encode()).hexdigest()[:12]
+    return label, body, (cfg.goal_x_m, cfg.goal_y_m), dict(asm)
+
+
+def run(out: Path, params_file: Path | None, sigmas, trials: int, duration_s: float,
+        jobs: int, scheduler: str | None = None) -> tuple[str, list[dict]]:  # fmt: skip
+    """Every (sigma, trial) of the curve not in ``out``'s store yet; the label and rows."""
+    label, body, goal, asm = reading(params_file)
+    out.mkdir(parents=True, exist_ok=True)
+    store = TrialStore(out / "curve_trials.jsonl")
+    keys = [
+        (label, "trial", float(s), trial_seed(float(s), t)) for s in sigmas for t in range(trials)
+    ]
+    tasks = {k: (trial_task, (body, k[2], k[3], goal, duration_s, asm or None)) for k in keys}
+    with executor(jobs, scheduler) as pool:
+        run_tasks(pool, tasks, store)
+    return label, [store.rows[k] for k in keys]
+
+
+def table(rows: list[dict]) -> list[dict]:
+    """Per sigma: trials, average and minimum distance with standard errors (m), median
+    switches (``goal_score.sigma_stats``), unstable share."""
+    unstable: dict[float, list[int]] = {}
+    for r in rows:
+        unstable.setdefault(float(r["sigma"]), []).append(int(r["unstable"]))
+    return [
+        {"sigma": s, "trials": st.trials, "avg_m": st.avg_m, "avg_se_m": st.avg_se_m,
+         "min_m": st.min_m, "min_se_m": st.min_se_m, "switches_median": st.switches_median,
+         "unstable_share": float(np.mean(unstable[s]))}
+        for s, st in sigma_stats(rows).items()
+    ]  # fmt: skip
+
+
+def optimum(tab: list[dict], key: str, draws: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """Where the curve ``key`` (avg_m or min_m) is lowest, and the spread of that sigma:
+    the standard deviation of the argmin over ``draws`` parametric redraws of every point
+    from its mean and standard error."""
+    sig = np.array([r["sigma"] for r in tab])
+    mean = np.array([r[key] for r in tab])
+    se = np.array([r[f"{key[:-2]}_se_m"] for r in tab])
+    rng = np.random.default_rng(seed)
+    picks = sig[np.argmin(mean + se * rng.standard_normal((draws, len(sig))), axis=1)]
+    return float(sig[np.argmin(mean)]), float(np.std(picks))
+
+
+def write_table(path: Path, tab: list[dict]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, list(tab[0]))
+        w.writeheader()
+        w.writerows({k: f"{v:.6g}" for k, v in r.items()} for r in tab)
+
+
+def plot(path: Path, tab: list[dict], gain: float, paper=(50.0, 100.0, 150.0, 200.0)) -> None:
+    """Average and minimum distance (mean +- standard error) over sigma, the paper's four
+    sigmas marked; the axis is the paper's sigma under the noise gain ``gain``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sig = np.array([r["sigma"] for r in tab])
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for key, label, c in (("avg_m", "average distance", "C0"), ("min_m", "minimum distance", "C1")):
+        m = np.array([r[key] for r in tab])
+        se = np.array([r[f"{key[:-2]}_se_m"] for r in tab])
+        ax.errorbar(sig, m, yerr=se, color=c, marker="o", ms=3, capsize=2, label=label)
+        on = np.isin(sig, paper)
+        ax.plot(sig[on], m[on], "s", color=c, ms=8, mfc="none")
+    ax.axhline(math.sqrt(2.0), color="0.6", ls=":", lw=1, label="start distance")
+    ax.set_xlabel(f"sigma (the paper's unit; eps std = {gain:g} x sigma: a reading)")
+    ax.set_ylabel("distance to the goal (m)")
+    ax.set_title(f"Fig. 9 as a curve ({tab[0]['trials']} trials a point; squares: Sec. 4.2)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def default_gain() -> float:
+    """asm_node.yaml's noise gain."""
+    from hopper_asm.asm_params import asm_params
+
+    return float(asm_params()["noise_gain"])
