@@ -542,7 +542,7 @@ def main(argv=None) -> int:
             f"{st.rejected_non_finite}, out of range {st.rejected_out_of_range}, stale "
             f"{st.rejected_stale}, from another controller {st.rejected_foreign}"
         )
-    failed = False  # the bag checked and not ok (lost, extra, its clock)
+    failed = False  # the bag checked and not ok (lost, extra, its clock, its metadata)
     if spec.record:
         failed = summarize_bag(spec.run_dir).failed
         if args.video:

@@ -1,13 +1,16 @@
 """Bag tools: ``python -m hopper_sim.recording.bag info BAG``, ``python -m hopper_sim.recording.bag
 recover BAG [--out DIR]`` and ``python -m hopper_sim.recording.bag check RUN_OR_CAMPAIGN_DIR
 [--skip-unverifiable]`` (recorded against published message counts of finished trials,
-zero lost expected, and log times against sim stamps; ``check`` returns a
-``CheckResult``, exit 0 only when every run was checked and is ok).
+zero lost expected, log times against sim stamps, and the bag's metadata.yaml against its
+MCAP files; ``check`` returns a ``CheckResult``, exit 0 only when every run was checked
+and is ok).
 
 ``recover`` reads what a killed recorder left (every chunk it flushed, at most
 ``flush_period_s`` old when it died) and writes a complete bag: MCAP with footer and
 summary, and metadata.yaml with the right counts. Schemas, QoS and type hashes are taken
-from the damaged file itself, not from the installed packages.
+from the damaged file itself, not from the installed packages. A bag whose metadata.yaml
+is damaged or untrue (``bag_reader.check_metadata``) is recovered the same way, as
+``ros2 bag reindex`` would: its metadata.yaml written anew from the MCAP files.
 """
 
 from __future__ import annotations
@@ -29,15 +32,19 @@ from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import BagError, ReadReport, bag_files, read_bag
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
+PROG = "hopper-bag"
+RUN_PARAMS = "params"  # a run directory's parameter files, which ``check`` reads
+
 
 def recover(src: str | Path, dst: str | Path) -> ReadReport:
     """Rewrite what is readable of ``src`` as a complete bag ``dst`` (the run's custom data
-    comes along, from the record at the start of each file). On a write error (a full
-    disk) nothing of ``dst`` is left behind, so a retry elsewhere or later is not blocked."""
+    comes along, from the record at the start of each file, and a run directory's params/).
+    On a write error (a full disk) nothing of ``dst`` is left behind, so a retry elsewhere
+    or later is not blocked."""
     report = ReadReport()
     writer = None
     dst = Path(dst)
-    existed = dst.exists()
+    existed, had_params = dst.exists(), (dst / RUN_PARAMS).exists()
     try:
         for m in read_bag(src, report):
             if writer is None:
@@ -50,10 +57,11 @@ def recover(src: str | Path, dst: str | Path) -> ReadReport:
             writer.write(t.name, m.data, m.log_time_ns)
         if writer is not None:
             writer.close()
+            _copy_params(Path(src), dst)
     except OSError as e:
         if writer is not None:
             writer.abandon()
-        _remove_partial(dst, existed)
+        _remove_partial(dst, existed, had_params)
         msg = (
             f"{BagWriter.failure(e)} while recovering into {dst}: {e.strerror}; nothing left there"
         )
@@ -63,13 +71,23 @@ def recover(src: str | Path, dst: str | Path) -> ReadReport:
     return report
 
 
-def _remove_partial(dst: Path, existed: bool) -> None:
-    """Remove what a failed recover wrote: the directory if it made it, else its files."""
+def _copy_params(src: Path, dst: Path) -> None:
+    """A run directory's params/ into the recovered bag (unless it has one), so that the
+    recovered run is one ``check`` can verify: its verdict needs the trial's parameters."""
+    if (src / RUN_PARAMS).is_dir() and not (dst / RUN_PARAMS).exists():
+        shutil.copytree(src / RUN_PARAMS, dst / RUN_PARAMS)
+
+
+def _remove_partial(dst: Path, existed: bool, had_params: bool) -> None:
+    """Remove what a failed recover wrote: the directory if it made it, else its files
+    (and params/, unless it was there before)."""
     if not existed:
         shutil.rmtree(dst, ignore_errors=True)
         return
     for f in [*dst.glob("*.mcap"), dst / "metadata.yaml"]:
         f.unlink(missing_ok=True)
+    if not had_params:
+        shutil.rmtree(dst / RUN_PARAMS, ignore_errors=True)
 
 
 def info(path: str | Path) -> tuple[ReadReport, Counter]:
@@ -141,13 +159,16 @@ def _chunk_compression(files: list[Path]) -> str:
 class Verdict(enum.Enum):
     """What ``check`` found of a run. Verified: ok, lost (a topic has fewer messages than
     the trial published), extra (none lost, one has more: a stranger on the topic, or
-    duplicates), clock (the log times left the messages' sim stamps). Not verifiable: the
-    rest, the result's reason says why."""
+    duplicates), clock (the log times left the messages' sim stamps), bad metadata (the
+    MCAP files were read whole, but metadata.yaml, from which rosbag2 opens the bag, is
+    unreadable or disagrees with them: a failure, never skipped, as ``recover`` mends it
+    with nothing lost). Not verifiable: the rest, the result's reason says why."""
 
     OK = "ok"
     LOST = "lost"
     EXTRA = "extra"
     CLOCK = "clock"
+    BAD_METADATA = "bad metadata"
     INCOMPLETE = "incomplete"  # the bag is truncated, damaged or missing
     ENDED_EARLY = "ended early"  # unstable or stopped: the trial itself published less
     NOT_LOCKSTEP = "not lockstep"  # a real-time trial: its counts are not fixed
@@ -156,7 +177,13 @@ class Verdict(enum.Enum):
     @property
     def verified(self) -> bool:
         """Whether the run's bag was checked against its trial (ok or not)."""
-        return self in (Verdict.OK, Verdict.LOST, Verdict.EXTRA, Verdict.CLOCK)
+        return self in (
+            Verdict.OK,
+            Verdict.LOST,
+            Verdict.EXTRA,
+            Verdict.CLOCK,
+            Verdict.BAD_METADATA,
+        )
 
     @property
     def failed(self) -> bool:
@@ -188,15 +215,15 @@ CLOCK_TOLERANCE_S = 30.0
 
 def check(run_dir: str | Path) -> CheckResult:
     """Recorded against published counts of a finished lockstep trial's run directory
-    (the simulator's parameters are read from ``run_dir/params``), and the log times
-    against the sim stamps."""
+    (the simulator's parameters are read from ``run_dir/params``), the log times against
+    the sim stamps, and its metadata.yaml against its MCAP files (``check_metadata``)."""
     run_dir = Path(run_dir)
     sim_file = f"{contract.SIM_NODE}.yaml"
     try:
-        raw = yaml.safe_load((run_dir / "params" / sim_file).read_bytes().decode())
+        raw = yaml.safe_load((run_dir / RUN_PARAMS / sim_file).read_bytes().decode())
         sim = dict(raw[contract.SIM_NODE]["ros__parameters"])
     except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError):  # ValueError: not UTF-8
-        return CheckResult(Verdict.NOT_A_RUN, f"no readable params/{sim_file}")
+        return CheckResult(Verdict.NOT_A_RUN, f"no readable {RUN_PARAMS}/{sim_file}")
     if sim.get("mode") != contract.Mode.LOCKSTEP.value:
         return CheckResult(Verdict.NOT_LOCKSTEP, "a real-time trial: its counts are not fixed")
     try:
@@ -206,6 +233,9 @@ def check(run_dir: str | Path) -> CheckResult:
     by_topic = Counter({t: n for (t, _typ), n in counts.items()})
     if not report.complete:
         return CheckResult(Verdict.INCOMPLETE, report.describe())
+    if report.metadata:  # what ros2 bag info/play would open the bag from
+        mend = f"{PROG} recover {run_dir} writes one from the MCAP files"
+        return CheckResult(Verdict.BAD_METADATA, f"{report.metadata}; {mend}")
     if not by_topic[contract.TRIAL_STATUS]:
         return CheckResult(Verdict.INCOMPLETE, f"no {contract.TRIAL_STATUS} recorded")
     off = extent["clock_off"]
@@ -239,15 +269,17 @@ def verdict(rows: dict[str, tuple[int, int]]) -> Verdict:
 
 
 # ---------------------------------------------------------------------- the verbs
-PROG = "hopper-bag"
 
 
 def info_verb(bag: Path) -> int:
     """Print topics, types, counts and whether the bag is complete: exit 0 complete, 1
-    readable but damaged (``recover`` it), 2 nothing readable."""
+    readable but damaged (``recover`` it: a partial MCAP file, or a metadata.yaml that is
+    damaged or untrue, one warning line on stderr), 2 nothing readable."""
     report, counts, extent = _scan(bag)
     if not counts and not report.complete:
         raise BagError(f"{bag}: no readable message ({report.describe()})")
+    if report.metadata:
+        print(f"{PROG}: warning: {report.metadata_warning()}", file=sys.stderr)
     files = bag_files(bag)
     start, end = extent["start_ns"] * 1e-9, extent["end_ns"] * 1e-9
     print(f"Files:             {', '.join(f.name for f in files)}")
@@ -262,7 +294,7 @@ def info_verb(bag: Path) -> int:
     for (topic, typ), n in sorted(counts.items()):
         print(f"{n:9d}  {topic}  [{typ}]  {extent['qos'][topic]}")
     print(report.describe())
-    return ExitCode.OK if report.complete else ExitCode.FAILURE
+    return ExitCode.OK if report.complete and not report.metadata else ExitCode.FAILURE
 
 
 def check_verb(path: Path, skip_unverifiable: bool = False) -> int:
@@ -275,8 +307,8 @@ def check_verb(path: Path, skip_unverifiable: bool = False) -> int:
         raise BagError(f"{path}: not a run directory or a campaign directory")
     runs = (
         [path]
-        if (path / "params").is_dir()
-        else sorted(p for p in path.iterdir() if (p / "params").is_dir())
+        if (path / RUN_PARAMS).is_dir()
+        else sorted(p for p in path.iterdir() if (p / RUN_PARAMS).is_dir())
     )
     if not runs:
         raise BagError(f"{path}: no run here (neither params/ nor a run directory holding one)")
@@ -298,7 +330,8 @@ def recover_verb(bag: Path, out: Path | None) -> int:
     """Rewrite a damaged bag as a complete one (default output BAG_recovered)."""
     out = out or bag.with_name(bag.name.removesuffix(".mcap") + "_recovered")
     report = recover(bag, out)
-    print(f"recovered {report.messages} messages into {out} (source: {report.describe()})")
+    source = report.describe() + (f"; {report.metadata}" if report.metadata else "")
+    print(f"recovered {report.messages} messages into {out} (source: {source})")
     return ExitCode.OK
 
 

@@ -442,8 +442,24 @@ def copy_without(
                     continue
             writer.add_message(chans[channel.id], msg.log_time, msg.data, msg.publish_time)
         writer.finish()
+    retell_metadata(run_dir, dst, topic if index and seen >= index else "")
+
+
+def retell_metadata(run_dir: Path, dst: Path, lost: str = "") -> None:
+    """``run_dir``'s metadata.yaml as the copy ``dst`` needs it to be true (check holds it
+    against the MCAP files): its one file renamed ``<dst>_0.mcap``, and one message fewer
+    of topic ``lost`` (if given), as the recorder that lost it would have counted."""
     meta = yaml.safe_load((run_dir / "metadata.yaml").read_text())
-    meta["rosbag2_bagfile_information"]["relative_file_paths"] = [f"{dst.name}_0.mcap"]
+    info = meta["rosbag2_bagfile_information"]
+    (file,) = info["files"]
+    file["path"] = f"{dst.name}_0.mcap"
+    info["relative_file_paths"] = [file["path"]]
+    if lost:
+        info["message_count"] -= 1
+        file["message_count"] -= 1
+        for t in info["topics_with_message_count"]:
+            if t["topic_metadata"]["name"] == lost:
+                t["message_count"] -= 1
     (dst / "metadata.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
 
 
@@ -455,9 +471,7 @@ def test_bag_check_finds_one_lost_message_and_checks_a_campaign(recorded, tmp_pa
     (campaign / "trial_ok" / f"{recorded.name}_0.mcap").rename(
         campaign / "trial_ok" / "trial_ok_0.mcap"
     )
-    meta_ok = yaml.safe_load((campaign / "trial_ok" / "metadata.yaml").read_text())
-    meta_ok["rosbag2_bagfile_information"]["relative_file_paths"] = ["trial_ok_0.mcap"]
-    (campaign / "trial_ok" / "metadata.yaml").write_text(yaml.safe_dump(meta_ok))
+    retell_metadata(recorded, campaign / "trial_ok")
     copy_without(recorded, campaign / "trial_lossy", contract.TIP_STATE, 100)
     capsys.readouterr()
     assert bag_main(["check", str(campaign / "trial_ok")]) == 0

@@ -1,8 +1,11 @@
 """``hopper-bag check`` on run directories written here (no ROS): what it verifies (counts,
-log times against sim stamps) and that whatever it cannot verify is not a pass."""
+log times against sim stamps, metadata.yaml against the MCAP files) and that whatever it
+cannot verify is not a pass; of a damaged or untrue metadata.yaml, what ``recover`` and
+``info`` do."""
 
 from __future__ import annotations
 
+import random
 import struct
 from pathlib import Path
 
@@ -24,6 +27,15 @@ def stamped(t_ns: int) -> bytes:
     return b"\x00\x01\x00\x00" + struct.pack("<iI", *divmod(t_ns, 10**9)) + b"\x00" * 8
 
 
+def published(sim: dict = SIM) -> dict[str, int]:
+    """{topic: messages} a trial of ``sim`` publishes (``write_run`` writes them all)."""
+    want = contract.expected_counts(
+        sim["duration_s"], sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
+    )
+    want[contract.TRIAL_STATUS] = round(sim["duration_s"] / sim["control_dt_s"]) + 1
+    return want
+
+
 def write_run(run: Path, sim: dict = SIM, jump_from_s: float | None = None) -> Path:
     """A run directory as run_demo leaves it, holding exactly what a trial of ``sim``
     publishes, logged at each message's stamp; from ``jump_from_s`` on, logged at a wall
@@ -32,10 +44,7 @@ def write_run(run: Path, sim: dict = SIM, jump_from_s: float | None = None) -> P
     params.mkdir(parents=True)
     doc = {contract.SIM_NODE: {"ros__parameters": sim}}
     (params / f"{contract.SIM_NODE}.yaml").write_text(yaml.safe_dump(doc))
-    want = contract.expected_counts(
-        sim["duration_s"], sim["control_dt_s"], sim["tip_rate_hz"], sim["marker_rate_hz"]
-    )
-    want[contract.TRIAL_STATUS] = round(sim["duration_s"] / sim["control_dt_s"]) + 1
+    want = published(sim)
     msgs = []
     for topic, n in want.items():
         period_ns = round(sim["duration_s"] * 1e9 / (n if topic == contract.TIP_STATE else n - 1))
@@ -51,8 +60,12 @@ def write_run(run: Path, sim: dict = SIM, jump_from_s: float | None = None) -> P
 
 
 def run_cli(argv, capsys) -> tuple[int, str, str]:
+    return run_cli_main(bag_main, argv, capsys)
+
+
+def run_cli_main(main, argv, capsys) -> tuple[int, str, str]:
     capsys.readouterr()
-    code = bag_main(argv)
+    code = main(argv)
     out = capsys.readouterr()
     return code, out.out, out.err
 
@@ -122,3 +135,133 @@ def test_a_directory_holding_no_run_is_bad_input(tmp_path, capsys):
     empty.mkdir()
     code, out, err = run_cli(["check", str(empty)], capsys)
     assert code == 2 and out == "" and err.count("\n") == 1 and "no run here" in err, err
+
+
+# ------------------------------------------- metadata.yaml: what rosbag2 opens a bag from
+def random_bytes(meta: Path) -> None:
+    meta.write_bytes(random.Random(7).randbytes(3000))
+
+
+def count_off_by_one(meta: Path) -> None:
+    """Valid YAML of rosbag2's shape, the bag's total message count one too many."""
+    doc = yaml.safe_load(meta.read_text())
+    doc["rosbag2_bagfile_information"]["message_count"] += 1
+    meta.write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
+def topic_count_off_by_one(meta: Path) -> None:
+    """The total right, the first topic's count one too few."""
+    doc = yaml.safe_load(meta.read_text())
+    doc["rosbag2_bagfile_information"]["topics_with_message_count"][0]["message_count"] -= 1
+    meta.write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
+def not_yaml(meta: Path) -> None:
+    meta.write_text("rosbag2_bagfile_information: [1, 2\n")
+
+
+def a_list(meta: Path) -> None:
+    meta.write_text("- rosbag2_bagfile_information\n")
+
+
+def another_mapping(meta: Path) -> None:
+    doc = yaml.safe_load(meta.read_text())
+    meta.write_text(yaml.safe_dump({"rosbag2_bag_information": doc}))
+
+
+def without_files(meta: Path) -> None:
+    doc = yaml.safe_load(meta.read_text())
+    doc["rosbag2_bagfile_information"]["relative_file_paths"] = []
+    meta.write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
+TOTAL = sum(published().values())  # the messages of write_run's bag
+FIRST = next(iter(published()))  # its first topic, first in its metadata.yaml
+# damage -> what the one line says of it (its start)
+METADATA_DAMAGE = {
+    random_bytes: "not UTF-8 text",
+    not_yaml: "not YAML (line 2: ",
+    a_list: "not a mapping but list",
+    another_mapping: "no rosbag2_bagfile_information mapping",
+    count_off_by_one: f"message_count is {TOTAL + 1}, the MCAP files hold {TOTAL}",
+    topic_count_off_by_one: f"topics_with_message_count gives {FIRST} "
+    f"{published()[FIRST] - 1} messages, the MCAP files hold {published()[FIRST]}",
+    without_files: "relative_file_paths lists [], the bag holds ['run_0.mcap']",
+}
+
+
+@pytest.fixture(params=list(METADATA_DAMAGE), ids=lambda f: f.__name__)
+def bad_metadata(request, tmp_path) -> tuple[Path, str]:
+    """A whole run (its MCAP files intact) whose metadata.yaml is damaged, and what the
+    check's line says of it."""
+    run = write_run(tmp_path / "run")
+    request.param(run / "metadata.yaml")
+    return run, METADATA_DAMAGE[request.param]
+
+
+def test_a_run_whose_metadata_yaml_is_damaged_fails_the_check(bad_metadata, capsys):
+    """The MCAP files hold every message the trial published; rosbag2 cannot open the bag
+    (or would show wrong counts): not ok, never skipped, and the line says what to do."""
+    run, says = bad_metadata
+    result = check(run)
+    assert result.verdict is Verdict.BAD_METADATA and result.verdict.failed, result
+    assert result.reason.startswith(f"{run / 'metadata.yaml'}: {says}"), result.reason
+    code, out, err = run_cli(["check", str(run)], capsys)
+    lines = out.splitlines()
+    assert code == 1 and not err and len(lines) == 2, (code, out, err)
+    assert lines[0].startswith(f"run: bad metadata: {run / 'metadata.yaml'}: {says}"), out
+    assert lines[0].endswith(f"; hopper-bag recover {run} writes one from the MCAP files")
+    assert lines[1] == "1 bad metadata"
+    assert run_cli(["check", str(run), "--skip-unverifiable"], capsys)[0] == 1
+
+
+def test_recover_writes_a_metadata_yaml_the_check_passes(bad_metadata, capsys):
+    """Beside the bag, as for a killed recorder's: every message, metadata.yaml from the
+    MCAP files, the run's params/ along so the check can verify the result."""
+    run, says = bad_metadata
+    code, out, err = run_cli(["recover", str(run)], capsys)
+    fixed = run.with_name("run_recovered")
+    assert code == 0 and not err, err
+    assert out.startswith(f"recovered {TOTAL} messages into {fixed} (source: {TOTAL} "), out
+    assert f"; {run / 'metadata.yaml'}: {says}" in out, out
+    assert run_cli(["check", str(fixed)], capsys) == (0, "run_recovered: ok\n1 ok\n", "")
+    meta = yaml.safe_load((fixed / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["message_count"] == TOTAL
+    assert meta["relative_file_paths"] == ["run_recovered_0.mcap"]
+
+
+def test_bag_info_reads_the_mcap_files_and_says_the_metadata_yaml_is_damaged(bad_metadata, capsys):
+    run, says = bad_metadata
+    code, out, err = run_cli(["info", str(run)], capsys)
+    assert code == 1, (code, err)  # readable but damaged: recover it
+    assert err.startswith(f"hopper-bag: warning: {run / 'metadata.yaml'}: {says}"), err
+    assert err.endswith("; read the MCAP files directly\n") and err.count("\n") == 1, err
+    assert f"Messages:          {TOTAL}" in out
+    assert out.endswith(f"{TOTAL} messages from 1 file(s), complete\n"), out
+
+
+def test_the_writers_own_metadata_yaml_agrees_with_its_mcap_files_when_split(tmp_path):
+    """No false alarm: a bag of several files, a topic without messages (listed, 0); and
+    each file's count is held against its file's."""
+    from hopper_sim.recording.bag_reader import ReadReport, read_bag
+
+    writer = BagWriter(tmp_path / "split", compression="none", max_file_bytes=4096)
+    for topic in (contract.CLOCK, contract.TIP_STATE, contract.MARKERS):  # no marker written
+        writer.add_topic(TopicInfo(topic, contract.TOPIC_TYPES[topic], definition=""))
+    for k in range(400):
+        writer.write(contract.TIP_STATE if k % 3 else contract.CLOCK, stamped(k), k)
+    writer.close()
+    report = ReadReport()
+    assert sum(1 for _ in read_bag(tmp_path / "split", report)) == 400
+    assert len(report.files) > 2 and report.complete and report.metadata == "", report
+    meta = tmp_path / "split" / "metadata.yaml"
+    doc = yaml.safe_load(meta.read_text())
+    files = doc["rosbag2_bagfile_information"]["files"]
+    n = files[1]["message_count"]
+    files[1]["message_count"], files[2]["message_count"] = n - 1, files[2]["message_count"] + 1
+    meta.write_text(yaml.safe_dump(doc))  # the totals right, one message in the wrong file
+    report = ReadReport()
+    assert sum(1 for _ in read_bag(tmp_path / "split", report)) == 400
+    assert report.metadata == (
+        f"{meta}: files gives split_1.mcap {n - 1} messages, the MCAP files hold {n}"
+    )

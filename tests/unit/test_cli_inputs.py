@@ -278,12 +278,14 @@ def bag(tmp_path_factory):
 def test_a_damaged_metadata_yaml_does_not_stop_a_bag_from_being_read(
     metadata, bag, tmp_path, capsys
 ):
-    """The reader falls back to the bag's .mcap files: every message is still there."""
+    """The reader falls back to the bag's .mcap files: every message is still there, and
+    one line says the metadata.yaml is damaged (exit 1: readable, to be recovered)."""
     copy = tmp_path / "bag"
     shutil.copytree(bag, copy)
     (copy / "metadata.yaml").write_bytes(metadata)
     code, out, err = run_cli_out(bag_main, ["info", str(copy)], capsys)
-    assert code == 0 and not err, err
+    assert code == 1 and err.count("\n") == 1, err
+    assert f"{copy / 'metadata.yaml'}: " in err and "read the MCAP files directly" in err, err
     assert "Messages:          20" in out and "bag_0.mcap" in out, out
 
 
