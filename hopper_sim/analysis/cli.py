@@ -40,6 +40,16 @@ from hopper_sim.recording.bag_reader import BagError
 PROG = "hopper-analyze"
 
 
+def warn(trial) -> None:
+    """A line on stderr for a bag read as a partial result, one for a damaged or untrue
+    metadata.yaml (the numbers are the MCAP files': a tool that trusts that file would not
+    see the bag so)."""
+    if not trial.report.complete:
+        print(f"{PROG}: {trial.bag}: {trial.report.describe()}", file=sys.stderr)
+    if trial.report.metadata:
+        print(f"{PROG}: warning: {trial.report.metadata_warning()}", file=sys.stderr)
+
+
 def analyse_characterization(path: Path, out: Path, figures: bool = True) -> list[dict]:
     from hopper_sim.analysis.characterization import write_csv
 
@@ -47,6 +57,8 @@ def analyse_characterization(path: Path, out: Path, figures: bool = True) -> lis
     trials = [t for t in trials if t.custom.get("controller") == "constant"]
     if not trials:
         raise BagError(f"{path}: no constant-omega runs found")
+    for t in trials:
+        warn(t)
     rows = characterization_rows(trials)
     out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, out / "characterization.csv")
@@ -70,8 +82,7 @@ def analyse(
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for trial in trials:
-        if not trial.report.complete:
-            print(f"{PROG}: {trial.bag}: {trial.report.describe()}", file=sys.stderr)
+        warn(trial)
         rows.append(summary_row(trial) | {n: trial.number(n) for n in extra_columns})
         if figures:
             fig_trial(trial, out / f"{trial.label}_trajectory.png")

@@ -207,6 +207,8 @@ def _replay(bag: Path, opts: PlayOptions) -> int:
         return ExitCode.USAGE
     if not report.complete:
         print(f"{PROG}: warning: {report.describe()}", file=sys.stderr)
+    if report.metadata:
+        print(f"{PROG}: warning: {report.metadata_warning()}", file=sys.stderr)
     init(["--ros-args"])
     node = player = None
     try:

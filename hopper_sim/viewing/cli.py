@@ -13,7 +13,7 @@ from pathlib import Path
 from hopper_sim.common.cli import OneLineParser, finite_float, float_in, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.recording.bag_reader import BagError
+from hopper_sim.recording.bag_reader import BagError, ReadReport
 
 PROG = "hopper-render"
 
@@ -48,6 +48,13 @@ def parse_args(argv=None) -> argparse.Namespace:
     return args
 
 
+def warn(report: ReadReport) -> None:
+    """One line on stderr for a damaged or untrue metadata.yaml (the video is drawn from
+    the MCAP files all the same: a tool that trusts that file would not see the bag so)."""
+    if report.metadata:
+        print(f"{PROG}: warning: {report.metadata_warning()}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     if args.rest_pose:
@@ -68,7 +75,7 @@ def main(argv=None) -> int:
         args.out, args.speed, args.fps, args.start, args.end, args.width, args.height
     )
     try:
-        frames = render_bag(args.bag, opts, progress=True)
+        frames = render_bag(args.bag, opts, progress=True, on_read=warn)
     except (VideoError, BagError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return ExitCode.USAGE

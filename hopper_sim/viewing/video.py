@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -69,11 +70,12 @@ class Motion:
     omega: list[float] = field(default_factory=list)
 
 
-def load_motion(bag: str | Path) -> Motion:
-    """Read a trial's motion from its bag (VideoError if it holds no URDF or no state)."""
+def load_motion(bag: str | Path, report: ReadReport | None = None) -> Motion:
+    """Read a trial's motion from its bag (VideoError if it holds no URDF or no state);
+    ``report``, if given, is the reader's report of it."""
     wanted = {contract.ROBOT_DESCRIPTION, contract.TF, contract.JOINT_STATES,
               contract.GOAL_DISTANCE, contract.ROTOR_STATE}  # fmt: skip
-    report = ReadReport()
+    report = report if report is not None else ReadReport()
     m, feet, joints = Motion(), {}, {}
     for topic, msg in decoded_messages(bag, wanted, report):
         if topic == contract.ROBOT_DESCRIPTION:
@@ -195,16 +197,26 @@ class Strip:
         return out
 
 
-def render_bag(bag: str | Path, opts: VideoOptions, progress: bool = False) -> int:
+def render_bag(
+    bag: str | Path,
+    opts: VideoOptions,
+    progress: bool = False,
+    on_read: Callable[[ReadReport], None] | None = None,
+) -> int:
     """Write the video of the trial in ``bag``; returns the number of frames.
-    VideoError when the bag cannot make one; nothing is written then."""
+    VideoError when the bag cannot make one; nothing is written then. ``on_read`` is
+    given the reader's report once the bag is read, before the frames are drawn (the
+    caller's warnings come then, not after minutes of rendering)."""
     import imageio.v2 as imageio
     from tqdm import tqdm
 
     suffix = opts.out.suffix.lower()
     if suffix not in (".mp4", ".gif"):
         raise VideoError(f"{opts.out}: the video must be a .mp4 or .gif file")
-    motion = load_motion(bag)
+    report = ReadReport()
+    motion = load_motion(bag, report)
+    if on_read is not None:
+        on_read(report)
     times = frame_times(motion, opts)
     scene = Scene(motion)
     strip = Strip(motion, float(times[0]), float(times[-1]), opts.width)

@@ -1,7 +1,7 @@
 """``hopper-bag check`` on run directories written here (no ROS): what it verifies (counts,
 log times against sim stamps, metadata.yaml against the MCAP files) and that whatever it
-cannot verify is not a pass; of a damaged or untrue metadata.yaml, what ``recover`` and
-``info`` do."""
+cannot verify is not a pass; of a damaged or untrue metadata.yaml, what ``recover`` and the
+tolerant readers (info, analyze, render, replay) do."""
 
 from __future__ import annotations
 
@@ -265,3 +265,109 @@ def test_the_writers_own_metadata_yaml_agrees_with_its_mcap_files_when_split(tmp
     assert report.metadata == (
         f"{meta}: files gives split_1.mcap {n - 1} messages, the MCAP files hold {n}"
     )
+
+
+READING_S = 0.05  # the viewable bag's period (s)
+
+
+def write_viewable_run(run: Path, n: int = 5) -> Path:
+    """A small trial's bag of real messages, to analyse, render and replay: the robot's
+    URDF, ``n`` poses of its foot (/tf, /joint_states) and goal readings."""
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from tf2_msgs.msg import TFMessage
+
+    from hopper_interfaces_msgs.msg import GoalDistance
+    from hopper_sim.body.robot_description import urdf
+    from hopper_sim.body.robot_params import load_robot_params
+    from hopper_sim.common.ros_time import to_stamp
+
+    topics = (contract.ROBOT_DESCRIPTION, contract.TF, contract.JOINT_STATES,
+              contract.GOAL_DISTANCE)  # fmt: skip
+    writer = BagWriter(run)
+    for topic in topics:
+        writer.add_topic(TopicInfo(topic, contract.TOPIC_TYPES[topic]))
+    description = String(data=urdf(load_robot_params()))
+    writer.write(contract.ROBOT_DESCRIPTION, serialize_message(description), 0)
+    for k in range(n):
+        t_ns = round(k * READING_S * 1e9)
+        foot = TransformStamped(child_frame_id="foot")
+        foot.header.stamp, foot.header.frame_id = to_stamp(t_ns), "world"
+        foot.transform.translation.x, foot.transform.rotation.w = k * 1e-2, 1.0
+        writer.write(contract.TF, serialize_message(TFMessage(transforms=[foot])), t_ns)
+        writer.write(contract.JOINT_STATES, serialize_message(JointState(header=foot.header)), t_ns)
+        reading = GoalDistance(header=foot.header, distance_m=1.4 - k * 1e-2)
+        writer.write(contract.GOAL_DISTANCE, serialize_message(reading), t_ns)
+    writer.close()
+    return run
+
+
+class FakePlayer:
+    """Stands in for the replay's ROS side (no graph in a unit test): every message it is
+    given counts as published."""
+
+    def __init__(self, _node, msgs, _opts):
+        self.msgs, self.pubs = msgs, {m.topic.name: None for m in msgs}
+
+    def wait_for_subscribers(self) -> bool:
+        return True
+
+    def play(self) -> int:
+        return len(self.msgs)
+
+
+@pytest.fixture
+def no_ros(monkeypatch):
+    from hopper_sim.recording import replay
+
+    class Node:
+        def destroy_node(self):
+            pass
+
+    monkeypatch.setattr(replay, "init", lambda _argv: None)
+    monkeypatch.setattr(replay.rclpy, "create_node", lambda _name: Node())
+    monkeypatch.setattr(replay.rclpy, "try_shutdown", lambda: None)
+    monkeypatch.setattr(replay, "Player", FakePlayer)
+
+
+def tolerant_readers(run: Path, work: Path) -> dict:
+    """{command: (main, argv)} of the readers that go on from the MCAP files."""
+    from hopper_sim.analysis.cli import main as analyze_main
+    from hopper_sim.recording.replay import main as replay_main
+    from hopper_sim.viewing.cli import main as render_main
+
+    video = ["--out", str(work / "v.gif"), "--speed", "0.1", "--fps", "2", "--width", "160",
+             "--height", "120"]  # fmt: skip
+    return {
+        "hopper-analyze": (analyze_main, [str(run), "--out", str(work / "out"), "--no-figures"]),
+        "hopper-render": (render_main, [str(run), *video]),
+        "hopper-replay": (replay_main, [str(run)]),
+    }
+
+
+@pytest.mark.parametrize(
+    "damage", [None, random_bytes, count_off_by_one], ids=lambda f: f.__name__ if f else "sound"
+)
+@pytest.mark.parametrize("reader", ["hopper-analyze", "hopper-render", "hopper-replay"])
+def test_the_tolerant_readers_warn_of_a_damaged_metadata_yaml_in_one_line(
+    reader, damage, tmp_path, capsys, no_ros
+):
+    """They go on from the MCAP files (exit 0; the replay plays every message), with one
+    line on stderr naming the metadata.yaml and saying so; none for a sound bag."""
+    run = write_viewable_run(tmp_path / "run")
+    if damage:
+        damage(run / "metadata.yaml")
+    main, argv = tolerant_readers(run, tmp_path)[reader]
+    code, out, err = run_cli_main(main, argv, capsys)
+    assert code == 0, (code, err)
+    played = "published 16 messages on 4 topics"  # 1 URDF, 5 each of /tf, /joint_states, d
+    assert (played if reader == "hopper-replay" else "wrote ") in out
+    warnings = [line for line in err.splitlines() if "warning" in line]  # not the progress bar
+    if damage is None:
+        assert warnings == [], err
+        return
+    assert len(warnings) == 1 and "metadata.yaml" in err, err
+    assert warnings[0].startswith(f"{reader}: warning: {run / 'metadata.yaml'}: "), err
+    assert warnings[0].endswith("; read the MCAP files directly"), err
