@@ -106,3 +106,22 @@ def test_the_curves_table_reads_summary_rows():
     assert [r["sigma"] for r in tab] == [0.0, 25.0]
     se = np.std([1, 2, 3], ddof=1) / math.sqrt(3)
     assert tab[0]["avg_m"] == 2.0 and tab[0]["avg_se_m"] == pytest.approx(se)
+
+
+def test_a_campaigns_rows_count_as_done_only_for_the_curves_own_trials(tmp_path):
+    from hopper_sim.launch.campaign import trial_seed
+    from hopper_sim.science.goal_search import TrialStore
+
+    keys = [("lab", "trial", 50.0, trial_seed(50.0, t)) for t in range(2)]
+    summary = tmp_path / "summary.csv"
+    head = "sigma,trial,seed,unstable,mean_distance_m,min_distance_m,final_distance_m,switches\n"
+    summary.write_text(
+        head
+        + f"50,0,{trial_seed(50.0, 0)},0,1.5,1.2,1.3,0\n"
+        + f"50,7,{trial_seed(50.0, 7)},0,1.5,1.2,1.3,0\n"  # not a trial of the curve
+        + f"100,1,{trial_seed(50.0, 1)},0,1.5,1.2,1.3,0\n"  # another sigma
+    )
+    store = TrialStore(tmp_path / "curve_trials.jsonl")
+    assert curve.reuse(store, "lab", keys, summary) == 1
+    assert store.rows[keys[0]]["mean_distance_m"] == 1.5 and keys[1] not in store.rows
+    assert curve.reuse(TrialStore(tmp_path / "curve_trials.jsonl"), "lab", keys, summary) == 0

@@ -47,7 +47,7 @@ def cmd_curve(args) -> int:
 
     label, rows = cv.run(
         args.out, args.params, args.sigmas, args.trials, args.duration, args.jobs,
-        args.dask_scheduler,
+        args.dask_scheduler, args.reuse,
     )  # fmt: skip
     tab = cv.table(rows)
     asm = (yaml.safe_load(args.params.read_text()) or {}).get("asm") if args.params else None
@@ -86,6 +86,10 @@ def parse_args(argv):
     )  # fmt: skip
     cur.add_argument("--trials", type=int_in(2, 1000), default=10, help="trials a sigma (10)")
     cur.add_argument("--duration", type=positive_float, default=250.0, help="s (Sec. 4.1)")
+    cur.add_argument(
+        "--reuse", type=Path, default=None, metavar="SUMMARY_CSV",
+        help="a noise sweep's summary.csv of the same --params: its trials count as done",
+    )  # fmt: skip
     return ap.parse_args(argv)
 
 

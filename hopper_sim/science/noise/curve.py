@@ -40,15 +40,37 @@ def reading(params_file: Path | None) -> tuple[str, dict, tuple[float, float], d
     return label, body, (cfg.goal_x_m, cfg.goal_y_m), dict(asm)
 
 
+SUMMARY_FIELDS = ("unstable", "mean_distance_m", "min_distance_m", "final_distance_m", "switches")
+
+
+def reuse(store: TrialStore, label: str, keys: list[tuple], summary: Path) -> int:
+    """Take the rows of a campaign's ``summary.csv`` whose sigma and seed are among
+    ``keys`` as done (the graph's trials are the core loop's bit for bit; the CSV's
+    figures are to 6 digits); how many were taken."""
+    wanted, taken = set(keys), 0
+    for r in csv.DictReader(open(summary)):
+        k = (label, "trial", float(r["sigma"]), int(r["seed"]))
+        if k in wanted and k not in store.rows:
+            figures = {f: float(r[f]) for f in SUMMARY_FIELDS}
+            store.put({"cid": label, "kind": "trial", "sigma": k[2], "seed": k[3],
+                       "source": str(summary), **figures})  # fmt: skip
+            taken += 1
+    return taken
+
+
 def run(out: Path, params_file: Path | None, sigmas, trials: int, duration_s: float,
-        jobs: int, scheduler: str | None = None) -> tuple[str, list[dict]]:  # fmt: skip
-    """Every (sigma, trial) of the curve not in ``out``'s store yet; the label and rows."""
+        jobs: int, scheduler: str | None = None, summary: Path | None = None,
+        ) -> tuple[str, list[dict]]:  # fmt: skip
+    """Every (sigma, trial) of the curve not in ``out``'s store yet (nor in ``summary``,
+    a campaign's summary.csv of the same reading); the label and rows."""
     label, body, goal, asm = reading(params_file)
     out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(out / "curve_trials.jsonl")
     keys = [
         (label, "trial", float(s), trial_seed(float(s), t)) for s in sigmas for t in range(trials)
     ]
+    if summary:
+        reuse(store, label, keys, summary)
     tasks = {k: (trial_task, (body, k[2], k[3], goal, duration_s, asm or None)) for k in keys}
     with executor(jobs, scheduler) as pool:
         run_tasks(pool, tasks, store)
