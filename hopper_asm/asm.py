@@ -5,7 +5,7 @@
 Noise models:
 - ``held`` (default): eps is a new N(0, sigma^2) sample each control period dt_c, held
   over it; the drift is integrated over the period with adaptive explicit midpoint
-  steps (h * A * |U''| <= 0.25), stable where explicit Euler at dt_c is not
+  steps (h * A * |U''| <= STEP_STIFFNESS), stable where explicit Euler at dt_c is not
   (dt_c * U''(a_i) * A ~ 16 for the paper's values). The ASM then sees a coloured noise of
   correlation time dt_c: per period omega moves by about sigma * dt_c from the noise.
 - ``white``: Euler-Maruyama for white noise of intensity sigma: the drift is integrated as
@@ -28,6 +28,7 @@ from hopper_asm.native_flow import native_flow
 from hopper_asm.potential import Potential, horner_source
 
 STIFF_RELAX = 60.0  # stiffness * remaining time above which omega has relaxed
+STEP_STIFFNESS = 0.25  # the bound of h A |U''| in one substep (stable, accurate midpoint)
 MAX_MOVE_RAD_S = 0.5  # largest change of omega in one substep
 MAX_SUBSTEPS = 200_000  # guard; a period takes ~60 at d = 1.41 m, ~180 at 0.5 m
 
@@ -39,7 +40,7 @@ def midpoint_flow(potential: Potential):
     omega onto the rest point ahead of it, to within exp(-STIFF_RELAX) (a 1-D flow is
     monotone and never passes a zero of its rate), which the caller then solves for
     (``Asm._rest_point``) instead of stepping. Each step is bounded by the local
-    stiffness (h A |U''| <= 0.25) and by how far omega may move in it
+    stiffness (h A |U''| <= ``STEP_STIFFNESS``) and by how far omega may move in it
     (``MAX_MOVE_RAD_S``), so that a large held noise cannot carry it past an inflection
     in one step.
 
@@ -62,7 +63,7 @@ def midpoint_flow(potential: Potential):
         *horner_source(potential.du, "w", "g", 8),
         "        f = -g * a + eps",
         "        h = dt - t",
-        "        x = 0.25 / stiffness",
+        "        x = STEP_STIFFNESS / stiffness",
         "        if x < h:",
         "            h = x",
         "        x = MAX_MOVE_RAD_S / (abs(f) + 1e-12)",
@@ -75,7 +76,7 @@ def midpoint_flow(potential: Potential):
         "    raise RuntimeError('ASM integrator did not finish the period')",
     ]
     scope = {"MAX_SUBSTEPS": MAX_SUBSTEPS, "STIFF_RELAX": STIFF_RELAX,
-             "MAX_MOVE_RAD_S": MAX_MOVE_RAD_S}  # fmt: skip
+             "STEP_STIFFNESS": STEP_STIFFNESS, "MAX_MOVE_RAD_S": MAX_MOVE_RAD_S}  # fmt: skip
     exec("\n".join(source), scope)  # noqa: S102 - built from the potential's floats
     return scope["integrate"]
 
@@ -85,7 +86,7 @@ def native_midpoint_flow(potential: Potential, max_substeps: int = MAX_SUBSTEPS)
     ~5x faster), or None where it is not built."""
     return native_flow(
         [float(c) for c in potential.du], [float(c) for c in potential.d2u],
-        STIFF_RELAX, MAX_MOVE_RAD_S, max_substeps,
+        STIFF_RELAX, STEP_STIFFNESS, MAX_MOVE_RAD_S, max_substeps,
     )  # fmt: skip
 
 

@@ -53,11 +53,18 @@ def build(force: bool = False) -> Path:
 
 
 def native_flow(
-    du, d2u, stiff_relax: float, max_move_rad_s: float, max_substeps: int
+    du,
+    d2u,
+    stiff_relax: float,
+    step_stiffness: float,
+    max_move_rad_s: float,
+    max_substeps: int,
 ) -> Callable[[float, float, float, float], tuple[float, bool]] | None:
     """``integrate(w, a, eps, dt) -> (w, stiff)`` as ``asm.midpoint_flow`` makes it, for the
     potential whose U' and U'' have the coefficients ``du`` and ``d2u`` (lowest power
-    first), in C; None where the library is not built."""
+    first), in C; None where the library is not built. The bounds are ``asm``'s:
+    ``stiff_relax`` (stiffness x remaining s), ``step_stiffness`` (h A |U''| of one
+    substep), ``max_move_rad_s`` (rad/s a substep), ``max_substeps``."""
     path = library_path()
     try:  # not built, or built for another machine: the generated Python (the same bits)
         fn = ctypes.CDLL(str(path)).hopper_asm_flow
@@ -66,7 +73,8 @@ def native_flow(
     d = ctypes.c_double
     fn.argtypes = [ctypes.POINTER(d), d, d, d, d, ctypes.POINTER(d)]
     fn.restype = ctypes.c_int
-    values = [len(du), len(d2u), stiff_relax, max_move_rad_s, max_substeps, *du, *d2u]
+    values = [len(du), len(d2u), stiff_relax, step_stiffness, max_move_rad_s, max_substeps]
+    values += [*du, *d2u]
     params = (d * len(values))(*map(float, values))
     out = d()
     ref = ctypes.byref(out)

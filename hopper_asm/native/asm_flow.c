@@ -3,8 +3,8 @@
  * it stands in for (Horner's rule from the highest coefficient, min() as comparisons),
  * built without fused multiply-adds (-ffp-contract=off): the same bits (tested).
  *
- * params: n_du, n_d2u, stiff_relax, max_move, max_substeps, then the n_du coefficients
- * of U' and the n_d2u of U'' (lowest power first), as doubles.
+ * params: n_du, n_d2u, stiff_relax, step_stiffness, max_move, max_substeps, then the n_du
+ * coefficients of U' and the n_d2u of U'' (lowest power first), as doubles.
  * Returns 0: the period done; 1: the rest of it so stiff that omega relaxes onto the rest
  * point ahead (the caller solves for it); -1: not done in max_substeps. *w_out: omega. */
 #include <math.h>
@@ -18,9 +18,9 @@ static double horner(const double *c, int n, double x) {
 int hopper_asm_flow(const double *params, double w, double a, double eps, double dt,
                     double *w_out) {
   const int n_du = (int)params[0], n_d2u = (int)params[1];
-  const double stiff_relax = params[2], max_move = params[3];
-  const long max_substeps = (long)params[4];
-  const double *du = params + 5, *d2u = params + 5 + n_du;
+  const double stiff_relax = params[2], step_stiffness = params[3], max_move = params[4];
+  const long max_substeps = (long)params[5];
+  const double *du = params + 6, *d2u = params + 6 + n_du;
   double t = 0.0;
   for (long k = 0; k < max_substeps; ++k) {
     if (t >= dt) {
@@ -36,7 +36,7 @@ int hopper_asm_flow(const double *params, double w, double a, double eps, double
     double g = horner(du, n_du, w);
     const double f = -g * a + eps;
     double h = dt - t;
-    double x = 0.25 / stiffness;
+    double x = step_stiffness / stiffness;
     if (x < h) h = x;
     x = max_move / (fabs(f) + 1e-12);
     if (x < h) h = x;
