@@ -32,7 +32,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SIGMAS = (50.0, 100.0, 150.0, 200.0)  # Sec. 4.2
+SIGMAS = (50.0, 100.0, 150.0, 200.0)  # Sec. 4.2: the paper's noise levels, the one source
+TERMS = (
+    "avg150_below_50",
+    "avg150_below_100",
+    "min150_below_50",
+    "min150_below_100",
+    "avg150_vs_200",
+    "min150_vs_200",
+    "still_at_50",
+    "switching_at_200",
+)  # the module doc's
 
 
 @dataclass(frozen=True)
@@ -113,14 +123,14 @@ def goal_score(rows: list[dict], margin_m: float = 0.02, switches_200: float = 2
     def spread(a: float, b: float) -> float:
         return math.hypot(a, b)
 
-    terms = {
-        "avg150_below_50": max(0.0, s150.avg_m - s50.avg_m + margin_m),
-        "avg150_below_100": max(0.0, s150.avg_m - s100.avg_m + margin_m),
-        "min150_below_50": max(0.0, s150.min_m - s50.min_m + margin_m),
-        "min150_below_100": max(0.0, s150.min_m - s100.min_m + margin_m),
-        "avg150_vs_200": max(0.0, s150.avg_m - s200.avg_m - spread(s150.avg_se_m, s200.avg_se_m)),
-        "min150_vs_200": max(0.0, s150.min_m - s200.min_m - spread(s150.min_se_m, s200.min_se_m)),
-        "still_at_50": s50.switched_share,
-        "switching_at_200": max(0.0, 1.0 - s200.switches_median / switches_200),
-    }
-    return GoalScore(terms, {s: st[s] for s in SIGMAS})
+    values = (  # in TERMS' order
+        max(0.0, s150.avg_m - s50.avg_m + margin_m),
+        max(0.0, s150.avg_m - s100.avg_m + margin_m),
+        max(0.0, s150.min_m - s50.min_m + margin_m),
+        max(0.0, s150.min_m - s100.min_m + margin_m),
+        max(0.0, s150.avg_m - s200.avg_m - spread(s150.avg_se_m, s200.avg_se_m)),
+        max(0.0, s150.min_m - s200.min_m - spread(s150.min_se_m, s200.min_se_m)),
+        s50.switched_share,
+        max(0.0, 1.0 - s200.switches_median / switches_200),
+    )
+    return GoalScore(dict(zip(TERMS, values, strict=True)), {s: st[s] for s in SIGMAS})

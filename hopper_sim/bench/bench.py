@@ -60,7 +60,8 @@ from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, n
 from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.nodes.sim_params import SIM_SPECS, sim_params
 from hopper_sim.recording.bag_reader import read_bag
-from hopper_sim.science.calibrate import load_config, run_duration_s, run_list, variant
+from hopper_sim.science.calibration.body import variant
+from hopper_sim.science.calibration.statements import load_config, run_duration_s, run_list
 from hopper_sim.science.characterize import run_constant
 
 
@@ -310,17 +311,19 @@ def main(argv=None) -> int:
 
 def print_goal_score(jobs: int) -> None:
     """Row 10: one goal-search candidate's score, timed (a store of its own, so all runs)."""
-    from hopper_sim.science import goal_search as gs
+    from hopper_sim.science.goal.candidates import find_candidate, load_config, seeds
+    from hopper_sim.science.goal.evaluate import evaluate
+    from hopper_sim.science.goal.store import TrialStore
 
-    cfg = gs.load_config()
-    x = gs.find_candidate(Path("."), cfg, "start")
+    cfg = load_config()
+    x = find_candidate(Path("."), cfg, "start")
     with tempfile.TemporaryDirectory(prefix="hopper-bench-goal-") as tmp:
-        store = gs.TrialStore(Path(tmp) / "trials.jsonl")
+        store = TrialStore(Path(tmp) / "trials.jsonl")
         t0 = time.perf_counter()
         with worker_pool(jobs) as pool:
-            gs.evaluate(pool, load_robot_params(), cfg, [x], store, gate=False)
+            evaluate(pool, load_robot_params(), cfg, [x], store, gate=False)
         wall = time.perf_counter() - t0
-    trials = len(gs.seeds(cfg, held_out=False))
+    trials = len(seeds(cfg, held_out=False))
     print(
         f"goal search: one candidate's score ({trials} trials x {cfg['duration_s']:g} s "
         f"and 5 short runs) in {wall:.1f} s on {jobs} workers"

@@ -92,13 +92,25 @@ class RobotParams:
         return self.beam_linear_density_kg_per_m * sum(self.l_y_m)
 
     @property
+    def foot_length_m(self) -> float:
+        """The foot's length (m): two side bars and the cross bar."""
+        return 2 * self.l_b1_m + self.l_b2_m
+
+    @property
     def foot_mass_kg(self) -> float:
-        return self.foot_linear_density_kg_per_m * (2 * self.l_b1_m + self.l_b2_m)
+        return self.foot_linear_density_kg_per_m * self.foot_length_m
 
     @property
     def motor_mass_kg(self) -> float:
         """Table 1's M less the foot and the beam (see config/robot.yaml)."""
         return self.body_mass_kg - self.beam_mass_kg - self.foot_mass_kg
+
+    def with_motor_mass(self, motor_kg: float) -> RobotParams:
+        """A copy whose motor weighs ``motor_kg`` (kg), Table 1's M and the beam kept: the
+        foot's density takes what the motor gives up or gains (ParameterError where no
+        mass is left for it)."""
+        foot = (self.body_mass_kg - self.beam_mass_kg - motor_kg) / self.foot_length_m
+        return self.replace(foot_linear_density_kg_per_m=foot)
 
     def replace(self, **changes) -> RobotParams:
         """A copy with some values changed, validated again (used by calibration)."""

@@ -1,11 +1,12 @@
 # Calibration of the body values the paper does not give, against its behaviour
-# statements (Sec. 3.2, Figs. 4-6), read by hopper_sim.calibrate. The result is written
+# statements (Sec. 3.2, Figs. 4-6), read by hopper-calibrate
+# (hopper_sim.science.calibration). The result is written
 # back by hand into config/robot.yaml, citing the run (results/calibration/).
 
 # Values searched, with their physically sensible ranges (config/robot.yaml says what each
 # is). The motor's mass is searched directly: with Table 1's M fixed, the foot takes what
 # the beam and the motor leave (foot_linear_density = (M - beam - motor) / foot length).
-# It decides the slow attractor: at 27.5 rad/s the foot sits at its lift-off threshold,
+# It decides the slow attractor: there the foot sits at its lift-off threshold,
 # and 0.057 / 0.049 / 0.040 / 0.031 kg gave 0.04 / 0.15 / 3.7 / 24.8 mm/s there.
 search:
   motor_mass_kg: [0.015, 0.060]                # a small DC motor and its mount
@@ -32,14 +33,12 @@ readings:
   l_o_continues_segment: {l_o_direction_rad: continue}
   motor_alone: {motor_mass_kg: M}              # M is the motor alone (foot and beam extra)
 
-# Probe frequencies (rad/s). The ASM's attractors come first (Eq. 13: 27.5 and 42.5),
-# scored under every perturbation below; their neighbours and the still band are scored
-# on the nominal body.
+# Probe frequencies (rad/s). The ASM's attractors (Eq. 13: asm_node.yaml's
+# attractors_rad_s, the probes' slow and fast) are scored under every perturbation below;
+# their neighbours and the still band are scored on the nominal body.
 probes:
   still: [10.0, 15.0]
-  slow: 27.5
   slow_neighbours: [25.0, 30.0]
-  fast: 42.5
   fast_neighbours: [40.0, 45.0]
 duration_s: 10.0                  # Sec. 3.2: 10 s runs, statistics over t = 5..10 s
 # The attractors run longer: their heading rate is fitted over t >= 10 s of these runs

@@ -1,4 +1,5 @@
-# The body identification against the paper's outcome (hopper_sim.science.goal_search).
+# The body identification against the paper's outcome (hopper-goal-search,
+# hopper_sim.science.goal).
 # The unknowns are the values the paper leaves open (config/robot.yaml says what each is);
 # the objective is Fig. 9's shape on the TUNING seeds (hopper_sim.analysis.goal_score);
 # Sec. 3.2's statements are constraints. The HELD-OUT seeds are fixed here, before any
@@ -30,16 +31,15 @@ start:
 seeds:
   tuning_trials: [1000, 1001, 1002, 1003]
   held_out_trials: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
-sigmas: [50.0, 100.0, 150.0, 200.0]            # Sec. 4.2
+# sigmas: the noise levels swept; absent, the paper's (Sec. 4.2: analysis.goal_score.SIGMAS)
 duration_s: 250.0                              # Sec. 4.1
 
 # Sec. 3.2's statements as constraints, scored on the nominal body by the calibration's
 # penalties (config/calibration.yaml's targets, without its turning targets: the outcome
 # is what now decides the turning). A candidate above the gate is not swept.
+# The slow and fast runs are at the ASM's attractors (asm_node.yaml attractors_rad_s).
 statements:
   still_rad_s: 10.0
-  slow_rad_s: 27.5
-  fast_rad_s: 42.5
   duration_s: 10.0                             # Sec. 3.2: 10 s runs, statistics over t = 5..10 s
   gate: 2.0
   weight: 0.2                                  # objective = goal score + weight * statements

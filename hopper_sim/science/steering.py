@@ -32,10 +32,10 @@ from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.nodes.sim_params import SIM_SPECS
-from hopper_sim.science.calibrate import body
+from hopper_sim.science.calibration.body import body
+from hopper_sim.science.calibration.statements import attractors_rad_s
 from hopper_sim.science.characterize import run_constant
 
-OMEGAS_RAD_S = (27.5, 42.5)  # Eq. 13's attractors
 START_ANGLES_RAD = (0.0, math.pi / 2, math.pi)
 FIT_FROM_S = 10.0
 COLUMNS = ["body", "omega_rad_s", "start_angle_rad", "heading_rate_deg_s", "speed_mm_s",
@@ -82,9 +82,18 @@ def bodies(base: RobotParams, grid: dict[str, list[float]]) -> list[tuple[str, R
 
 def run(base: RobotParams, grid, duration_s: float, jobs: int) -> list[dict]:
     tasks = [(label, p, w, a, duration_s) for label, p in bodies(base, grid)
-             for w in OMEGAS_RAD_S for a in START_ANGLES_RAD]  # fmt: skip
+             for w in attractors_rad_s() for a in START_ANGLES_RAD]  # fmt: skip
     with worker_pool(jobs) as ex:
         return list(ex.map(_one, tasks))
+
+
+def write_csv(rows: list[dict], path: Path) -> None:
+    """The runs as ``steering.csv`` (``COLUMNS``), its directory made where missing."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
 
 
 PROG = "hopper-steering"
@@ -113,11 +122,7 @@ def main(argv=None) -> int:
         print(f"{PROG}: {e}", file=sys.stderr)
         return ExitCode.USAGE
     rows = run(base, grid, args.duration, args.jobs)
-    args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "steering.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, COLUMNS)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, args.out / "steering.csv")
     print(f"wrote {args.out / 'steering.csv'} ({len(rows)} runs)")
     return ExitCode.OK
 

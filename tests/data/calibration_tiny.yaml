@@ -9,9 +9,7 @@ readings:
   body_without_rotor: {}
 probes:
   still: [15.0]
-  slow: 27.5
   slow_neighbours: []
-  fast: 42.5
   fast_neighbours: []
 duration_s: 10.0
 perturbations:

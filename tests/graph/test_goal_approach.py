@@ -1,4 +1,4 @@
-"""The goal search's one-loop trial (science.goal_approach.asm_trial) is the graph's
+"""The goal search's one-loop trial (science.goal.trial.asm_trial) is the graph's
 trial: a composed lean trial through real rclpy gives the same distances, omegas and
 summary, bit for bit, for a body and a start reading other than the defaults."""
 
@@ -11,7 +11,7 @@ from process_helpers import run_to_end
 from hopper_sim.analysis.trials import load_trial, summary_row
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common.contract import Composition
-from hopper_sim.science.goal_approach import asm_trial, facing_goal
+from hopper_sim.science.goal.trial import asm_trial, facing_goal
 
 
 def test_the_one_loop_trial_is_the_graphs_trial_bit_for_bit(tmp_path):

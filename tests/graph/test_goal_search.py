@@ -14,9 +14,9 @@ import sys
 
 import yaml
 
-from hopper_sim.science.goal_search import load_config
+from hopper_sim.science.goal.candidates import load_config
 
-CLI = [sys.executable, "-m", "hopper_sim.science.goal_search"]
+CLI = [sys.executable, "-m", "hopper_sim.science.goal.cli"]
 
 
 def tiny_config(tmp_path):
@@ -98,7 +98,7 @@ def test_a_signal_stops_the_search_and_its_workers_at_once(tmp_path):
     from conftest import wait_for
     from process_helpers import alive, children
 
-    from hopper_sim.science.goal_search import TrialStore
+    from hopper_sim.science.goal.store import TrialStore
 
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
         proc, store = long_search(tmp_path / sig.name)

@@ -11,7 +11,7 @@ import pytest
 import yaml
 from conftest import REPO
 
-from hopper_sim.science.calibrate import main
+from hopper_sim.science.calibration.cli import main
 
 TINY = REPO / "tests" / "data" / "calibration_tiny.yaml"
 
@@ -64,7 +64,7 @@ def test_bad_reading_is_one_line_and_writes_nothing(tmp_path, capsys):
 def test_a_candidate_scores_as_its_worst_variant():
     """Knife edge: the nominal body meets every target, the perturbed one barely moves
     at 27.5 rad/s; the candidate's attractor score is the perturbed one's."""
-    from hopper_sim.science.calibrate import Probe, load_config, score
+    from hopper_sim.science.calibration.statements import Probe, load_config, score
 
     cfg = load_config(TINY)
     still = Probe(15.0, False, 1e-5, 0.0, 1.0, 1e-3, 1e-3)
@@ -87,7 +87,7 @@ def test_the_attractors_run_long_and_their_heading_rate_is_the_long_run_fit():
     import numpy as np
 
     from hopper_sim.analysis.motion import heading_rate_fit
-    from hopper_sim.science.calibrate import load_config, run_duration_s
+    from hopper_sim.science.calibration.statements import load_config, run_duration_s
 
     t = np.arange(0.0, 40.0, 0.05)
     heading = np.radians(1.0) * t + 0.05 * np.sin(2 * np.pi * t / 3.0 + 1.0)
@@ -108,7 +108,7 @@ def test_the_bench_times_a_bodys_calibration_runs_with_each_physics_step():
     (here three short runs, each still settled first as a calibration's are)."""
     from hopper_sim.bench.bench import bench_calibration
     from hopper_sim.body.native_step import PhysicsStep
-    from hopper_sim.science.calibrate import load_config, run_list
+    from hopper_sim.science.calibration.statements import load_config, run_list
 
     cfg = load_config()
     cfg.update(duration_s=0.2, attractor_duration_s=0.2, perturbations={"nominal": {}})

@@ -1,4 +1,4 @@
-"""The map of the searched volume (hopper_sim.science.goal_map) on synthetic bodies: the
+"""The map of the searched volume (hopper_sim.science.goal.map) on synthetic bodies: the
 sample covers the box, the slice holds the others at the centre, the shares and their
 intervals, the influence ranking and the picture."""
 
@@ -8,8 +8,8 @@ import math
 
 import pytest
 
-from hopper_sim.science import goal_map
-from hopper_sim.science.goal_search import load_config
+from hopper_sim.science.goal import map as goal_map
+from hopper_sim.science.goal.candidates import load_config
 
 
 def test_the_sobol_sample_stays_in_the_box_and_is_repeatable():
@@ -76,7 +76,7 @@ def test_the_picture_is_written(tmp_path):
 def test_a_body_read_back_from_the_map_is_the_one_it_ran(tmp_path):
     """``score --candidate <map id>`` finds the map's row and rebuilds the same values, so
     the same id: the map writes its unknowns to the last bit."""
-    from hopper_sim.science.goal_search import candidate_id, find_candidate
+    from hopper_sim.science.goal.candidates import candidate_id, find_candidate
 
     cfg = load_config()
     names = list(cfg["search"])

@@ -7,8 +7,9 @@ import math
 import pytest
 
 from hopper_sim.analysis.goal_score import SIGMAS, goal_score
-from hopper_sim.science import goal_search
-from hopper_sim.science.goal_approach import facing_goal
+from hopper_sim.science.goal.candidates import candidate_id, facing_rad, load_config, seeds
+from hopper_sim.science.goal.store import TrialStore, run_tasks
+from hopper_sim.science.goal.trial import facing_goal
 
 
 def rows(avg: dict, mins: dict, switches: dict, n: int = 4, spread: float = 0.01) -> list[dict]:
@@ -75,20 +76,20 @@ def test_facing_turns_the_goal_about_the_start():
 
 
 def test_tuning_and_held_out_seeds_never_meet():
-    cfg = goal_search.load_config()
-    tuning = {seed for *_, seed in goal_search.seeds(cfg, held_out=False)}
-    held = {seed for *_, seed in goal_search.seeds(cfg, held_out=True)}
+    cfg = load_config()
+    tuning = {seed for *_, seed in seeds(cfg, held_out=False)}
+    held = {seed for *_, seed in seeds(cfg, held_out=True)}
     assert len(tuning) == 4 * len(cfg["seeds"]["tuning_trials"])
     assert len(held) == 4 * 20 and not tuning & held
 
 
 def test_the_store_keeps_what_ran_and_a_cut_line_runs_again(tmp_path):
     path = tmp_path / "trials.jsonl"
-    store = goal_search.TrialStore(path)
+    store = TrialStore(path)
     store.put({"cid": "a", "kind": "trial", "sigma": 50.0, "seed": 1, "switches": 0})
     with open(path, "a") as f:
         f.write('{"cid": "a", "kind": "trial", "sigma": 50.0, "se')  # killed mid-write
-    again = goal_search.TrialStore(path)
+    again = TrialStore(path)
     assert list(again.rows) == [("a", "trial", 50.0, 1)]
     ran = []
 
@@ -102,12 +103,12 @@ def test_the_store_keeps_what_ran_and_a_cut_line_runs_again(tmp_path):
             return f
 
     tasks = {("a", "trial", 50.0, 1): (dict, ()), ("a", "trial", 50.0, 2): (dict, ())}
-    goal_search.run_tasks(Pool(), tasks, again)
-    assert len(ran) == 1 and ("a", "trial", 50.0, 2) in goal_search.TrialStore(path).rows
+    run_tasks(Pool(), tasks, again)
+    assert len(ran) == 1 and ("a", "trial", 50.0, 2) in TrialStore(path).rows
 
 
 def test_a_candidate_id_is_stable_and_the_facing_reading_is_discrete():
     x = {"motor_mass_kg": 0.04, "facing": 0.2}
-    assert goal_search.candidate_id(x) == goal_search.candidate_id(dict(reversed(x.items())))
-    assert goal_search.facing_rad({"facing": 0.49}) == 0.0
-    assert goal_search.facing_rad({"facing": 0.5}) == math.pi
+    assert candidate_id(x) == candidate_id(dict(reversed(x.items())))
+    assert facing_rad({"facing": 0.49}) == 0.0
+    assert facing_rad({"facing": 0.5}) == math.pi

@@ -40,6 +40,16 @@ ALLOWED = {
 }
 NO_RCLPY = ("common", "wire", "body", "analysis", "viewing")  # whole rooms without rclpy
 
+# science's own rooms -> those they may import (docs/architecture.md "The science")
+SCIENCE = {
+    "box": set(),
+    "characterize": set(),
+    "calibration": {"characterize", "box"},
+    "steering": {"calibration", "characterize"},
+    "goal": {"calibration", "box"},
+    "noise": {"goal", "calibration", "characterize", "box"},
+}
+
 
 def room(module: str) -> str | None:
     """The room a dotted module name lives in (None: not the project's)."""
@@ -99,3 +109,26 @@ def test_every_module_imports(pkg):
     assert names, pkg
     for name in names:
         importlib.import_module(name)
+
+
+def science_room(module: str) -> str | None:
+    """The room of science a dotted module name lives in (None: not in science)."""
+    parts = module.split(".")
+    return parts[2] if parts[:2] == ["hopper_sim", "science"] and len(parts) > 2 else None
+
+
+def test_the_science_rooms_import_one_way_and_no_one_imports_a_command_line():
+    """Each task is a module that its command line calls: a ``cli`` module is imported
+    by no product module, and the science's rooms import only the rooms below them."""
+    wrong = []
+    for module, path in sources():
+        src = science_room(module)
+        for name in imported(path):
+            if name.split(".")[-1] == "cli" and name.startswith("hopper_sim.science"):
+                wrong.append(f"{module} imports the command line {name}")
+            dst = science_room(name)
+            if src and dst and dst != src and dst not in SCIENCE.get(src, ()):
+                wrong.append(f"{module} imports {name}")
+    rooms = {science_room(m) for m, _ in sources()} - {None, "__init__"}
+    assert rooms <= set(SCIENCE), rooms - set(SCIENCE)
+    assert not wrong, "\n".join(wrong)

@@ -31,9 +31,13 @@ from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.contract import Phase
 from hopper_sim.nodes.sim_params import sim_config
+from hopper_sim.science.calibration.statements import attractors_rad_s
 
 PAPER_GOAL_M = (1.0, 1.0)  # Sec. 4.1
-FAST_RAD_S, SLOW_RAD_S = 42.5, 27.5  # Eq. 13's attractors
+GAIT_LINE = ("rate_deg_s", "speed_mm_s", "travel_deg", "radius_m")  # gait_line's figures
+SLOW_PROXIES = ("turn_deg", "heading_sd_deg", "speed_mm_s", "switches")  # proxies' slow_*
+# the keys of ``proxies``, in its order
+PROXY_KEYS = (*(f"fast_{k}" for k in GAIT_LINE), *(f"slow_{k}" for k in SLOW_PROXIES))
 
 
 def facing_goal(facing_rad: float, goal_m: tuple[float, float] = PAPER_GOAL_M) -> tuple:
@@ -131,7 +135,8 @@ def constant_run(params: RobotParams, omega: float, duration_s: float) -> dict:
 
 def _speed_m_s(t: np.ndarray, xy: np.ndarray, every_s: float = 1.0) -> float:
     """J's speed (m/s): its path sampled every ``every_s`` s (Eq. 11's D per 1 s; the
-    control-rate path adds the hop's own wobble, ~75 mm/s at 42.5 rad/s against ~30 net)."""
+    control-rate path adds the hop's own wobble, ~75 mm/s at the fast attractor against
+    ~30 net)."""
     n = max(1, round(every_s / float(np.median(np.diff(t)))))
     xy = xy[::n]
     return float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1))) / (t[::n][-1] - t[0])
@@ -143,35 +148,31 @@ def gait_line(run: dict, from_s: float) -> dict:
     t, xy = run["t"], run["xy"]
     keep = t >= from_s
     if run["unstable"] or keep.sum() < 10:
-        return dict.fromkeys(("rate_deg_s", "speed_mm_s", "travel_deg", "radius_m"), math.nan)
+        return dict.fromkeys(GAIT_LINE, math.nan)
     rate = heading_rate_fit(t, run["heading"], from_s)
     t, xy = t[keep], xy[keep]
     net = xy[-1] - xy[0]
     speed = _speed_m_s(t, xy)
-    return {
-        "rate_deg_s": math.degrees(rate),
-        "speed_mm_s": 1e3 * speed,
-        "travel_deg": math.degrees(math.atan2(net[1], net[0])),
-        "radius_m": speed / abs(rate) if rate else math.inf,
-    }
+    figures = (math.degrees(rate), 1e3 * speed, math.degrees(math.atan2(net[1], net[0])),
+               speed / abs(rate) if rate else math.inf)  # fmt: skip
+    return dict(zip(GAIT_LINE, figures, strict=True))
 
 
 def proxies(params: RobotParams, seed: int, fast_s: float = 60.0, slow_s: float = 50.0) -> dict:
     """The screen's cheap figures of one body (a few seconds of core time):
 
-    - ``fast_*``: 42.5 rad/s held ``fast_s`` s, fitted from 10 s on (``gait_line``): its
-      direction of travel in the start frame and its turn radius;
+    - ``fast_*``: the fast attractor (the ASM's) held ``fast_s`` s, fitted from 10 s on
+      (``gait_line``): its direction of travel in the start frame and its turn radius;
     - ``slow_*``: the ASM at sigma 50 for ``slow_s`` s (omega fluctuating in the first
       well, Fig. 8a), noise seed ``seed``: the heading's net change and its standard
-      deviation over the run (deg), and the speed of J (mm/s).
+      deviation over the run (deg), the speed of J (mm/s) and the switches.
     """
-    fast = gait_line(constant_run(params, FAST_RAD_S, fast_s), 10.0)
+    fast = gait_line(constant_run(params, attractors_rad_s()[1], fast_s), 10.0)
     slow = asm_trial(params, 50.0, seed, slow_s, keep_path=True)
     h = np.degrees(slow.heading_rad - slow.heading_rad[0])
+    figures = (float(h[-1]), float(np.std(h)), 1e3 * _speed_m_s(slow.times_s, slow.xy_m),
+               slow.row["switches"])  # fmt: skip
     return {
         **{f"fast_{k}": v for k, v in fast.items()},
-        "slow_turn_deg": float(h[-1]),
-        "slow_heading_sd_deg": float(np.std(h)),
-        "slow_speed_mm_s": 1e3 * _speed_m_s(slow.times_s, slow.xy_m),
-        "slow_switches": slow.row["switches"],
+        **{f"slow_{k}": v for k, v in zip(SLOW_PROXIES, figures, strict=True)},
     }

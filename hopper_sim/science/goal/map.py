@@ -15,7 +15,7 @@ tuning seeds, in two parts:
   the others at the centre (the search's best candidate): the contrast as a picture.
 
 Every trial goes into the search's ``trials.jsonl`` (the same keys: a trial the search or
-an earlier map ran is not run again, and a stopped map resumes); the points into
+another map ran is not run again, and a stopped map resumes); the points into
 ``map.csv``, the picture into ``map.png``.
 """
 
@@ -30,7 +30,11 @@ from scipy.stats import qmc, spearmanr
 
 from hopper_sim.analysis.goal_score import sigma_stats
 from hopper_sim.body.robot_params import RobotParams
-from hopper_sim.science import goal_search as gs
+from hopper_sim.science.box import Box
+from hopper_sim.science.goal.candidates import bodies_of, candidate_id, find_candidate, seeds
+from hopper_sim.science.goal.evaluate import probe_tasks, sweep_tasks
+from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
+from hopper_sim.science.goal.tables import csv_row
 
 CONTRAST = (50.0, 150.0)  # Fig. 9: sigma 150 closer to the goal than sigma 50
 PROXY_COLUMNS = ["fast_travel_deg", "fast_radius_m", "fast_speed_mm_s", "slow_heading_sd_deg",
@@ -39,11 +43,9 @@ PROXY_COLUMNS = ["fast_travel_deg", "fast_radius_m", "fast_speed_mm_s", "slow_he
 
 def sobol_points(cfg: dict, n: int, seed: int) -> list[dict]:
     """``n`` scrambled Sobol points over the box of ``cfg['search']`` (searched values)."""
-    names = list(cfg["search"])
-    lo = np.array([cfg["search"][k][0] for k in names], float)
-    hi = np.array([cfg["search"][k][1] for k in names], float)
-    u = qmc.Sobol(len(names), scramble=True, seed=seed).random(n)
-    return [dict(zip(names, map(float, lo + row * (hi - lo)), strict=True)) for row in u]
+    box = Box.of(cfg["search"])
+    u = qmc.Sobol(len(box.names), scramble=True, seed=seed).random(n)
+    return [box.values(row) for row in u]
 
 
 def slice_points(cfg: dict, centre: dict, axes: tuple[str, str], steps: int) -> list[dict]:
@@ -57,13 +59,13 @@ def slice_points(cfg: dict, centre: dict, axes: tuple[str, str], steps: int) -> 
 def measure(pool, base: RobotParams, cfg: dict, cands: list[dict], store) -> list[dict]:
     """Per body: its statements, proxies and the contrast's two sigmas on the tuning seeds
     (no gate: the map covers the statements' failures too)."""
-    rows, bodies = gs.bodies_of(base, cands)
-    trials = [(s, seed) for s, _t, seed in gs.seeds(cfg, held_out=False) if s in CONTRAST]
-    tasks = gs.probe_tasks(bodies, cfg)
+    rows, bodies = bodies_of(base, cands)
+    trials = [(s, seed) for s, _t, seed in seeds(cfg, held_out=False) if s in CONTRAST]
+    tasks = probe_tasks(bodies, cfg)
     for r in rows:
         if r["cid"] in bodies:
-            tasks.update(gs.sweep_tasks(r, bodies[r["cid"]], cfg, trials))
-    gs.run_tasks(pool, tasks, store)
+            tasks.update(sweep_tasks(r, bodies[r["cid"]], cfg, trials))
+    run_tasks(pool, tasks, store)
     for r in rows:
         if r["cid"] in bodies:
             r.update(contrast(r["cid"], store, trials, cfg))
@@ -142,7 +144,7 @@ def write_csv(path: Path, rows: list[dict], names: list[str]) -> None:
         w.writeheader()
         # the unknowns to the last bit: a map id read back (``score --candidate``) is the
         # body the map ran
-        w.writerows(gs.csv_row(r, set(names)) for r in rows)
+        w.writerows(csv_row(r, set(names)) for r in rows)
 
 
 def plot(path: Path, vol: list[dict], sl: list[dict], axes: tuple[str, str], steps: int) -> None:
@@ -174,22 +176,24 @@ def plot(path: Path, vol: list[dict], sl: list[dict], axes: tuple[str, str], ste
     plt.close(fig)
 
 
-def run_map(args, cfg: dict, base: RobotParams) -> int:
-    """``hopper-goal-search map``: the volume, then the slice, then the files."""
+def run_map(out: Path, cfg: dict, base: RobotParams, points: int, steps: int, seed: int,
+            centre: str, jobs: int, scheduler=None, log=print) -> None:  # fmt: skip
+    """``hopper-goal-search map``: the volume (``points`` Sobol bodies, scramble ``seed``),
+    then the slice (``steps`` x ``steps`` about candidate ``centre`` of ``out``), on
+    ``jobs`` workers (or the Dask ``scheduler``), then map.csv, map.png and the findings."""
     names = list(cfg["search"])
-    store = gs.TrialStore(args.out / "trials.jsonl")
-    args.out.mkdir(parents=True, exist_ok=True)
-    with gs.executor(args.jobs, args.dask_scheduler) as pool:
-        vol = measure(pool, base, cfg, sobol_points(cfg, args.points, args.seed), store)
+    store = TrialStore(out / "trials.jsonl")
+    out.mkdir(parents=True, exist_ok=True)
+    with executor(jobs, scheduler) as pool:
+        vol = measure(pool, base, cfg, sobol_points(cfg, points, seed), store)
         ranked = list(influence([r for r in vol if "d_avg_m" in r], names))
         axes = (ranked[0], ranked[1])
-        centre = gs.find_candidate(args.out, cfg, args.centre)
-        sl = measure(pool, base, cfg, slice_points(cfg, centre, axes, args.steps), store)
+        middle = find_candidate(out, cfg, centre)
+        sl = measure(pool, base, cfg, slice_points(cfg, middle, axes, steps), store)
     rows = [{"part": "volume", **r} for r in vol] + [{"part": "slice", **r} for r in sl]
-    write_csv(args.out / "map.csv", rows, names)
-    plot(args.out / "map.png", vol, sl, axes, args.steps)
-    print("\n".join(summary_lines(vol, names, cfg["statements"]["gate"])))
-    print(f"slice over {axes[0]} x {axes[1]}, the rest at {gs.candidate_id(centre)}: "
-          f"150 beats 50 on {sum(r.get('beats', 0) for r in sl)} of {len(sl)} points")  # fmt: skip
-    print(f"wrote {args.out / 'map.csv'} and {args.out / 'map.png'}")
-    return 0
+    write_csv(out / "map.csv", rows, names)
+    plot(out / "map.png", vol, sl, axes, steps)
+    log("\n".join(summary_lines(vol, names, cfg["statements"]["gate"])))
+    log(f"slice over {axes[0]} x {axes[1]}, the rest at {candidate_id(middle)}: "
+        f"150 beats 50 on {sum(r.get('beats', 0) for r in sl)} of {len(sl)} points")  # fmt: skip
+    log(f"wrote {out / 'map.csv'} and {out / 'map.png'}")

@@ -1,0 +1,59 @@
+"""The goal search's tables: the columns of ``evaluations.csv`` (and of the scores and
+the screen), its cells (the searched values to the last bit), and a swept candidate's
+``summary_<name>.csv`` with its Fig. 9."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from hopper_sim.analysis.goal_score import SIGMAS, TERMS
+from hopper_sim.common.cells import cell
+from hopper_sim.science.calibration.statements import NOMINAL_FIGURES
+from hopper_sim.science.goal.trial import PROXY_KEYS
+
+PROXIES = (*NOMINAL_FIGURES, *PROXY_KEYS)  # the statements' figures, then the screen's
+SUMMARY = ["sigma", "seed", "unstable", "mean_distance_m", "min_distance_m",
+           "final_distance_m", "switches"]  # fmt: skip
+
+
+def figures(sigmas=SIGMAS) -> list[str]:
+    """The per-sigma columns of a sweep's score: average and minimum distance (m) at each
+    of ``sigmas``, then the median switches at each."""
+    dist = [f"{k}_{s:g}_m" for s in sigmas for k in ("avg", "min")]
+    return dist + [f"switches_{s:g}" for s in sigmas]
+
+
+def columns(names: list[str], sigmas=SIGMAS) -> list[str]:
+    """The columns of an evaluations CSV of searched ``names`` over ``sigmas``."""
+    return ["generation", "index", "cid", *names, "facing_rad", "objective", "goal_total",
+            "holds", "statements", *TERMS, *figures(sigmas), *PROXIES, "note"]  # fmt: skip
+
+
+def csv_row(row: dict, exact=()) -> dict:
+    """A row's cells: the ``exact`` columns (the searched values) to the last bit, so that
+    a candidate read back is the body that ran; other floats to 6 digits."""
+    return {k: repr(v) if k in exact and isinstance(v, float) else cell(v) for k, v in row.items()}
+
+
+def append_rows(path: Path, cols: list[str], rows: list[dict], generation: int, exact=()) -> None:
+    """Rows appended to a CSV (header first), the ``exact`` columns to the last bit."""
+    new = not path.exists()
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, cols, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        for i, r in enumerate(rows):
+            w.writerow(csv_row({"generation": generation, "index": i, **r}, exact))
+
+
+def write_sweep(d: Path, name: str, trials: list[dict]) -> None:
+    """A sweep's trials as ``summary_<name>.csv`` and its Fig. 9 ``fig9_<name>.png`` in d."""
+    from hopper_sim.analysis.figures import fig_noise
+
+    d.mkdir(parents=True, exist_ok=True)
+    with open(d / f"summary_{name}.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, SUMMARY, extrasaction="ignore")
+        w.writeheader()
+        w.writerows({k: cell(v) for k, v in t.items()} for t in trials)
+    fig_noise(trials, d / f"fig9_{name}.png")
