@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from hopper_sim.analysis.motion import dominant_amplitudes, motion_stats
+from hopper_sim.common.cells import cell
 
 COLUMNS = [
     "omega_rad_s",
@@ -68,4 +69,4 @@ def write_csv(rows: list[dict], path: Path) -> None:
         w = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: (f"{r[k]:.6g}" if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+            w.writerow({k: cell(r[k]) for k in COLUMNS})

@@ -33,6 +33,7 @@ from hopper_sim.analysis.trials import (
     summary_row,
     write_summary,
 )
+from hopper_sim.common.cells import cell
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import BagError
@@ -94,7 +95,7 @@ def analyse_grid(path: Path, out: Path, names: list[str], figures: bool = True) 
         w = csv.DictWriter(f, ["sigma", *names, *GRID_COLUMNS])
         w.writeheader()
         for c in cells:
-            w.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in c.items()})
+            w.writerow({k: cell(v) for k, v in c.items()})
     if figures:
         fig_grid(cells, names, out / "fig_grid.png")
     return cells

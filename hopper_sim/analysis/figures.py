@@ -11,10 +11,16 @@ from pathlib import Path
 import numpy as np
 
 from hopper_sim.analysis.trials import Trial
+from hopper_sim.common.param_spec import role_file
 
 ARROW_EVERY_S = 50.0  # Fig. 8: robot orientation sampled every 50 s
 BANDS_RAD_S = (20.0, 35.0, 50.0)  # Sec. 3.2 / Fig. 4: the red lines between behaviours
-FIG5_OMEGAS = (10.0, 27.5, 42.5)  # Fig. 5's examples
+FIG5_STILL_RAD_S = 10.0  # Fig. 5's first example; the others are the ASM's attractors
+
+
+def fig5_omegas() -> tuple[float, ...]:
+    """Fig. 5's examples (rad/s): a still run and the attractors (asm_node.yaml's)."""
+    return (FIG5_STILL_RAD_S, *map(float, role_file("asm")["attractors_rad_s"]))
 
 
 def _plt():
@@ -143,8 +149,9 @@ def fig_characterization(rows: list[dict], out: Path) -> None:
 
     # One panel each, in mm, equal axes scaled to that run: the slow runs move a
     # hundredth of the fast one and vanish on a shared scale.
-    fig, axes = plt.subplots(1, len(FIG5_OMEGAS), figsize=(4 * len(FIG5_OMEGAS), 4))
-    for ax, target in zip(axes, FIG5_OMEGAS, strict=True):
+    omegas = fig5_omegas()
+    fig, axes = plt.subplots(1, len(omegas), figsize=(4 * len(omegas), 4))
+    for ax, target in zip(axes, omegas, strict=True):
         r = min(rows, key=lambda r: abs(r["omega_rad_s"] - target))
         xy = 1e3 * np.asarray(r["trajectory"]).reshape(-1, 2)
         if len(xy):

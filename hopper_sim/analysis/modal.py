@@ -40,7 +40,7 @@ import pybullet as pb
 import scipy.linalg
 from scipy.optimize import fsolve
 
-from hopper_sim.body.physics import HopperPhysics
+from hopper_sim.body.physics import HopperPhysics, sim_physics_dt_s
 from hopper_sim.body.robot_description import ROTOR_BALL_RADIUS_M
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
@@ -48,7 +48,6 @@ from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 
 JOINT_NAMES = ["P1", "Y1", "P2", "Y2", "P3", "Y3", "P4", "Y4"]
-DT = 1.0 / 2000.0
 
 
 class Mode(NamedTuple):
@@ -82,11 +81,6 @@ class Analysis:
     min_clearance_m: float  # lowest point of motor cylinder / rotor-ball circle above z=0
     modes: list[Mode]
 
-    # per-mode displacement per unit max joint rotation (m/rad), for each point
-    def tip_disp_per_rad(self, which: str = "motor") -> np.ndarray:
-        J = {"motor": self.J_motor, "btip": self.J_btip, "rotor": self.J_rotor}[which]
-        return np.array([J @ m.joint_shape for m in self.modes])
-
 
 # ---------------------------------------------------------------------------- helpers
 def _movable(body: int, cid: int) -> list[int]:
@@ -108,32 +102,6 @@ def _normalise_shape(v: np.ndarray) -> np.ndarray:
     s = v / np.max(np.abs(v))
     i = int(np.argmax(np.abs(s)))
     return s if s[i] > 0 else -s
-
-
-def with_motor_mass(p: RobotParams, motor_kg: float) -> RobotParams:
-    """Same body_mass_kg and beam; the foot takes what the motor gives up (or gives)."""
-    foot_len = 2 * p.l_b1_m + p.l_b2_m
-    return p.replace(
-        foot_linear_density_kg_per_m=(p.body_mass_kg - p.beam_mass_kg - motor_kg) / foot_len
-    )
-
-
-def with_beam_density(p: RobotParams, rho: float, keep_motor: bool = True) -> RobotParams:
-    """Beam density changed. keep_motor: the foot absorbs the change (motor mass fixed);
-    else the motor absorbs it (foot fixed, as robot.yaml's derivation of the motor does)."""
-    if not keep_motor:
-        return p.replace(beam_linear_density_kg_per_m=rho)
-    foot_len = 2 * p.l_b1_m + p.l_b2_m
-    foot = (p.body_mass_kg - rho * sum(p.l_y_m) - p.motor_mass_kg) / foot_len
-    return p.replace(beam_linear_density_kg_per_m=rho, foot_linear_density_kg_per_m=foot)
-
-
-def with_stiffness_scale(p: RobotParams, s_pitch: float, s_yaw: float | None = None) -> RobotParams:
-    s_yaw = s_pitch if s_yaw is None else s_yaw
-    return p.replace(
-        k_p_n_m_per_rad=[k * s_pitch for k in p.k_p_n_m_per_rad],
-        k_y_n_m_per_rad=[k * s_yaw for k in p.k_y_n_m_per_rad],
-    )
 
 
 # ---------------------------------------------------------------------------- analysis
@@ -234,7 +202,7 @@ def _modes(V, omegas, zeta_modal, J_motor) -> list[Mode]:
 def analyse(params: RobotParams, rotor_angle: float = 0.0, fd_step: float = 1e-6) -> Analysis:
     """The modes of ``params``'s body, foot welded, rotor locked at ``rotor_angle`` (rad);
     ``fd_step`` (rad) for the gravity stiffness."""
-    sim = HopperPhysics(params, DT, fixed_foot=True)
+    sim = HopperPhysics(params, sim_physics_dt_s(), fixed_foot=True)
     try:
         lin = _Linearised(sim, rotor_angle)
         q0, res = lin.equilibrium()
@@ -309,7 +277,7 @@ def check_jacobian(
     mass at q0 (finite differences of getLinkState positions, which are single precision:
     expect ~1e-4 at h = 1e-4)."""
     a = analyse(params, rotor_angle)
-    sim = HopperPhysics(params, DT, fixed_foot=True)
+    sim = HopperPhysics(params, sim_physics_dt_s(), fixed_foot=True)
     try:
         b, c = sim.body, sim.cid
         pb.resetJointState(b, sim.rotor_idx, rotor_angle, 0.0, physicsClientId=c)
@@ -348,32 +316,6 @@ def check_jacobian(
         sim.close()
 
 
-def modes(params: RobotParams, rotor_angle: float = 0.0) -> list[Mode]:
-    """List of (omega_rad_s, damping_ratio, joint_shape, tip_direction_xyz, vertical_fraction)."""
-    return analyse(params, rotor_angle).modes
-
-
-def vertical_fraction(J: np.ndarray, shape: np.ndarray) -> float:
-    d = J @ shape
-    return float(d[2] ** 2 / (d @ d))
-
-
-def forced_response(a: Analysis, omegas) -> np.ndarray:
-    """Steady-state amplitude (m) of the motor-COM x, y, z under the rotor's rotating
-    centrifugal force m l_r w^2 in the x-z plane, linear model, rotor at a.rotor_angle
-    (its mass's position enters only through the Jacobian). Returns (len(omegas), 3).
-    A forced-response indicator only: the foot is welded and the real rotor moves."""
-    p = a.params
-    c = p.joint_damping_n_m_s_per_rad
-    out = []
-    for w in omegas:
-        F = p.rotor_mass_kg * p.l_r_m * w**2 * np.array([1.0, 0.0, -1j])  # rotating in x-z
-        Q = a.J_rotor.T @ F
-        X = np.linalg.solve(a.K - w**2 * a.M + 1j * w * c * np.eye(8), Q)
-        out.append(np.abs(a.J_motor @ X))
-    return np.array(out)
-
-
 # ---------------------------------------------------------------------------- time domain
 def free_vibration(
     params: RobotParams,
@@ -387,13 +329,13 @@ def free_vibration(
     velocity motor); returns (t, q(t) of ``joint``, all joint angles, motor-COM positions)."""
     shape = a.modes[mode_index].joint_shape
     joint = int(np.argmax(np.abs(shape))) if joint is None else joint
-    sim = HopperPhysics(params, DT, fixed_foot=True)
+    sim = HopperPhysics(params, sim_physics_dt_s(), fixed_foot=True)
     try:
         q_init = a.q0 + amp_rad * shape
         for qi, j in zip(q_init, sim.spring_idx, strict=True):
             pb.resetJointState(sim.body, j, float(qi), 0.0, physicsClientId=sim.cid)
         pb.resetJointState(sim.body, sim.rotor_idx, a.rotor_angle, 0.0, physicsClientId=sim.cid)
-        n = round(duration_s / DT)
+        n = round(duration_s / sim.dt)
         Q = np.empty((n, 8))
         X = np.empty((n, 3))  # motor centre of mass, world
         for i in range(n):
@@ -402,7 +344,7 @@ def free_vibration(
             X[i] = pb.getLinkState(
                 sim.body, sim.tip_link, computeForwardKinematics=1, physicsClientId=sim.cid
             )[0]
-        t = (np.arange(n) + 1) * DT
+        t = (np.arange(n) + 1) * sim.dt
         return t, Q[:, joint], Q, X
     finally:
         sim.close()
@@ -420,26 +362,6 @@ def spectral_peak(t: np.ndarray, x: np.ndarray, pad: int = 64) -> float:
     y0, y1, y2 = np.log(X[i - 1 : i + 2])
     delta = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
     return 2 * math.pi * (f[i] + delta * (f[1] - f[0]))
-
-
-def fit_damped(t: np.ndarray, x: np.ndarray, w0: float) -> tuple[float, float]:
-    """Least-squares fit of offset + A exp(-z w t) cos(w_d t + phi); returns (w_d, zeta)."""
-    from scipy.optimize import least_squares
-
-    x0 = x.mean()
-
-    def f(p):
-        A, zeta, wd, ph, off = p
-        wn = wd / math.sqrt(max(1 - zeta**2, 1e-9))
-        return off + A * np.exp(-zeta * wn * t) * np.cos(wd * t + ph) - x
-
-    best = None
-    for ph in np.linspace(0, 2 * math.pi, 8, endpoint=False):
-        r = least_squares(f, [np.ptp(x) / 2, 0.02, w0, ph, x0])
-        if best is None or r.cost < best.cost:
-            best = r
-    _, zeta, wd, _, _ = best.x
-    return float(wd), float(zeta)
 
 
 # ---------------------------------------------------------------------------- report

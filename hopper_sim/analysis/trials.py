@@ -17,6 +17,7 @@ from mcap_ros2.decoder import DecoderFactory
 from hopper_sim.analysis.characterization import characterization_row
 from hopper_sim.analysis.trial_metrics import TrialMetrics
 from hopper_sim.common import contract
+from hopper_sim.common.cells import cell
 from hopper_sim.common.ros_time import stamp_ns, stamp_s
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 
@@ -165,7 +166,7 @@ def write_summary(rows: list[dict], path: Path, extra_columns: list[str] | None 
         w = csv.DictWriter(f, SUMMARY_COLUMNS + (extra_columns or []))
         w.writeheader()
         for r in rows:
-            w.writerow({k: f"{v:.6g}" if isinstance(v, float) else v for k, v in r.items()})
+            w.writerow({k: cell(v) for k, v in r.items()})
 
 
 # ---------------------------------------------------------------------------- figures

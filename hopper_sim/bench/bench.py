@@ -2,31 +2,12 @@
 
     python -m hopper_sim.bench.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
     python -m hopper_sim.bench.bench --instructions [--instructions-runs 2,8]
+    python -m hopper_sim.bench.bench --rows
 
 Prints a table (real-time factor = sim s / wall s), then the ratios: each graph row against
 the bare core (row 2's path) on the same commands (the rotor omegas the graph applied:
-the same trial's physics), run just before and just after it. Rows:
- 1. stepSimulation alone (time inside it during a run of the Python-step core, where
-    the forces are computed outside it: the engine's floor; that run is timed per call
-    and not used for row 2p)
- 2. the bare physics core (HopperSimulator: springs, Eqs. 2-7, tip sampling), native step
- 2p the same core with the Python step (the reference; bit-identical trajectories)
- 3. sim node + constant controller, lockstep, no recorder (the sim node's own cost)
- 4. the full lockstep graph: sim + ASM + recorder, separate processes
- 4l the same graph with ``--streams lean`` (no viewer topics, the tip at the control rate)
- 4c the same nodes composed into one process (``--composition composed``; the same bag)
- 4cl composed, lean streams
- 5. control-loop round trip per period (reading out -> command in), median and p99
- 6. recorder: messages and MB recorded per wall second, expected vs recorded counts
- 7. peak RSS of each node
- 8. campaign scaling: wall time of N short trials with --jobs 1 and --jobs 2, composed
-    and as processes
- 9. calibration throughput: body evaluations per minute, the runs ``hopper-calibrate``
-    makes of one body (config/calibration.yaml) on ``--calibration-jobs`` workers, with
-    each physics step
-10. goal-search throughput: the wall time of one candidate's score
-    (``hopper-goal-search``: the statements' probes, the proxies and the reduced sweep,
-    4 sigmas x the tuning seeds x 250 s) of the robot.yaml body on ``--goal-jobs`` workers
+the same trial's physics), run just before and just after it. The rows: ``ROWS``
+(``--rows`` prints them).
 
 ``--instructions`` counts instead of timing (hopper_sim.bench.instructions): the
 instructions per sim second of the core and of the composed graph under callgrind, the
@@ -230,6 +211,7 @@ def parse_args(argv=None):
     ap = OneLineParser(
         prog="hopper-bench", description=__doc__, formatter_class=argparse.RawTextHelpFormatter
     )
+    ap.add_argument("--rows", action="store_true", help="list the rows and what each measures")
     ap.add_argument("--duration", type=duration, default=30.0, help="sim seconds per measured run")
     ap.add_argument(
         "--campaign", type=count_list, default="4,8,16", help="campaign sizes ('' to skip)"
@@ -276,6 +258,9 @@ def instruction_runs(text: str) -> tuple[float, float]:
 @interruptible("hopper-bench")
 def main(argv=None) -> int:
     args = parse_args(argv)
+    if args.rows:
+        print("\n".join(f"{k:>3} {label}: {what}" for k, (label, what) in ROWS.items()))
+        return ExitCode.OK
     if args.instructions:
         runs = args.instructions_runs
         instructions.print_instructions(instructions.bench_instructions(runs), runs)
@@ -355,6 +340,31 @@ def print_campaign(camp: dict, sizes: list[int], duration_s: float) -> None:
             )
 
 
+# row -> (its label in the table, what it measures): the one list of the bench's rows
+ROWS = {
+    "1": ("stepSimulation alone", "the time inside stepSimulation during a run of the "
+          "Python-step core, where the forces are computed outside it: the engine's floor "
+          "(that run is timed per call and not used for row 2p)"),
+    "2": ("bare physics core (native step)", "HopperSimulator: springs, Eqs. 2-7, tip sampling"),
+    "2p": ("bare physics core (Python step)", "the reference; bit-identical trajectories"),
+    "3": ("sim node + constant controller", "lockstep, no recorder (the sim node's own cost)"),
+    "4": ("full graph: sim + ASM + recorder", "the full lockstep graph, separate processes"),
+    "4l": ("the same, --streams lean", "no viewer topics, the tip at the control rate"),
+    "4c": ("the same nodes composed, one process", "--composition composed; the same bag"),
+    "4cl": ("composed, --streams lean", "composed, lean streams"),
+    "5": ("control-loop round trip", "reading out -> command in, median and p99"),
+    "6": ("recorder", "messages and MB recorded per wall second, expected vs recorded counts"),
+    "7": ("peak RSS", "of each node"),
+    "8": ("campaign scaling", "wall time of N short trials with --jobs 1 and --jobs 2, "
+          "composed and as processes"),
+    "9": ("calibration throughput", "body evaluations per minute: the runs hopper-calibrate "
+          "makes of one body (config/calibration.yaml) on --calibration-jobs workers, with "
+          "each physics step"),
+    "10": ("goal-search throughput", "the wall time of one candidate's score "
+           "(hopper-goal-search: the statements' probes, the proxies and the reduced sweep, "
+           "the sigmas x the tuning seeds x 250 s) of the robot.yaml body on --goal-jobs "
+           "workers"),
+}  # fmt: skip
 _COMPOSED = Composition.COMPOSED
 GRAPH_RUNS = {  # row -> bench_graph's arguments
     "3": {"controller": "constant", "record": False},
@@ -364,28 +374,19 @@ GRAPH_RUNS = {  # row -> bench_graph's arguments
     "4cl": {"controller": "asm", "record": True, "lean": True, "composition": _COMPOSED},
 }
 RECORDED = ("4", "4l", "4c", "4cl")  # the rows with a recorder
-GRAPH_ROWS = {
-    "3": "sim node + constant controller",
-    "4": "full graph: sim + ASM + recorder",
-    "4l": "the same, --streams lean",
-    "4c": "the same nodes composed, one process",
-    "4cl": "composed, --streams lean",
-}
 
 
 def print_table(floor: float, core: float, py_core: float, graphs: dict) -> None:
     rows = [
-        ("1 stepSimulation alone", floor),
-        ("2 bare physics core (native step)", core),
-        ("2p bare physics core (Python step)", py_core),
-        *((f"{k} {name}", graphs[k]["rtf"]) for k, name in GRAPH_ROWS.items()),
+        *((f"{k} {ROWS[k][0]}", rtf) for k, rtf in (("1", floor), ("2", core), ("2p", py_core))),
+        *((f"{k} {ROWS[k][0]}", graphs[k]["rtf"]) for k in GRAPH_RUNS),
     ]
     print(f"\n{'path':42s} {'real-time factor':>16s}")
     for name, rtf in rows:
         print(f"{name:42s} {rtf:16.2f}")
     ratios = ", ".join(f"{k}/2 = {graphs[k]['core_ratio']:.2f}" for k in RECORDED)
     cores = [r["core_rtf"] for r in graphs.values()]
-    shares = ", ".join(f"{k} {graphs[k]['physics_share']:.2f}" for k in GRAPH_ROWS)
+    shares = ", ".join(f"{k} {graphs[k]['physics_share']:.2f}" for k in GRAPH_RUNS)
     print(
         f"\nratios: 2/1 = {core / floor:.2f}, 2/2p = {core / py_core:.2f}, {ratios}, "
         f"3/2 = {graphs['3']['core_ratio']:.2f}\n"
@@ -401,7 +402,7 @@ def print_graphs(graphs: dict) -> None:
     for key, r in graphs.items():
         ph, pub, wait = r["split"]
         print(
-            f"{GRAPH_ROWS[key]}: sim node wall split physics {ph:.2f} s / publishing "
+            f"{ROWS[key][0]}: sim node wall split physics {ph:.2f} s / publishing "
             f"{pub:.2f} s / waiting {wait:.2f} s; round trip median {r['rt_median_ms']:.2f} ms, "
             f"p99 {r['rt_p99_ms']:.2f} ms"
         )

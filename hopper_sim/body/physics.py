@@ -34,11 +34,18 @@ from hopper_sim.body.robot_description import (
     urdf,
 )
 from hopper_sim.body.robot_params import RobotParams
+from hopper_sim.common.param_spec import role_file
 
 GRAVITY_M_S2 = 9.81
 # Gravity is raised in steps of this many physics steps during the settle (10 ms at
-# dt 1/2000 s: g/400 per step over a 4 s ramp, far below any transient that matters).
+# the sim node's step, 0.5 ms: g/400 per step over a 4 s ramp, far below any transient
+# that matters).
 _RAMP_CHUNK_STEPS = 20
+
+
+def sim_physics_dt_s() -> float:
+    """The physics step (s) every trial runs with: sim_node.yaml's ``physics_dt_s``."""
+    return float(role_file("sim")["physics_dt_s"])
 
 
 @dataclass

@@ -129,6 +129,15 @@ def role_params(role: str, specs: list[Spec], overrides: dict | None = None) -> 
     return validate(values, specs, r.node_name)
 
 
+def role_file(role: str) -> dict[str, Any]:
+    """The values of ``role``'s parameter file as written there (``contract.ROLES``), not
+    validated: for the rooms below the nodes that read one of its facts."""
+    from hopper_sim.common.contract import ROLES
+
+    r = ROLES[role]
+    return load_ros_params_yaml(r.params_file, r.node_name)
+
+
 def load_ros_params_yaml(path: str | Path, node_name: str) -> dict[str, Any]:
     """The ``ros__parameters`` of ``node_name`` in a ROS 2 parameter file (or of ``/**``)."""
     with open(path) as f:

@@ -4,7 +4,7 @@ per node.
 
 Experiments (each run its own recorded graph on its own ROS domain):
   --experiment characterize --omegas 0:60:2.5 --duration 10 --out DIR    (Sec. 3.2, Figs. 4-6)
-  --experiment noise-sweep --sigmas 50,100,150,200 --trials 20 --duration 250 --out DIR
+  --experiment noise-sweep [--sigmas S1,S2,...] --trials 20 --duration 250 --out DIR
                                                                        (Sec. 4, Figs. 8-10)
   --experiment grid --sigmas 100,150 --grid k=0.5,1,2 [--grid NAME=...] --trials 5 --out DIR
                                            (the sweep at every ASM setting; the best one)
@@ -26,6 +26,7 @@ from contextlib import ExitStack
 from datetime import datetime
 from pathlib import Path
 
+from hopper_sim.analysis.goal_score import SIGMAS
 from hopper_sim.common import contract
 from hopper_sim.common.cli import (
     OneLineParser,
@@ -184,7 +185,10 @@ def add_experiment_options(ap: argparse.ArgumentParser) -> None:
         help="characterize: a:b:step or a,b,...",
     )
     g.add_argument(
-        "--sigmas", type=float_list, default="50,100,150,200", help="noise-sweep: comma list"
+        "--sigmas",
+        type=float_list,
+        default=",".join(f"{s:g}" for s in SIGMAS),
+        help="noise-sweep: comma list (default: the paper's)",
     )
     g.add_argument("--trials", type=int_in(1), default=20, help="noise-sweep: trials per sigma")
     g.add_argument("--jobs", type=int_in(1), default=os.cpu_count() or 1, help="graphs at a time")
@@ -410,8 +414,8 @@ def run_held_experiment(args, jobs) -> int:
         # only set a flag: see campaign.run_campaign on exceptions raised from handlers
         stop.set()
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)  # SIGTERM stops the campaign like Ctrl-C
+    for sig in contract.STOP_SIGNALS:  # SIGTERM stops the campaign like Ctrl-C
+        signal.signal(sig, on_signal)
     try:
         campaign.run_campaign(jobs, args.out, args.jobs, args.dask_scheduler, on_done, stop)
     except (KeyboardInterrupt, campaign.Stopped):
@@ -479,8 +483,8 @@ def run_trial(args, trial, monitor) -> tuple[Outcome, dict[str, int]]:
     def on_signal(signum, _frame):
         stopping["signal"] = signum
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    for sig in contract.STOP_SIGNALS:
+        signal.signal(sig, on_signal)
     last = [0.0]
 
     def poll():

@@ -197,8 +197,8 @@ def spin_and_drain(r: RecorderNode) -> int:
         if core.stop_requested is None:
             core.stop_requested = time.monotonic()
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    for sig in contract.STOP_SIGNALS:
+        signal.signal(sig, on_signal)
     executor = SingleThreadedExecutor()
     executor.add_node(r)
     while rclpy.ok():

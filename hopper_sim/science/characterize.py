@@ -24,23 +24,18 @@ def run_constant(
     params: RobotParams,
     omega: float,
     duration_s: float = 10.0,
-    physics_dt_s: float = 1 / 2000,
+    physics_dt_s: float | None = None,
     rotor_start_angle_rad: float = 0.0,
     physics_step: str | None = None,
 ) -> dict:
     """A constant-omega run on the physics core alone (no graph): ``omega`` rad/s for
     ``duration_s`` s after the settle, physics step ``physics_dt_s`` s computed by
-    ``physics_step`` (native | python; None: the sim node's YAML, native)."""
+    ``physics_step`` (native | python; each None: the sim node's YAML)."""
     # no body states or markers: nothing here reads them (the same trajectory, ~8 % less
     # time than sampling them at the node's rates)
-    step = {} if physics_step is None else {"physics_step": physics_step}
-    cfg = sim_config(
-        physics_dt_s=physics_dt_s,
-        duration_s=duration_s,
-        state_rate_hz=0.0,
-        marker_rate_hz=0.0,
-        **step,
-    )
+    given = {"physics_dt_s": physics_dt_s, "physics_step": physics_step}
+    given = {k: v for k, v in given.items() if v is not None}
+    cfg = sim_config(duration_s=duration_s, state_rate_hz=0.0, marker_rate_hz=0.0, **given)
     sim = HopperSimulator(params, cfg, rotor_start_angle_rad=rotor_start_angle_rad)
     try:
         xy, heading, times, tip_t, tips = [], [], [], [], []

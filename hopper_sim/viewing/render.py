@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
-from hopper_sim.body.physics import HopperPhysics
+from hopper_sim.body.physics import HopperPhysics, sim_physics_dt_s
 from hopper_sim.body.robot_params import load_robot_params
 
 VIEWS = {  # (yaw, pitch) of the camera, degrees
@@ -23,7 +23,7 @@ def render(model: str | None, out: Path, size=(640, 480)) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    sim = HopperPhysics(load_robot_params(model), 1 / 2000)
+    sim = HopperPhysics(load_robot_params(model), sim_physics_dt_s())
     try:
         sim.settle(4.0, 2.0)  # the rest pose under gravity, as every trial starts
         images = []
