@@ -81,7 +81,7 @@ def test_the_band_is_the_runs_of_gains_where_all_hold():
 
 
 def test_the_ladders_trials_are_apart_from_the_goal_searchs():
-    from hopper_sim.science.goal_search import load_config
+    from hopper_sim.science.goal.candidates import load_config
 
     seeds = load_config()["seeds"]
     used = set(seeds["tuning_trials"]) | set(seeds["held_out_trials"])
@@ -110,7 +110,7 @@ def test_the_curves_table_reads_summary_rows():
 
 def test_a_campaigns_rows_count_as_done_only_for_the_curves_own_trials(tmp_path):
     from hopper_sim.launch.campaign import trial_seed
-    from hopper_sim.science.goal_search import TrialStore
+    from hopper_sim.science.goal.store import TrialStore
 
     keys = [("lab", "trial", 50.0, trial_seed(50.0, t)) for t in range(2)]
     summary = tmp_path / "summary.csv"

@@ -1,5 +1,5 @@
 """Fig. 9 as a curve: one body's goal approach over a fine sigma axis on the physics and
-ASM cores in one loop (``goal_approach.asm_trial``, the graph's trials bit for bit), with
+ASM cores in one loop (``goal.trial.asm_trial``, the graph's trials bit for bit), with
 the reading a ``hopper-demo --params`` file gives (the sim's model file and goal, the
 ASM's values, the noise gain among them). Every trial is kept as it ends
 (``DIR/curve_trials.jsonl``: a stopped curve resumes re-running nothing).
@@ -21,7 +21,8 @@ import yaml
 from hopper_sim.analysis.goal_score import sigma_stats
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.launch.campaign import trial_seed
-from hopper_sim.science.goal_search import TrialStore, executor, run_tasks, trial_task
+from hopper_sim.science.goal.evaluate import trial_task
+from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
 
 
 def reading(params_file: Path | None) -> tuple[str, dict, tuple[float, float], dict]:

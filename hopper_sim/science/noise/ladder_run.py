@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hopper_sim.science.goal_search import TrialStore, executor, run_tasks
+from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
 from hopper_sim.science.noise import ladder as ld
 
 KIND = "ladder"
