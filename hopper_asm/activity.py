@@ -7,6 +7,11 @@
   v the approach speed -dd/dt low-passed over tau. Approaching at v_ref gives A = k;
   standing still or receding gives a_min * k, where the noise dominates and the robot
   explores.
+- ``bearing``: the paper's other future-work direction (Sec. 5: a robot with at least two
+  sensors, "explicitly aware of its orientation toward the goal"): A is a function of the
+  angle beta between the robot's direction of travel and the direction to the goal,
+  A = k * (a_min + (1 - a_min) * (1 + cos beta) / 2): k facing the goal, k * a_min facing
+  away (docs/paper.md, "Bearing activity").
 """
 
 from __future__ import annotations
@@ -20,30 +25,55 @@ class Activity(enum.Enum):
 
     K_OVER_D = "k_over_d"
     PROGRESS = "progress"
+    BEARING = "bearing"
 
 
 class KOverD:
     name = Activity.K_OVER_D.value
+    uses_bearing = False
 
     def __init__(self, k: float, d_floor_m: float):
         self.k, self.d_floor = k, d_floor_m
 
-    def __call__(self, d_m: float, dt_s: float) -> float:
+    def __call__(self, d_m: float, dt_s: float, bearing_rad: float | None = None) -> float:
         return self.k / max(d_m, self.d_floor)
 
 
 class Progress:
     name = Activity.PROGRESS.value
+    uses_bearing = False
 
     def __init__(self, k: float, v_ref_m_s: float, tau_s: float, a_min: float):
         self.k, self.v_ref, self.tau, self.a_min = k, v_ref_m_s, tau_s, a_min
         self.prev_d: float | None = None
         self.v = 0.0
 
-    def __call__(self, d_m: float, dt_s: float) -> float:
+    def __call__(self, d_m: float, dt_s: float, bearing_rad: float | None = None) -> float:
         if self.prev_d is not None and dt_s > 0:
             rate = (self.prev_d - d_m) / dt_s  # approach speed, m/s
             alpha = 1.0 - math.exp(-dt_s / self.tau)
             self.v += alpha * (rate - self.v)
         self.prev_d = d_m
         return self.k * max(self.a_min, self.v / self.v_ref)
+
+
+class Bearing:
+    """A = k * (a_min + (1 - a_min) * (1 + cos beta) / 2), beta = bearing - offset: the
+    angle from the direction of travel (the body's +x turned by ``heading_offset_rad``) to
+    the goal. In [k * a_min, k], largest at beta = 0, falling monotonically with |beta|;
+    smooth, so a bearing that wobbles with the hop moves A a little, not by a step. The
+    distance does not enter: near the goal a robot facing away still explores."""
+
+    name = Activity.BEARING.value
+    uses_bearing = True
+
+    def __init__(self, k: float, a_min: float, heading_offset_rad: float):
+        if not 0.0 <= a_min <= 1.0:
+            raise ValueError(f"bearing_a_min must be in [0, 1], got {a_min}")
+        self.k, self.a_min, self.offset_rad = k, a_min, heading_offset_rad
+
+    def __call__(self, d_m: float, dt_s: float, bearing_rad: float | None = None) -> float:
+        if bearing_rad is None:
+            raise TypeError("activity 'bearing' needs the bearing reading")
+        facing = 0.5 * (1.0 + math.cos(bearing_rad - self.offset_rad))  # 1 facing, 0 away
+        return self.k * (self.a_min + (1.0 - self.a_min) * facing)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from hopper_asm.activity import Activity, KOverD, Progress
+from hopper_asm.activity import Activity, Bearing, KOverD, Progress
 from hopper_asm.native_flow import native_flow
 from hopper_asm.potential import Potential, horner_source
 
@@ -119,8 +119,24 @@ def _option(kind: type[enum.Enum], value, what: str):
         raise ValueError(f"{what} must be {allowed}, got {value!r}") from None
 
 
+def _number(x) -> bool:
+    """A finite int or float (a bool is not a reading)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _activity(cfg: AsmConfig):
+    """The activity function ``cfg`` names (activity.py), with its parameters."""
+    kind = _option(Activity, cfg.activity, "activity")
+    if kind is Activity.K_OVER_D:
+        return KOverD(cfg.k, cfg.d_floor_m)
+    if kind is Activity.PROGRESS:
+        return Progress(cfg.k, cfg.progress_v_ref_m_s, cfg.progress_tau_s, cfg.progress_a_min)
+    return Bearing(cfg.k, cfg.bearing_a_min, cfg.bearing_heading_offset_rad)
+
+
 class InvalidReading(ValueError):
-    """The distance reading cannot be used (NaN, infinite or negative)."""
+    """The reading cannot be used: a distance NaN, infinite or negative, or, where the
+    activity uses it, a bearing missing or not finite."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +157,8 @@ class AsmConfig:
     progress_v_ref_m_s: float
     progress_tau_s: float
     progress_a_min: float
+    bearing_a_min: float  # activity 'bearing': A / k facing away from the goal
+    bearing_heading_offset_rad: float  # activity 'bearing': direction of travel, body frame
 
     @classmethod
     def from_params(cls, p: dict) -> AsmConfig:
@@ -158,6 +176,8 @@ class AsmConfig:
             progress_v_ref_m_s=p["progress_v_ref_m_s"],
             progress_tau_s=p["progress_tau_s"],
             progress_a_min=p["progress_a_min"],
+            bearing_a_min=p["bearing_a_min"],
+            bearing_heading_offset_rad=p["bearing_heading_offset_rad"],
         )
 
 
@@ -198,21 +218,24 @@ class Asm:
         else:
             self.omega = float(a[self.rng.integers(len(a))])
         self.noise_model = _option(NoiseModel, cfg.noise_model, "noise_model")
-        if _option(Activity, cfg.activity, "activity") is Activity.K_OVER_D:
-            self.activity = KOverD(cfg.k, cfg.d_floor_m)
-        else:
-            self.activity = Progress(
-                cfg.k, cfg.progress_v_ref_m_s, cfg.progress_tau_s, cfg.progress_a_min
-            )
+        self.activity = _activity(cfg)
 
-    def step(self, d_m: float, dt_s: float | None = None) -> AsmStep:
-        """One control period with distance reading ``d_m``; returns the new omega."""
-        if not isinstance(d_m, (int, float)) or not math.isfinite(d_m) or d_m < 0:
+    def step(
+        self, d_m: float, dt_s: float | None = None, bearing_rad: float | None = None
+    ) -> AsmStep:
+        """One control period with distance reading ``d_m`` and bearing ``bearing_rad``
+        (GoalDistance's: from the body's heading to the goal; only activity 'bearing'
+        reads it); returns the new omega."""
+        if not _number(d_m) or d_m < 0:
             raise InvalidReading(f"goal distance {d_m!r} m is not a finite number >= 0")
         dt = self.cfg.dt_s if dt_s is None else float(dt_s)
         if not (math.isfinite(dt) and dt > 0):
             raise InvalidReading(f"time step {dt_s!r} s is not a finite number > 0")
-        a = self.activity(float(d_m), dt)
+        if self.activity.uses_bearing:
+            if not _number(bearing_rad):
+                raise InvalidReading(f"bearing {bearing_rad!r} rad is not a finite number")
+            bearing_rad = float(bearing_rad)
+        a = self.activity(float(d_m), dt, bearing_rad)
         drift0 = -self.potential.gradient(self.omega) * a
         sigma = self.noise_std
         if self.noise_model is NoiseModel.HELD:

@@ -1,4 +1,5 @@
-"""ASM controller node: GoalDistance in, RotorCommand and AsmState out (Eqs. 12-14)."""
+"""ASM controller node: GoalDistance in (the distance, and the bearing for activity
+'bearing', Sec. 5), RotorCommand and AsmState out (Eqs. 12-14)."""
 
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ class AsmNode(ControllerNode):
 
     def decide(self, reading, dt_s):
         try:
-            st = self.asm.step(reading.distance_m, dt_s)
+            st = self.asm.step(reading.distance_m, dt_s, reading.bearing_rad)
         except InvalidReading as e:
             self.log.warning(f"ignored reading: {e}", throttle_duration_sec=1.0)
             return None

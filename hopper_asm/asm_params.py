@@ -1,5 +1,7 @@
 """Parameter specifications of the controller nodes (values: config/*.yaml)."""
 
+import math
+
 from hopper_asm.activity import Activity
 from hopper_asm.asm import AsmConfig, Initial, NoiseModel
 from hopper_sim.common.param_spec import Spec, role_params, values
@@ -18,6 +20,17 @@ ASM_SPECS = [
     Spec("progress_v_ref_m_s", float, 1e-6, 10.0, unit="m/s"),
     Spec("progress_tau_s", float, 1e-3, 1e3, unit="s"),
     Spec("progress_a_min", float, 0.0, 1e3),
+    # activity 'bearing' (Sec. 5): A = k (a_min + (1 - a_min) (1 + cos beta) / 2); a_min = 1
+    # is a constant A = k (no bearing information), the offset a direction in the body frame
+    Spec("bearing_a_min", float, 0.0, 1.0, help="A / k facing away from the goal"),
+    Spec(
+        "bearing_heading_offset_rad",
+        float,
+        -math.pi,
+        math.pi,
+        unit="rad",
+        help="direction of travel from the body's +x, counter-clockwise",
+    ),
     Spec("command_min_rad_s", float, -1e3, 1e3, unit="rad/s"),
     Spec("command_max_rad_s", float, -1e3, 1e3, unit="rad/s"),
 ]

@@ -7,12 +7,14 @@ hopper_asm:
     attractors_rad_s: [27.5, 42.5]  # Eq. 13: U = (w - 27.5)^2 (w - 42.5)^2
     initial: "first"              # Sec. 4.2: "omega(t) starts from the bottom of the first attractor"
     noise_model: "held"           # held (eps sampled each control period) | white (README)
-    activity: "k_over_d"          # k_over_d (Eq. 14) | progress (README)
+    activity: "k_over_d"          # k_over_d (Eq. 14) | progress | bearing (Sec. 5; docs/paper.md)
     d_floor_m: 0.001              # Sec. 4.1: small constant guarding A against d = 0
     seed: 0                       # noise seed (run_demo derives it from sigma and trial)
     progress_v_ref_m_s: 0.01      # activity 'progress': approach speed giving A = k
     progress_tau_s: 2.0           # activity 'progress': low-pass of the approach speed
     progress_a_min: 0.05          # activity 'progress': floor of A / k
+    bearing_a_min: 0.05           # activity 'bearing', [0, 1]: A / k facing away (1: A = k, no bearing)
+    bearing_heading_offset_rad: 0.0  # activity 'bearing', [-pi, pi] rad: travel direction from +x (pi: backwards)
     # control_dt_s (the first step's period; later ones from the stamps) and the command
     # limits (command_min_rad_s / command_max_rad_s, the sent commands are clipped to) are
     # the simulator's: control_dt_s, omega_min_rad_s / omega_max_rad_s in

@@ -43,6 +43,9 @@ class Trial:
     metrics: TrialMetrics = field(default_factory=TrialMetrics)
     t_d: list = field(default_factory=list)  # s, one per counted reading
     d: list = field(default_factory=list)  # m
+    # rad, the bearing of each counted reading; NaN from a bag recorded before GoalDistance
+    # carried it (decoded with the bag's own schema, which has no bearing_rad)
+    bearing: list = field(default_factory=list)
     t_w: list = field(default_factory=list)  # s, AsmState stamps
     omega: list = field(default_factory=list)  # rad/s
     activity: list = field(default_factory=list)
@@ -121,6 +124,7 @@ def _feed(trial: Trial, name: str, msg) -> None:
         if trial.metrics.on_distance(ns, msg.distance_m):
             trial.t_d.append(t)
             trial.d.append(msg.distance_m)
+            trial.bearing.append(getattr(msg, "bearing_rad", math.nan))
     elif name == contract.ASM_STATE:
         trial.metrics.on_basin(ns, msg.nearest_attractor)
         trial.t_w.append(t)

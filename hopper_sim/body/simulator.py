@@ -103,7 +103,7 @@ def _whole(ratio: float, a: str, b: str) -> int:
 
 @dataclass
 class Reading:
-    """What the sensor and the observers see at the start of control step k."""
+    """What the sensors and the observers see at the start of control step k."""
 
     step: int
     time_s: float
@@ -111,6 +111,18 @@ class Reading:
     distance_m: float
     j_xyz: np.ndarray  # beam-foot connection point, world (m)
     heading_rad: float
+    bearing_rad: float  # goal_bearing_rad: the goal seen from the heading
+
+
+def goal_bearing_rad(dx_m: float, dy_m: float, heading_rad: float) -> float:
+    """The bearing sensor (Sec. 5's "aware of its orientation toward the goal"): the
+    angle from the heading ``heading_rad`` to the goal direction (``dx_m``, ``dy_m``)
+    (world, from J), counter-clockwise, in (-pi, pi]. At the goal itself (d = 0) the
+    direction is undefined: 0, facing it."""
+    if dx_m == 0.0 and dy_m == 0.0:
+        return 0.0
+    b = math.remainder(math.atan2(dy_m, dx_m) - heading_rad, math.tau)  # [-pi, pi]
+    return b + math.tau if b <= -math.pi else b
 
 
 @dataclass
@@ -170,8 +182,10 @@ class HopperSimulator:
     # ------------------------------------------------------------------ sensing
     def reading(self) -> Reading:
         j, heading = self.physics.connection_point()
-        d = math.hypot(self.cfg.goal_x_m - j[0], self.cfg.goal_y_m - j[1])
-        return Reading(self.step, self.time_s(), self.stamp_ns(), d, j, heading)
+        dx, dy = self.cfg.goal_x_m - float(j[0]), self.cfg.goal_y_m - float(j[1])
+        d = math.hypot(dx, dy)
+        bearing = goal_bearing_rad(dx, dy, heading)
+        return Reading(self.step, self.time_s(), self.stamp_ns(), d, j, heading, bearing)
 
     # ------------------------------------------------------------------ acting
     def _body_now(self, stamp_ns: int) -> tuple[BodyState | None, list | None]:

@@ -10,6 +10,7 @@ Experiments (each run its own recorded graph on its own ROS domain):
                                            (the sweep at every ASM setting; the best one)
 add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS.
 --attractors auto places the ASM attractors from a characterization.csv (--characterization).
+--activity bearing makes A(t) the goal's bearing from the heading (Sec. 5's future work).
 --streams lean publishes only what the analysis needs (no viewer topics; bags ~8x smaller).
 --composition composed runs a trial's nodes in one process (the same messages, 1.4-2.3x
 faster; the default of the experiments), processes one process per node (of a trial)."""
@@ -26,6 +27,7 @@ from contextlib import ExitStack
 from datetime import datetime
 from pathlib import Path
 
+from hopper_asm.activity import Activity
 from hopper_sim.common import contract
 from hopper_sim.common.cli import (
     OneLineParser,
@@ -37,7 +39,7 @@ from hopper_sim.common.cli import (
     yaml_default,
 )
 from hopper_sim.common.contract import Composition, ExitCode, Outcome, Status
-from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.common.param_spec import ParameterError, values
 from hopper_sim.launch.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
 
 REPO = contract.REPO_ROOT
@@ -89,6 +91,12 @@ def add_trial_options(ap: argparse.ArgumentParser) -> None:
     _from_yaml(g, "--sigma", finite_float, "ASM noise std", "asm", "sigma")
     _from_yaml(g, "--duration", finite_float, "sim seconds", "sim", "duration_s")
     _from_yaml(g, "--seed", int, "ASM noise seed", "asm", "seed")
+    g.add_argument(
+        "--activity",
+        choices=values(Activity),
+        help="ASM activity A(t): k_over_d (Eq. 14), progress (approach speed), bearing "
+        f"(the goal's bearing, Sec. 5) (default: {yaml_default('asm', 'activity')})",
+    )
     g.add_argument("--goal", type=finite_float, nargs=2, metavar=("X", "Y"), help="goal (m)")
     g.add_argument("--controller", choices=("asm", "constant", "none"), default="asm")
     g.add_argument("--omega", type=finite_float, help="rad/s for --controller constant")
@@ -261,6 +269,8 @@ def overrides_from(args) -> dict[str, dict]:
         o["asm"]["sigma"] = args.sigma
     if args.seed is not None:
         o["asm"]["seed"] = args.seed
+    if args.activity is not None:
+        o["asm"]["activity"] = args.activity
     if args.duration is not None:
         o["sim"]["duration_s"] = args.duration
     if args.goal:

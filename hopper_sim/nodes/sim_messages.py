@@ -91,7 +91,8 @@ class SimMessages:
             )
 
     def reading(self, r: Reading) -> None:
-        """The clock, pose, rotor state, goal distance and status of reading ``r``."""
+        """The clock, pose, rotor state, goal distance (and bearing) and status of
+        reading ``r``."""
         st = to_stamp(r.stamp_ns)
         self._clock_msg.clock = st
         self.pub_clock.publish(self._clock_msg)
@@ -108,7 +109,7 @@ class SimMessages:
             _PACK_ROTOR(sec, nsec, "motor", float(omega), float(angle), self.sim.omega_rad_s)
         )
         g = self._goal_msg
-        g.header.stamp, g.distance_m = st, float(r.distance_m)
+        g.header.stamp, g.distance_m, g.bearing_rad = st, float(r.distance_m), float(r.bearing_rad)
         self.pub_goal.publish(g)
         self.status(self.sim.phase, self.sim.reason)
 

@@ -1,13 +1,14 @@
 """The goal approach of Sec. 4 on the physics core and the ASM core in one loop (no rclpy):
 what the body identification scores candidates with.
 
-A lockstep graph does, each control period k: the simulator reads d(t_k) and publishes
-it; the ASM steps on it (dt = the stamps' difference, the first step its YAML's
-``control_dt_s``) and answers omega clipped to its command range; the simulator applies
-it over [t_k, t_k + dt_c). ``asm_trial`` does the same calls in the same order in one
-process, so a trial's distances and omegas are the graph's bit for bit (tested against a
-composed lean trial's bag in tests/graph/test_goal_approach.py), without messages, bags,
-figures or checks: 250 s of sim time in the core's time alone.
+A lockstep graph does, each control period k: the simulator reads d(t_k) and the goal's
+bearing and publishes them (one GoalDistance); the ASM steps on them (dt = the stamps'
+difference, the first step its YAML's ``control_dt_s``) and answers omega clipped to its
+command range; the simulator applies it over [t_k, t_k + dt_c). ``asm_trial`` does the
+same calls in the same order in one process, so a trial's distances, bearings and omegas
+are the graph's bit for bit (tested against a composed lean trial's bag in
+tests/graph/test_goal_approach.py), without messages, bags, figures or checks: 250 s of
+sim time in the core's time alone.
 
 ``facing_rad`` is the reading of "facing in the positive x direction" (Sec. 4.1): the
 angle from world +x to the body's +x (the forefoot side of the foot, Table 1's x) at
@@ -62,6 +63,7 @@ class AsmTrial:
     heading_rad: np.ndarray | None = None
     omega_rad_s: np.ndarray | None = None  # the commands applied, one a period
     distance_m: np.ndarray | None = None  # the readings, one a period (the last one aside)
+    bearing_rad: np.ndarray | None = None  # the bearing readings, as distance_m
 
 
 def asm_trial(
@@ -90,12 +92,14 @@ def asm_trial(
                 metrics.on_status(sim.phase.value, r.stamp_ns)
                 break
             dt = None if last_ns is None else (r.stamp_ns - last_ns) * 1e-9
-            st = asm.step(r.distance_m, dt)
+            st = asm.step(r.distance_m, dt, r.bearing_rad)
             last_ns = r.stamp_ns
             metrics.on_basin(r.stamp_ns, st.basin)
             omega = min(max(st.omega_rad_s, lo), hi)
             if keep_path:
-                path.append((r.time_s, r.j_xyz[0], r.j_xyz[1], r.heading_rad, omega, r.distance_m))
+                path.append(
+                    (r.time_s, *r.j_xyz[:2], r.heading_rad, omega, r.distance_m, r.bearing_rad)
+                )
             sim.advance(omega)
     finally:
         sim.close()
@@ -107,7 +111,7 @@ def asm_trial(
     if not keep_path:
         return AsmTrial(row)
     p = np.array(path)
-    return AsmTrial(row, p[:, 0], p[:, 1:3], np.unwrap(p[:, 3]), p[:, 4], p[:, 5])
+    return AsmTrial(row, p[:, 0], p[:, 1:3], np.unwrap(p[:, 3]), p[:, 4], p[:, 5], p[:, 6])
 
 
 def constant_run(params: RobotParams, omega: float, duration_s: float) -> dict:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import struct
 
@@ -13,6 +14,7 @@ from hypothesis import strategies as st
 from hopper_asm.asm import Asm, InvalidReading
 from hopper_asm.asm_params import asm_config
 from hopper_asm.potential import Potential
+from hopper_sim.common.param_spec import ParameterError
 
 D0 = math.sqrt(2.0)  # the start's distance to the goal (1, 1)
 STEPS_250S = 5000  # 250 s at dt_c = 0.05 s
@@ -130,6 +132,100 @@ def test_progress_activity_rewards_approach():
     b = Asm(asm_config(sigma=0.0, activity="progress"), rng=0)
     receding = [b.step(1.0 + 0.001 * i).activity for i in range(60)][-1]
     assert approaching > 5 * receding
+
+
+# ---------------------------------------------------------------- activity 'bearing' (Sec. 5)
+def bearing_asm(seed: int = 0, **kw) -> Asm:
+    return Asm(asm_config(**{"sigma": 0.0, "activity": "bearing", **kw}), rng=seed)
+
+
+def test_bearing_activity_rises_as_the_goal_comes_ahead():
+    a = bearing_asm(k=2.0, bearing_a_min=0.1)
+    betas = np.linspace(math.pi, 0.0, 37)  # from facing away to facing the goal
+    left = [a.step(1.0, None, b).activity for b in betas]
+    right = [a.step(1.0, None, -b).activity for b in betas]
+    assert np.all(np.diff(left) > 0)
+    assert left == right  # no side is preferred
+    assert left[0] == pytest.approx(2.0 * 0.1, abs=1e-15)  # k * a_min facing away
+    assert left[-1] == 2.0  # k facing the goal
+    assert left[18] == pytest.approx(2.0 * (1 + 0.1) / 2)  # sideways: halfway
+
+
+def test_bearing_activity_ignores_the_distance_and_turns_with_the_offset():
+    a = bearing_asm()
+    assert {a.step(d, None, 0.3).activity for d in (0.0, 0.05, 1.0, 40.0)} == {
+        a.step(1.0, None, 0.3).activity
+    }
+    backwards = bearing_asm(bearing_heading_offset_rad=math.pi)  # a gait going backwards
+    assert backwards.step(1.0, None, math.pi).activity == 1.0  # goal behind = ahead
+    assert backwards.step(1.0, None, 0.0).activity == pytest.approx(0.05, abs=1e-15)
+
+
+def test_bearing_activity_keeps_omega_in_its_well_facing_the_goal_and_not_away():
+    """What the activity is for: at sigma 150 the robot facing the goal holds its gait
+    (A = k) and facing away it explores (A = k * a_min: the noise wins)."""
+    facing, away = bearing_asm(3, sigma=150.0), bearing_asm(3, sigma=150.0)
+    basins_facing = {facing.step(D0, None, 0.0).basin for _ in range(2000)}
+    basins_away = {away.step(D0, None, math.pi).basin for _ in range(2000)}
+    assert basins_facing == {0} and basins_away == {0, 1}
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    bearing=st.floats(allow_nan=True, allow_infinity=True),
+    a_min=st.floats(0.0, 1.0),
+    k=st.floats(1e-9, 1e6),
+    offset=st.floats(-math.pi, math.pi),
+)
+@example(bearing=math.pi, a_min=0.0, k=1.0, offset=0.0)
+def test_property_the_bearing_activity_is_bounded_and_bad_bearings_refused(
+    bearing, a_min, k, offset
+):
+    a = bearing_asm(k=k, bearing_a_min=a_min, bearing_heading_offset_rad=offset)
+    before = a.omega
+    if not math.isfinite(bearing):
+        with pytest.raises(InvalidReading, match="bearing"):
+            a.step(1.0, None, bearing)
+        assert a.omega == before
+        return
+    out = a.step(1.0, None, bearing)
+    assert k * a_min * (1 - 1e-12) <= out.activity <= k * (1 + 1e-12)
+    assert math.isfinite(out.omega_rad_s)
+
+
+def test_bearing_activity_needs_a_bearing_the_others_do_not():
+    with pytest.raises(InvalidReading, match="bearing None"):
+        bearing_asm().step(1.0)
+    with pytest.raises(InvalidReading, match="bearing"):
+        bearing_asm().step(1.0, None, True)  # a bool is not a reading
+    for activity in ("k_over_d", "progress"):
+        a, b = (Asm(asm_config(sigma=150.0, activity=activity), rng=4) for _ in range(2))
+        assert a.step(1.0).omega_rad_s == b.step(1.0, None, float("nan")).omega_rad_s
+
+
+@pytest.mark.parametrize(
+    "name, value",
+    [("bearing_a_min", -0.01), ("bearing_a_min", 1.01), ("bearing_a_min", float("nan")),
+     ("bearing_heading_offset_rad", 3.2), ("bearing_heading_offset_rad", -3.2),
+     ("activity", "bearings")],
+)  # fmt: skip
+def test_bearing_parameters_are_validated(name, value):
+    with pytest.raises(ParameterError, match=f"parameter '{name}' = .*: must be"):
+        asm_config(**{"activity": "bearing", name: value})
+
+
+def test_bearing_parameters_take_their_whole_ranges():
+    for a_min, offset in ((0.0, -math.pi), (1.0, math.pi)):
+        cfg = asm_config(activity="bearing", bearing_a_min=a_min, bearing_heading_offset_rad=offset)
+        assert (cfg.bearing_a_min, cfg.bearing_heading_offset_rad) == (a_min, offset)
+    constant = Asm(asm_config(activity="bearing", bearing_a_min=1.0, sigma=0.0))
+    assert {constant.step(1.0, None, b).activity for b in (0.0, 1.0, math.pi)} == {1.0}
+
+
+def test_the_core_refuses_a_floor_out_of_range_given_without_the_specs():
+    cfg = dataclasses.replace(asm_config(activity="bearing"), bearing_a_min=2.0)
+    with pytest.raises(ValueError, match="bearing_a_min"):
+        Asm(cfg)
 
 
 @pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf"), -float("inf")])

@@ -309,6 +309,7 @@ def test_a_damaged_metadata_yaml_does_not_stop_a_bag_from_being_read(
         (demo_main, ["--experiment", "noise-sweep", "--sigmas", "nan", "--out", "{work}/o"],
          "--sigmas"),
         (demo_main, ["--experiment", "grid", "--grid", "k=1,nan", "--out", "{work}/o"], "--grid"),
+        (demo_main, ["--activity", "bearings"], "--activity"),
         (demo_main, ["--experiment", "characterize", "--omegas", "0:inf:1", "--out", "{work}/o"],
          "--omegas"),
         (steering_main, ["--grid", "l_o_m=nan", "--out", "{work}/s"], "--grid"),
@@ -346,6 +347,13 @@ def test_the_help_texts_say_the_defaults_of_the_node_yamls(tmp_path, monkeypatch
     out = " ".join(capsys.readouterr().out.split())
     assert "ASM noise std (default: 77.5 in asm_node.yaml)" in out, out
     assert "sigma = 77.5" in out, out
+
+
+def test_the_activity_option_reaches_the_asm_and_only_when_given():
+    from hopper_sim.launch.demo import overrides_from, parse_args
+
+    assert overrides_from(parse_args(["--activity", "bearing"]))["asm"]["activity"] == "bearing"
+    assert "activity" not in overrides_from(parse_args([]))["asm"]
 
 
 @pytest.mark.parametrize("qos_yaml", ["[: {", "- 1\n- 2\n", "just a string", "{a: 1}"])

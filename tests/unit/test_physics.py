@@ -9,7 +9,7 @@ import pytest
 from hopper_sim.body.contact import GroundContact
 from hopper_sim.body.physics import GRAVITY_M_S2, HopperPhysics
 from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.body.simulator import HopperSimulator
+from hopper_sim.body.simulator import HopperSimulator, goal_bearing_rad
 from hopper_sim.nodes.sim_params import sim_config
 
 DT = 1.0 / 2000.0
@@ -256,3 +256,31 @@ def spring_joints_of(params):
     from hopper_sim.body.robot_description import spring_joints
 
     return spring_joints(params)
+
+
+@pytest.mark.parametrize(
+    "dx, dy, heading, bearing",
+    [(0.0, 1.0, 0.0, np.pi / 2), (1.0, 0.0, np.pi / 2, -np.pi / 2), (1.0, 1.0, np.pi / 4, 0.0),
+     (-1.0, 0.0, 0.0, np.pi), (-1.0, -0.0, 0.0, np.pi), (1.0, 0.0, -np.pi, np.pi),
+     (1.0, 0.0, 3 * np.pi, np.pi), (0.0, -2.0, 7.0, -np.pi / 2 - 7.0 + 2 * np.pi),
+     (0.0, 0.0, 1.0, 0.0)],
+)  # fmt: skip
+def test_the_bearing_sensor_is_the_goal_seen_from_the_heading(dx, dy, heading, bearing):
+    """Counter-clockwise from the heading, in (-pi, pi] (behind is +pi, never -pi); 0 at
+    the goal itself."""
+    b = goal_bearing_rad(dx, dy, heading)
+    assert -np.pi < b <= np.pi
+    assert b == pytest.approx(bearing, abs=1e-12)
+
+
+def test_a_reading_carries_the_bearing_of_its_pose(params):
+    sim = HopperSimulator(params, sim_config(settle_s=0.2, goal_x_m=-0.5, goal_y_m=0.2))
+    try:
+        r = sim.reading()
+        j, heading = sim.physics.connection_point()
+        assert r.heading_rad == heading and np.array_equal(r.j_xyz, j)
+        direction = np.arctan2(0.2 - j[1], -0.5 - j[0])
+        assert np.cos(r.bearing_rad) == pytest.approx(np.cos(direction - heading), abs=1e-12)
+        assert np.sin(r.bearing_rad) == pytest.approx(np.sin(direction - heading), abs=1e-12)
+    finally:
+        sim.close()

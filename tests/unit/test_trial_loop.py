@@ -42,7 +42,7 @@ class FakeSim:
         return self.step * DT_S
 
     def reading(self) -> Reading:
-        return Reading(self.step, self.time_s(), self.stamp_ns(), 1.0, np.zeros(3), 0.0)
+        return Reading(self.step, self.time_s(), self.stamp_ns(), 1.0, np.zeros(3), 0.0, 0.0)
 
     def advance(self, omega: float) -> list:
         self.applied.append(omega)
