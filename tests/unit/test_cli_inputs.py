@@ -28,6 +28,9 @@ from hopper_sim.science import characterize, steering
 from hopper_sim.science.calibration import run as calibration_run
 from hopper_sim.science.calibration.cli import main as calibrate_main
 from hopper_sim.science.characterize import main as characterize_main
+from hopper_sim.science.goal import store as goal_store
+from hopper_sim.science.goal.cli import main as goal_search_main
+from hopper_sim.science.noise.cli import main as noise_scale_main
 from hopper_sim.science.steering import main as steering_main
 from hopper_sim.viewing import video
 from hopper_sim.viewing.cli import main as render_main
@@ -59,6 +62,7 @@ def no_work(monkeypatch):
         (campaign, "run_campaign"), (trial_runner.TrialGraph, "start"),
         (video, "frame_times"), (replay.rclpy, "init"), (foxglove_bridge, "main"),
         (composed, "init"), (modal, "check_jacobian"), (modal, "analyse"),
+        (goal_store, "worker_pool"),
     ]:  # fmt: skip
         monkeypatch.setattr(owner, name, started)
 
@@ -112,11 +116,21 @@ CLIS = {
     "hopper-foxglove": (foxglove_bridge.standalone, ["--host", "--relay-all"], ["--port", "-1"]),
     "hopper-modal": (modal.main, [], ["--model", "{junk}"]),  # --model '': the default body
     "hopper-composed": (composed.main, ["--nodes"], ["--nodes", "{junk}"]),
+    "hopper-noise-scale": (
+        noise_scale_main,
+        ["ladder", "curve", "--sigmas", "--trials", "--duration", "--jobs", "--out", "--reuse"],
+        ["curve", "--params", "{junk}"],
+    ),
+    "hopper-goal-search": (
+        goal_search_main,
+        ["--candidate", "--held-out", "--noise-gain", "--jobs", "--noise-model"],
+        ["score", "--out", "{work}", "--config", "{junk}"],
+    ),
 }
 
 
 YAML_INPUTS = ("hopper-demo", "hopper-steering", "hopper-modal", "hopper-characterize",
-               "hopper-calibrate")  # fmt: skip
+               "hopper-calibrate", "hopper-noise-scale", "hopper-goal-search")  # fmt: skip
 
 
 def run_cli(main, argv, capsys) -> tuple[int, str]:

@@ -143,7 +143,7 @@ def main(argv=None) -> int:
         run(args, load_config(args.config), load_robot_params(args.model))
         return 0
     except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
-        print(f"{PROG}: {e}", file=sys.stderr)
+        print(f"{PROG}: {' '.join(str(e).split())}", file=sys.stderr)  # YAML errors span lines
         return 2
 
 

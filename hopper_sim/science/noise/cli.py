@@ -45,13 +45,12 @@ def cmd_ladder(args) -> int:
 def cmd_curve(args) -> int:
     from hopper_sim.science.noise import curve as cv
 
-    label, rows = cv.run(
+    label, rows, asm = cv.run(
         args.out, args.params, args.sigmas, args.trials, args.duration, args.jobs,
         args.dask_scheduler, args.reuse,
     )  # fmt: skip
     tab = cv.table(rows)
-    asm = (yaml.safe_load(args.params.read_text()) or {}).get("asm") if args.params else None
-    gain = float((asm or {}).get("noise_gain", cv.default_gain()))
+    gain = float(asm.get("noise_gain", cv.default_gain()))
     cv.write_table(args.out / f"curve_{label}.csv", tab)
     cv.plot(args.out / f"curve_{label}.png", tab, gain)
     for r in tab:
@@ -99,7 +98,7 @@ def main(argv=None) -> int:
     try:
         return {"ladder": cmd_ladder, "curve": cmd_curve}[args.verb](args)
     except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
-        print(f"hopper-noise-scale: {e}", file=sys.stderr)
+        print(f"hopper-noise-scale: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
 
 

@@ -20,6 +20,7 @@ import yaml
 
 from hopper_sim.analysis.goal_score import sigma_stats
 from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.campaign import trial_seed
 from hopper_sim.science.goal.evaluate import trial_task
 from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
@@ -28,11 +29,16 @@ from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
 def reading(params_file: Path | None) -> tuple[str, dict, tuple[float, float], dict]:
     """``(label, body, goal (m), asm overrides)`` of a ``--params`` file (its ``sim``
     model_file, goal_x_m, goal_y_m and its ``asm`` values; absent: the YAMLs' defaults).
-    The label names the reading: 12 hex digits of the file's text."""
+    The label names the reading: 12 hex digits of the body's, goal's and ASM values'
+    YAML. Everything is checked here, before any trial runs (ParameterError)."""
+    from hopper_asm.asm_params import asm_params
     from hopper_sim.nodes.sim_params import sim_config
 
-    p = yaml.safe_load(params_file.read_text()) if params_file else {}
-    sim, asm = (p or {}).get("sim") or {}, (p or {}).get("asm") or {}
+    p = (yaml.safe_load(params_file.read_text()) if params_file else None) or {}
+    sim, asm = (p.get("sim") or {}, p.get("asm") or {}) if isinstance(p, dict) else (0, 0)
+    if not (isinstance(sim, dict) and isinstance(asm, dict)):
+        raise ParameterError(f"{params_file}: not a --params file (sim: and asm: mappings)")
+    asm_params(**asm)
     cfg = sim_config(**{k: sim[k] for k in ("goal_x_m", "goal_y_m") if k in sim})
     body = load_robot_params(sim.get("model_file"))
     text = yaml.safe_dump({"body": body.to_dict(), "goal": [cfg.goal_x_m, cfg.goal_y_m],
@@ -61,9 +67,9 @@ def reuse(store: TrialStore, label: str, keys: list[tuple], summary: Path) -> in
 
 def run(out: Path, params_file: Path | None, sigmas, trials: int, duration_s: float,
         jobs: int, scheduler: str | None = None, summary: Path | None = None,
-        ) -> tuple[str, list[dict]]:  # fmt: skip
+        ) -> tuple[str, list[dict], dict]:  # fmt: skip
     """Every (sigma, trial) of the curve not in ``out``'s store yet (nor in ``summary``,
-    a campaign's summary.csv of the same reading); the label and rows."""
+    a campaign's summary.csv of the same reading); the label, rows and ASM overrides."""
     label, body, goal, asm = reading(params_file)
     out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(out / "curve_trials.jsonl")
@@ -75,7 +81,7 @@ def run(out: Path, params_file: Path | None, sigmas, trials: int, duration_s: fl
     tasks = {k: (trial_task, (body, k[2], k[3], goal, duration_s, asm or None)) for k in keys}
     with executor(jobs, scheduler) as pool:
         run_tasks(pool, tasks, store)
-    return label, [store.rows[k] for k in keys]
+    return label, [store.rows[k] for k in keys], asm
 
 
 def table(rows: list[dict]) -> list[dict]:

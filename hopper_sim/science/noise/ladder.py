@@ -32,16 +32,29 @@ import yaml
 
 from hopper_asm.asm import Asm
 from hopper_asm.asm_params import asm_config
+from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.campaign import trial_seed
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "noise_scale.yaml"
 STATEMENTS = ("still_8a", "starts_8b", "alternates_8c", "frequent_8d")
 
 
+LADDER_KEYS = ("distance_m", "duration_s", "trials", "still_sigma", "starts_sigma",
+               "alternates_sigma", "alternates_min_switches", "frequent_sigma",
+               "frequent_min_switches", "map_sigmas", "map_gains", "map_trials",
+               "band_gains")  # fmt: skip
+
+
 def load_config(path: Path | None = None) -> dict:
-    """``config/noise_scale.yaml`` (or ``path``) as a dict."""
+    """``config/noise_scale.yaml`` (or ``path``) as a dict; ParameterError where it is
+    not a mapping with a ``ladder`` mapping of every key of ``LADDER_KEYS``."""
     with open(path or CONFIG) as f:
-        return yaml.safe_load(f)
+        cfg = yaml.safe_load(f)
+    lad = cfg.get("ladder") if isinstance(cfg, dict) else None
+    missing = [k for k in LADDER_KEYS if k not in lad] if isinstance(lad, dict) else ["ladder"]
+    if missing:
+        raise ParameterError(f"{path or CONFIG}: no {', '.join(missing)} in its ladder")
+    return cfg
 
 
 def grid(spec: list[float]) -> list[float]:
