@@ -367,7 +367,7 @@ def test_the_help_texts_say_the_defaults_of_the_node_yamls(tmp_path, monkeypatch
 
 
 def test_the_activity_option_reaches_the_asm_and_only_when_given():
-    from hopper_sim.launch.demo import overrides_from, parse_args
+    from hopper_sim.launch.demo_options import overrides_from, parse_args
 
     assert overrides_from(parse_args(["--activity", "bearing"]))["asm"]["activity"] == "bearing"
     assert "activity" not in overrides_from(parse_args([]))["asm"]

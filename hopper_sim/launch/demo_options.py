@@ -1,0 +1,294 @@
+"""Run the hopper node graph (run_demo.py, hopper-demo): by default one trial of the
+paper's setting (the node YAMLs' values, the last line here), ASM controller, one process
+per node.
+
+Experiments (each run its own recorded graph on its own ROS domain):
+  --experiment characterize --omegas 0:60:2.5 --duration 10 --out DIR    (Sec. 3.2, Figs. 4-6)
+  --experiment noise-sweep [--sigmas S1,S2,...] --trials 20 --duration 250 --out DIR
+                                                                       (Sec. 4, Figs. 8-10)
+  --experiment grid --sigmas 100,150 --grid k=0.5,1,2 [--grid NAME=...] --trials 5 --out DIR
+                                           (the sweep at every ASM setting; the best one)
+add --jobs N (graphs at a time, default: cores) or --dask-scheduler ADDRESS.
+--attractors auto places the ASM attractors from a characterization.csv (--characterization).
+--activity bearing makes A(t) the goal's bearing from the heading (Sec. 5's future work).
+--streams lean publishes only what the analysis needs (no viewer topics; bags ~8x smaller).
+--composition composed runs a trial's nodes in one process (the same messages, 1.4-2.3x
+faster; the default of the experiments), processes one process per node (of a trial)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from hopper_asm.activity import Activity
+from hopper_sim.analysis.goal_score import SIGMAS
+from hopper_sim.common import contract
+from hopper_sim.common.cli import (
+    OneLineParser,
+    finite_float,
+    float_list,
+    grid_entry,
+    int_in,
+    number_grid,
+    yaml_default,
+)
+from hopper_sim.common.contract import Composition
+from hopper_sim.common.param_spec import ParameterError, values
+from hopper_sim.launch.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
+
+REPO = contract.REPO_ROOT
+PROG = "run_demo"
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    ap = OneLineParser(
+        prog=PROG,
+        description=__doc__ + "\n" + defaults_line(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_trial_options(ap)
+    add_recording_options(ap)
+    add_viewing_options(ap)
+    add_experiment_options(ap)
+    args = ap.parse_args(argv)
+    args.streams = Streams(args.streams)
+    default = Composition.PROCESSES if args.experiment == "trial" else Composition.COMPOSED
+    args.composition = Composition(args.composition) if args.composition else default
+    check_args(ap, args)
+    return args
+
+
+def defaults_line() -> str:
+    """The trial the defaults run, from the node YAMLs (so the help cannot disagree)."""
+    from hopper_sim.launch.trial_runner import node_params
+
+    sim, asm = node_params("sim"), node_params("asm")
+    return (
+        f"defaults: goal ({sim['goal_x_m']:g}, {sim['goal_y_m']:g}), sigma = {asm['sigma']:g}, "
+        f"{sim['duration_s']:g} s sim time, {sim['mode']} (sim_node.yaml, asm_node.yaml)"
+    )
+
+
+def _group(ap: argparse.ArgumentParser, title: str, adder) -> argparse._ArgumentGroup:
+    """The option group ``title``, described by its adder's docstring."""
+    return ap.add_argument_group(title, adder.__doc__)
+
+
+def _from_yaml(g, flag: str, kind, what: str, role: str, key: str) -> None:
+    """``flag`` overriding ``role``'s YAML ``key``; the help shows the YAML's default."""
+    g.add_argument(flag, type=kind, help=f"{what} (default: {yaml_default(role, key)})")
+
+
+def add_trial_options(ap: argparse.ArgumentParser) -> None:
+    """What one trial runs: the controller, its noise, the goal, the clock."""
+    g = _group(ap, "trial", add_trial_options)
+    _from_yaml(g, "--sigma", finite_float, "ASM noise std", "asm", "sigma")
+    _from_yaml(g, "--duration", finite_float, "sim seconds", "sim", "duration_s")
+    _from_yaml(g, "--seed", int, "ASM noise seed", "asm", "seed")
+    g.add_argument(
+        "--activity",
+        choices=values(Activity),
+        help="ASM activity A(t): k_over_d (Eq. 14), progress (approach speed), bearing "
+        f"(the goal's bearing, Sec. 5) (default: {yaml_default('asm', 'activity')})",
+    )
+    g.add_argument("--goal", type=finite_float, nargs=2, metavar=("X", "Y"), help="goal (m)")
+    g.add_argument("--controller", choices=("asm", "constant", "none"), default="asm")
+    g.add_argument("--omega", type=finite_float, help="rad/s for --controller constant")
+    g.add_argument("--realtime", action="store_true", help="pace the simulator by the wall clock")
+    g.add_argument("--rtf", type=finite_float, help="real-time factor for --realtime")
+    g.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
+    g.add_argument(
+        "--attractors",
+        metavar="auto|A,B,...",
+        help="ASM attractors (rad/s), or 'auto': one per behavioural band of --characterization",
+    )
+    g.add_argument(
+        "--characterization",
+        type=Path,
+        default=REPO / "results" / "characterize" / "characterization.csv",
+        help="characterization.csv for --attractors auto (default: the committed one)",
+    )
+    g.add_argument(
+        "--composition",
+        choices=[c.value for c in Composition],
+        help="processes: one process per node (default for a trial); composed: the trial's "
+        "nodes in one process with intra-process delivery, the same messages "
+        "(default for --experiment; not with --controller none or --foxglove)",
+    )
+    g.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def add_recording_options(ap: argparse.ArgumentParser) -> None:
+    """Where the trial is recorded, and what."""
+    g = _group(ap, "recording", add_recording_options)
+    g.add_argument("--bag", type=Path, help="run directory (default bags/trial_<time>)")
+    g.add_argument("--no-record", action="store_true", help="start no recorder")
+    g.add_argument(
+        "--record-all",
+        action="store_true",
+        help="record every topic on the domain, not only the graph's own",
+    )
+    g.add_argument(
+        "--streams",
+        choices=[s.value for s in Streams],
+        default=Streams.FULL.value,
+        help="full: every topic of the contract; lean: no viewer topics, the tip once per "
+        "control period (config/streams_lean.yaml: bags ~8x smaller, the graph ~15 %% faster)",
+    )
+
+
+def add_viewing_options(ap: argparse.ArgumentParser) -> None:
+    """Watching the trial live (Foxglove) or afterwards (its video)."""
+    g = _group(ap, "viewing", add_viewing_options)
+    g.add_argument(
+        "--foxglove",
+        type=int,
+        nargs="?",
+        const=-1,
+        metavar="PORT",
+        help="watch live: a Foxglove WebSocket server "
+        f"(default port: {yaml_default('foxglove', 'port')})",
+    )
+    g.add_argument(
+        "--foxglove-host",
+        metavar="HOST",
+        help="address the Foxglove server listens on "
+        f"(default {yaml_default('foxglove', 'host')}: this machine only)",
+    )
+    g.add_argument(
+        "--video",
+        nargs="?",
+        type=Path,
+        const=Path("trial.mp4"),
+        metavar="FILE",
+        help="render the trial's video from its bag afterwards (default <run dir>/trial.mp4)",
+    )
+
+
+def add_experiment_options(ap: argparse.ArgumentParser) -> None:
+    """Campaigns of trials: which experiment, its values, where it runs."""
+    g = _group(ap, "experiments", add_experiment_options)
+    g.add_argument(
+        "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
+    )
+    g.add_argument(
+        "--grid",
+        type=grid_entry,
+        action="append",
+        default=[],
+        metavar="NAME=V1,V2",
+        help="grid: an ASM parameter and its values (repeat for more parameters)",
+    )
+    g.add_argument(
+        "--omegas",
+        type=number_grid(),
+        default="0:60:2.5",
+        help="characterize: a:b:step or a,b,...",
+    )
+    g.add_argument(
+        "--sigmas",
+        type=float_list,
+        default=",".join(f"{s:g}" for s in SIGMAS),
+        help="noise-sweep: comma list (default: the paper's)",
+    )
+    g.add_argument("--trials", type=int_in(1), default=20, help="noise-sweep: trials per sigma")
+    g.add_argument("--jobs", type=int_in(1), default=os.cpu_count() or 1, help="graphs at a time")
+    g.add_argument("--dask-scheduler", metavar="ADDRESS", help="run trials on a Dask cluster")
+    g.add_argument("--out", type=Path, help="experiment output directory")
+
+
+def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """The combinations of options that cannot work: one line (``ap.error``, exit 2)."""
+    if args.experiment != "trial" and args.out is None:
+        ap.error(f"--experiment {args.experiment} needs --out DIR")
+    args.grid = dict(args.grid)
+    known = grid_names()
+    unknown = [n for n in args.grid if n not in known]
+    if unknown:
+        ap.error(
+            f"--grid {unknown[0]}: not a numeric ASM parameter (sigma has --sigmas; "
+            f"known: {', '.join(known)})"
+        )
+    if args.experiment == "grid" and not args.grid:
+        ap.error("--experiment grid needs at least one --grid NAME=V1,V2")
+    if args.experiment != "trial" and (args.foxglove is not None or args.video):
+        ap.error("--foxglove and --video watch one trial: not with --experiment")
+    if args.foxglove is not None and not -1 <= args.foxglove <= 65535:
+        ap.error(f"--foxglove {args.foxglove}: a port is 0..65535")
+    if args.foxglove_host and args.foxglove is None:
+        ap.error("--foxglove-host needs --foxglove")
+    if args.video and args.no_record:
+        ap.error("--video renders the trial's bag: not with --no-record")
+    if args.streams is Streams.LEAN and (args.foxglove is not None or args.video):
+        ap.error("--streams lean publishes no frames or markers: not with --foxglove or --video")
+    if args.streams is Streams.LEAN and args.experiment == "characterize":
+        ap.error("--streams lean samples the tip at the control rate; Fig. 4 needs it at 100 Hz")
+
+
+def grid_names() -> list[str]:
+    """The ASM parameters a --grid may vary: the numeric ones but sigma (--sigmas) and
+    the seed."""
+    from hopper_asm.asm_params import ASM_SPECS
+
+    return sorted(s.name for s in ASM_SPECS if s.kind is float and s.name not in ("sigma", "seed"))
+
+
+def resolve_attractors(args) -> list[float] | None:
+    """--attractors as rad/s values; 'auto' places them from the characterization."""
+    if args.attractors is None:
+        return None
+    if args.attractors != "auto":
+        try:
+            return [float(x) for x in args.attractors.split(",")]
+        except ValueError:
+            raise ParameterError(f"--attractors {args.attractors}: 'auto' or numbers") from None
+    from hopper_asm.attractor_placement import PlacementError, auto_attractors
+
+    try:
+        attractors, found = auto_attractors(args.characterization)
+    except PlacementError as e:
+        raise ParameterError(f"--attractors auto: {e}") from None
+    print(
+        f"hopper: attractors {attractors} rad/s from {args.characterization}: "
+        + ", ".join(b.describe() for b in found),
+        flush=True,
+    )
+    return attractors
+
+
+def overrides_from(args) -> dict[str, dict]:
+    o: dict[str, dict] = {role: {} for role in ROLES}
+    if args.streams is Streams.LEAN:
+        read_overrides(LEAN_STREAMS, o, "--streams lean")
+    if args.params:
+        read_overrides(args.params, o)
+    if args.sigma is not None:
+        o["asm"]["sigma"] = args.sigma
+    if args.seed is not None:
+        o["asm"]["seed"] = args.seed
+    if args.activity is not None:
+        o["asm"]["activity"] = args.activity
+    if args.duration is not None:
+        o["sim"]["duration_s"] = args.duration
+    if args.goal:
+        o["sim"]["goal_x_m"], o["sim"]["goal_y_m"] = args.goal
+    if args.omega is not None:
+        o["constant"]["omega_rad_s"] = args.omega
+    if args.controller == "none":
+        # An outside controller may take a person a while to start.
+        o["sim"].setdefault("startup_timeout_s", 3600.0)
+    if args.record_all:
+        o["recorder"]["record_all"] = True
+    if args.realtime:
+        o["sim"]["mode"] = contract.Mode.REALTIME.value
+    if args.rtf is not None:
+        o["sim"]["real_time_factor"] = args.rtf
+    if args.foxglove not in (None, -1):  # -1: --foxglove without a port
+        o["foxglove"]["port"] = args.foxglove
+    if args.foxglove_host:
+        o["foxglove"]["host"] = args.foxglove_host
+    attractors = resolve_attractors(args)
+    if attractors is not None:
+        o["asm"]["attractors_rad_s"] = attractors
+    return o
