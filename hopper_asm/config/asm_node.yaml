@@ -2,7 +2,9 @@
 hopper_asm:
   ros__parameters:
     sigma: 150.0                  # Sec. 4.2: std of eps(t); the paper's best of 50/100/150/200
-    noise_gain: 1.0               # Eq. 12: eps ~ N(0, (noise_gain * sigma)^2); the paper's unit of sigma
+    noise_gain: 1.3               # Eq. 12: eps ~ N(0, (noise_gain * sigma)^2), the paper's unit of sigma:
+                                  # Fig. 8's band 1.3-1.7 (config/noise_scale.yaml), 1.3 by Fig. 9 on
+                                  # tuning seeds, checked on held-out seeds (docs/identification.md)
     k: 1.0                        # Eq. 14: A = k / d
     attractors_rad_s: [27.5, 42.5]  # Eq. 13: U = (w - 27.5)^2 (w - 42.5)^2
     initial: "first"              # Sec. 4.2: "omega(t) starts from the bottom of the first attractor"

@@ -15,7 +15,7 @@ search:
   facing: [0.0, 1.0]                           # "facing in the positive x direction" (Sec. 4.1): below 0.5 the
                                                # foot's +x (forefoot side) faces +x, above it the beam's side does (pi)
 
-# Where the search starts: the body of config/robot.yaml.
+# Where the search starts: the calibrated body (Sec. 3.2 alone; results/calibration/best.yaml).
 start:
   motor_mass_kg: 0.0409
   beam_linear_density_kg_per_m: 0.2136

@@ -220,34 +220,37 @@ def test_markers_and_body_states_show_the_body_at_their_own_stamp(params):
 
 def test_quasi_static_settle_meets_the_static_solve_without_overshoot(params):
     """Gravity ramped 0 -> g: the pitch joints end within 3 % of the static equilibrium
-    (foot welded, solved from the spring and gravity torques) and never pass it by more
-    than 8 % (measured: 5.2 % on the calibrated body, on P1, whose sag is the smallest);
-    released under full gravity at once, the same body overshoots by over 40 %."""
+    (foot welded, solved from the spring and gravity torques) and never stray from it by
+    more than 8 %, both as a share of the largest static sag (a joint near balance, such
+    as P1 of the default body at 0.0002 rad, has no meaningful share of its own; measured
+    on the default body: 0.05 % at the end, 0.8 % at worst); released under full gravity
+    at once, the same body strays by over 40 % (measured: 99 %)."""
     from hopper_sim.analysis.modal import analyse
 
     q_static = np.array(analyse(params).q0)
     pitch = [i for i, s in enumerate(spring_joints_of(params)) if s.kind == "pitch"]
+    sag = float(np.max(np.abs(q_static[pitch])))
 
-    def worst_overshoot(sim, n_chunks, chunk_steps):
+    def worst_stray(sim, n_chunks, chunk_steps):
         worst = 0.0
         for _ in range(n_chunks):
             assert sim.step(chunk_steps)
             q = np.array(sim.joint_positions())[pitch]
-            worst = max(worst, float(np.max(q / q_static[pitch])))
+            worst = max(worst, float(np.max(np.abs(q - q_static[pitch]))) / sag)
         return worst, q
 
     sim = HopperPhysics(params, DT)
     try:
         assert sim.settle(4.0, 0.0)
-        overshoot, q = worst_overshoot(sim, 20, 100)  # 1 s more at full g
-        assert q == pytest.approx(q_static[pitch], rel=0.03)
-        assert overshoot < 1.08
+        stray, q = worst_stray(sim, 20, 100)  # 1 s more at full g
+        assert np.max(np.abs(q - q_static[pitch])) < 0.03 * sag
+        assert stray < 0.08
     finally:
         sim.close()
-    sim = HopperPhysics(params, DT)  # the old start: full gravity at once
+    sim = HopperPhysics(params, DT)  # no ramp: full gravity at once
     try:
-        overshoot, _q = worst_overshoot(sim, 100, 10)
-        assert overshoot > 1.4
+        stray, _q = worst_stray(sim, 100, 10)
+        assert stray > 0.4
     finally:
         sim.close()
 
