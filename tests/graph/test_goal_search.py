@@ -52,7 +52,8 @@ def test_search_resume_dask_and_map(tmp_path):
     lines = store.read_text().splitlines()
     rows = list(csv.DictReader(open(out / "evaluations.csv")))
     assert len(rows) == 2 and all(r["goal_total"] for r in rows)
-    assert sum(json.loads(x)["kind"] == "trial" for x in lines) == 2 * 4  # 2 bodies, 4 sigmas
+    n = len(load_config()["sigmas"])  # the paper's four and the axis past them
+    assert sum(json.loads(x)["kind"] == "trial" for x in lines) == 2 * n  # 2 bodies, n sigmas
     cli("search", *common, "--generations", "1", "--jobs", "2", "--resume")
     assert store.read_text().splitlines() == lines  # nothing ran again
 
@@ -65,7 +66,7 @@ def test_search_resume_dask_and_map(tmp_path):
         cli("score", "--out", str(remote), "--config", str(cfg), "--candidate", "start",
             "--dask-scheduler", cluster.scheduler_address)  # fmt: skip
     got, want = trial_rows(remote / "trials.jsonl"), trial_rows(local / "trials.jsonl")
-    assert len(got) == 4 and got == want
+    assert len(got) == n and got == want
 
     text = cli("map", *common, "--points", "2", "--steps", "2", "--jobs", "2")
     assert "sigma 150 beats sigma 50 on" in text and "influence on the contrast" in text
@@ -75,9 +76,9 @@ def test_search_resume_dask_and_map(tmp_path):
 
 
 def long_search(tmp_path):
-    """A search whose trials take seconds each (250 s of sim time; the 8 of its one
-    generation about 40 s on two cores), started in the background: (the process, its
-    store)."""
+    """A search whose trials take seconds each (250 s of sim time; the 14 of its one
+    generation, 2 bodies x 7 sigmas, over a minute on two cores), started in the
+    background: (the process, its store)."""
     tmp_path.mkdir(parents=True)
     cfg = yaml.safe_load(tiny_config(tmp_path).read_text())
     cfg["duration_s"] = 250.0

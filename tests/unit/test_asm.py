@@ -56,14 +56,14 @@ def test_sigma_50_stays_in_its_well_for_250_s():
 
 
 def test_held_noise_switching_ladder_over_ten_seeds():
-    """The numbers docs/paper.md states, at d = sqrt(2) m over 250 s (ten seeds): sigma 50
-    and 100 never leave the first well, 150 switches about once (measured: 0-2, 9 in
-    all), 200 about 25 times (measured: 14-32). A noise drawn per substep, or scaled
-    by sqrt(dt), lands far outside these."""
+    """The numbers docs/paper.md states for eps's std = sigma (noise_gain 1), at
+    d = sqrt(2) m over 250 s (ten seeds): sigma 50 and 100 never leave the first well, 150
+    switches about once (measured: 0-2, 9 in all), 200 about 25 times (measured: 14-32).
+    A noise drawn per substep, or scaled by sqrt(dt), lands far outside these."""
     p = Potential([27.5, 42.5])
 
     def switches(sigma, seed):
-        w, _ = run(sigma, seed=seed)
+        w, _ = run(sigma, seed=seed, noise_gain=1.0)
         b = np.array([p.basin(x) for x in w])
         return int(np.sum(b[1:] != b[:-1]))
 
@@ -162,9 +162,11 @@ def test_bearing_activity_ignores_the_distance_and_turns_with_the_offset():
 
 
 def test_bearing_activity_keeps_omega_in_its_well_facing_the_goal_and_not_away():
-    """What the activity is for: at sigma 150 the robot facing the goal holds its gait
-    (A = k) and facing away it explores (A = k * a_min: the noise wins)."""
-    facing, away = bearing_asm(3, sigma=150.0), bearing_asm(3, sigma=150.0)
+    """What the activity is for: with eps's std 150 (noise_gain 1) the robot facing the
+    goal holds its gait (A = k) and facing away it explores (A = k * a_min: the noise
+    wins)."""
+    facing = bearing_asm(3, sigma=150.0, noise_gain=1.0)
+    away = bearing_asm(3, sigma=150.0, noise_gain=1.0)
     basins_facing = {facing.step(D0, None, 0.0).basin for _ in range(2000)}
     basins_away = {away.step(D0, None, math.pi).basin for _ in range(2000)}
     assert basins_facing == {0} and basins_away == {0, 1}
