@@ -51,9 +51,11 @@ def load_config(path: Path | None = None) -> dict:
     with open(path or CONFIG) as f:
         cfg = yaml.safe_load(f)
     lad = cfg.get("ladder") if isinstance(cfg, dict) else None
-    missing = [k for k in LADDER_KEYS if k not in lad] if isinstance(lad, dict) else ["ladder"]
+    if not isinstance(lad, dict):
+        raise ParameterError(f"{path or CONFIG}: no 'ladder' mapping")
+    missing = [k for k in LADDER_KEYS if k not in lad]
     if missing:
-        raise ParameterError(f"{path or CONFIG}: no {', '.join(missing)} in its ladder")
+        raise ParameterError(f"{path or CONFIG}: its ladder has no {', '.join(missing)}")
     return cfg
 
 
