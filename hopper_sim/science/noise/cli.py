@@ -18,6 +18,7 @@ from pathlib import Path
 
 import yaml
 
+from hopper_sim.common.cells import write_rows
 from hopper_sim.common.cli import OneLineParser, int_in, number_grid, positive_float
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
@@ -33,7 +34,7 @@ def cmd_ladder(args) -> int:
     lr.write_band(args.out / "ladder_band.csv", verdicts)
     runs = ld.band({g: {k: v[k] for k in ld.STATEMENTS} for g, v in verdicts.items()})
     table = lr.map_table(store, cfg)
-    lr.write_map(args.out / "ladder_map.csv", table)
+    write_rows(args.out / "ladder_map.csv", table)
     lr.plot_map(args.out / "ladder_map.png", table, runs, cfg)
     for k in ld.STATEMENTS:
         ok = [g for g, v in verdicts.items() if v[k]]
@@ -51,7 +52,7 @@ def cmd_curve(args) -> int:
     )  # fmt: skip
     tab = cv.table(rows)
     gain = float(asm.get("noise_gain", cv.default_gain()))
-    cv.write_table(args.out / f"curve_{label}.csv", tab)
+    write_rows(args.out / f"curve_{label}.csv", tab)
     cv.plot(args.out / f"curve_{label}.png", tab, gain)
     for r in tab:
         print(

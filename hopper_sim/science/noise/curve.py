@@ -110,13 +110,6 @@ def optimum(tab: list[dict], key: str, draws: int = 2000, seed: int = 0) -> tupl
     return float(sig[np.argmin(mean)]), float(np.std(picks))
 
 
-def write_table(path: Path, tab: list[dict]) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, list(tab[0]))
-        w.writeheader()
-        w.writerows({k: f"{v:.6g}" for k, v in r.items()} for r in tab)
-
-
 def plot(path: Path, tab: list[dict], gain: float, paper=(50.0, 100.0, 150.0, 200.0)) -> None:
     """Average and minimum distance (mean +- standard error) over sigma, the paper's four
     sigmas marked; the axis is the paper's sigma under the noise gain ``gain``."""

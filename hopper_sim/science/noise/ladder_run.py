@@ -95,13 +95,6 @@ def map_table(store: TrialStore, cfg: dict) -> list[dict]:
     return out
 
 
-def write_map(path: Path, table: list[dict]) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, list(table[0]))
-        w.writeheader()
-        w.writerows({k: f"{v:.6g}" for k, v in r.items()} for r in table)
-
-
 def plot_map(path: Path, table: list[dict], bands, cfg: dict) -> None:
     """Median switches over (sigma, gain), the band's edges and the paper's four sigmas."""
     import matplotlib
