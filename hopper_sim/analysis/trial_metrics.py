@@ -3,6 +3,7 @@
 - mean and minimum distance: over the trial's GoalDistance readings, one per control
   period (a reading re-sent while the lockstep simulator waits counts once), up to and
   including the reading stamped with the trial's end (whatever order topics arrive in);
+  the time of the closest approach: the sim time of the first reading at the minimum;
 - switches: times omega passes from one attractor's basin to another's (boundaries at
   the maxima of U between neighbouring attractors), at the control rate, from AsmState,
   over the steps the simulator acted on (an answer to the final reading, after the trial
@@ -29,6 +30,7 @@ class TrialMetrics:
     distance_m: float = math.nan
     sum_distance_m: float = 0.0
     min_distance_m: float = math.inf
+    min_distance_time_s: float = math.nan  # sim s of the first reading at the minimum
     unstable: bool = False
     unstable_time_s: float = math.nan
     end_time_s: float = math.nan
@@ -67,7 +69,8 @@ class TrialMetrics:
         self.readings += 1
         self.distance_m = distance_m
         self.sum_distance_m += distance_m
-        self.min_distance_m = min(self.min_distance_m, distance_m)
+        if distance_m < self.min_distance_m:
+            self.min_distance_m, self.min_distance_time_s = distance_m, stamp_ns * 1e-9
         return True
 
     def on_basin(self, stamp_ns: int, basin: int) -> None:

@@ -32,6 +32,7 @@ SUMMARY_COLUMNS = [
     "final_distance_m",
     "switches",
     "duration_s",
+    "min_distance_time_s",
     "bag",
 ]
 
@@ -161,6 +162,7 @@ def summary_row(trial: Trial) -> dict:
         "final_distance_m": m.distance_m,
         "switches": m.switches,
         "duration_s": trial.t_d[-1] if trial.t_d else math.nan,
+        "min_distance_time_s": m.min_distance_time_s,
         "bag": str(trial.bag) + ("" if trial.report.complete else " (partial)"),
     }
 

@@ -65,6 +65,11 @@ def test_trial_metrics_count_each_reading_once_whatever_the_order():
     assert m.readings == 4 and m.switches == 1
     assert m.mean_distance_m == pytest.approx((1.4 + 1.3 + 1.3 + 1.2) / 4)
     assert m.min_distance_m == 1.2 and m.distance_m == 1.2 and not m.unstable
+    assert m.min_distance_time_s == pytest.approx(0.15)  # the reading at 3 periods
+    w = TrialMetrics()
+    for k, d in enumerate([1.4, 1.1, 1.3, 1.1]):
+        w.on_distance(k * ms, d)
+    assert w.min_distance_time_s == pytest.approx(0.05)  # the first reading at the minimum
     u = TrialMetrics()
     u.on_distance(0, 1.4)
     u.on_status(int(Phase.UNSTABLE), 7 * ms)

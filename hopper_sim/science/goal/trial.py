@@ -111,6 +111,7 @@ def asm_trial(
         "sigma": float(sigma), "seed": int(seed), "unstable": int(metrics.unstable),
         "mean_distance_m": metrics.mean_distance_m, "min_distance_m": metrics.min_distance_m,
         "final_distance_m": metrics.distance_m, "switches": metrics.switches,
+        "min_distance_time_s": metrics.min_distance_time_s,
     }  # fmt: skip
     if not keep_path:
         return AsmTrial(row)
