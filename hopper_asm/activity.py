@@ -9,7 +9,7 @@
   explores.
 - ``bearing``: the paper's other future-work direction (Sec. 5: a robot with at least two
   sensors, "explicitly aware of its orientation toward the goal"): A is a function of the
-  angle beta between the robot's direction of travel and the direction to the goal,
+  angle beta between the current gait's direction of travel and the direction to the goal,
   A = k * (a_min + (1 - a_min) * (1 + cos beta) / 2): k facing the goal, k * a_min facing
   away (docs/paper.md, "Bearing activity").
 """
@@ -35,7 +35,7 @@ class KOverD:
     def __init__(self, k: float, d_floor_m: float):
         self.k, self.d_floor = k, d_floor_m
 
-    def __call__(self, d_m: float, dt_s: float, bearing_rad: float | None = None) -> float:
+    def __call__(self, d_m: float, dt_s: float, bearing_rad=None, basin: int = 0) -> float:
         return self.k / max(d_m, self.d_floor)
 
 
@@ -48,7 +48,7 @@ class Progress:
         self.prev_d: float | None = None
         self.v = 0.0
 
-    def __call__(self, d_m: float, dt_s: float, bearing_rad: float | None = None) -> float:
+    def __call__(self, d_m: float, dt_s: float, bearing_rad=None, basin: int = 0) -> float:
         if self.prev_d is not None and dt_s > 0:
             rate = (self.prev_d - d_m) / dt_s  # approach speed, m/s
             alpha = 1.0 - math.exp(-dt_s / self.tau)
@@ -59,21 +59,35 @@ class Progress:
 
 class Bearing:
     """A = k * (a_min + (1 - a_min) * (1 + cos beta) / 2), beta = bearing - offset: the
-    angle from the direction of travel (the body's +x turned by ``heading_offset_rad``) to
-    the goal. In [k * a_min, k], largest at beta = 0, falling monotonically with |beta|;
-    smooth, so a bearing that wobbles with the hop moves A a little, not by a step. The
-    distance does not enter: near the goal a robot facing away still explores."""
+    angle from the current gait's direction of travel (the body's +x turned by that gait's
+    offset) to the goal. In [k * a_min, k], largest at beta = 0, falling monotonically
+    with |beta|; smooth, so a bearing that wobbles with the hop moves A a little, not by a
+    step. The distance does not enter: near the goal a robot facing away still explores.
+
+    ``offsets_rad``: one direction of travel (rad, body frame) per attractor, in the
+    attractors' order, or one for all; the gait is the basin omega is in when the reading
+    comes (``basin``)."""
 
     name = Activity.BEARING.value
     uses_bearing = True
 
-    def __init__(self, k: float, a_min: float, heading_offset_rad: float):
+    def __init__(self, k: float, a_min: float, offsets_rad, attractors: int = 1):
         if not 0.0 <= a_min <= 1.0:
             raise ValueError(f"bearing_a_min must be in [0, 1], got {a_min}")
-        self.k, self.a_min, self.offset_rad = k, a_min, heading_offset_rad
+        offsets = tuple(float(o) for o in offsets_rad)
+        if len(offsets) not in (1, attractors):
+            raise ValueError(
+                f"bearing_heading_offset_rad needs 1 or {attractors} values (one per "
+                f"attractor), got {len(offsets)}"
+            )
+        self.k, self.a_min = k, a_min
+        self.offsets_rad = offsets * attractors if len(offsets) == 1 else offsets
 
-    def __call__(self, d_m: float, dt_s: float, bearing_rad: float | None = None) -> float:
+    def __call__(
+        self, d_m: float, dt_s: float, bearing_rad: float | None = None, basin: int = 0
+    ) -> float:
         if bearing_rad is None:
             raise TypeError("activity 'bearing' needs the bearing reading")
-        facing = 0.5 * (1.0 + math.cos(bearing_rad - self.offset_rad))  # 1 facing, 0 away
+        beta = bearing_rad - self.offsets_rad[basin]
+        facing = 0.5 * (1.0 + math.cos(beta))  # 1 facing, 0 away
         return self.k * (self.a_min + (1.0 - self.a_min) * facing)

@@ -132,7 +132,9 @@ def _activity(cfg: AsmConfig):
         return KOverD(cfg.k, cfg.d_floor_m)
     if kind is Activity.PROGRESS:
         return Progress(cfg.k, cfg.progress_v_ref_m_s, cfg.progress_tau_s, cfg.progress_a_min)
-    return Bearing(cfg.k, cfg.bearing_a_min, cfg.bearing_heading_offset_rad)
+    return Bearing(
+        cfg.k, cfg.bearing_a_min, cfg.bearing_heading_offset_rad, len(cfg.attractors_rad_s)
+    )
 
 
 class InvalidReading(ValueError):
@@ -159,7 +161,7 @@ class AsmConfig:
     progress_tau_s: float
     progress_a_min: float
     bearing_a_min: float  # activity 'bearing': A / k facing away from the goal
-    bearing_heading_offset_rad: float  # activity 'bearing': direction of travel, body frame
+    bearing_heading_offset_rad: tuple[float, ...]  # 'bearing': each gait's travel direction
 
     @classmethod
     def from_params(cls, p: dict) -> AsmConfig:
@@ -178,7 +180,7 @@ class AsmConfig:
             progress_tau_s=p["progress_tau_s"],
             progress_a_min=p["progress_a_min"],
             bearing_a_min=p["bearing_a_min"],
-            bearing_heading_offset_rad=p["bearing_heading_offset_rad"],
+            bearing_heading_offset_rad=tuple(p["bearing_heading_offset_rad"]),
         )
 
 
@@ -236,7 +238,10 @@ class Asm:
             if not _number(bearing_rad):
                 raise InvalidReading(f"bearing {bearing_rad!r} rad is not a finite number")
             bearing_rad = float(bearing_rad)
-        a = self.activity(float(d_m), dt, bearing_rad)
+            # the gait the reading was taken in: the basin omega is in
+            a = self.activity(float(d_m), dt, bearing_rad, self.potential.basin(self.omega))
+        else:
+            a = self.activity(float(d_m), dt)
         drift0 = -self.potential.gradient(self.omega) * a
         sigma = self.noise_std
         if self.noise_model is NoiseModel.HELD:

@@ -21,15 +21,16 @@ ASM_SPECS = [
     Spec("progress_tau_s", float, 1e-3, 1e3, unit="s"),
     Spec("progress_a_min", float, 0.0, 1e3),
     # activity 'bearing' (Sec. 5): A = k (a_min + (1 - a_min) (1 + cos beta) / 2); a_min = 1
-    # is a constant A = k (no bearing information), the offset a direction in the body frame
+    # is a constant A = k (no bearing information), the offsets directions in the body frame
     Spec("bearing_a_min", float, 0.0, 1.0, help="A / k facing away from the goal"),
     Spec(
         "bearing_heading_offset_rad",
-        float,
+        list,
         -math.pi,
         math.pi,
+        length=(1, 16),
         unit="rad",
-        help="direction of travel from the body's +x, counter-clockwise",
+        help="each attractor's direction of travel from the body's +x (one value: all)",
     ),
     Spec("command_min_rad_s", float, -1e3, 1e3, unit="rad/s"),
     Spec("command_max_rad_s", float, -1e3, 1e3, unit="rad/s"),

@@ -16,7 +16,9 @@ hopper_asm:
     progress_tau_s: 2.0           # activity 'progress': low-pass of the approach speed
     progress_a_min: 0.05          # activity 'progress': floor of A / k
     bearing_a_min: 0.05           # activity 'bearing', [0, 1]: A / k facing away (1: A = k, no bearing)
-    bearing_heading_offset_rad: 0.0  # activity 'bearing', [-pi, pi] rad: travel direction from +x (pi: backwards)
+    # activity 'bearing', [-pi, pi] rad each: every attractor's direction of travel from the
+    # body's +x (one value: all); the default body's slow and fast gaits (hopper-bearing gaits)
+    bearing_heading_offset_rad: [-0.852, 2.553]
     # control_dt_s (the first step's period; later ones from the stamps) and the command
     # limits (command_min_rad_s / command_max_rad_s, the sent commands are clipped to) are
     # the simulator's: control_dt_s, omega_min_rad_s / omega_max_rad_s in

@@ -48,8 +48,14 @@ def test_the_one_loop_trial_is_the_graphs_trial_bit_for_bit(tmp_path):
     assert graph.cmd[:-1] == list(core.omega_rad_s)  # the answer to the last reading is not applied
     assert core.row["switches"] > 0  # sigma 200 leaves the first well within 15 s
     row = summary_row(graph)
-    for k in ("mean_distance_m", "min_distance_m", "min_distance_time_s", "final_distance_m",
-              "switches", "unstable"):
+    for k in (
+        "mean_distance_m",
+        "min_distance_m",
+        "min_distance_time_s",
+        "final_distance_m",
+        "switches",
+        "unstable",
+    ):
         assert row[k] == core.row[k], k
 
 
@@ -71,7 +77,7 @@ def test_the_bearing_activity_steps_on_the_bearings_the_bag_carries(tmp_path):
 
     goal, sigma, seed, duration_s = (0.4, -0.3), 150.0, 2, 6.0
     asm = {"seed": seed, "sigma": sigma, "activity": "bearing", "bearing_a_min": 0.1,
-           "bearing_heading_offset_rad": math.pi}  # fmt: skip
+           "bearing_heading_offset_rad": [math.pi]}  # fmt: skip
     sim = {"duration_s": duration_s, "goal_x_m": goal[0], "goal_y_m": goal[1], **LEAN}
     run = tmp_path / "run"
     spec = TrialSpec(run_dir=run, overrides={"sim": sim, "asm": asm},
@@ -83,7 +89,7 @@ def test_the_bearing_activity_steps_on_the_bearings_the_bag_carries(tmp_path):
     poses = by_stamp(run, contract.POSE)
     assert len(readings) == round(duration_s / 0.05) + 1 and set(states) == set(readings)
     p = asm_params(**asm)
-    activity = Bearing(p["k"], p["bearing_a_min"], p["bearing_heading_offset_rad"])
+    activity = Bearing(p["k"], p["bearing_a_min"], p["bearing_heading_offset_rad"], 2)
     for ns, g in readings.items():
         assert -math.pi < g.bearing_rad <= math.pi, ns
         pose = poses[ns].pose

@@ -136,7 +136,9 @@ def test_progress_activity_rewards_approach():
 
 # ---------------------------------------------------------------- activity 'bearing' (Sec. 5)
 def bearing_asm(seed: int = 0, **kw) -> Asm:
-    return Asm(asm_config(**{"sigma": 0.0, "activity": "bearing", **kw}), rng=seed)
+    """An ASM on the bearing activity, its gaits travelling along +x unless ``kw`` says."""
+    kw = {"sigma": 0.0, "activity": "bearing", "bearing_heading_offset_rad": [0.0], **kw}
+    return Asm(asm_config(**kw), rng=seed)
 
 
 def test_bearing_activity_rises_as_the_goal_comes_ahead():
@@ -156,7 +158,7 @@ def test_bearing_activity_ignores_the_distance_and_turns_with_the_offset():
     assert {a.step(d, None, 0.3).activity for d in (0.0, 0.05, 1.0, 40.0)} == {
         a.step(1.0, None, 0.3).activity
     }
-    backwards = bearing_asm(bearing_heading_offset_rad=math.pi)  # a gait going backwards
+    backwards = bearing_asm(bearing_heading_offset_rad=[math.pi])  # gaits going backwards
     assert backwards.step(1.0, None, math.pi).activity == 1.0  # goal behind = ahead
     assert backwards.step(1.0, None, 0.0).activity == pytest.approx(0.05, abs=1e-15)
 
@@ -183,7 +185,7 @@ def test_bearing_activity_keeps_omega_in_its_well_facing_the_goal_and_not_away()
 def test_property_the_bearing_activity_is_bounded_and_bad_bearings_refused(
     bearing, a_min, k, offset
 ):
-    a = bearing_asm(k=k, bearing_a_min=a_min, bearing_heading_offset_rad=offset)
+    a = bearing_asm(k=k, bearing_a_min=a_min, bearing_heading_offset_rad=[offset])
     before = a.omega
     if not math.isfinite(bearing):
         with pytest.raises(InvalidReading, match="bearing"):
@@ -208,7 +210,8 @@ def test_bearing_activity_needs_a_bearing_the_others_do_not():
 @pytest.mark.parametrize(
     "name, value",
     [("bearing_a_min", -0.01), ("bearing_a_min", 1.01), ("bearing_a_min", float("nan")),
-     ("bearing_heading_offset_rad", 3.2), ("bearing_heading_offset_rad", -3.2),
+     ("bearing_heading_offset_rad", [3.2]), ("bearing_heading_offset_rad", [0.0, -3.2]),
+     ("bearing_heading_offset_rad", 0.5), ("bearing_heading_offset_rad", []),
      ("activity", "bearings")],
 )  # fmt: skip
 def test_bearing_parameters_are_validated(name, value):
@@ -218,10 +221,27 @@ def test_bearing_parameters_are_validated(name, value):
 
 def test_bearing_parameters_take_their_whole_ranges():
     for a_min, offset in ((0.0, -math.pi), (1.0, math.pi)):
-        cfg = asm_config(activity="bearing", bearing_a_min=a_min, bearing_heading_offset_rad=offset)
-        assert (cfg.bearing_a_min, cfg.bearing_heading_offset_rad) == (a_min, offset)
+        cfg = asm_config(activity="bearing", bearing_a_min=a_min,
+                         bearing_heading_offset_rad=[offset, -offset])  # fmt: skip
+        assert (cfg.bearing_a_min, cfg.bearing_heading_offset_rad) == (a_min, (offset, -offset))
     constant = Asm(asm_config(activity="bearing", bearing_a_min=1.0, sigma=0.0))
     assert {constant.step(1.0, None, b).activity for b in (0.0, 1.0, math.pi)} == {1.0}
+
+
+def test_bearing_activity_reads_the_direction_of_the_gait_omega_is_in():
+    """One offset per attractor: in the first well the first gait's direction counts,
+    in the second the second's; one value serves both; any other count is refused."""
+    offsets = [-0.85, 2.55]
+    slow = bearing_asm(bearing_heading_offset_rad=offsets)
+    fast = bearing_asm(bearing_heading_offset_rad=offsets, initial="second")
+    assert slow.step(1.0, None, -0.85).activity == 1.0  # the slow gait heads at the goal
+    assert fast.step(1.0, None, 2.55).activity == 1.0  # the fast gait heads at the goal
+    assert fast.step(1.0, None, -0.85).activity < 0.1  # ... and away from it here
+    both = [bearing_asm(bearing_heading_offset_rad=[2.55], initial=i) for i in ("first", "second")]
+    assert {a.step(1.0, None, 2.55).activity for a in both} == {1.0}
+    cfg = dataclasses.replace(asm_config(activity="bearing"), bearing_heading_offset_rad=(0, 1, 2))
+    with pytest.raises(ValueError, match="1 or 2 values"):
+        Asm(cfg)
 
 
 def test_the_core_refuses_a_floor_out_of_range_given_without_the_specs():

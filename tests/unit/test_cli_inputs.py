@@ -25,6 +25,7 @@ from hopper_sim.recording.bag import main as bag_main
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.replay import main as replay_main
 from hopper_sim.science import characterize, steering
+from hopper_sim.science.bearing.cli import main as bearing_main
 from hopper_sim.science.calibration import run as calibration_run
 from hopper_sim.science.calibration.cli import main as calibrate_main
 from hopper_sim.science.characterize import main as characterize_main
@@ -121,6 +122,11 @@ CLIS = {
         ["ladder", "curve", "--sigmas", "--trials", "--duration", "--jobs", "--out", "--reuse"],
         ["curve", "--params", "{junk}"],
     ),
+    "hopper-bearing": (
+        bearing_main,
+        ["gaits", "compare", "--duration", "--out", "--curve", "--campaign", "--gain"],
+        ["gaits", "--params", "{junk}"],
+    ),
     "hopper-goal-search": (
         goal_search_main,
         ["--candidate", "--held-out", "--noise-gain", "--jobs", "--noise-model"],
@@ -130,7 +136,8 @@ CLIS = {
 
 
 YAML_INPUTS = ("hopper-demo", "hopper-steering", "hopper-modal", "hopper-characterize",
-               "hopper-calibrate", "hopper-noise-scale", "hopper-goal-search")  # fmt: skip
+               "hopper-calibrate", "hopper-noise-scale", "hopper-goal-search",
+               "hopper-bearing")  # fmt: skip
 
 
 def run_cli(main, argv, capsys) -> tuple[int, str]:

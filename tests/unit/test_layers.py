@@ -48,6 +48,7 @@ SCIENCE = {
     "steering": {"calibration", "characterize"},
     "goal": {"calibration", "box"},
     "noise": {"goal", "calibration", "characterize", "box"},
+    "bearing": {"noise", "goal", "calibration", "characterize", "box"},
 }
 
 

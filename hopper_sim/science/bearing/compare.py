@@ -1,0 +1,96 @@
+"""The bearing activity against distance alone: Fig. 9's curves of both in one figure,
+and per campaign (a noise sweep's ``summary.csv``) the share of trials ending near the
+goal and the mean time to the closest approach.
+
+Nothing here runs a trial: the curves are ``hopper-noise-scale curve``'s tables and the
+campaigns ``hopper-demo --experiment noise-sweep``'s summaries (docs/experiments.md,
+"The bearing activity against distance alone").
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+NEAR_M = 0.3  # "within 0.3 m of the goal": the comparison's reach
+
+
+def read_rows(path: Path) -> list[dict]:
+    """A CSV's rows, numbers as floats where they parse (the rest as text)."""
+
+    def value(v: str):
+        try:
+            return float(v)
+        except ValueError:
+            return v
+
+    with open(path, newline="") as f:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def _mean_se(x: np.ndarray) -> tuple[float, float]:
+    x = x[np.isfinite(x)]
+    if not len(x):
+        return math.nan, math.nan
+    se = float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+    return float(np.mean(x)), se
+
+
+def campaign_table(label: str, rows: list[dict], near_m: float = NEAR_M) -> list[dict]:
+    """Per sigma of a campaign's summary rows: trials; the share ending within
+    ``near_m`` m of the goal (final distance) and the share coming within it at some
+    time (minimum distance); the mean time to the closest approach (s, +- standard
+    error); the average and minimum distance (m, means). A summary written before the
+    time of the closest approach was recorded has no such column: NaN."""
+    out = []
+    for s in sorted({float(r["sigma"]) for r in rows}):
+        rs = [r for r in rows if float(r["sigma"]) == s]
+        col = {k: np.array([float(r.get(k, math.nan)) for r in rs])
+               for k in ("final_distance_m", "min_distance_m", "mean_distance_m",
+                         "min_distance_time_s")}  # fmt: skip
+        t_mean, t_se = _mean_se(col["min_distance_time_s"])
+        out.append({
+            "activity": label, "sigma": s, "trials": len(rs),
+            "ends_near_share": float(np.mean(col["final_distance_m"] <= near_m)),
+            "comes_near_share": float(np.mean(col["min_distance_m"] <= near_m)),
+            "closest_time_s": t_mean, "closest_time_se_s": t_se,
+            "avg_m": float(np.mean(col["mean_distance_m"])),
+            "min_m": float(np.mean(col["min_distance_m"])),
+        })  # fmt: skip
+    return out
+
+
+def plot_curves(path: Path, curves: dict[str, list[dict]], gain: float,
+                paper=(50.0, 100.0, 150.0, 200.0)) -> None:  # fmt: skip
+    """Fig. 9's average and minimum distance (mean +- standard error) over sigma, one
+    line per activity (``curves``: label -> ``noise.curve.table`` rows), the paper's four
+    sigmas marked; the axis is the paper's sigma under the noise gain ``gain``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0), sharey=True)
+    for ax, key, what in ((axes[0], "avg_m", "average distance"),
+                          (axes[1], "min_m", "minimum distance")):  # fmt: skip
+        for (label, tab), c in zip(curves.items(), ("C0", "C3", "C2", "C1"), strict=False):
+            sig = np.array([r["sigma"] for r in tab])
+            m = np.array([r[key] for r in tab])
+            se = np.array([r[f"{key[:-2]}_se_m"] for r in tab])
+            n = int(min(r["trials"] for r in tab))
+            ax.errorbar(sig, m, yerr=se, color=c, marker="o", ms=3, capsize=2,
+                        label=f"{label} ({n} trials a point)")  # fmt: skip
+            on = np.isin(sig, paper)
+            ax.plot(sig[on], m[on], "s", color=c, ms=8, mfc="none")
+        ax.axhline(math.sqrt(2.0), color="0.6", ls=":", lw=1, label="start distance")
+        ax.set_xlabel(f"sigma (the paper's unit; eps std = {gain:g} x sigma: a reading)")
+        ax.set_title(what)
+    axes[0].set_ylabel("distance to the goal (m)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Fig. 9 for two activities: the goal's bearing (Sec. 5) and k/d (Eq. 14)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,77 @@
+"""The bearing activity's room: gait directions in the body frame, the campaign table,
+the comparison command (known answers, no trial run)."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from hopper_sim.science.bearing.cli import main
+from hopper_sim.science.bearing.compare import campaign_table
+from hopper_sim.science.bearing.gaits import body_frame_travel
+
+
+def test_a_body_walking_sideways_while_it_turns_travels_along_its_own_minus_y():
+    """J moves along the body's -y while the heading turns 0.1 rad/s: in the world the
+    path curves, in the body frame every second's step points at -90 deg."""
+    t = np.arange(0.0, 60.0, 0.05)
+    heading = 0.1 * t
+    v = 0.02 * np.stack([np.sin(heading), -np.cos(heading)], axis=1)  # body -y in the world
+    xy = np.cumsum(v * 0.05, axis=0)
+    ang, w, span = body_frame_travel(t, xy, heading, from_s=10.0)
+    assert span == pytest.approx(49.0)  # whole seconds from 10 s on
+    off = np.remainder(ang + math.pi / 2 + math.pi, math.tau) - math.pi
+    assert np.allclose(off, 0, atol=5e-3)  # a chord of an arc: along its middle heading
+    assert np.allclose(w, 0.02, rtol=1e-3)  # 20 mm each second
+
+
+def rows(sigma, finals, mins, times):
+    return [
+        {"sigma": sigma, "final_distance_m": f, "min_distance_m": m, "mean_distance_m": 1.0,
+         "min_distance_time_s": t}
+        for f, m, t in zip(finals, mins, times, strict=True)
+    ]  # fmt: skip
+
+
+def test_the_campaign_table_counts_ends_and_approaches_within_the_reach():
+    rs = rows(150, [0.2, 0.35, 1.2, 0.3], [0.1, 0.2, 0.9, 0.3], [100, 200, 50, 250])
+    rs += rows(50, [1.3, 1.3], [1.2, 1.25], [250, 250])
+    tab = campaign_table("bearing", rs)
+    assert [r["sigma"] for r in tab] == [50.0, 150.0]
+    at150 = tab[1]
+    assert (at150["trials"], at150["ends_near_share"], at150["comes_near_share"]) == (4, 0.5, 0.75)
+    assert at150["closest_time_s"] == 150.0
+    assert at150["closest_time_se_s"] == pytest.approx(np.std([100, 200, 50, 250], ddof=1) / 2)
+    old = [{k: v for k, v in r.items() if k != "min_distance_time_s"} for r in rs]
+    assert math.isnan(campaign_table("k/d", old)[0]["closest_time_s"])  # an older summary
+
+
+def write_csv(path, table):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, list(table[0]))
+        w.writeheader()
+        w.writerows(table)
+
+
+def test_compare_writes_the_figure_and_the_table_from_curves_and_campaigns(tmp_path, capsys):
+    curve = [{"sigma": s, "trials": 10, "avg_m": 1.3 - 0.001 * s, "avg_se_m": 0.01,
+              "min_m": 1.0, "min_se_m": 0.02} for s in (0, 50, 100, 150)]  # fmt: skip
+    write_csv(tmp_path / "curve.csv", curve)
+    write_csv(tmp_path / "summary.csv", rows(150, [0.2, 1.0], [0.1, 0.9], [120, 240]))
+    argv = ["compare", "--out", str(tmp_path / "out"), "--curve", f"k/d={tmp_path}/curve.csv",
+            "--curve", f"bearing={tmp_path}/curve.csv",
+            "--campaign", f"bearing={tmp_path}/summary.csv"]  # fmt: skip
+    assert main(argv) == 0
+    assert (tmp_path / "out" / "fig9_activities.png").stat().st_size > 10_000
+    table = list(csv.DictReader(open(tmp_path / "out" / "comparison.csv")))
+    assert table[0]["activity"] == "bearing" and float(table[0]["ends_near_share"]) == 0.5
+    assert "50% end within 0.3 m" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("bad", ["nolabel.csv", "x=/does/not/exist.csv", "=a.csv"])
+def test_compare_refuses_a_bad_pair_in_one_line_before_writing(bad, tmp_path, capsys):
+    assert main(["compare", "--out", str(tmp_path / "out"), "--curve", bad]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--curve" in err
+    assert not (tmp_path / "out").exists()
