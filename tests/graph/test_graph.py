@@ -5,6 +5,7 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -126,7 +127,12 @@ def test_outside_controller_example_drives_the_simulator(graph, ros, tmp_path):
 
 def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
     """Readings with known distances from the test process: the node's commands and
-    AsmState equal the core ASM's with the same seed, step by step."""
+    AsmState equal the core ASM's with the same seed, step by step.
+
+    AsmState is volatile: a state published before the node's writer has matched this
+    test's reader is lost, and the reader's match (which the test can see) may come
+    first. So the test sends warm-up readings, each answered, until a state arrives (the
+    writer matched); the core steps over them too, and from there every state must come."""
     import numpy as np
 
     from hopper_asm.asm import Asm
@@ -139,41 +145,60 @@ def test_asm_node_from_a_fake_sensor_matches_the_core(graph, ros, tmp_path):
     start(graph, "asm", tmp_path, {"sigma": 200.0, "seed": 9}, True)
     pub = ros.publisher(GD, contract.GOAL_DISTANCE, qos.CONTROL)
     ros.wait_matched(pub)
-    ros.wait_publishers_matched(contract.ASM_STATE, timeout_s=30)  # volatile: before reading 0
-    distances = np.linspace(1.4, 0.6, 60)
-    resent = set(range(5, 60, 10))  # the lockstep simulator re-sends a reading it waits on
-    for k, d in enumerate(distances):
+    period_ns = 50_000_000
+
+    def send(k: int, d: float, times: int = 1) -> None:
         m = GD(distance_m=float(d))
-        m.header.stamp = to_stamp(k * 50_000_000)
-        for _ in range(2 if k in resent else 1):
+        m.header.stamp = to_stamp(k * period_ns)
+        for _ in range(times):
             n = len(cmds)
             pub.publish(m)
             wait_for(lambda n=n: len(cmds) > n, 20, f"the command for reading {k}")
+
+    warm, deadline = 0, time.monotonic() + 30
+    while not states:  # each warm-up reading is answered; its state says the writer matched
+        assert time.monotonic() < deadline, "no AsmState within 30 s of warm-up readings"
+        send(warm, 1.4)
+        warm += 1
+        answered = time.monotonic() + 0.2  # the state follows its command closely
+        while not states and time.monotonic() < answered:
+            time.sleep(0.01)
+    first = len(cmds)
+    distances = np.linspace(1.4, 0.6, 60)
+    resent = set(range(5, 60, 10))  # the lockstep simulator re-sends a reading it waits on
+    for k, d in enumerate(distances):
+        send(warm + k, d, 2 if k in resent else 1)
     bad = GD(distance_m=float("nan"))
-    bad.header.stamp = to_stamp(60 * 50_000_000)
+    bad.header.stamp = to_stamp((warm + 60) * period_ns)
     pub.publish(bad)  # an invalid reading is not answered ...
-    after = GD(distance_m=0.6)
-    after.header.stamp = to_stamp(61 * 50_000_000)
-    pub.publish(after)  # ... and the next valid one still is
-    total = 60 + len(resent) + 1
-    wait_for(lambda: len(cmds) >= total, 20, "the command after the invalid reading")
-    wait_for(lambda: len(states) >= 61, 20, "61 AsmState messages")
+    send(warm + 61, 0.6)  # ... and the next valid one still is
+
+    def main_states() -> list:
+        return [s for s in states if stamp_ns(s.header.stamp) >= warm * period_ns]
+
+    wait_for(lambda: len(main_states()) >= 61, 20, "61 AsmState messages")
+    main = main_states()
     # a repeated reading gets one identical extra command, and no step of its own
     by_stamp: dict[int, list[float]] = {}
-    for c in cmds:
-        by_stamp.setdefault(stamp_ns(c.header.stamp), []).append(c.omega_rad_s)
-    assert {t for t, v in by_stamp.items() if len(v) == 2} == {k * 50_000_000 for k in resent}
+    for c in cmds[first:]:
+        by_stamp.setdefault(stamp_ns(c.header.stamp) // period_ns - warm, []).append(c.omega_rad_s)
+    assert {k for k, v in by_stamp.items() if len(v) == 2} == resent
     assert all(len(set(v)) == 1 for v in by_stamp.values())
-    firsts = [v[0] for t, v in sorted(by_stamp.items()) if t < 60 * 50_000_000]
     core = Asm(asm_config(sigma=200.0), rng=9)  # the same seed: no extra random draw
+    warmed = [core.step(1.4, 0.05) for _ in range(warm)]
+    assert [c.omega_rad_s for c in cmds[:first]] == [
+        min(max(e.omega_rad_s, 0.0), 100.0) for e in warmed
+    ]
     expected = [core.step(float(d), 0.05) for d in distances]
-    assert firsts == [min(max(e.omega_rad_s, 0.0), 100.0) for e in expected]
-    assert len(states) == 61  # one AsmState a step, none for a repeated reading
-    assert [s.omega_rad_s for s in states[:60]] == [e.omega_rad_s for e in expected]
-    assert [s.noise_rad_s2 for s in states[:60]] == [e.noise for e in expected]
-    assert [s.nearest_attractor for s in states[:60]] == [e.basin for e in expected]
-    assert sorted(by_stamp) == [k * 50_000_000 for k in range(60)] + [61 * 50_000_000]
-    assert len(cmds) == total and graph.alive()  # no answer to the NaN
+    assert [by_stamp[k][0] for k in range(60)] == [
+        min(max(e.omega_rad_s, 0.0), 100.0) for e in expected
+    ]
+    assert len(main) == 61  # one AsmState a step, none for a repeated reading
+    assert [s.omega_rad_s for s in main[:60]] == [e.omega_rad_s for e in expected]
+    assert [s.noise_rad_s2 for s in main[:60]] == [e.noise for e in expected]
+    assert [s.nearest_attractor for s in main[:60]] == [e.basin for e in expected]
+    assert sorted(by_stamp) == [*range(60), 61]
+    assert len(cmds) == first + 60 + len(resent) + 1 and graph.alive()  # no answer to the NaN
 
 
 def run_node_to_exit(module: str, params: Path, env: dict) -> subprocess.CompletedProcess:

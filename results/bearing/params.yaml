@@ -1,0 +1,2 @@
+asm:
+  activity: bearing  # offsets: asm_node.yaml (hopper-bearing gaits)
