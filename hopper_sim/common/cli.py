@@ -30,6 +30,21 @@ def one_line(text: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
+def input_errors_in_one_line(prog: str, run: Callable[[], int]) -> int:
+    """``run()``'s exit code; an input it refuses (a bad file, value or YAML: the
+    project's ParameterError, OSError, KeyError, ValueError, YAMLError) is one line on
+    stderr naming ``prog`` and exit 2, never a traceback."""
+    import yaml
+
+    from hopper_sim.common.param_spec import ParameterError
+
+    try:
+        return run()
+    except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
+        print(f"{prog}: {' '.join(str(e).split())}", file=sys.stderr)  # YAML errors span lines
+        return ExitCode.USAGE
+
+
 # ------------------------------------------------------------------ the validators
 Bad = argparse.ArgumentTypeError
 

@@ -14,13 +14,10 @@
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
-import yaml
-
 from hopper_sim.common.cells import write_rows
-from hopper_sim.common.cli import OneLineParser, positive_float
+from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line, positive_float
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
 
@@ -103,11 +100,9 @@ def parse_args(argv):
 @interruptible(PROG)
 def main(argv=None) -> int:
     args = parse_args(argv)
-    try:
-        return {"gaits": cmd_gaits, "compare": cmd_compare}[args.verb](args)
-    except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
-        print(f"{PROG}: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
+    return input_errors_in_one_line(
+        PROG, lambda: {"gaits": cmd_gaits, "compare": cmd_compare}[args.verb](args)
+    )
 
 
 if __name__ == "__main__":

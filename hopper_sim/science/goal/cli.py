@@ -21,15 +21,11 @@ one loop (``trial.asm_trial``: the graph's trajectories bit for bit).
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
-
-import yaml
 
 from hopper_asm.asm import NoiseModel
 from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.common.cli import OneLineParser, float_in
-from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.common.cli import OneLineParser, float_in, input_errors_in_one_line
 from hopper_sim.launch.workers import interruptible
 from hopper_sim.science.goal.candidates import NOISE_GAIN, SCALES, WHITE, export, load_config
 from hopper_sim.science.goal.evaluate import score_candidate, screen, shape
@@ -136,15 +132,15 @@ def run(args, cfg: dict, base) -> None:
 @interruptible(PROG)
 def main(argv=None) -> int:
     args = parse_args(argv)
-    try:
+
+    def verb() -> int:
         if args.verb == "shape":
             print("\n".join(shape(args.summary, load_config(None))))
-            return 0
-        run(args, load_config(args.config), load_robot_params(args.model))
+        else:
+            run(args, load_config(args.config), load_robot_params(args.model))
         return 0
-    except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
-        print(f"{PROG}: {' '.join(str(e).split())}", file=sys.stderr)  # YAML errors span lines
-        return 2
+
+    return input_errors_in_one_line(PROG, verb)
 
 
 if __name__ == "__main__":

@@ -13,14 +13,16 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-import yaml
-
 from hopper_sim.common.cells import write_rows
-from hopper_sim.common.cli import OneLineParser, int_in, number_grid, positive_float
-from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.common.cli import (
+    OneLineParser,
+    input_errors_in_one_line,
+    int_in,
+    number_grid,
+    positive_float,
+)
 from hopper_sim.launch.workers import interruptible
 
 
@@ -96,11 +98,9 @@ def parse_args(argv):
 @interruptible("hopper-noise-scale")
 def main(argv=None) -> int:
     args = parse_args(argv)
-    try:
-        return {"ladder": cmd_ladder, "curve": cmd_curve}[args.verb](args)
-    except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
-        print(f"hopper-noise-scale: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
+    return input_errors_in_one_line(
+        "hopper-noise-scale", lambda: {"ladder": cmd_ladder, "curve": cmd_curve}[args.verb](args)
+    )
 
 
 if __name__ == "__main__":
