@@ -48,8 +48,14 @@ def test_the_one_loop_trial_is_the_graphs_trial_bit_for_bit(tmp_path):
     assert graph.cmd[:-1] == list(core.omega_rad_s)  # the answer to the last reading is not applied
     assert core.row["switches"] > 0  # sigma 200 leaves the first well within 15 s
     row = summary_row(graph)
-    for k in ("mean_distance_m", "min_distance_m", "min_distance_time_s", "final_distance_m",
-              "switches", "unstable"):
+    for k in (
+        "mean_distance_m",
+        "min_distance_m",
+        "min_distance_time_s",
+        "final_distance_m",
+        "switches",
+        "unstable",
+    ):
         assert row[k] == core.row[k], k
 
 
