@@ -18,7 +18,7 @@ from hopper_sim.analysis.characterization import characterization_row
 from hopper_sim.analysis.trial_metrics import TrialMetrics
 from hopper_sim.common import contract
 from hopper_sim.common.cells import cell
-from hopper_sim.common.ros_time import stamp_ns, stamp_s
+from hopper_sim.common.ros_time import NS_PER_S, seconds
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 
 SUMMARY_COLUMNS = [
@@ -71,6 +71,42 @@ class Trial:
     def label(self) -> str:
         return self.bag.name
 
+    # The feed, one method a topic, from the values of a message (its stamp as sec and
+    # nanosec): the bag's messages decoded with its own schemas (``load_trial``) and the
+    # bytes a recorder wrote, read as they were written (a campaign's worker) go through
+    # the same lines, so both give the same trial to the last bit.
+    def on_goal(self, sec, nsec, distance_m, goal_x, goal_y, bearing_rad=math.nan) -> None:
+        self.goal = (goal_x, goal_y)
+        if self.metrics.on_distance(sec * NS_PER_S + nsec, distance_m):
+            self.t_d.append(seconds(sec, nsec))
+            self.d.append(distance_m)
+            self.bearing.append(bearing_rad)
+
+    def on_asm(self, sec, nsec, basin, omega_rad_s, activity, attractors_rad_s) -> None:
+        self.metrics.on_basin(sec * NS_PER_S + nsec, basin)
+        self.t_w.append(seconds(sec, nsec))
+        self.omega.append(omega_rad_s)
+        self.activity.append(activity)
+        self.attractors = list(attractors_rad_s)
+
+    def on_status(self, sec, nsec, phase) -> None:
+        self.metrics.on_status(phase, sec * NS_PER_S + nsec)
+
+    def on_pose(self, sec, nsec, x, y, qz, qw) -> None:
+        t = seconds(sec, nsec)
+        if not self.t_pose or t > self.t_pose[-1]:
+            self.t_pose.append(t)
+            self.xy.append((x, y))
+            self.heading.append(2 * math.atan2(qz, qw))
+
+    def on_command(self, sec, nsec, omega_rad_s) -> None:
+        self.t_cmd.append(seconds(sec, nsec))
+        self.cmd.append(omega_rad_s)
+
+    def on_tip(self, sec, nsec, x, y, z) -> None:
+        self.t_tip.append(seconds(sec, nsec))
+        self.tip.append((x, y, z))
+
 
 def decoded_messages(bag: str | Path, wanted: set[str], report: ReadReport):
     """(topic, message) of every readable message of ``wanted`` topics, in log-time order,
@@ -119,34 +155,24 @@ def load_trial(bag: str | Path, tip: bool = False) -> Trial:
 
 
 def _feed(trial: Trial, name: str, msg) -> None:
-    t = stamp_s(msg.header.stamp)
-    ns = stamp_ns(msg.header.stamp)
+    """One decoded message of the bag into ``trial`` (its values: ``Trial``'s feed)."""
+    sec, nsec = msg.header.stamp.sec, msg.header.stamp.nanosec
     if name == contract.GOAL_DISTANCE:
-        trial.goal = (msg.goal.x, msg.goal.y)
-        if trial.metrics.on_distance(ns, msg.distance_m):
-            trial.t_d.append(t)
-            trial.d.append(msg.distance_m)
-            trial.bearing.append(getattr(msg, "bearing_rad", math.nan))
+        bearing = getattr(msg, "bearing_rad", math.nan)
+        trial.on_goal(sec, nsec, msg.distance_m, msg.goal.x, msg.goal.y, bearing)
     elif name == contract.ASM_STATE:
-        trial.metrics.on_basin(ns, msg.nearest_attractor)
-        trial.t_w.append(t)
-        trial.omega.append(msg.omega_rad_s)
-        trial.activity.append(msg.activity)
-        trial.attractors = list(msg.attractors_rad_s)
+        trial.on_asm(
+            sec, nsec, msg.nearest_attractor, msg.omega_rad_s, msg.activity, msg.attractors_rad_s
+        )
     elif name == contract.TRIAL_STATUS:
-        trial.metrics.on_status(msg.phase, ns)
+        trial.on_status(sec, nsec, msg.phase)
     elif name == contract.POSE:
-        if not trial.t_pose or t > trial.t_pose[-1]:
-            q = msg.pose.orientation
-            trial.t_pose.append(t)
-            trial.xy.append((msg.pose.position.x, msg.pose.position.y))
-            trial.heading.append(2 * math.atan2(q.z, q.w))
+        p, q = msg.pose.position, msg.pose.orientation
+        trial.on_pose(sec, nsec, p.x, p.y, q.z, q.w)
     elif name == contract.ROTOR_COMMAND:
-        trial.t_cmd.append(t)
-        trial.cmd.append(msg.omega_rad_s)
+        trial.on_command(sec, nsec, msg.omega_rad_s)
     elif name == contract.TIP_STATE:
-        trial.t_tip.append(t)
-        trial.tip.append((msg.position.x, msg.position.y, msg.position.z))
+        trial.on_tip(sec, nsec, msg.position.x, msg.position.y, msg.position.z)
 
 
 def summary_row(trial: Trial) -> dict:

@@ -19,4 +19,9 @@ def stamp_ns(t: Time) -> int:
 
 def stamp_s(t: Time) -> float:
     """A stamp in seconds (float: for figures and statistics, never for matching)."""
-    return t.sec + t.nanosec * 1e-9
+    return seconds(t.sec, t.nanosec)
+
+
+def seconds(sec: int, nanosec: int) -> float:
+    """A stamp's sec and nanosec in seconds (``stamp_s``: one formula, the same bits)."""
+    return sec + nanosec * 1e-9
