@@ -29,7 +29,7 @@ import yaml
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import ExitCode
-from hopper_sim.recording.bag_reader import BagError, ReadReport, bag_files, read_bag
+from hopper_sim.recording.bag_reader import BagError, ReadReport, bag_files, load_yaml, read_bag
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
 PROG = "hopper-bag"
@@ -135,7 +135,7 @@ def _qos_words(offered: str) -> str:
     """'reliable, transient_local' from a rosbag2 offered_qos_profiles YAML (the first
     publisher's; depth is not part of what a publisher offers)."""
     try:
-        q = (yaml.safe_load(offered) or [{}])[0]
+        q = (load_yaml(offered) or [{}])[0]
         return f"{q.get('reliability', '?')}, {q.get('durability', '?')}"
     except (yaml.YAMLError, IndexError, KeyError, TypeError, AttributeError):
         return "?"
@@ -220,7 +220,7 @@ def check(run_dir: str | Path) -> CheckResult:
     run_dir = Path(run_dir)
     sim_file = f"{contract.SIM_NODE}.yaml"
     try:
-        raw = yaml.safe_load((run_dir / RUN_PARAMS / sim_file).read_bytes().decode())
+        raw = load_yaml((run_dir / RUN_PARAMS / sim_file).read_bytes().decode())
         sim = dict(raw[contract.SIM_NODE]["ros__parameters"])
     except (OSError, ValueError, KeyError, TypeError, yaml.YAMLError):  # ValueError: not UTF-8
         return CheckResult(Verdict.NOT_A_RUN, f"no readable {RUN_PARAMS}/{sim_file}")

@@ -15,14 +15,18 @@ files with a warning, and ``hopper-bag recover`` writes a new one.
 
 from __future__ import annotations
 
+import struct
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from io import BytesIO
 from pathlib import Path
 
 import yaml
-from mcap.records import Channel, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader, get_chunk_data_stream
 
 from hopper_sim.recording.bag_writer import CUSTOM_DATA_RECORD
 
@@ -53,7 +57,7 @@ class BagTopic:
         YAML, not a list of mappings): the topic is then played and rewritten best-effort,
         volatile, never a traceback."""
         try:
-            profiles = yaml.safe_load(self.offered_qos_profiles or "[]")
+            profiles = load_yaml(self.offered_qos_profiles or "[]")
         except (yaml.YAMLError, ValueError, RecursionError):
             return []
         if not isinstance(profiles, list):
@@ -129,11 +133,25 @@ METADATA_KEYS = {
 }
 
 
+def load_yaml(text: str):
+    """``yaml.safe_load(text)``, parsed by libyaml where PyYAML has it: the same values
+    (the same constructor), ~10x faster; a bag's metadata.yaml and QoS were most of a
+    short bag's check. A document libyaml refuses is parsed again by PyYAML's own
+    parser, so an error says what it always said."""
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is not None:
+        try:
+            return yaml.load(text, Loader=loader)  # the safe constructor, C parser
+        except yaml.YAMLError:
+            pass
+    return yaml.safe_load(text)
+
+
 def load_metadata(bag_dir: Path) -> dict:
     """The ``rosbag2_bagfile_information`` of ``bag_dir/metadata.yaml``; MetadataError
     when it is missing, not UTF-8 YAML, or lacks what rosbag2 opens a bag with."""
     try:
-        doc = yaml.safe_load((bag_dir / METADATA_FILE).read_bytes().decode())
+        doc = load_yaml((bag_dir / METADATA_FILE).read_bytes().decode())
     except FileNotFoundError:
         raise MetadataError("missing") from None
     except OSError as e:
@@ -248,8 +266,10 @@ def _read_file(path: Path, report: ReadReport) -> Iterator[BagMessage]:
         raise BagError(f"{path}: not an MCAP file (no MCAP magic at its start)")
     try:
         with open(path, "rb") as fh:
-            reader = StreamReader(fh, validate_crcs=True, record_size_limit=RECORD_SIZE_LIMIT)
-            for rec in reader.records:
+            reader = _StreamReader(
+                fh, emit_chunks=True, validate_crcs=True, record_size_limit=RECORD_SIZE_LIMIT
+            )
+            for rec in _records(reader):
                 if isinstance(rec, Schema):
                     schemas[rec.id] = rec
                 elif isinstance(rec, Channel):
@@ -283,6 +303,56 @@ def _read_file(path: Path, report: ReadReport) -> Iterator[BagMessage]:
         report.complete = False
 
 
+class _StreamReader(StreamReader):
+    """mcap's stream reader, its message indexes skipped whole: nothing here reads them,
+    and parsed they were a sixth of reading a bag (their bytes still go into the data
+    section's CRC)."""
+
+    def _read_record(self, opcode: int, length: int):
+        if opcode == Opcode.MESSAGE_INDEX:
+            self._stream.read(length)
+            return None
+        return super()._read_record(opcode, length)
+
+
+def _records(reader: StreamReader) -> Iterator:
+    """The reader's records, each chunk's records in its place (``_chunk_records``)."""
+    for rec in reader.records:
+        if isinstance(rec, Chunk):
+            yield from _chunk_records(rec)
+        else:
+            yield rec
+
+
+_RECORD = struct.Struct("<BQ")  # a record's opcode and length
+_MESSAGE = struct.Struct("<HIQQ")  # a message's channel id, sequence, log and publish time
+
+
+def _chunk_records(chunk: Chunk) -> Iterator:
+    """The records of ``chunk``, its CRC checked first (as mcap does): a message unpacked
+    at once (~1 us, against ~8 field by field through mcap's stream: most of the time a
+    check or an analysis spent reading a bag), a schema or a channel as mcap reads it."""
+    stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+    data = stream.read(size) if size else b""
+    pos = 0
+    while pos < size:
+        opcode, length = _RECORD.unpack_from(data, pos)
+        pos += _RECORD.size
+        end = pos + length
+        if end > size:
+            raise BagError(f"a record of {length} bytes runs past the end of its chunk")
+        if opcode == Opcode.MESSAGE:
+            if length < _MESSAGE.size:
+                raise BagError(f"a message record of {length} bytes")
+            channel_id, sequence, log_time, publish_time = _MESSAGE.unpack_from(data, pos)
+            yield Message(channel_id, log_time, data[pos + _MESSAGE.size : end], publish_time,
+                          sequence)  # fmt: skip
+        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
+            inner = ReadDataStream(BytesIO(data[pos:end]))
+            yield (Schema if opcode == Opcode.SCHEMA else Channel).read(inner)
+        pos = end
+
+
 def _topic(ch: Channel, schemas: dict[int, Schema]) -> BagTopic:
     schema = schemas.get(ch.schema_id)
     if schema is None:
@@ -298,7 +368,7 @@ def _topic(ch: Channel, schemas: dict[int, Schema]) -> BagTopic:
 
 def _custom(rec: Metadata, report: ReadReport) -> None:
     try:
-        info = yaml.safe_load(rec.metadata.get("serialized_metadata", "")) or {}
+        info = load_yaml(rec.metadata.get("serialized_metadata", "")) or {}
         report.custom_data = dict(info.get("custom_data") or {})
     except (yaml.YAMLError, AttributeError, TypeError, ValueError):
         pass
