@@ -11,6 +11,7 @@ over ``gravity_ramp_s``, then ``settle_s`` at full g (quasi-static, see HopperPh
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,8 +155,11 @@ class HopperSimulator:
             rotor_start_angle_rad=rotor_start_angle_rad,
             physics_step=PhysicsStep(cfg.physics_step),
         )
+        t0 = time.perf_counter()
         if not self.physics.settle(cfg.gravity_ramp_s, cfg.settle_s):
             raise RuntimeError(f"robot unstable while settling: {self.physics.instability}")
+        # wall s of the settle, before t = 0: a campaign's breakdown of its time
+        self.settle_wall_s = time.perf_counter() - t0
         self._t0_steps = self.physics.step_count
         self.frames = BodyFrames(self.physics)
         self._state_every = cfg.tip_samples_per_state()

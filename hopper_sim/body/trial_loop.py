@@ -92,6 +92,7 @@ class TrialLoop:
         self.recorder_ns = -1  # the newest stamp the recorder's live metrics carried
         self.hold_for_recorder = False
         self.trial_wall_s = 0.0
+        self.started_at: float | None = None  # ports.now() as the loop began
         self.failure = ""  # why the trial could not go on (Phase.FAILED)
         # Composed: why the trial cannot go on because of another node in the process (its
         # recorder cannot write), or "" (checked once per control period).
@@ -113,7 +114,7 @@ class TrialLoop:
         self.hold_for_recorder = bool(
             hold_for_recorder and self.lag_s and self.stepper.mode is Mode.LOCKSTEP
         )
-        t0 = self.ports.now()
+        t0 = self.started_at = self.ports.now()
         if self.stepper.mode is Mode.LOCKSTEP:
             self._run_lockstep()
         else:

@@ -192,6 +192,7 @@ class SimNode(ComposableNode):
         if report is None:  # stopped by a signal: the context is gone, nothing to send
             return
         if self.p["timing_file"]:
+            report["settle_wall_s"] = self.sim.settle_wall_s  # before t = 0
             with open(self.p["timing_file"], "w") as f:
                 yaml.safe_dump(report, f, sort_keys=False)
         # Let reliable subscribers (the recorder) take the last messages of every topic.
