@@ -9,6 +9,9 @@ metrics (``nodes.recorder_node`` feeds it the messages and gives it its clocks).
 - the goal distance, the ASM state and the trial status feed the live metrics
   (``analysis.trial_metrics.TrialMetrics``, given as ``metrics``), published once per new
   reading and at the trial's end;
+- the messages of the topics in ``keep`` are also kept (``kept``: topic and bytes, in the
+  bag's order, as written): a campaign's worker reads its trial's summary from them as
+  the trial ends, without reading the bag back;
 - the first OS error writing the bag (a full disk) is kept as one line
   (``write_error``), asks the node to stop (``stop_requested``) and ends the writing: what
   was flushed before stays readable (``hopper-bag recover``).
@@ -88,6 +91,10 @@ class RecorderCore:
         self.last_message = monotonic()
         self.stop_requested: float | None = None  # monotonic time of a stop (or error)
         self.write_error = ""  # the one line saying why the bag could not be written
+        # the topics whose written messages are kept too, and those (topic, CDR bytes), in
+        # the bag's order: a filter per batch (~0.1 ms a 2,000), nothing per message
+        self.keep: frozenset[str] = frozenset()
+        self.kept: list[tuple[str, bytes]] = []
 
     def on_delivered(self, topic: str, data: bytes) -> None:
         """Composed: a message the process delivers. Logged at the node's clock: under
@@ -123,11 +130,14 @@ class RecorderCore:
             self.write_batch()
         if self.write_error:
             return
+        data = padded(data)
         try:  # writing's work inline (~20 times a control period)
-            self.writer.write(topic, padded(data), log_time_ns)
+            self.writer.write(topic, data, log_time_ns)
         except OSError as e:
             self._write_failed(e)
             return
+        if topic in self.keep:
+            self.kept.append((topic, data))
         self.received += 1
         self.last_message = self.monotonic()
         if topic in _LIVE:
@@ -173,6 +183,9 @@ class RecorderCore:
         batch, self._batch = self._batch, []
         if batch and self.writing(self.writer.write_many, batch):
             self.last_message = self.monotonic()
+            keep = self.keep
+            if keep:
+                self.kept.extend((t, data) for t, data, _ in batch if t in keep)
 
     def flush(self) -> None:
         """The flush timer's: what waits, then the open chunk to the file."""
