@@ -107,57 +107,93 @@ def _flow(value) -> str:
     return text.strip().removesuffix("...").strip()
 
 
+def check_composable(spec: TrialSpec) -> None:
+    """A composed trial holds its own nodes only (ParameterError)."""
+    if spec.composition is Composition.COMPOSED and (spec.controller == "none" or spec.foxglove):
+        raise ParameterError(
+            "a composed trial holds its own nodes only: its controller must be "
+            f"{' or '.join(contract.CONTROLLER_ROLES)}, and no Foxglove bridge"
+        )
+
+
+def trial_roles(spec: TrialSpec) -> list[str]:
+    """The trial's nodes, in the order they start: recorder, bridge, controller, sim."""
+    return (
+        (["recorder"] if spec.record else [])
+        + (["foxglove"] if spec.foxglove else [])
+        + ([spec.controller] if spec.controller != "none" else [])
+        + ["sim"]
+    )
+
+
+def recorder_overrides(spec: TrialSpec, overrides: dict[str, dict]) -> None:
+    """Into ``overrides``: the recorder's bag and custom data, and (as processes) the
+    simulator's wait for it to subscribe to every topic of the graph it records."""
+    rec = overrides.setdefault("recorder", {})
+    rec["bag_path"] = str(spec.run_dir)
+    rec.setdefault("custom_data", trial_custom_data(spec, overrides))
+    sim = overrides.setdefault("sim", {})
+    # The simulator starts once the recorder subscribes to every topic in the graph.
+    wanted = TopicFilter.from_params(node_params("recorder", rec))
+    if wanted.takes_everything:
+        topics = ["*"]
+    else:  # the topics this graph's other nodes publish that the recorder takes
+        publishers = [r for r in ("sim", spec.controller) if r in ROLES]
+        published = [t for r in publishers for t in ROLES[r].publishes]
+        if spec.controller == "none":  # an outside controller's commands
+            published.append(contract.ROTOR_COMMAND)
+        topics = [t for t in dict.fromkeys(published) if wanted(t)]
+    if spec.composition is not Composition.COMPOSED:  # composed waits for it itself
+        wait_for_subscriber(sim, contract.RECORDER_NODE, topics)
+
+
+def prepare_run(spec: TrialSpec) -> dict[str, Path]:
+    """Check every parameter of the trial (ParameterError: one clear line, before
+    anything is written), then write each node's parameter file into the run
+    directory: role -> its file, in the order the nodes start."""
+    check_composable(spec)
+    overrides = share_sim_values(spec.overrides, [spec.controller])
+    roles = trial_roles(spec)
+    if spec.record:
+        recorder_overrides(spec, overrides)
+    sim = overrides.setdefault("sim", {})
+    if spec.foxglove:  # the live view shows the trial from its start
+        wait_for_subscriber(sim, contract.FOXGLOVE_NODE, [contract.TF])
+    sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
+    if spec.controller in contract.CONTROLLER_ROLES:  # nobody else drives this robot
+        sim.setdefault("controller_node", ROLES[spec.controller].node_name)
+    checked = {role: node_params(role, overrides.get(role)) for role in roles}
+    sim_p = checked["sim"]
+    load_robot_params(sim_p["model_file"] or None)
+    if spec.controller in contract.CONTROLLER_ROLES:
+        check_command_range(spec.controller, overrides.get(spec.controller), sim_p)
+    if holds_run(spec.run_dir):
+        raise ParameterError(f"{spec.run_dir} already holds a run: choose another --bag")
+    spec.run_dir.mkdir(parents=True, exist_ok=True)
+    return {r: write_params(r, spec.run_dir, overrides.get(r)) for r in roles}
+
+
+def composed_args(param_files: dict[str, Path]) -> list[str]:
+    """The composed process's arguments for these nodes' parameter files
+    (``launch.composed``): the simulator is the clock, the others follow /clock."""
+    roles = list(param_files)
+    args = ["--nodes", ",".join(roles), "--ros-args"]
+    for role in roles:
+        args += ["--params-file", str(param_files[role])]
+    for role in roles:
+        if role != "sim":
+            args += ["-p", f"{ROLES[role].node_name}:use_sim_time:=true"]
+    return args
+
+
 class TrialGraph:
     """Start, watch and stop the graph of one trial."""
 
     def __init__(self, spec: TrialSpec, domain_id: int | None = None):
         self.spec = spec
         self.composed = spec.composition is Composition.COMPOSED
-        if self.composed and (spec.controller == "none" or spec.foxglove):
-            raise ParameterError(
-                "a composed trial holds its own nodes only: its controller must be "
-                f"{' or '.join(contract.CONTROLLER_ROLES)}, and no Foxglove bridge"
-            )
-        overrides = share_sim_values(spec.overrides, [spec.controller])
-        self.roles = (
-            (["recorder"] if spec.record else [])
-            + (["foxglove"] if spec.foxglove else [])
-            + ([spec.controller] if spec.controller != "none" else [])
-        )
-        if spec.record:
-            rec = overrides.setdefault("recorder", {})
-            rec["bag_path"] = str(spec.run_dir)
-            rec.setdefault("custom_data", trial_custom_data(spec, overrides))
-            sim = overrides.setdefault("sim", {})
-            # The simulator starts once the recorder subscribes to every topic in the graph.
-            wanted = TopicFilter.from_params(node_params("recorder", rec))
-            if wanted.takes_everything:
-                topics = ["*"]
-            else:  # the topics this graph's other nodes publish that the recorder takes
-                publishers = [r for r in ("sim", spec.controller) if r in ROLES]
-                published = [t for r in publishers for t in ROLES[r].publishes]
-                if spec.controller == "none":  # an outside controller's commands
-                    published.append(contract.ROTOR_COMMAND)
-                topics = [t for t in dict.fromkeys(published) if wanted(t)]
-            if not self.composed:  # the composed process waits for its recorder itself
-                wait_for_subscriber(sim, contract.RECORDER_NODE, topics)
-        sim = overrides.setdefault("sim", {})
-        if spec.foxglove:  # the live view shows the trial from its start
-            wait_for_subscriber(sim, contract.FOXGLOVE_NODE, [contract.TF])
-        sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
-        if spec.controller in contract.CONTROLLER_ROLES:  # nobody else drives this robot
-            sim.setdefault("controller_node", ROLES[spec.controller].node_name)
-        self.roles.append("sim")
-        # Validate everything before anything is written or started: one clear line.
-        checked = {role: node_params(role, overrides.get(role)) for role in self.roles}
-        sim_p = checked["sim"]
-        load_robot_params(sim_p["model_file"] or None)
-        if spec.controller in contract.CONTROLLER_ROLES:
-            check_command_range(spec.controller, overrides.get(spec.controller), sim_p)
-        if holds_run(spec.run_dir):
-            raise ParameterError(f"{spec.run_dir} already holds a run: choose another --bag")
-        spec.run_dir.mkdir(parents=True, exist_ok=True)
-        self.param_files = {r: write_params(r, spec.run_dir, overrides.get(r)) for r in self.roles}
+        self.param_files = prepare_run(spec)
+        self.roles = list(self.param_files)
         self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id, prefix=spec.prefix)
 
     @property
@@ -179,12 +215,7 @@ class TrialGraph:
             self._start(role, use_sim_time=role != "sim")
 
     def _start_composed(self) -> None:
-        args = ["--nodes", ",".join(self.roles), "--ros-args"]
-        for role in self.roles:
-            args += ["--params-file", str(self.param_files[role])]
-        for role in self.roles:
-            if role != "sim":  # the simulator is the clock; the others follow /clock
-                args += ["-p", f"{ROLES[role].node_name}:use_sim_time:=true"]
+        args = composed_args(self.param_files)
         self.graph.start_module(contract.COMPOSED_PROCESS, contract.COMPOSED_MODULE, args)
 
     def _start(self, role: str, use_sim_time: bool) -> None:
