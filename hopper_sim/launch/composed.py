@@ -18,8 +18,10 @@ middleware between the composed nodes).
 from __future__ import annotations
 
 import importlib
+import math
 import sys
 import time
+from dataclasses import dataclass, field
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -77,13 +79,30 @@ def wait_for_recorder(sim, recorder, intra: IntraProcess, timeout_s: float) -> N
         sim.executor_.spin_once(timeout_sec=0.05)
 
 
-def run(roles: list[str]) -> int:
+@dataclass
+class Tap:
+    """What a process running one trial after another (``launch.composed_worker``) takes
+    from each, besides its bag: the bytes the recorder wrote of the ``keep`` topics
+    (``RecorderCore.keep``; the trial's summary, read without the bag), the bag's custom
+    data, and the wall times of its phases (s; ``loop_start`` on ``time.monotonic``)."""
+
+    keep: frozenset[str] = frozenset()
+    kept: list = field(default_factory=list)
+    custom: dict = field(default_factory=dict)
+    settle_s: float = math.nan  # the simulator's quasi-static settle, before t = 0
+    loop_start: float | None = None  # the trial loop's start (None: it never started)
+    loop_s: float = math.nan  # the trial loop
+
+
+def run(roles: list[str], tap: Tap | None = None) -> int:
+    """The trial of ``roles`` in this process, on rclpy's default context (made by the
+    caller, shut down here): its exit code; ``tap`` gets what it asks for (``Tap``)."""
     intra = IntraProcess(contract.GRAPH_TOPICS)
     nodes: dict = {}
 
     def body() -> int:
         try:
-            return build_and_run(roles, intra, nodes)
+            return build_and_run(roles, intra, nodes, tap)
         except Exception:
             if rclpy.ok():
                 raise
@@ -93,11 +112,14 @@ def run(roles: list[str]) -> int:
     try:
         code = exit_code(contract.COMPOSED_PROCESS, body)
     finally:
+        if tap is not None and "sim" in nodes:  # before close lets go of the nodes
+            loop = nodes["sim"].loop
+            tap.loop_start, tap.loop_s = loop.started_at, loop.trial_wall_s
         code = close(nodes, code, intra)
     return code
 
 
-def build_and_run(roles: list[str], intra: IntraProcess, nodes: dict) -> int:
+def build_and_run(roles: list[str], intra: IntraProcess, nodes: dict, tap: Tap | None) -> int:
     """Make the nodes into ``nodes`` (the simulator first, the recorder last), share the
     simulator's executor, wait for the recorder, run the trial: its exit code."""
     classes = node_classes()
@@ -106,6 +128,12 @@ def build_and_run(roles: list[str], intra: IntraProcess, nodes: dict) -> int:
     for role in order:
         nodes[role] = classes[role](intra=intra)
     sim = nodes["sim"]
+    if tap is not None:
+        tap.settle_s = sim.sim.settle_wall_s
+        if "recorder" in nodes:  # set before the first batch is written
+            core = nodes["recorder"].core
+            core.keep, tap.kept = tap.keep, core.kept
+            tap.custom = dict(core.writer.custom_data)
     for role in order[1:]:
         sim.executor_.add_node(nodes[role])
     if "recorder" in nodes:

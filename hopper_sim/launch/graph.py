@@ -125,7 +125,11 @@ class Graph:
         self.nodes: list[NodeProcess] = []
 
     # -- starting -----------------------------------------------------------------
-    def start(self, name: str, argv: list[str], cwd: Path | None = None) -> NodeProcess:
+    def start(
+        self, name: str, argv: list[str], cwd: Path | None = None, pipes: bool = False
+    ) -> NodeProcess:
+        """``pipes``: the child's stdin and stdout are pipes to this process (a campaign's
+        worker takes its requests and gives its replies there), its stderr the log."""
         log_path = self.log_dir / f"{name}.log"
         log = open(log_path, "ab")
         try:
@@ -134,9 +138,9 @@ class Graph:
                 # only the graph's own children get the pipe (not every user of self.env)
                 env={**self.env, PARENT_FD_ENV: str(self._life_r)},
                 cwd=cwd,
-                stdin=subprocess.DEVNULL,
-                stdout=log,
-                stderr=subprocess.STDOUT,
+                stdin=subprocess.PIPE if pipes else subprocess.DEVNULL,
+                stdout=subprocess.PIPE if pipes else log,
+                stderr=log if pipes else subprocess.STDOUT,
                 # Own process group: a Ctrl-C at the terminal reaches only run_demo, which
                 # then stops the children in order and by pid.
                 start_new_session=True,
@@ -149,9 +153,11 @@ class Graph:
         self.nodes.append(node)
         return node
 
-    def start_module(self, name: str, module: str, args: Iterable[str] = ()) -> NodeProcess:
+    def start_module(
+        self, name: str, module: str, args: Iterable[str] = (), pipes: bool = False
+    ) -> NodeProcess:
         """Start ``python -m module args...`` with this interpreter (after the prefix)."""
-        return self.start(name, [*self.prefix, sys.executable, "-m", module, *args])
+        return self.start(name, [*self.prefix, sys.executable, "-m", module, *args], pipes=pipes)
 
     # -- watching -----------------------------------------------------------------
     def failed(self) -> list[NodeProcess]:

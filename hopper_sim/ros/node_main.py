@@ -78,10 +78,12 @@ def stop_requested() -> bool:
     return _stop.is_set()
 
 
-def init(args: list[str], stop_handlers: bool = True) -> None:
+def init(args: list[str], stop_handlers: bool = True, domain_id: int | None = None) -> None:
     """``rclpy.init`` with the stop every node shares: SIGINT and SIGTERM shut the context
     down, so the executor's next wait ends with ``ExternalShutdownException``.
     ``stop_handlers=False``: no handlers, the caller installs its own (the recorder drains).
+    ``domain_id``: the context's ROS domain (default: ``ROS_DOMAIN_ID``); a process that
+    runs one trial after another inits and shuts down once a trial, each on its own.
 
     Why not rclpy's default: it hands SIGINT on to Python's, whose KeyboardInterrupt is
     raised wherever the main thread is, also inside a pybind11 call of rclpy
@@ -92,7 +94,7 @@ def init(args: list[str], stop_handlers: bool = True) -> None:
     if stop_handlers:
         install_stop_handlers()
     options = SignalHandlerOptions.ALL if stop_handlers else SignalHandlerOptions.NO
-    rclpy.init(args=args, signal_handler_options=options)
+    rclpy.init(args=args, domain_id=domain_id, signal_handler_options=options)
     _started.set()
     if _stop.is_set():  # a signal while starting: the node is made on a context shut down
         rclpy.try_shutdown()
