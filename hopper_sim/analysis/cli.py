@@ -26,9 +26,11 @@ from hopper_sim.analysis.figures import (
 )
 from hopper_sim.analysis.trials import (
     GRID_COLUMNS,
+    SERIES_FILE,
     characterization_rows,
     find_bags,
     grid_cells,
+    known_trial,
     load_trial,
     summary_row,
     write_summary,
@@ -70,23 +72,37 @@ def analyse_characterization(path: Path, out: Path, figures: bool = True) -> lis
 
 # ---------------------------------------------------------------------------- entry
 def analyse(
-    path: Path, out: Path, figures: bool = True, extra_columns: list[str] | tuple = ()
+    path: Path,
+    out: Path,
+    figures: bool = True,
+    extra_columns: list[str] | tuple = (),
+    known: dict[Path, dict] | None = None,
 ) -> list[dict]:
-    """``extra_columns``: more values from the bags' custom data (e.g. a grid's k)."""
+    """``extra_columns``: more values from the bags' custom data (e.g. a grid's k).
+    ``known``: bag -> {"summary": its row but the bag's path, "custom": its custom data},
+    the runs a campaign's worker analysed as their trials ended, from the bytes their
+    recorder wrote (``summary_row`` of the same feed: the same row), their bags checked
+    complete and their Fig. 8 drawn then: such a bag is not read again (its Fig. 10
+    series come from ``SERIES_FILE``)."""
     bags = find_bags(path)
     if not bags:
         raise BagError(f"{path}: no bags found")
-    trials = [load_trial(bag) for bag in bags]
+    known = {b: k for b, k in (known or {}).items() if (b / SERIES_FILE).is_file()}
+    trials = [known_trial(b, known[b]["custom"]) if b in known else load_trial(b) for b in bags]
     for t in trials:  # nothing is written before every bag has something to analyse
-        if t.report.messages == 0:
+        if t.bag not in known and t.report.messages == 0:
             raise BagError(f"{t.bag}: no readable message ({t.report.describe()})")
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for trial in trials:
-        warn(trial)
-        rows.append(summary_row(trial) | {n: trial.number(n) for n in extra_columns})
-        if figures:
-            fig_trial(trial, out / f"{trial.label}_trajectory.png")
+        if trial.bag in known:
+            row = dict(known[trial.bag]["summary"]) | {"bag": str(trial.bag)}
+        else:
+            warn(trial)
+            row = summary_row(trial)
+            if figures:
+                fig_trial(trial, out / f"{trial.label}_trajectory.png")
+        rows.append(row | {n: trial.number(n) for n in extra_columns})
     write_summary(rows, out / "summary.csv", list(extra_columns))
     if figures and len(trials) > 1:
         fig_noise(rows, out / "fig9_noise.png")
@@ -94,9 +110,12 @@ def analyse(
     return rows
 
 
-def analyse_grid(path: Path, out: Path, names: list[str], figures: bool = True) -> list[dict]:
-    """A grid campaign: summary.csv over every trial, grid.csv per cell (best first)."""
-    rows = analyse(path, out, figures=False, extra_columns=names)
+def analyse_grid(
+    path: Path, out: Path, names: list[str], figures: bool = True, known: dict | None = None
+) -> list[dict]:
+    """A grid campaign: summary.csv over every trial, grid.csv per cell (best first);
+    ``known`` as ``analyse``'s."""
+    rows = analyse(path, out, figures=False, extra_columns=names, known=known)
     for r in rows:
         for n in names:
             if not math.isfinite(r[n]):

@@ -175,6 +175,29 @@ def _feed(trial: Trial, name: str, msg) -> None:
         trial.on_tip(sec, nsec, msg.position.x, msg.position.y, msg.position.z)
 
 
+# A run directory's Fig. 10 series, saved as its trial ended (a campaign's worker, from
+# what its recorder wrote): the campaign's figures are drawn from them without the bag
+SERIES_FILE = "trial_series.npz"
+SERIES = ("t_d", "d", "t_w", "omega")
+
+
+def save_series(trial: Trial, run_dir: Path) -> Path:
+    """``trial``'s Fig. 10 series into ``run_dir`` (float64, every value as it was)."""
+    path = Path(run_dir) / SERIES_FILE
+    np.savez(path, **{k: np.asarray(getattr(trial, k), dtype=np.float64) for k in SERIES})
+    return path
+
+
+def known_trial(bag: Path, custom: dict) -> Trial:
+    """A trial analysed as it ended: its custom data and its Fig. 10 series
+    (``save_series``), its bag not read."""
+    trial = Trial(Path(bag), ReadReport(), dict(custom))
+    with np.load(Path(bag) / SERIES_FILE) as saved:
+        for k in SERIES:
+            setattr(trial, k, saved[k].tolist())
+    return trial
+
+
 def summary_row(trial: Trial) -> dict:
     m = trial.metrics
     return {
