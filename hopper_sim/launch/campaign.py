@@ -1,11 +1,15 @@
 """Many trials, each its own node graph on its own ROS domain (no rclpy import).
 
 Trials run ``jobs`` at a time on this machine (threads that each watch one graph of
-processes), or on a Dask distributed cluster (``scheduler=ADDRESS``): each worker runs its
-trial's graph locally into a temporary directory and returns the run directory's files,
-which are written here. A trial whose run directory holds ``outcome.yaml`` with status
-finished is complete and is not run again (resumable). One campaign at a time holds an
-output directory (``hold_out_dir``): a second one into it is refused before it writes.
+processes, or, for composed trials, that each keep one long-lived worker process running
+trial after trial: ``launch.composed_worker``), or on a Dask distributed cluster
+(``scheduler=ADDRESS``): each worker runs its trial's graph locally into a temporary
+directory and returns the run directory's files, which are written here. A trial whose
+run directory holds ``outcome.yaml`` with status finished is complete and is not run
+again (resumable). Each outcome also holds its bag check (done once, as the trial ends),
+the wall time of its phases (``phases_s``: the campaign's breakdown) and, from a worker,
+the trial's summary row. One campaign at a time holds an output directory
+(``hold_out_dir``): a second one into it is refused before it writes.
 """
 
 from __future__ import annotations
@@ -29,13 +33,18 @@ import numpy as np
 import yaml
 
 from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
-from hopper_sim.common.contract import Composition, Status
+from hopper_sim.common.contract import COMPOSED_PROCESS, Composition, ExitCode, Outcome, Status
 from hopper_sim.launch.trial_runner import (
+    TIMING_FILE,
     TrialGraph,
     TrialSpec,
+    composed_args,
     node_params,
+    prepare_run,
     share_sim_values,
 )
+from hopper_sim.launch.worker_client import WORKER_LOGS, ComposedWorker, WorkerGone, WorkerSlots
+from hopper_sim.recording.bag import check
 
 OUTCOME_FILE = "outcome.yaml"
 # The output directory's lock (its holder's pid inside): kept after the campaign, since
@@ -119,6 +128,9 @@ class Job:
     # How the trial's nodes run (run_demo's experiments: composed); not part of the digest:
     # both record the same messages.
     composition: Composition = Composition.PROCESSES
+    # Fig. 8 drawn as the trial ends, into the campaign's directory (a noise sweep's, in
+    # a worker: its analysis then reads no bag); not part of the digest either
+    figure: bool = False
 
 
 def job_digest(job: Job) -> str:
@@ -148,28 +160,45 @@ def is_complete(run_dir: Path, job: Job | None = None) -> bool:
 def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dict:
     """Run one trial's graph to its end into ``run_dir``; never raises for a failed node.
     Setting ``stop`` ends the graph early (raises ``Stopped``; no outcome is written)."""
+    t0, started = time.monotonic(), time.time()
     if run_dir.exists():
         shutil.rmtree(run_dir)  # an incomplete earlier attempt
-    spec = TrialSpec(
+    trial = TrialGraph(job_spec(job, run_dir))
+
+    def poll():
+        if stop is not None and stop.is_set():
+            raise Stopped(job.name)
+
+    t1 = time.monotonic()
+    try:
+        trial.start()
+        result = trial.wait(poll)
+    finally:
+        codes = trial.stop()
+    phases = graph_phases(run_dir, time.monotonic() - t1)
+    outcome = _outcome(job, result, codes, started)
+    if result.status is Status.FAILED:
+        node = next(n for n in trial.graph.nodes if n.name == result.node)
+        outcome["log_tail"] = node.log_tail(10)
+    elif trial.spec.record:
+        t2 = time.monotonic()
+        outcome["bag_check"] = check(run_dir).verdict.value
+        phases["check_s"] = time.monotonic() - t2
+    return _write_outcome(run_dir, outcome, phases, t0)
+
+
+def job_spec(job: Job, run_dir: Path) -> TrialSpec:
+    return TrialSpec(
         run_dir=run_dir,
         controller=job.controller,
         overrides=job.overrides,
         labels=job.labels,
         composition=job.composition,
     )
-    trial = TrialGraph(spec)
 
-    def poll():
-        if stop is not None and stop.is_set():
-            raise Stopped(job.name)
 
-    started = time.time()
-    try:
-        trial.start()
-        result = trial.wait(poll)
-    finally:
-        codes = trial.stop()
-    outcome = {
+def _outcome(job: Job, result: Outcome, codes: dict, started: float) -> dict:
+    return {
         "name": job.name,
         "status": result.status.value,
         "failed_node": result.node,
@@ -180,12 +209,94 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
         # where and when it ran (wall clock, s since the epoch): a campaign's record
         "ran_on": {"host": socket.gethostname(), "pid": os.getpid(), "worker": _worker()},
         "wall_start_s": started,
-        "wall_end_s": time.time(),
     }
-    if result.status is Status.FAILED:
-        node = next(n for n in trial.graph.nodes if n.name == result.node)
-        outcome["log_tail"] = node.log_tail(10)
+
+
+def _write_outcome(run_dir: Path, outcome: dict, phases: dict, t0: float) -> dict:
+    """``outcome`` with its end and its phases (wall s; ``campaign_s``: the rest of the
+    trial's time here since ``t0``, the campaign's own bookkeeping) into ``run_dir``."""
+    phases["campaign_s"] = time.monotonic() - t0 - sum(phases.values())
+    outcome["wall_end_s"] = time.time()
+    outcome["phases_s"] = phases
     (run_dir / OUTCOME_FILE).write_text(yaml.safe_dump(outcome, sort_keys=False))
+    return outcome
+
+
+def graph_phases(run_dir: Path, graph_s: float) -> dict[str, float]:
+    """A trial graph's phases from outside: its settle and trial loop (the simulator's
+    timing report), and the rest of the graph's time (its processes' start, discovery,
+    close) as ``startup_s``."""
+    try:
+        timing = yaml.safe_load((run_dir / "logs" / TIMING_FILE).read_text())
+        settle, loop = float(timing["settle_wall_s"]), float(timing["trial_wall_s"])
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError):
+        return {"startup_s": graph_s}
+    return {"startup_s": graph_s - settle - loop, "settle_s": settle, "trial_loop_s": loop}
+
+
+def run_job_in_worker(
+    job: Job, run_dir: Path, slots: WorkerSlots, stop: threading.Event, figure: Path | None
+) -> dict:
+    """``run_job`` for a composed job, in this thread's long-lived worker
+    (``launch.composed_worker``): its run directory and parameter files made here, the
+    trial run, its bag checked and its summary read there (``live_summary``)."""
+    t0, started = time.monotonic(), time.time()
+    if run_dir.exists():
+        shutil.rmtree(run_dir)  # an incomplete earlier attempt
+    spec = job_spec(job, run_dir)
+    files = prepare_run(spec)
+    request = {"argv": composed_args(files), "run_dir": str(run_dir),
+               "figure": str(figure) if figure else None}  # fmt: skip
+
+    def poll():
+        if stop.is_set():
+            raise Stopped(job.name)
+
+    fresh = slots.current() is None
+    worker = slots.worker(poll)
+    try:
+        reply = worker.run(request, poll)
+    except Stopped:
+        slots.discard(worker)  # mid-trial: stopped by pid, its bag closed
+        raise
+    except WorkerGone as gone:
+        slots.discard(worker)
+        reply = {"code": gone.code, "stopped": False, "phases": {}, "gone": True}
+    phases = dict(reply["phases"])
+    if fresh:
+        phases["worker_start_s"] = worker.start_s
+    outcome = worker_outcome(job, reply, started, worker)
+    if outcome["status"] == Status.FAILED.value:
+        log = worker.log_tail(10) if reply.get("gone") else _log_tail(run_dir, 10)
+        outcome["log_tail"] = log
+    return _write_outcome(run_dir, outcome, phases, t0)
+
+
+def _log_tail(run_dir: Path, lines: int) -> str:
+    """The last lines of a composed trial's log in its run directory."""
+    try:
+        text = (run_dir / "logs" / f"{COMPOSED_PROCESS}.log").read_text(errors="replace")
+    except OSError:
+        return ""
+    return "\n".join(text.splitlines()[-lines:])
+
+
+def worker_outcome(job: Job, reply: dict, started: float, worker: ComposedWorker) -> dict:
+    """The outcome of a worker's reply: finished (exit 0), failed (the trial's exit
+    code, or the worker gone), or interrupted (a stop signal reached the worker alone:
+    not complete, run again at the rerun)."""
+    code = reply["code"]
+    if reply["stopped"]:
+        result = Outcome(Status.INTERRUPTED)
+    elif code == ExitCode.OK:
+        result = Outcome(Status.FINISHED)
+    else:
+        result = Outcome(Status.FAILED, COMPOSED_PROCESS)
+    outcome = _outcome(job, result, {COMPOSED_PROCESS: code}, started)
+    outcome["ran_on"]["process"] = worker.pid  # the worker's, which ran it
+    for key in ("bag_check", "bag_check_detail", "summary", "custom"):
+        if key in reply:
+            outcome[key] = reply[key]
     return outcome
 
 
@@ -217,8 +328,12 @@ def run_campaign(
     scheduler: str | None = None,
     on_done: Callable[[dict], None] | None = None,
     stop: threading.Event | None = None,
+    workers: bool = True,
 ) -> list[dict]:
     """Run the incomplete ``jobs`` into ``out/<job.name>``; return every job's outcome.
+    Here (no ``scheduler``), composed jobs run in long-lived workers, one a thread
+    (``run_job_in_worker``); ``workers=False``: each in a process of its own, as
+    processes' jobs do (``run_job``; the tests' reference).
 
     Setting ``stop`` (from a signal handler, say) stops the running graphs, drops the
     queued jobs and raises ``Stopped``. The caller's handler should only set it: an
@@ -226,10 +341,10 @@ def run_campaign(
     can leave a future's lock held, and the pool then never finishes (seen here under
     load: Ctrl-C hung a campaign). Raises ``Busy`` while another campaign holds ``out``."""
     with hold_out_dir(out):
-        return _run_campaign(list(jobs), out, n_jobs, scheduler, on_done, stop)
+        return _run_campaign(list(jobs), out, n_jobs, scheduler, on_done, stop, workers)
 
 
-def _run_campaign(jobs, out, n_jobs, scheduler, on_done, stop) -> list[dict]:
+def _run_campaign(jobs, out, n_jobs, scheduler, on_done, stop, workers) -> list[dict]:
     todo = [j for j in jobs if not is_complete(out / j.name, j)]
     done = [
         yaml.safe_load((out / j.name / OUTCOME_FILE).read_text()) for j in jobs if j not in todo
@@ -242,8 +357,16 @@ def _run_campaign(jobs, out, n_jobs, scheduler, on_done, stop) -> list[dict]:
         return done
     stop = stop if stop is not None else threading.Event()
     pool = ThreadPoolExecutor(max_workers=max(1, n_jobs))
+    slots = WorkerSlots(out / WORKER_LOGS)
+
+    def run(job: Job) -> dict:
+        if not workers or job.composition is not Composition.COMPOSED:
+            return run_job(job, out / job.name, stop)
+        figure = out / f"{job.name}_trajectory.png" if job.figure else None
+        return run_job_in_worker(job, out / job.name, slots, stop, figure)
+
     try:
-        pending = {pool.submit(run_job, j, out / j.name, stop) for j in todo}
+        pending = {pool.submit(run, j) for j in todo}
         while pending and not stop.is_set():
             finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             for f in finished:
@@ -259,6 +382,7 @@ def _run_campaign(jobs, out, n_jobs, scheduler, on_done, stop) -> list[dict]:
     finally:
         # Stopped or failed: the running graphs see ``stop`` and end; queued jobs go.
         pool.shutdown(wait=True, cancel_futures=True)
+        slots.stop()  # every worker started, by pid
     if stop.is_set() and pending:
         raise Stopped(f"{len(pending)} job(s) not finished")
     return done

@@ -190,6 +190,13 @@ class Verdict(enum.Enum):
         """Checked and not ok."""
         return self.verified and self is not Verdict.OK
 
+    @property
+    def read_whole(self) -> bool:
+        """Whether the check read every MCAP file of the bag to its end and held its
+        metadata.yaml to them (ok, lost, extra, clock or ended early): an analysis of
+        the bag reads it complete, without a warning."""
+        return self in (Verdict.OK, Verdict.LOST, Verdict.EXTRA, Verdict.CLOCK, Verdict.ENDED_EARLY)
+
 
 @dataclass(frozen=True)
 class CheckResult:
