@@ -95,6 +95,7 @@ def experiment_jobs(args) -> list:
         jobs = campaign.noise_sweep_jobs(sigmas, args.trials, duration, extra)
     for job in jobs:
         job.composition = args.composition
+        job.figure = args.experiment == "noise-sweep"  # Fig. 8 of each trial
     check_jobs(jobs)
     return jobs
 
@@ -130,7 +131,7 @@ def run_held_experiment(args, jobs) -> int:
 
     bar = tqdm(total=len(jobs), desc=args.experiment, unit="run", disable=args.quiet)
     failed = []
-    t0 = time.monotonic()
+    marks = {"started_at_s": time.monotonic()}
 
     def on_done(outcome):
         if outcome["status"] != Status.FINISHED.value:
@@ -147,31 +148,72 @@ def run_held_experiment(args, jobs) -> int:
     for sig in contract.STOP_SIGNALS:  # SIGTERM stops the campaign like Ctrl-C
         signal.signal(sig, on_signal)
     try:
-        campaign.run_campaign(jobs, args.out, args.jobs, args.dask_scheduler, on_done, stop)
+        outcomes = campaign.run_campaign(
+            jobs, args.out, args.jobs, args.dask_scheduler, on_done, stop
+        )
     except (KeyboardInterrupt, campaign.Stopped):
         print(f"{PROG}: interrupted; complete runs are kept, rerun to resume", file=sys.stderr)
         return ExitCode.INTERRUPTED
     finally:
         bar.close()
-    report_experiment(args, time.monotonic() - t0)
+    marks["trials_done_at_s"] = time.monotonic()
+    finished = [o for o in outcomes if o["status"] == Status.FINISHED.value]
+    report_experiment(args, marks["trials_done_at_s"] - marks["started_at_s"], finished)
+    bad = report_checks(args.out, finished)
+    marks["analysed_at_s"] = time.monotonic()
+    write_timing(args.out, marks, args.jobs, len(jobs))
     if failed:
         print(
             f"{PROG}: {len(failed)} run(s) failed: {[f['name'] for f in failed]}", file=sys.stderr
         )
         return ExitCode.FAILURE
-    return ExitCode.OK
+    return ExitCode.FAILURE if bad else ExitCode.OK
 
 
-def report_experiment(args, wall_s: float) -> None:
-    """Analyse the campaign's bags and say where the tables and figures are."""
+TIMING_FILE = "campaign_timing.yaml"  # in --out: when the campaign ran and was analysed
+
+
+def write_timing(out: Path, marks: dict, jobs: int, trials: int) -> None:
+    """The campaign's marks (``time.monotonic``, s: the one clock of this host, so a
+    bench that started this process compares them with its own) into ``out``."""
+    import yaml
+
+    record = {"jobs": jobs, "trials": trials, **marks}
+    (out / TIMING_FILE).write_text(yaml.safe_dump(record, sort_keys=False))
+
+
+def report_checks(out: Path, outcomes: list[dict]) -> list[str]:
+    """One line of the bag checks, done as each trial ended (a run finished before
+    they were is checked now); the runs whose check failed, each named on stderr."""
+    from collections import Counter
+
+    from hopper_sim.recording.bag import Verdict, check
+
+    verdicts, bad = Counter(), []
+    for o in outcomes:
+        v = Verdict(o["bag_check"]) if "bag_check" in o else check(out / o["name"]).verdict
+        verdicts[v.value] += 1
+        if v.failed:
+            bad.append(o["name"])
+            detail = o.get("bag_check_detail", v.value)
+            print(f"{PROG}: {o['name']}: bag check: {detail}", file=sys.stderr)
+    if verdicts:
+        print("  bag check: " + ", ".join(f"{n} {k}" for k, n in sorted(verdicts.items())))
+    return bad
+
+
+def report_experiment(args, wall_s: float, outcomes: list[dict] = ()) -> None:
+    """Analyse the campaign's bags and say where the tables and figures are; a run its
+    worker summarised as it ended (``outcome["summary"]``) is not read again."""
     from hopper_sim.analysis import cli as analysis
 
+    known = {args.out / o["name"]: o for o in outcomes if "summary" in o}
     if args.experiment == "characterize":
         analysis.analyse_characterization(args.out, args.out)
         print(f"hopper: {args.out / 'characterization.csv'} and Figs. 4-6 ({wall_s:.0f} s)")
     elif args.experiment == "grid":
         names = list(args.grid)
-        cells = analysis.analyse_grid(args.out, args.out, names)
+        cells = analysis.analyse_grid(args.out, args.out, names, known=known)
         b = cells[0]
         setting = ", ".join(f"{n} = {b[n]:g}" for n in names)
         print(
@@ -181,7 +223,7 @@ def report_experiment(args, wall_s: float) -> None:
             f"unstable {b['unstable_pct']:.0f} % ({b['trials']} trials)"
         )
     else:
-        rows = analysis.analyse(args.out, args.out)
+        rows = analysis.analyse(args.out, args.out, known=known)
         print(
             f"hopper: {len(rows)} trials, {args.out / 'summary.csv'}, Figs. 8-10 ({wall_s:.0f} s)"
         )
@@ -289,3 +331,7 @@ def main(argv=None) -> int:
         )
     print(f"  logs and parameters in {spec.run_dir}; exit codes {codes}")
     return ExitCode.FAILURE if failed else ExitCode.OK
+
+
+if __name__ == "__main__":  # python -m hopper_sim.launch.demo: what run_demo.py runs
+    sys.exit(main())
