@@ -1,13 +1,17 @@
 """Benchmark: the whole path against the bare physics, side by side in one run.
 
     python -m hopper_sim.bench.bench [--duration S] [--campaign 4,8] [--campaign-duration S]
+        [--sweep-trials 2] [--sweep-duration 250] [--sweep-sigmas 50,100,150,200]
+    python -m hopper_sim.bench.bench --sweep-only [--sweep-trials N ...]
     python -m hopper_sim.bench.bench --instructions [--instructions-runs 2,8]
     python -m hopper_sim.bench.bench --rows
 
 Prints a table (real-time factor = sim s / wall s), then the ratios: each graph row against
 the bare core (row 2's path) on the same commands (the rotor omegas the graph applied:
 the same trial's physics), run just before and just after it. The rows: ``ROWS``
-(``--rows`` prints them).
+(``--rows`` prints them). Row 11 runs the paper's campaign through run_demo right after
+the bare core and prints ``campaign / floor`` and where its time went
+(``bench.sweep``); ``--sweep-only``: the core and that row alone.
 
 ``--instructions`` counts instead of timing (hopper_sim.bench.instructions): the
 instructions per sim second of the core and of the composed graph under callgrind, the
@@ -29,11 +33,11 @@ from pathlib import Path
 import pybullet as pb
 import yaml
 
-from hopper_sim.bench import instructions
+from hopper_sim.bench import instructions, sweep
 from hopper_sim.bench.core_runs import applied_omegas, bench_core
 from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.common.cli import OneLineParser, count_list, int_in, spec_value
+from hopper_sim.common.cli import OneLineParser, count_list, float_list, int_in, spec_value
 from hopper_sim.common.contract import Composition, ExitCode, expected_counts
 from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.launch.overrides import lean_overrides
@@ -223,6 +227,20 @@ def parse_args(argv=None):
     )
     ap.add_argument("--goal-jobs", type=int_in(0), default=2, help="workers of row 10 (0: skip it)")
     ap.add_argument(
+        "--sweep-trials", type=int_in(0), default=2,
+        help="row 11: trials per sigma of the paper's campaign (0: skip it)",
+    )  # fmt: skip
+    ap.add_argument("--sweep-duration", type=duration, default=250.0, help="row 11: sim s a trial")
+    ap.add_argument(
+        "--sweep-sigmas", type=float_list, default=",".join(f"{s:g}" for s in sweep.SIGMAS),
+        help="row 11: the campaign's sigmas",
+    )  # fmt: skip
+    ap.add_argument("--sweep-jobs", type=int_in(1), default=2, help="row 11: --jobs")
+    ap.add_argument(
+        "--sweep-only", action="store_true",
+        help="only the bare core (row 2) and row 11: campaign / floor and its breakdown",
+    )  # fmt: skip
+    ap.add_argument(
         "--instructions", action="store_true",
         help="count the instructions per sim second of the core and the composed graph under "
         "callgrind instead (no timed rows; valgrind needed; ~13 min here)",
@@ -271,9 +289,15 @@ def main(argv=None) -> int:
         f", pybullet {pb.getAPIVersion()}, physics dt 1/{round(1 / sim['physics_dt_s'])} s, "
         f"control period {sim['control_dt_s']:g} s"
     )
+    if args.sweep_only:
+        core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
+        if args.sweep_trials:
+            sweep.print_sweep(*bench_sweep(args, core))
+        return ExitCode.OK
     _, floor = bench_core(args.duration, PhysicsStep.PYTHON, floor=True)
     py_core, _ = bench_core(args.duration, PhysicsStep.PYTHON)
     core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
+    campaign_row = bench_sweep(args, core) if args.sweep_trials else None
     with tempfile.TemporaryDirectory(prefix="hopper-bench-") as tmp:
         tmp = Path(tmp)
         graphs = {
@@ -286,12 +310,26 @@ def main(argv=None) -> int:
         step: bench_calibration(step, args.calibration_jobs, cal_cfg) for step in PhysicsStep
     } if args.calibration_jobs else {}  # fmt: skip
     print_table(floor, core, py_core, graphs)
+    if campaign_row is not None:
+        sweep.print_sweep(*campaign_row)
     print_graphs(graphs)
     print_calibration(calibration, cal_cfg, args.calibration_jobs)
     print_campaign(camp, args.campaign, args.campaign_duration)
     if args.goal_jobs:
         print_goal_score(args.goal_jobs)
     return ExitCode.OK
+
+
+def bench_sweep(args, core_before: float) -> tuple[dict, tuple[float, float]]:
+    """Row 11, run right after the bare core (``core_before``) and followed by it again:
+    the campaign's run and the two cores (``sweep.print_sweep``'s arguments)."""
+    with tempfile.TemporaryDirectory(prefix="hopper-bench-sweep-") as tmp:
+        run = sweep.run_sweep(
+            Path(tmp) / "sweep", args.sweep_sigmas, args.sweep_trials, args.sweep_duration,
+            args.sweep_jobs,
+        )  # fmt: skip
+    core_after, _ = bench_core(args.duration, PhysicsStep.NATIVE)
+    return run, (core_before, core_after)
 
 
 def print_goal_score(jobs: int) -> None:
@@ -364,6 +402,10 @@ ROWS = {
            "(hopper-goal-search: the statements' probes, the proxies and the reduced sweep, "
            "the sigmas x the tuning seeds x 250 s) of the robot.yaml body on --goal-jobs "
            "workers"),
+    "11": ("the paper's campaign against its floor", "run_demo's noise sweep (--sweep-sigmas "
+           "x --sweep-trials x --sweep-duration, --sweep-jobs), right after the bare core: "
+           "campaign / floor, floor = sim s / (jobs x row 2 before and after it), and the "
+           "shares of its worker time by phase (bench/sweep.py)"),
 }  # fmt: skip
 _COMPOSED = Composition.COMPOSED
 GRAPH_RUNS = {  # row -> bench_graph's arguments
