@@ -20,6 +20,7 @@ import itertools
 import os
 import shutil
 import socket
+import sys
 import tempfile
 import threading
 import time
@@ -293,7 +294,8 @@ def worker_outcome(job: Job, reply: dict, started: float, worker: ComposedWorker
     else:
         result = Outcome(Status.FAILED, COMPOSED_PROCESS)
     outcome = _outcome(job, result, {COMPOSED_PROCESS: code}, started)
-    outcome["ran_on"]["process"] = worker.pid  # the worker's, which ran it
+    # the worker that ran it, and the trial's own domain there
+    outcome["ran_on"] |= {"process": worker.pid, "domain_id": reply.get("domain_id")}
     for key in ("bag_check", "bag_check_detail", "summary", "custom"):
         if key in reply:
             outcome[key] = reply[key]
@@ -302,6 +304,8 @@ def worker_outcome(job: Job, reply: dict, started: float, worker: ComposedWorker
 
 def _worker() -> str:
     """The Dask worker's address when run by one, else "local"."""
+    if "distributed" not in sys.modules:  # not a Dask worker; importing it costs ~1 s
+        return "local"
     try:
         from distributed import get_worker
 
