@@ -92,6 +92,7 @@ class Tap:
     settle_s: float = math.nan  # the simulator's quasi-static settle, before t = 0
     loop_start: float | None = None  # the trial loop's start (None: it never started)
     loop_s: float = math.nan  # the trial loop
+    domain_id: int | None = None  # the ROS domain its context was made on
 
 
 def run(roles: list[str], tap: Tap | None = None) -> int:

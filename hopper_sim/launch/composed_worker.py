@@ -104,14 +104,16 @@ def trial_log(path: Path):
 
 
 def run_trial(argv: list[str], leases: DomainLeases) -> tuple[int, composed.Tap]:
-    """One composed trial on a fresh context and domain: its exit code, what it gave."""
+    """One composed trial on a fresh context and domain (``tap.domain_id``): its exit
+    code, and what it gave."""
     tap = composed.Tap(keep=live_summary.KEEP)
     try:
         roles = composed.parse_roles(remove_ros_args([PROG, *argv])[1:])
     except SystemExit as e:  # its one line is in the log
         return int(e.code or contract.ExitCode.USAGE), tap
     try:
-        init([PROG, *argv], domain_id=leases.next())
+        tap.domain_id = leases.next()
+        init([PROG, *argv], domain_id=tap.domain_id)
         return composed.run(roles, tap), tap
     except Exception:
         traceback.print_exc()
@@ -130,6 +132,7 @@ def serve(request: dict, leases: DomainLeases) -> dict:
         stopped = stop_requested()
         phases = trial_phases(t0, tap, closed)
         reply = {"code": int(code), "stopped": stopped, "phases": phases}
+        reply["domain_id"] = tap.domain_id
         if code == contract.ExitCode.OK and not stopped and tap.loop_start is not None:
             figure = request.get("figure")
             try:
@@ -161,6 +164,7 @@ def main() -> int:
     os.dup2(2, 1)  # print() goes to the log, never into the replies
     install_stop_handlers()
     stop_with_parent()
+    composed.node_classes()  # their imports now, the worker's start (not its first trial's)
     leases = DomainLeases()
 
     def send(reply: dict) -> None:

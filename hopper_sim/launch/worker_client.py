@@ -19,13 +19,14 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from hopper_sim.launch.graph import Graph
+from hopper_sim.launch.graph import Graph, wait_until
 
 WORKER_MODULE = "hopper_sim.launch.composed_worker"
 WORKER_LOGS = ".workers"  # in the campaign's output directory: the workers' own logs
 START_TIMEOUT_S = 180.0  # a worker's imports, on a loaded machine
 # Its running trial's bag is closed before it exits (trial_runner.RECORDER_STOP_S)
 STOP_TIMEOUT_S = 15.0
+EOF_WAIT_S = 5.0  # an idle worker told EOF: its exit, before it is signalled
 POLL_S = 0.2
 
 
@@ -46,12 +47,14 @@ class ComposedWorker:
         self.graph = Graph(log_dir)
         self.node = self.graph.start_module(name, WORKER_MODULE, pipes=True)
         self._buf = b""
+        self._busy = True  # starting
         try:
             self.pid = self._reply(poll, START_TIMEOUT_S)["pid"]
         except BaseException:
             self.stop()
             raise
         self.start_s = time.monotonic() - t0  # its interpreter and imports
+        self._busy = False
         self.trials = 0
 
     @property
@@ -70,7 +73,10 @@ class ComposedWorker:
         except (BrokenPipeError, ValueError):  # ValueError: its stdin closed
             raise WorkerGone(self.node.popen.poll(), f"{self.name} is gone") from None
         self.trials += 1
-        return self._reply(poll, None)
+        self._busy = True  # until its reply: a stop then ends its trial by signal
+        reply = self._reply(poll, None)
+        self._busy = False
+        return reply
 
     def _reply(self, poll: Callable[[], None] | None, timeout_s: float | None) -> dict:
         """The next line the worker writes, as JSON."""
@@ -90,15 +96,21 @@ class ComposedWorker:
         line, _, self._buf = self._buf.partition(b"\n")
         return json.loads(line)
 
-    def stop(self) -> int | None:
-        """EOF on its stdin (an idle worker ends at once), then stopped by pid (SIGINT,
-        SIGTERM, SIGKILL): its exit code."""
-        popen = self.node.popen
+    def close_input(self) -> None:
+        """EOF on its stdin: an idle worker ends at once (closing its trial's context,
+        its interpreter: ~0.5 s, which workers told together spend together)."""
         with contextlib.suppress(OSError, ValueError):
-            popen.stdin.close()
+            self.node.popen.stdin.close()
+
+    def stop(self) -> int | None:
+        """EOF on its stdin, then stopped by pid (SIGINT, SIGTERM, SIGKILL, each after
+        its share of ``STOP_TIMEOUT_S``, as a node is): its exit code."""
+        self.close_input()
+        if not self._busy:  # idle: it is on its way out already
+            wait_until(lambda: not self.alive, time.monotonic() + EOF_WAIT_S)
         codes = self.graph.stop(timeouts={self.name: STOP_TIMEOUT_S})
         with contextlib.suppress(OSError, ValueError):
-            popen.stdout.close()
+            self.node.popen.stdout.close()
         return codes.get(self.name)
 
 
@@ -140,5 +152,7 @@ class WorkerSlots:
         """Stop every worker started (by pid; those already gone are reaped)."""
         with self._lock:
             started = [w for w in self._started if w is not None]
+        for worker in started:
+            worker.close_input()
         for worker in started:
             worker.stop()
