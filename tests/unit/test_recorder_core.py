@@ -240,3 +240,23 @@ def test_recorded_through_the_real_writer_in_order_and_padded(tmp_path):
         (TIP, 7, b"\x00\x01\x00\x00xyzxy\0\0\0"),
     ]
     assert core.received == 3 and not core.write_error
+
+
+def test_the_kept_topics_bytes_are_what_the_bag_holds_in_its_order(tmp_path):
+    """``keep``: the messages of those topics as written (padded), in the bag's order,
+    deliveries and middleware messages alike; the others and nothing else."""
+    writer = BagWriter(tmp_path / "bag", compression="none")
+    core = core_of(writer)
+    core.keep = frozenset({contract.GOAL_DISTANCE, "/stranger"})
+    for topic in (TIP, contract.GOAL_DISTANCE, "/stranger"):
+        core.add_topic(TopicInfo(topic, "std_msgs/msg/String", [], ""))
+    core.on_delivered(contract.GOAL_DISTANCE, goal(0, 1.5))
+    core.on_delivered(TIP, b"\x00\x01\x00\x00abc")
+    core.on_message("/stranger", b"\x00\x01\x00\x00ab", 6)  # after what waits
+    for k in range(1, BATCH_MESSAGES + 3):  # a full batch, then a part at the close
+        core.on_delivered(contract.GOAL_DISTANCE, goal(k, 1.5))
+    assert core.close() is not None
+    bag = [(m.topic.name, m.data) for m in read_bag(tmp_path / "bag")]
+    assert core.kept == [(t, d) for t, d in bag if t in core.keep]
+    assert len(core.kept) == BATCH_MESSAGES + 4 and core.kept[1][0] == "/stranger"
+    assert core.metrics.readings == BATCH_MESSAGES + 3  # the live metrics as before
