@@ -164,6 +164,55 @@ def test_noise_sweep_on_a_dask_local_cluster(tmp_path):
         assert "hopper-trial-" in rec[contract.RECORDER_NODE]["ros__parameters"]["bag_path"]
 
 
+def _rows_but_the_bag(rows: list[dict]) -> list[dict]:
+    def same(v):  # NaN == NaN here
+        return "nan" if isinstance(v, float) and math.isnan(v) else v
+
+    return [{k: same(v) for k, v in r.items() if k != "bag"} for r in rows]
+
+
+def test_trials_in_a_long_lived_worker_give_the_summaries_of_a_process_each(tmp_path):
+    """The same jobs as one composed process a trial, their bags analysed after the
+    campaign (the reference), and in one long-lived worker (--jobs 1: both trials in one
+    process, each on a domain of its own), summarised as they ended: every summary.csv
+    row the same in every column but the bag's path, and the same as its bag's when read
+    back; every bag checked once, ok; each trial's phases recorded."""
+    from hopper_sim.analysis.cli import analyse
+    from hopper_sim.common.contract import Composition
+    from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
+
+    jobs = noise_sweep_jobs([100.0, 200.0], 1, 5.0)
+    for job in jobs:
+        job.composition, job.figure = Composition.COMPOSED, True
+    old, new = tmp_path / "old", tmp_path / "new"
+    before = run_campaign(jobs, old, 2, workers=False)
+    reference = analyse(old, old)
+    outcomes = run_campaign(jobs, new, 1)
+    known = {new / o["name"]: o for o in outcomes}
+    assert all("summary" in o for o in outcomes), outcomes
+    rows = analyse(new, new, known=known)
+    reread = analyse(new, tmp_path / "reread", figures=False)
+    assert len(rows) == 2 and _rows_but_the_bag(rows) == _rows_but_the_bag(reference)
+    assert _rows_but_the_bag(reread) == _rows_but_the_bag(rows)
+    assert [r["bag"] for r in rows] == sorted(str(new / j.name) for j in jobs)
+    old_csv, new_csv = (read_csv(d / "summary.csv") for d in (old, new))
+    assert [{k: v for k, v in r.items() if k != "bag"} for r in new_csv] == [
+        {k: v for k, v in r.items() if k != "bag"} for r in old_csv
+    ]
+    assert [o["bag_check"] for o in before + outcomes] == ["ok"] * 4
+    ran_on = [o["ran_on"] for o in outcomes]
+    assert ran_on[0]["process"] == ran_on[1]["process"]  # one worker ran both
+    assert ran_on[0]["domain_id"] != ran_on[1]["domain_id"]  # each on its own domain
+    first, second = (o["phases_s"] for o in outcomes)
+    assert "worker_start_s" in first and "worker_start_s" not in second
+    assert {"startup_s", "settle_s", "trial_loop_s", "close_s", "check_s", "summary_s",
+            "figure_s", "campaign_s"} <= set(second)  # fmt: skip
+    for job in jobs:
+        assert (new / f"{job.name}_trajectory.png").stat().st_size > 10_000
+    for fig in ("fig9_noise.png", "fig10_density.png"):
+        assert (new / fig).stat().st_size > 10_000
+
+
 def test_characterize_through_the_graph(tmp_path):
     out = run_demo(
         "--experiment",
@@ -520,8 +569,9 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     as processes or composed."""
     out = subprocess.run(
         [sys.executable, "-m", "hopper_sim.bench.bench", "--duration", "2", "--campaign", "",
-         "--repeats", "1", "--calibration-jobs", "0", "--goal-jobs", "0"],
-        # row 9: tests/unit/test_calibrate.py; row 10: tests/graph/test_goal_search.py
+         "--repeats", "1", "--calibration-jobs", "0", "--goal-jobs", "0", "--sweep-trials", "0"],
+        # row 9: tests/unit/test_calibrate.py; row 10: tests/graph/test_goal_search.py; row
+        # 11: the next test
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
@@ -541,6 +591,30 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
     assert shares and len(shares.group(1).split(", ")) == 5, out.stdout
     assert all(0 < float(x.split()[1]) < 1 for x in shares.group(1).split(", ")), out.stdout
     assert out.stdout.count("dropped vs expected: none") == 4, out.stdout
+
+
+def test_the_bench_prints_the_campaign_against_its_floor_and_where_its_time_went():
+    """Row 11 on a tiny campaign (2 trials of 3 s, --jobs 2): campaign / floor, and the
+    share of every phase of the breakdown, each in [0, 1] but idle, summing to 1; every
+    bag checked ok and every summary read as its trial ended. No timing is asserted."""
+    out = subprocess.run(
+        [sys.executable, "-m", "hopper_sim.bench.bench", "--sweep-only", "--duration", "2",
+         "--sweep-trials", "1", "--sweep-sigmas", "100,200", "--sweep-duration", "3"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    ratio = re.search(r"^campaign / floor = ([\d.]+)$", out.stdout, re.M)
+    assert ratio and float(ratio.group(1)) > 1.0, out.stdout
+    line = re.search(r"shares of its worker time \(2 x [\d.]+ s\): (.*); sum ([\d.]+)", out.stdout)
+    assert line and line.group(2) == "1.00", out.stdout
+    shares = dict(re.fullmatch(r"(.+) (-?[\d.]+)", x).groups() for x in line.group(1).split(", "))
+    from hopper_sim.bench.sweep import PHASES
+
+    names = [*PHASES.values(), "run_demo's start", "analysis at the end", "exit", "idle"]
+    assert list(shares) == names, shares
+    assert all(0.0 <= float(v) <= 1.0 for k, v in shares.items() if k != "idle"), shares
+    assert float(shares["trial loop"]) > 0 and float(shares["idle"]) > -0.05, shares
+    assert "bag check: ok 2; summaries read as the trials ended: 2 of 2" in out.stdout
 
 
 def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp_path):
