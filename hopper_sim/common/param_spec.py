@@ -7,6 +7,7 @@ The values themselves live in the YAML files under ``*/config/``.
 
 from __future__ import annotations
 
+import copy
 import enum
 import math
 from dataclasses import dataclass
@@ -138,11 +139,27 @@ def role_file(role: str) -> dict[str, Any]:
     return load_ros_params_yaml(r.params_file, r.node_name)
 
 
+# path -> (its stat's identity, the file's document): a campaign reads the same node
+# files again for every job's checks, parameter files and digest (~10 ms a parse)
+_PARSED: dict[Path, tuple[tuple[int, int, int], Any]] = {}
+
+
+def _parsed(path: Path):
+    """The YAML document of ``path``, parsed again only when the file changed."""
+    st = path.stat()
+    stamp = (st.st_ino, st.st_size, st.st_mtime_ns)
+    held = _PARSED.get(path)
+    if held is None or held[0] != stamp:
+        with open(path) as f:
+            held = _PARSED[path] = (stamp, yaml.safe_load(f) or {})
+    return held[1]
+
+
 def load_ros_params_yaml(path: str | Path, node_name: str) -> dict[str, Any]:
-    """The ``ros__parameters`` of ``node_name`` in a ROS 2 parameter file (or of ``/**``)."""
-    with open(path) as f:
-        doc = yaml.safe_load(f) or {}
+    """The ``ros__parameters`` of ``node_name`` in a ROS 2 parameter file (or of ``/**``);
+    a copy of its own, lists and all."""
+    doc = _parsed(Path(path))
     for key in (node_name, "/" + node_name, "/**"):
         if key in doc:
-            return dict(doc[key].get("ros__parameters", {}))
+            return copy.deepcopy(dict(doc[key].get("ros__parameters", {})))
     raise ParameterError(f"{path}: no ros__parameters for node '{node_name}'")
