@@ -67,6 +67,8 @@ class ComposedWorker:
     def run(self, request: dict, poll: Callable[[], None] | None = None) -> dict:
         """Send a trial's request and wait for its reply; ``poll()`` is called a few times
         a second meanwhile (it raises to stop waiting: the caller then stops the worker)."""
+        if poll is not None:
+            poll()  # not a trial started only to be stopped
         try:
             self.node.popen.stdin.write(json.dumps(request).encode() + b"\n")
             self.node.popen.stdin.flush()

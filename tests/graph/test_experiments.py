@@ -213,6 +213,35 @@ def test_trials_in_a_long_lived_worker_give_the_summaries_of_a_process_each(tmp_
         assert (new / fig).stat().st_size > 10_000
 
 
+def test_a_worker_killed_mid_trial_fails_that_trial_alone(tmp_path):
+    """SIGKILL of a campaign's worker during its trial: that trial failed (the worker's
+    log tail in its outcome), the next one runs on a new worker and finishes, and the
+    campaign leaves nothing running."""
+    import threading
+
+    from hopper_sim.common.contract import Composition
+    from hopper_sim.launch.campaign import Job, run_campaign
+
+    jobs = [Job(f"run{k}", "asm", {"asm": {"seed": k}, "sim": {"duration_s": d}},
+                composition=Composition.COMPOSED) for k, d in ((0, 250.0), (1, 2.0))]  # fmt: skip
+    out = tmp_path / "killed"
+    done: list = []
+    campaign = threading.Thread(target=lambda: done.extend(run_campaign(jobs, out, 1)))
+    campaign.start()
+    try:
+        log = out / "run0" / "logs" / "composed.log"
+        wait_for(lambda: log.exists() and "starting trial" in log.read_text(), 120, "trial 0")
+        (worker,) = [k for k in descendants(os.getpid()) if alive(k)]
+        os.kill(worker, signal.SIGKILL)
+    finally:
+        campaign.join(300)
+    assert not campaign.is_alive() and not [k for k in descendants(os.getpid()) if alive(k)]
+    first, second = sorted(done, key=lambda o: o["name"])
+    assert first["status"] == "failed" and first["exit_codes"] == {"composed": -9}, first
+    assert "log_tail" in first and second["status"] == "finished", second
+    assert second["bag_check"] == "ok" and second["ran_on"]["process"] != worker
+
+
 def test_characterize_through_the_graph(tmp_path):
     out = run_demo(
         "--experiment",
