@@ -32,6 +32,11 @@ def _plt():
     return plt
 
 
+def preload() -> None:
+    """matplotlib's pyplot (Agg) imported now (a campaign's, while its trials run)."""
+    _plt()
+
+
 def fig_trial(trial: Trial, path: Path) -> None:
     """Fig. 8 style: omega(t) with the attractors; xy path with heading arrows every 50 s."""
     plt = _plt()

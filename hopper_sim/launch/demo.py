@@ -147,6 +147,10 @@ def run_held_experiment(args, jobs) -> int:
 
     for sig in contract.STOP_SIGNALS:  # SIGTERM stops the campaign like Ctrl-C
         signal.signal(sig, on_signal)
+    # The analysis's imports (matplotlib: ~1 s) while the trials run: after them, every
+    # worker would wait for them
+    imports = threading.Thread(target=_import_analysis, daemon=True, name="imports")
+    imports.start()
     try:
         outcomes = campaign.run_campaign(
             jobs, args.out, args.jobs, args.dask_scheduler, on_done, stop
@@ -157,6 +161,7 @@ def run_held_experiment(args, jobs) -> int:
     finally:
         bar.close()
     marks["trials_done_at_s"] = time.monotonic()
+    imports.join()  # the analysis imports nothing a thread is still importing
     finished = [o for o in outcomes if o["status"] == Status.FINISHED.value]
     report_experiment(args, marks["trials_done_at_s"] - marks["started_at_s"], finished)
     bad = report_checks(args.out, finished)
@@ -168,6 +173,13 @@ def run_held_experiment(args, jobs) -> int:
         )
         return ExitCode.FAILURE
     return ExitCode.FAILURE if bad else ExitCode.OK
+
+
+def _import_analysis() -> None:
+    from hopper_sim.analysis import cli  # noqa: F401 - its modules, loaded
+    from hopper_sim.analysis.figures import preload
+
+    preload()
 
 
 TIMING_FILE = "campaign_timing.yaml"  # in --out: when the campaign ran and was analysed
