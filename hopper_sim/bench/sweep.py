@@ -89,6 +89,17 @@ def breakdown(run: dict) -> dict[str, float]:
     return shares
 
 
+def per_trial(run: dict) -> str:
+    """Each phase's mean wall s over the trials that had it (the worker's start: over the
+    workers)."""
+    parts = []
+    for key, label in PHASES.items():
+        values = [o["phases_s"][key] for o in run["outcomes"] if key in o.get("phases_s", {})]
+        if values:
+            parts.append(f"{label} {sum(values) / len(values):.2f}")
+    return ", ".join(parts)
+
+
 def print_sweep(run: dict, cores: tuple[float, float]) -> None:
     """Row 11: ``campaign / floor`` and the breakdown."""
     n, jobs, wall = len(run["outcomes"]), run["jobs"], run["wall_s"]
@@ -103,9 +114,10 @@ def print_sweep(run: dict, cores: tuple[float, float]) -> None:
         f"{core:.2f}) = {floor:.1f} s (the bare core {cores[0]:.2f}x before it, "
         f"{cores[1]:.2f}x after it)\n"
         f"campaign / floor = {wall / floor:.2f}\n"
-        f"  shares of its worker time ({jobs} x {wall:.1f} s): "
+        f"  shares of its wall time on its workers ({jobs} x {wall:.1f} s): "
         + ", ".join(f"{label} {share:.3f}" for label, share in shares.items())
         + f"; sum {sum(shares.values()):.2f}\n"
+        f"  a trial's phases, mean s: {per_trial(run)}\n"
         f"  the physics floor is {floor / wall:.3f} of it (inside the trial loop's share)\n"
         f"  bag check: {', '.join(f'{k} {v}' for k, v in sorted(checks.items()))}; "
         f"summaries read as the trials ended: {live} of {n}"

@@ -634,7 +634,7 @@ def test_the_bench_prints_the_campaign_against_its_floor_and_where_its_time_went
     assert out.returncode == 0, out.stderr
     ratio = re.search(r"^campaign / floor = ([\d.]+)$", out.stdout, re.M)
     assert ratio and float(ratio.group(1)) > 1.0, out.stdout
-    line = re.search(r"shares of its worker time \(2 x [\d.]+ s\): (.*); sum ([\d.]+)", out.stdout)
+    line = re.search(r"on its workers \(2 x [\d.]+ s\): (.*); sum ([\d.]+)", out.stdout)
     assert line and line.group(2) == "1.00", out.stdout
     shares = dict(re.fullmatch(r"(.+) (-?[\d.]+)", x).groups() for x in line.group(1).split(", "))
     from hopper_sim.bench.sweep import PHASES
@@ -644,6 +644,7 @@ def test_the_bench_prints_the_campaign_against_its_floor_and_where_its_time_went
     assert all(0.0 <= float(v) <= 1.0 for k, v in shares.items() if k != "idle"), shares
     assert float(shares["trial loop"]) > 0 and float(shares["idle"]) > -0.05, shares
     assert "bag check: ok 2; summaries read as the trials ended: 2 of 2" in out.stdout
+    assert "a trial's phases, mean s: trial loop " in out.stdout
 
 
 def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp_path):
