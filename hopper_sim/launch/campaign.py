@@ -263,7 +263,7 @@ def run_job_in_worker(
     except WorkerGone as gone:
         slots.discard(worker)
         reply = {"code": gone.code, "stopped": False, "phases": {}, "gone": True}
-    if reply["stopped"]:  # a signal reached the worker alone: it is on its way out
+    if reply.get("exiting"):  # a signal reached the worker alone: it is on its way out
         slots.discard(worker)
     phases = dict(reply["phases"])
     if fresh:

@@ -3,8 +3,9 @@
 
 Why: a composed trial's own process paid, for every trial, the interpreter, the imports
 (rclpy, the middleware, PyBullet, the node classes) and the middleware's start before
-its first step, and the campaign read its bag back after it; here that is paid once a
-worker. Each trial still gets a graph of its own: a fresh rclpy context on a ROS domain
+its first step, and after the campaign its bag was read back for its summary; here the
+first is paid once a worker, the second not at all. Each trial still gets a graph of
+its own: a fresh rclpy context on a ROS domain
 of its own (``DomainLeases``: never the previous trial's), fresh nodes and intra-process
 delivery (``composed.run``, the same code as ``hopper-composed``), its parameter files
 and its log (``logs/composed.log``) in its run directory; then its bag is checked and
@@ -14,8 +15,9 @@ campaign's other worker runs its trial.
 Requests, one JSON line each on stdin: ``{"argv": hopper-composed's arguments,
 "run_dir": ..., "figure": Fig. 8's path or null}``. Replies, one JSON line each on the
 stdout the worker was started with (first ``{"ready": true, "pid": ...}``): ``{"code":
-the trial's exit code (composed's), "stopped": a stop signal came, "phases": wall s of
-each phase}`` and, for a finished trial, ``live_summary.summarise``'s. What the code
+the trial's exit code (composed's), "stopped": a stop signal ended the trial, "exiting":
+one came (the worker ends after this reply), "phases": wall s of each phase,
+"domain_id"}`` and, for a finished trial, ``live_summary.summarise``'s. What the code
 prints goes to the log, never into the replies. SIGINT and SIGTERM (and the parent's
 death, ``stop_with_parent``) end the running trial as they end a composed process, its
 bag complete, and then the worker; so does EOF on stdin, between trials.
@@ -174,8 +176,9 @@ def main() -> int:
         send({"ready": True, "pid": os.getpid()})
         for request in requests():
             reply = serve(request, leases)
+            reply["exiting"] = stop_requested()  # a signal since: its last reply
             send(reply)
-            if reply["stopped"]:
+            if reply["exiting"]:
                 break
     except BrokenPipeError:  # the campaign is gone: nobody to reply to
         pass
