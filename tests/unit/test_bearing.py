@@ -67,6 +67,9 @@ def test_compare_writes_the_figure_and_the_table_from_curves_and_campaigns(tmp_p
     table = list(csv.DictReader(open(tmp_path / "out" / "comparison.csv")))
     assert table[0]["activity"] == "bearing" and float(table[0]["ends_near_share"]) == 0.5
     assert "50% end within 0.3 m" in capsys.readouterr().out
+    assert main([*argv, "--sigmas", "100,150"]) == 0  # the curves' 0 and 50 left out
+    assert main([*argv, "--sigmas", "0,100"]) == 2  # the campaign has none: one line
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("bad", ["nolabel.csv", "x=/does/not/exist.csv", "=a.csv"])

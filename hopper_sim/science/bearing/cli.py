@@ -5,6 +5,7 @@
     default body without one): its direction of travel in the body frame, how persistent
     it is and its speed (``gaits``), and the ``bearing_heading_offset_rad`` line they give.
 ``hopper-bearing compare --out DIR --curve LABEL=CSV ... --campaign LABEL=SUMMARY ...``
+    ``[--sigmas LO,HI]``: only those sigmas.
     Fig. 9's curves (``hopper-noise-scale curve`` tables) in one figure
     (``DIR/fig9_activities.png``), and per campaign and sigma the share of trials ending
     within 0.3 m of the goal and the mean time to the closest approach
@@ -17,7 +18,12 @@ import math
 from pathlib import Path
 
 from hopper_sim.common.cells import write_rows
-from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line, positive_float
+from hopper_sim.common.cli import (
+    OneLineParser,
+    input_errors_in_one_line,
+    number_grid,
+    positive_float,
+)
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
 
@@ -58,11 +64,17 @@ def cmd_compare(args) -> int:
     from hopper_sim.science.bearing import compare as cp
     from hopper_sim.science.noise.curve import default_gain
 
-    curves = {k: cp.read_rows(p) for k, p in _pairs(args.curve, "curve").items()}
-    campaigns = {k: cp.read_rows(p) for k, p in _pairs(args.campaign, "campaign").items()}
-    for label, rows in {**curves, **campaigns}.items():
-        if not rows or "sigma" not in rows[0]:
-            raise ParameterError(f"{label}: no rows with a sigma column")
+    def rows(path: Path) -> list[dict]:
+        out = [r for r in cp.read_rows(path) if "sigma" in r]
+        if args.sigmas is not None:
+            lo, hi = min(args.sigmas), max(args.sigmas)
+            out = [r for r in out if lo <= float(r["sigma"]) <= hi]
+        if not out:
+            raise ParameterError(f"{path}: no rows with a sigma (in the range asked)")
+        return out
+
+    curves = {k: rows(p) for k, p in _pairs(args.curve, "curve").items()}
+    campaigns = {k: rows(p) for k, p in _pairs(args.campaign, "campaign").items()}
     tab = [r for label, rows in campaigns.items() for r in cp.campaign_table(label, rows)]
     args.out.mkdir(parents=True, exist_ok=True)
     if tab:
@@ -92,6 +104,8 @@ def parse_args(argv):
                    help="a hopper-noise-scale curve table")  # fmt: skip
     c.add_argument("--campaign", action="append", default=[], metavar="LABEL=SUMMARY",
                    help="a noise sweep's summary.csv")  # fmt: skip
+    c.add_argument("--sigmas", type=number_grid(0.0, 1e4), default=None, metavar="LO,HI",
+                   help="only the sigmas from LO to HI (default: all the files hold)")  # fmt: skip
     c.add_argument("--gain", type=positive_float, default=None,
                    help="the curves' noise gain (asm_node.yaml's)")  # fmt: skip
     return ap.parse_args(argv)
