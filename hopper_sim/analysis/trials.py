@@ -136,17 +136,30 @@ def decoded_messages(bag: str | Path, wanted: set[str], report: ReadReport):
         yield name, msg
 
 
+# The topics a trial's summary and figures read (``load_trial``; a campaign's recorder
+# keeps their bytes for ``launch.live_summary``)
+SUMMARY_TOPICS = frozenset({contract.GOAL_DISTANCE, contract.ASM_STATE, contract.TRIAL_STATUS,
+                            contract.POSE, contract.ROTOR_COMMAND})  # fmt: skip
+# A row stored in a run's outcome.yaml as its trial ended is used again only if it was made
+# by this version of the summary: bump it when TrialMetrics or ``summary_row`` change
+SUMMARY_VERSION = 1
+
+
+def stored_summary(outcome: dict) -> dict | None:
+    """The summary row an outcome stored as its trial ended (without its bag's path), if
+    this code would write the same one: the same version and columns; None otherwise (the
+    bag is read again)."""
+    row = outcome.get("summary")
+    if outcome.get("summary_version") != SUMMARY_VERSION or not isinstance(row, dict):
+        return None
+    return row if set(row) | {"bag"} == set(SUMMARY_COLUMNS) else None
+
+
 def load_trial(bag: str | Path, tip: bool = False) -> Trial:
     """Read one trial's bag; a damaged bag gives a partial trial (report says so).
     ``tip`` also decodes the 100 Hz tip states (for the characterization FFT)."""
     report = ReadReport()
-    wanted = {
-        contract.GOAL_DISTANCE,
-        contract.ASM_STATE,
-        contract.TRIAL_STATUS,
-        contract.POSE,
-        contract.ROTOR_COMMAND,
-    } | ({contract.TIP_STATE} if tip else set())
+    wanted = set(SUMMARY_TOPICS) | ({contract.TIP_STATE} if tip else set())
     trial = Trial(Path(bag), report, {})
     for name, msg in decoded_messages(bag, wanted, report):
         _feed(trial, name, msg)

@@ -157,6 +157,7 @@ class HopperSimulator:
         )
         t0 = time.perf_counter()
         if not self.physics.settle(cfg.gravity_ramp_s, cfg.settle_s):
+            self.physics.close()  # its PyBullet client: a long-lived worker runs on
             raise RuntimeError(f"robot unstable while settling: {self.physics.instability}")
         # wall s of the settle, before t = 0: a campaign's breakdown of its time
         self.settle_wall_s = time.perf_counter() - t0

@@ -254,7 +254,13 @@ def run_job_in_worker(
             raise Stopped(job.name)
 
     fresh = slots.current() is None
-    worker = slots.worker(poll)
+    try:
+        worker = slots.worker(poll)
+    except WorkerGone as gone:  # it did not start (stopped by pid): this trial fails alone
+        result = Outcome(Status.FAILED, COMPOSED_PROCESS)
+        outcome = _outcome(job, result, {COMPOSED_PROCESS: gone.code}, started)
+        outcome["log_tail"] = str(gone)
+        return _write_outcome(run_dir, outcome, {}, t0)
     try:
         reply = worker.run(request, poll)
     except Stopped:
@@ -298,7 +304,7 @@ def worker_outcome(job: Job, reply: dict, started: float, worker: ComposedWorker
     outcome = _outcome(job, result, {COMPOSED_PROCESS: code}, started)
     # the worker that ran it, and the trial's own domain there
     outcome["ran_on"] |= {"process": worker.pid, "domain_id": reply.get("domain_id")}
-    for key in ("bag_check", "bag_check_detail", "summary", "custom"):
+    for key in ("bag_check", "bag_check_detail", "summary", "summary_version", "custom"):
         if key in reply:
             outcome[key] = reply[key]
     return outcome

@@ -218,8 +218,10 @@ def report_experiment(args, wall_s: float, outcomes: list[dict] = ()) -> None:
     """Analyse the campaign's bags and say where the tables and figures are; a run its
     worker summarised as it ended (``outcome["summary"]``) is not read again."""
     from hopper_sim.analysis import cli as analysis
+    from hopper_sim.analysis.trials import stored_summary
 
-    known = {args.out / o["name"]: o for o in outcomes if "summary" in o}
+    usable = {o["name"]: stored_summary(o) for o in outcomes}
+    known = {args.out / o["name"]: o for o in outcomes if usable[o["name"]] is not None}
     if args.experiment == "characterize":
         analysis.analyse_characterization(args.out, args.out)
         print(f"hopper: {args.out / 'characterization.csv'} and Figs. 4-6 ({wall_s:.0f} s)")

@@ -22,7 +22,13 @@ from pathlib import Path
 from geometry_msgs.msg import PoseStamped
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TrialStatus
-from hopper_sim.analysis.trials import Trial, save_series, summary_row
+from hopper_sim.analysis.trials import (
+    SUMMARY_TOPICS,
+    SUMMARY_VERSION,
+    Trial,
+    save_series,
+    summary_row,
+)
 from hopper_sim.common import contract
 from hopper_sim.recording.bag import check
 from hopper_sim.recording.bag_reader import ReadReport
@@ -41,7 +47,8 @@ FEED = {
     contract.ROTOR_COMMAND: (reader(RotorCommand, [*_STAMP, "omega_rad_s"]), Trial.on_command),
 }
 # What the recorder keeps for it (``composed.Tap.keep``): the topics ``load_trial`` reads
-KEEP = frozenset(FEED)
+KEEP = SUMMARY_TOPICS
+assert set(FEED) == KEEP, "a summary topic without its reader, or a reader too many"
 
 
 def trial_from_records(bag: Path, records, custom: dict) -> Trial:
@@ -78,7 +85,7 @@ def summarise(run_dir: Path, records, custom: dict, figure: Path | None, phases:
 
         fig_trial(trial, Path(figure))
         phases["figure_s"] = time.monotonic() - t2
-    return out | {"summary": row, "custom": dict(custom)}
+    return out | {"summary": row, "summary_version": SUMMARY_VERSION, "custom": dict(custom)}
 
 
 def describe_check(result) -> str:

@@ -20,12 +20,13 @@ from collections.abc import Callable
 from pathlib import Path
 
 from hopper_sim.launch.graph import Graph, wait_until
+from hopper_sim.launch.trial_runner import RECORDER_STOP_S
 
 WORKER_MODULE = "hopper_sim.launch.composed_worker"
 WORKER_LOGS = ".workers"  # in the campaign's output directory: the workers' own logs
 START_TIMEOUT_S = 180.0  # a worker's imports, on a loaded machine
-# Its running trial's bag is closed before it exits (trial_runner.RECORDER_STOP_S)
-STOP_TIMEOUT_S = 15.0
+# Its running trial's bag is closed before it exits: a recorder's time to drain and close
+STOP_TIMEOUT_S = RECORDER_STOP_S
 EOF_WAIT_S = 5.0  # an idle worker told EOF: its exit, before it is signalled
 POLL_S = 0.2
 
@@ -127,9 +128,13 @@ class WorkerSlots:
         self._started: list[ComposedWorker] = []
 
     def current(self) -> ComposedWorker | None:
-        """This thread's worker, if it has a live one."""
+        """This thread's worker, if it has a live one (one that died idle is reaped here,
+        its domain lease and pipes let go, not at the campaign's end)."""
         worker = getattr(self._local, "worker", None)
-        return worker if worker is not None and worker.alive else None
+        if worker is not None and not worker.alive:
+            self.discard(worker)
+            return None
+        return worker
 
     def worker(self, poll: Callable[[], None] | None = None) -> ComposedWorker:
         """This thread's worker, started now if it has none (or it died)."""

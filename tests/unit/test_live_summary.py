@@ -172,3 +172,18 @@ def test_the_breakdown_of_a_campaign_shares_its_worker_time():
     assert shares["analysis at the end"] == pytest.approx(2.0 / 50.5)
     assert shares["exit"] == pytest.approx(0.5 / 50.5)
     assert sum(shares.values()) == pytest.approx(1.0) and 0 < shares["idle"] < 0.1
+
+
+def test_a_stored_row_is_used_again_only_if_this_code_writes_the_same_one():
+    """A run's stored summary row stands for its bag only when it was made by this
+    version of the summary, with its columns; otherwise the bag is read again."""
+    from hopper_sim.analysis.trials import SUMMARY_COLUMNS, SUMMARY_VERSION, stored_summary
+
+    row = {c: 0 for c in SUMMARY_COLUMNS if c != "bag"}
+    good = {"summary": row, "summary_version": SUMMARY_VERSION}
+    assert stored_summary(good) == row
+    assert stored_summary({"summary": row}) is None  # made before rows had a version
+    assert stored_summary(good | {"summary_version": SUMMARY_VERSION - 1}) is None
+    fewer = {k: v for k, v in row.items() if k != "min_distance_time_s"}
+    assert stored_summary(good | {"summary": fewer}) is None  # a column since added
+    assert stored_summary({}) is None
