@@ -226,16 +226,22 @@ def test_a_worker_killed_mid_trial_fails_that_trial_alone(tmp_path):
                 composition=Composition.COMPOSED) for k, d in ((0, 250.0), (1, 2.0))]  # fmt: skip
     out = tmp_path / "killed"
     done: list = []
+    # what earlier tests of the session left to this process (a pool's helpers...)
+    before = {k for k in descendants(os.getpid()) if alive(k)}
+
+    def started() -> list[int]:
+        return [k for k in descendants(os.getpid()) if alive(k) and k not in before]
+
     campaign = threading.Thread(target=lambda: done.extend(run_campaign(jobs, out, 1)))
     campaign.start()
     try:
         log = out / "run0" / "logs" / "composed.log"
         wait_for(lambda: log.exists() and "starting trial" in log.read_text(), 120, "trial 0")
-        (worker,) = [k for k in descendants(os.getpid()) if alive(k)]
+        (worker,) = started()  # a composed trial runs inside its worker: no child of it
         os.kill(worker, signal.SIGKILL)
     finally:
         campaign.join(300)
-    assert not campaign.is_alive() and not [k for k in descendants(os.getpid()) if alive(k)]
+    assert not campaign.is_alive() and not started()
     first, second = sorted(done, key=lambda o: o["name"])
     assert first["status"] == "failed" and first["exit_codes"] == {"composed": -9}, first
     assert "log_tail" in first and second["status"] == "finished", second
