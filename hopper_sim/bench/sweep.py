@@ -31,7 +31,7 @@ import yaml
 from hopper_sim.launch.campaign import OUTCOME_FILE
 from hopper_sim.launch.demo import TIMING_FILE
 
-SIGMAS = (50.0, 100.0, 150.0, 200.0)  # the campaign: 4 sigmas x 2 trials x 250 s
+SIGMAS = (50.0, 100.0, 150.0, 200.0)  # the paper's campaign in small: 4 sigmas x 2 trials x 250 s
 # phases_s key -> its label, in the order printed
 PHASES = {
     "trial_loop_s": "trial loop",

@@ -226,7 +226,7 @@ def test_a_worker_killed_mid_trial_fails_that_trial_alone(tmp_path):
                 composition=Composition.COMPOSED) for k, d in ((0, 250.0), (1, 2.0))]  # fmt: skip
     out = tmp_path / "killed"
     done: list = []
-    # what earlier tests of the session left to this process (a pool's helpers...)
+    # what earlier tests left to this process (a pool's helper processes...)
     before = {k for k in descendants(os.getpid()) if alive(k)}
 
     def started() -> list[int]:
