@@ -29,7 +29,7 @@ def test_a_body_walking_sideways_while_it_turns_travels_along_its_own_minus_y():
 def rows(sigma, finals, mins, times):
     return [
         {"sigma": sigma, "final_distance_m": f, "min_distance_m": m, "mean_distance_m": 1.0,
-         "min_distance_time_s": t}
+         "min_distance_time_s": t, "switches": 0}
         for f, m, t in zip(finals, mins, times, strict=True)
     ]  # fmt: skip
 

@@ -15,6 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from hopper_sim.analysis.goal_score import sigma_stats
+from hopper_sim.science.noise.curve import draw, sigma_axis
+
 NEAR_M = 0.3  # "within 0.3 m of the goal": the comparison's reach
 
 
@@ -43,28 +46,26 @@ def campaign_table(label: str, rows: list[dict], near_m: float = NEAR_M) -> list
     """Per sigma of a campaign's summary rows: trials; the share ending within
     ``near_m`` m of the goal (final distance) and the share coming within it at some
     time (minimum distance); the mean time to the closest approach (s, +- standard
-    error); the average and minimum distance (m, means). A summary written before the
-    time of the closest approach was recorded has no such column: NaN."""
+    error); the average and minimum distance (m, means: ``goal_score.sigma_stats``). A
+    summary written before the time of the closest approach was recorded has no such
+    column: NaN."""
     out = []
-    for s in sorted({float(r["sigma"]) for r in rows}):
+    for s, st in sigma_stats(rows).items():
         rs = [r for r in rows if float(r["sigma"]) == s]
         col = {k: np.array([float(r.get(k, math.nan)) for r in rs])
-               for k in ("final_distance_m", "min_distance_m", "mean_distance_m",
-                         "min_distance_time_s")}  # fmt: skip
+               for k in ("final_distance_m", "min_distance_m", "min_distance_time_s")}  # fmt: skip
         t_mean, t_se = _mean_se(col["min_distance_time_s"])
         out.append({
-            "activity": label, "sigma": s, "trials": len(rs),
+            "activity": label, "sigma": s, "trials": st.trials,
             "ends_near_share": float(np.mean(col["final_distance_m"] <= near_m)),
             "comes_near_share": float(np.mean(col["min_distance_m"] <= near_m)),
             "closest_time_s": t_mean, "closest_time_se_s": t_se,
-            "avg_m": float(np.mean(col["mean_distance_m"])),
-            "min_m": float(np.mean(col["min_distance_m"])),
+            "avg_m": st.avg_m, "min_m": st.min_m,
         })  # fmt: skip
     return out
 
 
-def plot_curves(path: Path, curves: dict[str, list[dict]], gain: float,
-                paper=(50.0, 100.0, 150.0, 200.0)) -> None:  # fmt: skip
+def plot_curves(path: Path, curves: dict[str, list[dict]], gain: float) -> None:
     """Fig. 9's average and minimum distance (mean +- standard error) over sigma, one
     line per activity (``curves``: label -> ``noise.curve.table`` rows), the paper's four
     sigmas marked; the axis is the paper's sigma under the noise gain ``gain``."""
@@ -77,16 +78,9 @@ def plot_curves(path: Path, curves: dict[str, list[dict]], gain: float,
     for ax, key, what in ((axes[0], "avg_m", "average distance"),
                           (axes[1], "min_m", "minimum distance")):  # fmt: skip
         for (label, tab), c in zip(curves.items(), ("C0", "C3", "C2", "C1"), strict=False):
-            sig = np.array([r["sigma"] for r in tab])
-            m = np.array([r[key] for r in tab])
-            se = np.array([r[f"{key[:-2]}_se_m"] for r in tab])
             n = int(min(r["trials"] for r in tab))
-            ax.errorbar(sig, m, yerr=se, color=c, marker="o", ms=3, capsize=2,
-                        label=f"{label} ({n} trials a point)")  # fmt: skip
-            on = np.isin(sig, paper)
-            ax.plot(sig[on], m[on], "s", color=c, ms=8, mfc="none")
-        ax.axhline(math.sqrt(2.0), color="0.6", ls=":", lw=1, label="start distance")
-        ax.set_xlabel(f"sigma (the paper's unit; eps std = {gain:g} x sigma: a reading)")
+            draw(ax, tab, key, f"{label} ({n} trials a point)", c)
+        sigma_axis(ax, gain)
         ax.set_title(what)
     axes[0].set_ylabel("distance to the goal (m)")
     axes[0].legend(fontsize=8)

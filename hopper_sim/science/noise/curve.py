@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from hopper_sim.analysis.goal_score import sigma_stats
+from hopper_sim.analysis.goal_score import SIGMAS, sigma_stats
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.campaign import trial_seed
@@ -110,7 +110,26 @@ def optimum(tab: list[dict], key: str, draws: int = 2000, seed: int = 0) -> tupl
     return float(sig[np.argmin(mean)]), float(np.std(picks))
 
 
-def plot(path: Path, tab: list[dict], gain: float, paper=(50.0, 100.0, 150.0, 200.0)) -> None:
+def draw(ax, tab: list[dict], key: str, label: str, color: str,
+         paper=SIGMAS) -> None:  # fmt: skip
+    """The curve ``key`` (avg_m or min_m) of ``tab`` (``table``'s rows) on ``ax``, mean +-
+    standard error, the paper's four sigmas (``paper``) as open squares."""
+    sig = np.array([r["sigma"] for r in tab])
+    m = np.array([r[key] for r in tab])
+    se = np.array([r[f"{key[:-2]}_se_m"] for r in tab])
+    ax.errorbar(sig, m, yerr=se, color=color, marker="o", ms=3, capsize=2, label=label)
+    on = np.isin(sig, paper)
+    ax.plot(sig[on], m[on], "s", color=color, ms=8, mfc="none")
+
+
+def sigma_axis(ax, gain: float) -> None:
+    """The start distance as a line, and the sigma axis labelled as a reading through
+    the noise gain ``gain``."""
+    ax.axhline(math.sqrt(2.0), color="0.6", ls=":", lw=1, label="start distance")
+    ax.set_xlabel(f"sigma (the paper's unit; eps std = {gain:g} x sigma: a reading)")
+
+
+def plot(path: Path, tab: list[dict], gain: float) -> None:
     """Average and minimum distance (mean +- standard error) over sigma, the paper's four
     sigmas marked; the axis is the paper's sigma under the noise gain ``gain``."""
     import matplotlib
@@ -118,16 +137,10 @@ def plot(path: Path, tab: list[dict], gain: float, paper=(50.0, 100.0, 150.0, 20
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    sig = np.array([r["sigma"] for r in tab])
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     for key, label, c in (("avg_m", "average distance", "C0"), ("min_m", "minimum distance", "C1")):
-        m = np.array([r[key] for r in tab])
-        se = np.array([r[f"{key[:-2]}_se_m"] for r in tab])
-        ax.errorbar(sig, m, yerr=se, color=c, marker="o", ms=3, capsize=2, label=label)
-        on = np.isin(sig, paper)
-        ax.plot(sig[on], m[on], "s", color=c, ms=8, mfc="none")
-    ax.axhline(math.sqrt(2.0), color="0.6", ls=":", lw=1, label="start distance")
-    ax.set_xlabel(f"sigma (the paper's unit; eps std = {gain:g} x sigma: a reading)")
+        draw(ax, tab, key, label, c)
+    sigma_axis(ax, gain)
     ax.set_ylabel("distance to the goal (m)")
     ax.set_title(f"Fig. 9 as a curve ({tab[0]['trials']} trials a point; squares: Sec. 4.2)")
     ax.legend(fontsize=8)
