@@ -35,6 +35,7 @@ import yaml
 
 from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
 from hopper_sim.common.contract import COMPOSED_PROCESS, Composition, ExitCode, Outcome, Status
+from hopper_sim.launch.graph import log_path, log_tail
 from hopper_sim.launch.trial_runner import (
     TIMING_FILE,
     TrialGraph,
@@ -283,11 +284,7 @@ def run_job_in_worker(
 
 def _log_tail(run_dir: Path, lines: int) -> str:
     """The last lines of a composed trial's log in its run directory."""
-    try:
-        text = (run_dir / "logs" / f"{COMPOSED_PROCESS}.log").read_text(errors="replace")
-    except OSError:
-        return ""
-    return "\n".join(text.splitlines()[-lines:])
+    return log_tail(log_path(run_dir / "logs", COMPOSED_PROCESS), lines)
 
 
 def worker_outcome(job: Job, reply: dict, started: float, worker: ComposedWorker) -> dict:

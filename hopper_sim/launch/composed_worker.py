@@ -40,7 +40,7 @@ from rclpy.utilities import remove_ros_args
 
 from hopper_sim.common import contract
 from hopper_sim.launch import composed, live_summary
-from hopper_sim.launch.graph import DomainLease
+from hopper_sim.launch.graph import DomainLease, log_path
 from hopper_sim.ros.node_main import init, install_stop_handlers, stop_requested, stop_with_parent
 
 PROG = "hopper-composed-worker"
@@ -128,7 +128,7 @@ def serve(request: dict, leases: DomainLeases) -> dict:
     """Run a request's trial, check and summarise it: the reply."""
     run_dir = Path(request["run_dir"])
     t0 = time.monotonic()
-    with trial_log(run_dir / "logs" / f"{contract.COMPOSED_PROCESS}.log"):
+    with trial_log(log_path(run_dir / "logs", contract.COMPOSED_PROCESS)):
         code, tap = run_trial(request["argv"], leases)
         closed = time.monotonic()
         stopped = stop_requested()

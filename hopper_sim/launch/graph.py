@@ -94,11 +94,21 @@ class NodeProcess:
         return self.popen.poll()
 
     def log_tail(self, lines: int = 20) -> str:
-        try:
-            text = self.log_path.read_text(errors="replace")
-        except OSError:
-            return ""
-        return "\n".join(text.splitlines()[-lines:])
+        return log_tail(self.log_path, lines)
+
+
+def log_path(log_dir: Path, name: str) -> Path:
+    """Where the process ``name`` of a graph logging into ``log_dir`` writes its log."""
+    return Path(log_dir) / f"{name}.log"
+
+
+def log_tail(path: Path, lines: int = 20) -> str:
+    """The last ``lines`` lines of the log at ``path`` ("" if there is none)."""
+    try:
+        text = Path(path).read_text(errors="replace")
+    except OSError:
+        return ""
+    return "\n".join(text.splitlines()[-lines:])
 
 
 class Graph:
@@ -130,8 +140,8 @@ class Graph:
     ) -> NodeProcess:
         """``pipes``: the child's stdin and stdout are pipes to this process (a campaign's
         worker takes its requests and gives its replies there), its stderr the log."""
-        log_path = self.log_dir / f"{name}.log"
-        log = open(log_path, "ab")
+        path = log_path(self.log_dir, name)
+        log = open(path, "ab")
         try:
             popen = subprocess.Popen(
                 argv,
@@ -149,7 +159,7 @@ class Graph:
             )
         finally:
             log.close()
-        node = NodeProcess(name, list(argv), log_path, popen)
+        node = NodeProcess(name, list(argv), path, popen)
         self.nodes.append(node)
         return node
 
