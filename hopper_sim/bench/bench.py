@@ -237,6 +237,10 @@ def parse_args(argv=None):
     )  # fmt: skip
     ap.add_argument("--sweep-jobs", type=int_in(1), default=2, help="row 11: --jobs")
     ap.add_argument(
+        "--sweep-core-duration", type=duration, default=sweep.CORE_SIM_S,
+        help="row 11: sim s of each bare-core run before and after the campaign",
+    )  # fmt: skip
+    ap.add_argument(
         "--sweep-only", action="store_true",
         help="only the bare core (row 2) and row 11: campaign / floor and its breakdown",
     )  # fmt: skip
@@ -290,14 +294,14 @@ def main(argv=None) -> int:
         f"control period {sim['control_dt_s']:g} s"
     )
     if args.sweep_only:
-        core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
         if args.sweep_trials:
-            sweep.print_sweep(*bench_sweep(args, core))
+            bench_core(sweep.WARM_UP_SIM_S, PhysicsStep.NATIVE)  # untimed: see sweep.WARM_UP_SIM_S
+            sweep.print_sweep(*bench_sweep(args))
         return ExitCode.OK
     _, floor = bench_core(args.duration, PhysicsStep.PYTHON, floor=True)
     py_core, _ = bench_core(args.duration, PhysicsStep.PYTHON)
     core, _ = bench_core(args.duration, PhysicsStep.NATIVE)
-    campaign_row = bench_sweep(args, core) if args.sweep_trials else None
+    campaign_row = bench_sweep(args) if args.sweep_trials else None
     with tempfile.TemporaryDirectory(prefix="hopper-bench-") as tmp:
         tmp = Path(tmp)
         graphs = {
@@ -320,15 +324,16 @@ def main(argv=None) -> int:
     return ExitCode.OK
 
 
-def bench_sweep(args, core_before: float) -> tuple[dict, tuple[float, float]]:
-    """Row 11, run right after the bare core (``core_before``) and followed by it again:
-    the campaign's run and the two cores (``sweep.print_sweep``'s arguments)."""
+def bench_sweep(args) -> tuple[dict, tuple[float, float]]:
+    """Row 11 between two runs of the bare core (``--sweep-core-duration`` sim s each):
+    the campaign's run and the two cores' RTFs (``sweep.print_sweep``'s arguments)."""
+    core_before, _ = bench_core(args.sweep_core_duration, PhysicsStep.NATIVE)
     with tempfile.TemporaryDirectory(prefix="hopper-bench-sweep-") as tmp:
         run = sweep.run_sweep(
             Path(tmp) / "sweep", args.sweep_sigmas, args.sweep_trials, args.sweep_duration,
             args.sweep_jobs,
         )  # fmt: skip
-    core_after, _ = bench_core(args.duration, PhysicsStep.NATIVE)
+    core_after, _ = bench_core(args.sweep_core_duration, PhysicsStep.NATIVE)
     return run, (core_before, core_after)
 
 

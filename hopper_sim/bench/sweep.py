@@ -29,9 +29,18 @@ from pathlib import Path
 import yaml
 
 from hopper_sim.launch.campaign import OUTCOME_FILE
-from hopper_sim.launch.demo import TIMING_FILE
+from hopper_sim.launch.demo import TIMING_FILE as MARKS_FILE
+from hopper_sim.launch.trial_runner import TIMING_FILE
 
 SIGMAS = (50.0, 100.0, 150.0, 200.0)  # the paper's campaign in small: 4 sigmas x 2 trials x 250 s
+# The bare core's runs around the campaign, sim s each (~6-10 s of wall time here). Why
+# this long: the core's speed wanders within seconds on this VM (11.4-21.1x over five
+# 30 s runs in one process, back to back), so a 30 s run before the campaign and one
+# after it gave floors 1.4x apart in one run.
+CORE_SIM_S = 120.0
+# Untimed, before the first of them: a fresh process's first core run was the slowest of
+# its runs in three benches of three (12.2-12.3x against 16.9-21.1x after the campaign).
+WARM_UP_SIM_S = 30.0
 # phases_s key -> its label, in the order printed
 PHASES = {
     "trial_loop_s": "trial loop",
@@ -60,6 +69,7 @@ def run_sweep(out: Path, sigmas, trials: int, duration_s: float, jobs: int) -> d
     if proc.returncode != 0:
         raise RuntimeError(f"the campaign failed (exit {proc.returncode}):\n{proc.stderr}")
     outcomes = [yaml.safe_load(p.read_text()) for p in sorted(out.glob(f"*/{OUTCOME_FILE}"))]
+    timings = [yaml.safe_load(p.read_text()) for p in sorted(out.glob(f"*/logs/{TIMING_FILE}"))]
     return {
         "started_s": t0,
         "ended_s": t1,
@@ -67,7 +77,8 @@ def run_sweep(out: Path, sigmas, trials: int, duration_s: float, jobs: int) -> d
         "jobs": jobs,
         "sim_s": len(sigmas) * trials * duration_s,
         "outcomes": outcomes,
-        "marks": yaml.safe_load((out / TIMING_FILE).read_text()),
+        "physics_s": [t["physics_s"] for t in timings],  # each trial's, as its simulator timed it
+        "marks": yaml.safe_load((out / MARKS_FILE).read_text()),
         "stdout": proc.stdout,
     }
 
@@ -87,6 +98,21 @@ def breakdown(run: dict) -> dict[str, float]:
     shares |= {label: s / wall for label, s in serial.items()}
     shares["idle"] = 1.0 - sum(shares.values())
     return shares
+
+
+def own_physics(run: dict) -> str:
+    """The campaign against its trials' own physics time, timed by their simulators as
+    they ran (the stepping and the state reads of ``HopperSimulator.advance``, what the
+    bare core times too, but its readings): the same moments as the campaign, so the
+    VM's drift between the core's runs and the campaign is not in it."""
+    n, jobs, wall = len(run["physics_s"]), run["jobs"], run["wall_s"]
+    own = sum(run["physics_s"]) / jobs
+    return (
+        f"  its trials' own physics time ({n} trials, their simulators' physics_s): "
+        f"{sum(run['physics_s']):.1f} s / {jobs} = {own:.1f} s; campaign / it = "
+        f"{wall / own:.2f}; the trial loops / it = "
+        f"{sum(o['phases_s'].get('trial_loop_s', 0.0) for o in run['outcomes']) / (own * jobs):.2f}"
+    )
 
 
 def per_trial(run: dict) -> str:
@@ -119,6 +145,7 @@ def print_sweep(run: dict, cores: tuple[float, float]) -> None:
         + f"; sum {sum(shares.values()):.2f}\n"
         f"  a trial's phases, mean s: {per_trial(run)}\n"
         f"  the physics floor is {floor / wall:.3f} of it (inside the trial loop's share)\n"
+        f"{own_physics(run)}\n"
         f"  bag check: {', '.join(f'{k} {v}' for k, v in sorted(checks.items()))}; "
         f"summaries read as the trials ended: {live} of {n}"
     )

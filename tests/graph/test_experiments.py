@@ -4,6 +4,7 @@ characterization, and Ctrl-C."""
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import os
 import re
@@ -112,15 +113,13 @@ def test_noise_sweep_two_by_two_jobs_2_and_resume(tmp_path):
         assert (out_dir / fig).stat().st_size > 10_000
     stamps = {p: p.stat().st_mtime_ns for p in out_dir.glob(f"*/{OUTCOME_FILE}")}
     assert len(stamps) == 4
-    spans = sorted(
-        (o["wall_start_s"], o["wall_end_s"])
-        for o in (yaml.safe_load(p.read_text()) for p in stamps)
-    )
-    # --jobs 2: two graphs at once (each run overlaps another), not one after the other
-    assert all(
-        any(a0 < b1 and b0 < a1 for j, (b0, b1) in enumerate(spans) if j != i)
-        for i, (a0, a1) in enumerate(spans)
-    ), spans
+    outcomes = [yaml.safe_load(p.read_text()) for p in stamps]
+    spans = sorted((o["wall_start_s"], o["wall_end_s"]) for o in outcomes)
+    # --jobs 2: two workers, and two graphs at once, not one after the other. Not every
+    # run need overlap another: the worker that is ahead takes the next trial, and may
+    # take three of the four while the other still runs its first.
+    assert len({o["ran_on"]["process"] for o in outcomes}) == 2, outcomes
+    assert any(a0 < b1 and b0 < a1 for (a0, a1), (b0, b1) in itertools.pairwise(spans)), spans
     again = run_demo(*args)  # resumable: complete trials are not run again
     assert again.returncode == 0, again.stderr
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
@@ -631,10 +630,13 @@ def test_bench_smoke_prints_every_row_and_loses_nothing():
 def test_the_bench_prints_the_campaign_against_its_floor_and_where_its_time_went():
     """Row 11 on a tiny campaign (2 trials of 3 s, --jobs 2): campaign / floor, and the
     share of every phase of the breakdown, each in [0, 1] but idle, summing to 1; every
-    bag checked ok and every summary read as its trial ended. No timing is asserted."""
+    bag checked ok and every summary read as its trial ended; the campaign against its
+    trials' own physics, above their loops' (which hold the physics). No timing is
+    asserted."""
     out = subprocess.run(
         [sys.executable, "-m", "hopper_sim.bench.bench", "--sweep-only", "--duration", "2",
-         "--sweep-trials", "1", "--sweep-sigmas", "100,200", "--sweep-duration", "3"],
+         "--sweep-core-duration", "2", "--sweep-trials", "1", "--sweep-sigmas", "100,200",
+         "--sweep-duration", "3"],
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
@@ -651,6 +653,9 @@ def test_the_bench_prints_the_campaign_against_its_floor_and_where_its_time_went
     assert float(shares["trial loop"]) > 0 and float(shares["idle"]) > -0.05, shares
     assert "bag check: ok 2; summaries read as the trials ended: 2 of 2" in out.stdout
     assert "a trial's phases, mean s: trial loop " in out.stdout
+    own = re.search(r"physics_s\): [\d.]+ s / 2 = [\d.]+ s; campaign / it = ([\d.]+); "
+                    r"the trial loops / it = ([\d.]+)", out.stdout)  # fmt: skip
+    assert own and float(own.group(1)) > float(own.group(2)) > 1.0, out.stdout
 
 
 def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp_path):
