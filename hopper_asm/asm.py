@@ -21,7 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hopper_asm.activity import Activity, Bearing, KOverD, Progress
 from hopper_asm.native_flow import native_flow
@@ -274,4 +273,8 @@ class Asm:
         while rate(hi) * r0 > 0:
             lo, hi = hi, hi + step
             step *= 2.0
+        # Imported here: scipy.optimize was 0.43 s of a controller's 0.53 s of imports,
+        # and no step of the 8 campaign trials timed was stiff enough to need it.
+        from scipy.optimize import brentq
+
         return float(brentq(rate, min(lo, hi), max(lo, hi), xtol=1e-12))
