@@ -70,15 +70,40 @@ def wait_finished(got, graph):
     assert not graph.failed(), [n.log_tail() for n in graph.failed()]
 
 
+def probe_until_state(ros, got) -> None:
+    """Readings stamped before t_0 (each later than the last, the last a period or less
+    before t_0), one at a time, until the ASM's state for one arrives: its writer has
+    matched this test's reader. Why: AsmState is volatile, a state published before the
+    writer's match is lost, and the reader's match, which the test can see, may come first
+    (the simulator's start covered the gap only by taking longer)."""
+    pub = ros.publisher(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
+    ros.wait_matched(pub)
+    deadline = time.monotonic() + 30
+    for k in range(1, 1000):
+        assert time.monotonic() < deadline, "no AsmState within 30 s of probe readings"
+        m = GoalDistance(distance_m=2**0.5)
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(-50_000_000 // k, 10**9)
+        pub.publish(m)
+        answered = time.monotonic() + 0.5  # the state follows its reading closely
+        while not got["asm"] and time.monotonic() < answered:
+            time.sleep(0.01)
+        if got["asm"]:
+            return
+
+
 def test_lockstep_sim_and_asm(graph, ros, tmp_path):
+    """The simulator and the ASM in lockstep: a reading every period from t_0, each
+    answered by a command and a state stamped with it (what the probe readings before
+    t_0 got is left out)."""
     got = collect_all(ros)
     start(graph, "asm", tmp_path, {"sigma": 150.0, "seed": 4}, True)
-    # AsmState is volatile: be matched with the ASM's publisher before the first step.
-    ros.wait_publishers_matched(contract.ASM_STATE, timeout_s=30)
+    probe_until_state(ros, got)
     sim = start(graph, "sim", tmp_path, sim_overrides(), False)
     wait_finished(got, graph)
     wait_for(lambda: sim.returncode() is not None, 30, "the simulator to exit")
     assert sim.returncode() == 0
+    for key in ("goal", "cmd", "asm"):  # the trial's: from t_0 on
+        got[key] = [m for m in list(got[key]) if stamp_ns(m.header.stamp) >= 0]
     steps = round(DURATION_S / 0.05)
     goal_stamps = sorted({stamp_ns(g.header.stamp) for g in got["goal"]})
     assert len(goal_stamps) == steps + 1  # readings at t_0 .. t_N
