@@ -98,7 +98,8 @@ def fig_noise(rows: list[dict], path: Path) -> None:
     unstable = [100.0 * np.mean([r["unstable"] for r in rows if r["sigma"] == s]) for s in sigmas]
     axes[2].bar(sigmas, unstable, width=20)
     axes[2].set(xlabel="sigma", ylabel="unstable (%)", ylim=(0, 100))
-    fig.tight_layout()
+    # fixed margins, as fig_trial's: a campaign's analysis draws this with its workers idle
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.15, top=0.95, wspace=0.3)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -129,7 +130,10 @@ def fig_density(trials: list[Trial], path: Path) -> None:
         ax.set(xlabel="omega (rad/s)", ylabel="d (m)", title=f"sigma = {s:g}")
     for ax in list(axes.flat)[len(sigmas) :]:
         ax.axis("off")
-    fig.tight_layout()
+    fig.subplots_adjust(  # fixed margins, as fig_noise's (a row of panels is 4.2 in tall)
+        left=0.08, right=0.98, bottom=0.5 / (4.2 * rows_n), top=1 - 0.35 / (4.2 * rows_n),
+        wspace=0.25, hspace=0.35 if rows_n > 1 else 0.2,
+    )  # fmt: skip
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
