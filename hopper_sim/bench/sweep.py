@@ -6,7 +6,8 @@ N``, started here as a process of its own and timed from outside: its start, its
 workers, its trials, its analysis and its exit). Its floor is the physics alone:
 ``total sim s / (jobs x the bare core's real-time factor)``, the core measured just
 before and just after it (this VM's speed wanders 2-3x between days, so a campaign's
-minutes say nothing; ``campaign / floor`` of one run does).
+minutes say nothing; ``campaign / floor`` of one run does). Beside it, the campaign
+against its trials' own physics time (``own_physics``), from the same minutes.
 
 The breakdown is read from what the campaign wrote: each trial's ``phases_s`` in its
 ``outcome.yaml`` (``launch.campaign``: the worker's start, the graph's start-up and
