@@ -270,17 +270,21 @@ def _read_file(path: Path, report: ReadReport) -> Iterator[BagMessage]:
                 fh, emit_chunks=True, validate_crcs=True, record_size_limit=RECORD_SIZE_LIMIT
             )
             for rec in _records(reader):
-                if isinstance(rec, Schema):
+                # a chunk's message comes as (channel id, log time, data): the most of them
+                if type(rec) is tuple or isinstance(rec, Message):
+                    cid, log_time, data = (
+                        rec if type(rec) is tuple else (rec.channel_id, rec.log_time, rec.data)
+                    )
+                    topic = topics.get(cid)
+                    if topic is None:
+                        raise BagError(f"message on unknown channel {cid}")
+                    report.messages += 1
+                    per_channel[cid] += 1
+                    yield BagMessage(topic, log_time, data)
+                elif isinstance(rec, Schema):
                     schemas[rec.id] = rec
                 elif isinstance(rec, Channel):
                     topics[rec.id] = _topic(rec, schemas)
-                elif isinstance(rec, Message):
-                    topic = topics.get(rec.channel_id)
-                    if topic is None:
-                        raise BagError(f"message on unknown channel {rec.channel_id}")
-                    report.messages += 1
-                    per_channel[rec.channel_id] += 1
-                    yield BagMessage(topic, rec.log_time, rec.data)
                 elif isinstance(rec, Metadata) and rec.name == "rosbag2":
                     _custom(rec, report)
                 elif isinstance(rec, Metadata) and rec.name == CUSTOM_DATA_RECORD:
@@ -330,8 +334,10 @@ _MESSAGE = struct.Struct("<HIQQ")  # a message's channel id, sequence, log and p
 
 def _chunk_records(chunk: Chunk) -> Iterator:
     """The records of ``chunk``, its CRC checked first (as mcap does): a message unpacked
-    at once (~1 us, against ~8 field by field through mcap's stream: most of the time a
-    check or an analysis spent reading a bag), a schema or a channel as mcap reads it."""
+    at once into (channel id, log time, data) (~1 us, against ~8 field by field through
+    mcap's stream: most of the time a check or an analysis spent reading a bag; a tuple,
+    not mcap's Message, which cost a fifth of the rest), a schema or a channel as mcap
+    reads it."""
     stream, size = get_chunk_data_stream(chunk, validate_crc=True)
     data = stream.read(size) if size else b""
     pos = 0
@@ -344,9 +350,8 @@ def _chunk_records(chunk: Chunk) -> Iterator:
         if opcode == Opcode.MESSAGE:
             if length < _MESSAGE.size:
                 raise BagError(f"a message record of {length} bytes")
-            channel_id, sequence, log_time, publish_time = _MESSAGE.unpack_from(data, pos)
-            yield Message(channel_id, log_time, data[pos + _MESSAGE.size : end], publish_time,
-                          sequence)  # fmt: skip
+            channel_id, _sequence, log_time, _publish = _MESSAGE.unpack_from(data, pos)
+            yield channel_id, log_time, data[pos + _MESSAGE.size : end]  # not mcap's Message
         elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
             inner = ReadDataStream(BytesIO(data[pos:end]))
             yield (Schema if opcode == Opcode.SCHEMA else Channel).read(inner)
