@@ -10,6 +10,10 @@
     (``DIR/fig9_activities.png``), and per campaign and sigma the share of trials ending
     within 0.3 m of the goal and the mean time to the closest approach
     (``DIR/comparison.csv``, ``compare``).
+``hopper-bearing tune --out DIR [--config FILE] [--jobs 2]``
+    ``bearing_a_min`` and k on tuning seeds of their own (``config/bearing_tune.yaml``,
+    ``tune``): ``DIR/tune.csv`` (a row per setting and sigma), the choice by the config's
+    rule and ``DIR/chosen_params.yaml``, the ``--params`` file of its held-out check.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from hopper_sim.common.cells import write_rows
 from hopper_sim.common.cli import (
     OneLineParser,
     input_errors_in_one_line,
+    int_in,
     number_grid,
     positive_float,
 )
@@ -92,6 +97,31 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_tune(args) -> int:
+    import yaml
+
+    from hopper_sim.science.bearing import tune as tn
+
+    cfg = tn.load_config(args.config)
+    tab = tn.table(cfg, tn.run(args.out, cfg, args.jobs, args.dask_scheduler))
+    write_rows(args.out / "tune.csv", tab)
+    for r in tab:
+        print(
+            f"a_min {r['bearing_a_min']:g}, k {r['k']:g}, sigma {r['sigma']:g}: average "
+            f"{r['avg_m']:.3f} +- {r['avg_se_m']:.3f} m, minimum {r['min_m']:.3f} +- "
+            f"{r['min_se_m']:.3f} m, switches median {r['switches_median']:g}"
+        )
+    best = tn.choose(tab)
+    params = args.out / "chosen_params.yaml"
+    params.write_text(yaml.safe_dump(tn.chosen_params(cfg, best), sort_keys=False))
+    print(
+        f"chosen: a_min {best['bearing_a_min']:g}, k {best['k']:g} (sigma {best['sigma']:g}: "
+        f"average {best['avg_m']:.3f} m); its held-out check: hopper-demo --experiment "
+        f"noise-sweep --sigmas 50,100,150,200 --trials 20 --duration 250 --params {params}"
+    )
+    return 0
+
+
 def parse_args(argv):
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="verb", required=True)
@@ -108,6 +138,12 @@ def parse_args(argv):
                    help="only the sigmas from LO to HI (default: all the files hold)")  # fmt: skip
     c.add_argument("--gain", type=positive_float, default=None,
                    help="the curves' noise gain (asm_node.yaml's)")  # fmt: skip
+    t = sub.add_parser("tune", help="bearing_a_min and k on tuning seeds")
+    t.add_argument("--out", type=Path, required=True, help="the results' directory")
+    t.add_argument("--config", type=Path, default=None, help="config/bearing_tune.yaml")
+    t.add_argument("--jobs", type=int_in(1, 64), default=2, help="worker processes (2)")
+    t.add_argument("--dask-scheduler", metavar="ADDRESS",
+                   help="run the tasks on a Dask cluster instead")  # fmt: skip
     return ap.parse_args(argv)
 
 
@@ -115,7 +151,8 @@ def parse_args(argv):
 def main(argv=None) -> int:
     args = parse_args(argv)
     return input_errors_in_one_line(
-        PROG, lambda: {"gaits": cmd_gaits, "compare": cmd_compare}[args.verb](args)
+        PROG,
+        lambda: {"gaits": cmd_gaits, "compare": cmd_compare, "tune": cmd_tune}[args.verb](args),
     )
 
 

@@ -1,0 +1,107 @@
+"""The bearing activity's open values (``bearing_a_min``, k) tuned on seeds of their own
+(``config/bearing_tune.yaml``), before a check on the held-out ones.
+
+Each setting's trials run on the physics and ASM cores in one loop
+(``goal.trial.asm_trial``, the graph's trials bit for bit), every one kept as it ends
+(``DIR/tune_trials.jsonl``: a stopped tuning resumes re-running nothing). The table is
+one row per setting and sigma (``goal_score.sigma_stats``); the choice is the config's
+rule: the lowest average distance, a tie going to the lower minimum.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import yaml
+
+from hopper_sim.analysis.goal_score import sigma_stats
+from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.common import contract
+from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.science.goal.evaluate import trial_task
+from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
+from hopper_sim.science.goal.trial import PAPER_GOAL_M
+
+CONFIG = contract.REPO_ROOT / "hopper_sim" / "config" / "bearing_tune.yaml"
+TIE_M = 1e-3  # averages this close count as a tie (the minimum decides)
+HELD_OUT = range(20)  # the campaign's trials 0-19: never a tuning trial
+
+
+def load_config(path: Path | None = None) -> dict:
+    """The tuning's config, its settings checked against asm_node.yaml's specs
+    (ParameterError) and its trials kept apart from the held-out ones."""
+    from hopper_asm.asm_params import asm_params
+
+    cfg = yaml.safe_load(Path(path or CONFIG).read_text())
+    for s in cfg["settings"]:
+        asm_params(**setting_overrides(s))
+    shared = set(cfg["tuning_trials"]) & set(HELD_OUT)
+    if shared:
+        raise ParameterError(f"tuning trials {sorted(shared)} are held-out trials (0-19)")
+    return cfg
+
+
+def setting_overrides(setting: dict) -> dict:
+    """The ASM overrides of a setting: the bearing activity with the setting's values."""
+    return {"activity": "bearing", **setting}
+
+
+def setting_label(setting: dict) -> str:
+    """8 hex digits naming a setting's overrides (its trials' key in the store)."""
+    text = yaml.safe_dump(setting_overrides(setting), sort_keys=True)
+    return hashlib.sha1(text.encode()).hexdigest()[:8]
+
+
+def run(out: Path, cfg: dict, jobs: int, scheduler: str | None = None) -> dict[str, list]:
+    """Every tuning trial of every setting not in ``out``'s store yet: label -> rows."""
+    out.mkdir(parents=True, exist_ok=True)
+    store = TrialStore(out / "tune_trials.jsonl")
+    body, duration = load_robot_params(), float(cfg["duration_s"])
+    keys = {
+        setting_label(s): [
+            (setting_label(s), "trial", float(sigma), trial_seed(float(sigma), int(t)))
+            for sigma in cfg["sigmas"] for t in cfg["tuning_trials"]
+        ]
+        for s in cfg["settings"]
+    }  # fmt: skip
+    overrides = {setting_label(s): setting_overrides(s) for s in cfg["settings"]}
+    tasks = {
+        k: (trial_task, (body, k[2], k[3], PAPER_GOAL_M, duration, overrides[label]))
+        for label, ks in keys.items() for k in ks
+    }  # fmt: skip
+    with executor(jobs, scheduler) as pool:
+        run_tasks(pool, tasks, store)
+    return {label: [store.rows[k] for k in ks] for label, ks in keys.items()}
+
+
+def table(cfg: dict, rows_by_label: dict[str, list]) -> list[dict]:
+    """One row per setting and sigma: its values, trials, average and minimum distance
+    with standard errors (m), median switches."""
+    from hopper_asm.asm_params import asm_params
+
+    out = []
+    for s in cfg["settings"]:
+        p = asm_params(**setting_overrides(s))  # the defaults filled in
+        for sigma, st in sigma_stats(rows_by_label[setting_label(s)]).items():
+            out.append({
+                "setting": setting_label(s), "bearing_a_min": float(p["bearing_a_min"]),
+                "k": float(p["k"]), "sigma": sigma, "trials": st.trials,
+                "avg_m": st.avg_m, "avg_se_m": st.avg_se_m, "min_m": st.min_m,
+                "min_se_m": st.min_se_m, "switches_median": st.switches_median,
+            })  # fmt: skip
+    return out
+
+
+def chosen_params(cfg: dict, row: dict) -> dict:
+    """A ``hopper-demo --params`` file's contents for the chosen row's setting."""
+    setting = next(s for s in cfg["settings"] if setting_label(s) == row["setting"])
+    return {"asm": setting_overrides(setting)}
+
+
+def choose(tab: list[dict]) -> dict:
+    """The config's rule: the lowest average distance; averages within ``TIE_M`` of it
+    go to the lowest minimum distance."""
+    best = min(r["avg_m"] for r in tab)
+    return min((r for r in tab if r["avg_m"] - best <= TIE_M), key=lambda r: r["min_m"])
