@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from hopper_sim.science.bearing.cli import main
 from hopper_sim.science.bearing.compare import campaign_table
@@ -78,3 +79,54 @@ def test_compare_refuses_a_bad_pair_in_one_line_before_writing(bad, tmp_path, ca
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "--curve" in err
     assert not (tmp_path / "out").exists()
+
+
+def tune_config(tmp_path, **over):
+    cfg = {"settings": [{"bearing_a_min": 0.0}, {"bearing_a_min": 0.5, "k": 2.0}],
+           "sigmas": [150.0], "tuning_trials": [1000, 1001], "duration_s": 1.0} | over  # fmt: skip
+    path = tmp_path / "tune.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+@pytest.mark.parametrize(
+    "over, says",
+    [
+        ({"tuning_trials": [1000, 7]}, "held-out"),  # trial 7 is the campaign's
+        ({"settings": [{"bearing_a_min": 2.0}]}, "bearing_a_min"),
+    ],  # fmt: skip
+)
+def test_tune_refuses_held_out_trials_and_bad_settings_in_one_line(over, says, tmp_path, capsys):
+    out = tmp_path / "out"
+    code = main(["tune", "--out", str(out), "--config", str(tune_config(tmp_path, **over))])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and says in err[0], err
+    assert not out.exists()
+
+
+def test_tune_chooses_the_lowest_average_and_a_tie_by_the_minimum():
+    from hopper_sim.science.bearing.tune import choose
+
+    tab = [{"setting": "a", "avg_m": 1.20, "min_m": 0.9},
+           {"setting": "b", "avg_m": 1.2005, "min_m": 0.5},  # within 1 mm: a tie
+           {"setting": "c", "avg_m": 1.30, "min_m": 0.1}]  # fmt: skip
+    assert choose(tab)["setting"] == "b"
+    assert choose(tab[:1] + tab[2:])["setting"] == "a"
+
+
+def test_tune_runs_each_setting_on_its_trials_and_resumes_running_nothing(tmp_path, capsys):
+    """Two settings x one sigma x two 1 s trials: a row each, the choice's --params file
+    (the bearing activity with its values), and a second run re-runs nothing."""
+    cfg, out = tune_config(tmp_path), tmp_path / "out"
+    assert main(["tune", "--out", str(out), "--config", str(cfg), "--jobs", "1"]) == 0
+    tab = list(csv.DictReader(open(out / "tune.csv")))
+    assert [(float(r["bearing_a_min"]), float(r["k"]), int(r["trials"])) for r in tab] == [
+        (0.0, 1.0, 2), (0.5, 2.0, 2)]  # fmt: skip
+    chosen = yaml.safe_load((out / "chosen_params.yaml").read_text())
+    assert chosen["asm"]["activity"] == "bearing"
+    assert chosen["asm"]["bearing_a_min"] in (0.0, 0.5)
+    lines = (out / "tune_trials.jsonl").read_text().splitlines()
+    assert len(lines) == 4
+    assert main(["tune", "--out", str(out), "--config", str(cfg), "--jobs", "1"]) == 0
+    assert (out / "tune_trials.jsonl").read_text().splitlines() == lines
+    assert "chosen: a_min" in capsys.readouterr().out
