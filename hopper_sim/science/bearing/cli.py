@@ -12,8 +12,9 @@
     (``DIR/comparison.csv``, ``compare``).
 ``hopper-bearing tune --out DIR [--config FILE] [--jobs 2]``
     ``bearing_a_min`` and k on tuning seeds of their own (``config/bearing_tune.yaml``,
-    ``tune``): ``DIR/tune.csv`` (a row per setting and sigma), the choice by the config's
-    rule and ``DIR/chosen_params.yaml``, the ``--params`` file of its held-out check.
+    ``tune``): ``DIR/tune.csv`` (a row per setting and sigma) and ``DIR/tune.png`` (its
+    curves), the choice by the config's rule and ``DIR/chosen_params.yaml``, the
+    ``--params`` file of its held-out check.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
 
 PROG = "hopper-bearing"
+TUNE_TITLE = "The bearing activity's settings on tuning seeds (config/bearing_tune.yaml)"
 
 
 def cmd_gaits(args) -> int:
@@ -101,10 +103,18 @@ def cmd_tune(args) -> int:
     import yaml
 
     from hopper_sim.science.bearing import tune as tn
+    from hopper_sim.science.bearing.compare import plot_curves
+    from hopper_sim.science.noise.curve import default_gain
 
     cfg = tn.load_config(args.config)
     tab = tn.table(cfg, tn.run(args.out, cfg, args.jobs, args.dask_scheduler))
     write_rows(args.out / "tune.csv", tab)
+    curves = {
+        f"a_min {rs[0]['bearing_a_min']:g}, k {rs[0]['k']:g}": rs
+        for rs in ([r for r in tab if r["setting"] == lab] for lab in dict.fromkeys(
+            r["setting"] for r in tab))
+    }  # fmt: skip
+    plot_curves(args.out / "tune.png", curves, default_gain(), TUNE_TITLE)
     for r in tab:
         print(
             f"a_min {r['bearing_a_min']:g}, k {r['k']:g}, sigma {r['sigma']:g}: average "

@@ -65,10 +65,19 @@ def campaign_table(label: str, rows: list[dict], near_m: float = NEAR_M) -> list
     return out
 
 
-def plot_curves(path: Path, curves: dict[str, list[dict]], gain: float) -> None:
+COLORS = ("C0", "C3", "C2", "C1", "C4", "C5", "C6", "C7", "C8", "C9")
+TWO_ACTIVITIES = "Fig. 9 for two activities: the goal's bearing (Sec. 5) and k/d (Eq. 14)"
+
+
+def plot_curves(
+    path: Path, curves: dict[str, list[dict]], gain: float, title: str = TWO_ACTIVITIES
+) -> None:
     """Fig. 9's average and minimum distance (mean +- standard error) over sigma, one
-    line per activity (``curves``: label -> ``noise.curve.table`` rows), the paper's four
-    sigmas marked; the axis is the paper's sigma under the noise gain ``gain``."""
+    line per activity or setting (``curves``: label -> ``noise.curve.table`` rows, up to
+    ``len(COLORS)``), the paper's four sigmas marked; the axis is the paper's sigma under
+    the noise gain ``gain``."""
+    if len(curves) > len(COLORS):
+        raise ValueError(f"{len(curves)} curves: at most {len(COLORS)} in one figure")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -77,14 +86,14 @@ def plot_curves(path: Path, curves: dict[str, list[dict]], gain: float) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0), sharey=True)
     for ax, key, what in ((axes[0], "avg_m", "average distance"),
                           (axes[1], "min_m", "minimum distance")):  # fmt: skip
-        for (label, tab), c in zip(curves.items(), ("C0", "C3", "C2", "C1"), strict=False):
+        for (label, tab), c in zip(curves.items(), COLORS, strict=False):
             n = int(min(r["trials"] for r in tab))
             draw(ax, tab, key, f"{label} ({n} trials a point)", c)
         sigma_axis(ax, gain)
         ax.set_title(what)
     axes[0].set_ylabel("distance to the goal (m)")
     axes[0].legend(fontsize=8)
-    fig.suptitle("Fig. 9 for two activities: the goal's bearing (Sec. 5) and k/d (Eq. 14)")
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
