@@ -36,8 +36,8 @@ from hopper_sim.launch.trial_runner import TIMING_FILE
 SIGMAS = (50.0, 100.0, 150.0, 200.0)  # the paper's campaign in small: 4 sigmas x 2 trials x 250 s
 # The bare core's runs around the campaign, sim s each (~6-10 s of wall time here). Why
 # this long: the core's speed wanders within seconds on this VM (11.4-21.1x over five
-# 30 s runs in one process, back to back), so a 30 s run before the campaign and one
-# after it gave floors 1.4x apart in one run.
+# 30 s runs in one process, back to back), and a 30 s run before the campaign and one
+# after it came out 1.4x apart in one bench.
 CORE_SIM_S = 120.0
 # Untimed, before the first of them: a fresh process's first core run was the slowest of
 # its runs in three benches of three (12.2-12.3x against 16.9-21.1x after the campaign).
@@ -106,13 +106,12 @@ def own_physics(run: dict) -> str:
     they ran (the stepping and the state reads of ``HopperSimulator.advance``, what the
     bare core times too, but its readings): the same moments as the campaign, so the
     VM's drift between the core's runs and the campaign is not in it."""
-    n, jobs, wall = len(run["physics_s"]), run["jobs"], run["wall_s"]
-    own = sum(run["physics_s"]) / jobs
+    n, jobs, total = len(run["physics_s"]), run["jobs"], sum(run["physics_s"])
+    loops = sum(o.get("phases_s", {}).get("trial_loop_s", 0.0) for o in run["outcomes"])
     return (
         f"  its trials' own physics time ({n} trials, their simulators' physics_s): "
-        f"{sum(run['physics_s']):.1f} s / {jobs} = {own:.1f} s; campaign / it = "
-        f"{wall / own:.2f}; the trial loops / it = "
-        f"{sum(o['phases_s'].get('trial_loop_s', 0.0) for o in run['outcomes']) / (own * jobs):.2f}"
+        f"{total:.1f} s / {jobs} = {total / jobs:.1f} s; campaign / it = "
+        f"{run['wall_s'] * jobs / total:.2f}; the trial loops / it = {loops / total:.2f}"
     )
 
 

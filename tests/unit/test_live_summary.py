@@ -17,7 +17,7 @@ from geometry_msgs.msg import PoseStamped
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
 from hopper_sim.analysis.cli import analyse
 from hopper_sim.analysis.trials import SERIES_FILE, load_trial, summary_row
-from hopper_sim.bench.sweep import PHASES, breakdown
+from hopper_sim.bench.sweep import PHASES, breakdown, own_physics
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Phase
 from hopper_sim.launch.live_summary import KEEP, summarise, trial_from_records
@@ -172,6 +172,16 @@ def test_the_breakdown_of_a_campaign_shares_its_worker_time():
     assert shares["analysis at the end"] == pytest.approx(2.0 / 50.5)
     assert shares["exit"] == pytest.approx(0.5 / 50.5)
     assert sum(shares.values()) == pytest.approx(1.0) and 0 < shares["idle"] < 0.1
+
+
+def test_the_campaign_against_its_trials_own_physics_time():
+    """Two workers, trials with 10 and 12 s of physics in loops of 11 and 13 s, a 14 s
+    campaign: 14 / (22 / 2) and 24 / 22."""
+    run = {"physics_s": [10.0, 12.0], "jobs": 2, "wall_s": 14.0,
+           "outcomes": [{"phases_s": {"trial_loop_s": 11.0}},
+                        {"phases_s": {"trial_loop_s": 13.0}}, {"status": "failed"}]}  # fmt: skip
+    line = own_physics(run)
+    assert "22.0 s / 2 = 11.0 s; campaign / it = 1.27; the trial loops / it = 1.09" in line
 
 
 def test_a_stored_row_is_used_again_only_if_this_code_writes_the_same_one():
