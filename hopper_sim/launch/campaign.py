@@ -45,7 +45,13 @@ from hopper_sim.launch.trial_runner import (
     prepare_run,
     share_sim_values,
 )
-from hopper_sim.launch.worker_client import WORKER_LOGS, ComposedWorker, WorkerGone, WorkerSlots
+from hopper_sim.launch.worker_client import (
+    STOP_TIMEOUT_S,
+    WORKER_LOGS,
+    ComposedWorker,
+    WorkerGone,
+    WorkerSlots,
+)
 from hopper_sim.recording.bag import check
 
 OUTCOME_FILE = "outcome.yaml"
@@ -236,6 +242,23 @@ def graph_phases(run_dir: Path, graph_s: float) -> dict[str, float]:
     return {"startup_s": graph_s - settle - loop, "settle_s": settle, "trial_loop_s": loop}
 
 
+# A worker's reply to a trial is waited for at most its graph's start-up time, its sim
+# time at this real-time factor and the close and check after it: a hung trial fails
+# alone and its worker is stopped by pid, where it held its campaign for ever. Why this
+# low: composed trials ran at 6-22x real time here (the slowest day's 6x), at ~0.4x
+# under callgrind's instrumentation; the deadline is for a trial that stopped, never
+# for a slow one.
+TRIAL_MIN_RTF = 0.05
+AFTER_TRIAL_S = 120.0  # its close, the bag check, the summary and Fig. 8 (~1 s here)
+
+
+def reply_deadline_s(job: Job) -> float:
+    """How long a worker's reply to ``job``'s trial is waited for (s)."""
+    sim = node_params("sim", job.overrides.get("sim"))
+    before = sim["startup_timeout_s"] + (sim["gravity_ramp_s"] + sim["settle_s"]) / TRIAL_MIN_RTF
+    return before + sim["duration_s"] / TRIAL_MIN_RTF + STOP_TIMEOUT_S + AFTER_TRIAL_S
+
+
 def run_job_in_worker(
     job: Job, run_dir: Path, slots: WorkerSlots, stop: threading.Event, figure: Path | None
 ) -> dict:
@@ -263,13 +286,13 @@ def run_job_in_worker(
         outcome["log_tail"] = str(gone)
         return _write_outcome(run_dir, outcome, {}, t0)
     try:
-        reply = worker.run(request, poll)
+        reply = worker.run(request, poll, reply_deadline_s(job))
     except Stopped:
         slots.discard(worker)  # mid-trial: stopped by pid, its bag closed
         raise
     except WorkerGone as gone:
-        slots.discard(worker)
-        reply = {"code": gone.code, "stopped": False, "phases": {}, "gone": True}
+        slots.discard(worker)  # died, or hung past its deadline: stopped by pid
+        reply = {"code": gone.code, "stopped": False, "phases": {}, "gone": str(gone)}
     if reply.get("exiting"):  # a signal reached the worker alone: it is on its way out
         slots.discard(worker)
     phases = dict(reply["phases"])
@@ -277,7 +300,8 @@ def run_job_in_worker(
         phases["worker_start_s"] = worker.start_s
     outcome = worker_outcome(job, reply, started, worker)
     if outcome["status"] == Status.FAILED.value:
-        log = worker.log_tail(10) if reply.get("gone") else _log_tail(run_dir, 10)
+        gone = reply.get("gone")
+        log = f"{gone}\n{worker.log_tail(10)}" if gone else _log_tail(run_dir, 10)
         outcome["log_tail"] = log
     return _write_outcome(run_dir, outcome, phases, t0)
 

@@ -65,9 +65,13 @@ class ComposedWorker:
     def log_tail(self, lines: int = 10) -> str:
         return self.node.log_tail(lines)
 
-    def run(self, request: dict, poll: Callable[[], None] | None = None) -> dict:
-        """Send a trial's request and wait for its reply; ``poll()`` is called a few times
-        a second meanwhile (it raises to stop waiting: the caller then stops the worker)."""
+    def run(
+        self, request: dict, poll: Callable[[], None] | None = None, deadline_s: float | None = None
+    ) -> dict:
+        """Send a trial's request and wait for its reply, at most ``deadline_s`` (s; None:
+        for ever, then WorkerGone: the caller stops the worker); ``poll()`` is called a
+        few times a second meanwhile (it raises to stop waiting: the caller then stops
+        the worker)."""
         if poll is not None:
             poll()  # not a trial started only to be stopped
         try:
@@ -77,12 +81,15 @@ class ComposedWorker:
             raise WorkerGone(self.node.popen.poll(), f"{self.name} is gone") from None
         self.trials += 1
         self._busy = True  # until its reply: a stop then ends its trial by signal
-        reply = self._reply(poll, None)
+        reply = self._reply(poll, deadline_s, "gave no reply")
         self._busy = False
         return reply
 
-    def _reply(self, poll: Callable[[], None] | None, timeout_s: float | None) -> dict:
-        """The next line the worker writes, as JSON."""
+    def _reply(
+        self, poll: Callable[[], None] | None, timeout_s: float | None, late: str = "did not start"
+    ) -> dict:
+        """The next line the worker writes, as JSON (WorkerGone: it ``late`` within
+        ``timeout_s``)."""
         fd = self.node.popen.stdout.fileno()
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while b"\n" not in self._buf:
@@ -95,7 +102,7 @@ class ComposedWorker:
                     raise WorkerGone(code, f"{self.name} exited with {code}")
                 self._buf += chunk
             elif deadline is not None and time.monotonic() > deadline:
-                raise WorkerGone(None, f"{self.name} did not start in {timeout_s:g} s")
+                raise WorkerGone(None, f"{self.name} {late} within {timeout_s:g} s")
         line, _, self._buf = self._buf.partition(b"\n")
         return json.loads(line)
 
