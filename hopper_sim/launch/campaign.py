@@ -172,22 +172,28 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
     if run_dir.exists():
         shutil.rmtree(run_dir)  # an incomplete earlier attempt
     trial = TrialGraph(job_spec(job, run_dir))
+    limit_s = trial_deadline_s(job)
+    deadline = time.monotonic() + limit_s
 
     def poll():
         if stop is not None and stop.is_set():
             raise Stopped(job.name)
+        if time.monotonic() > deadline:
+            raise TrialLate(f"{job.name} did not end within {limit_s:g} s")
 
-    t1 = time.monotonic()
+    t1, late = time.monotonic(), ""
     try:
         trial.start()
         result = trial.wait(poll)
+    except TrialLate as e:  # its graph is stopped by pid below, the trial failed
+        result, late = Outcome(Status.FAILED, trial.clock_process), f"{e}\n"
     finally:
         codes = trial.stop()
     phases = graph_phases(run_dir, time.monotonic() - t1)
     outcome = _outcome(job, result, codes, started)
     if result.status is Status.FAILED:
         node = next(n for n in trial.graph.nodes if n.name == result.node)
-        outcome["log_tail"] = node.log_tail(10)
+        outcome["log_tail"] = late + node.log_tail(10)
     elif trial.spec.record:
         t2 = time.monotonic()
         outcome["bag_check"] = check(run_dir).verdict.value
@@ -242,18 +248,22 @@ def graph_phases(run_dir: Path, graph_s: float) -> dict[str, float]:
     return {"startup_s": graph_s - settle - loop, "settle_s": settle, "trial_loop_s": loop}
 
 
-# A worker's reply to a trial is waited for at most its graph's start-up time, its sim
-# time at this real-time factor and the close and check after it: a hung trial fails
-# alone and its worker is stopped by pid, where it held its campaign for ever. Why this
-# low: composed trials ran at 6-22x real time here (the slowest day's 6x), at ~0.4x
-# under callgrind's instrumentation; the deadline is for a trial that stopped, never
-# for a slow one.
+# A trial (its graph's processes, or a worker's reply) is waited for at most its graph's
+# start-up time, its settle and sim time at this real-time factor and the close and
+# check after it: a hung trial fails alone, stopped by pid, where it held its campaign
+# for ever. Why this low: trials ran at 6-22x real time here composed (the slowest day's
+# 6x), 2-4x as processes, ~0.4x under callgrind's instrumentation; the deadline is for a
+# trial that stopped, never for a slow one.
 TRIAL_MIN_RTF = 0.05
 AFTER_TRIAL_S = 120.0  # its close, the bag check, the summary and Fig. 8 (~1 s here)
 
 
-def reply_deadline_s(job: Job) -> float:
-    """How long a worker's reply to ``job``'s trial is waited for (s)."""
+class TrialLate(Exception):
+    """A trial did not end by its deadline (``trial_deadline_s``)."""
+
+
+def trial_deadline_s(job: Job) -> float:
+    """How long ``job``'s trial is waited for (s)."""
     sim = node_params("sim", job.overrides.get("sim"))
     before = sim["startup_timeout_s"] + (sim["gravity_ramp_s"] + sim["settle_s"]) / TRIAL_MIN_RTF
     return before + sim["duration_s"] / TRIAL_MIN_RTF + STOP_TIMEOUT_S + AFTER_TRIAL_S
@@ -286,7 +296,7 @@ def run_job_in_worker(
         outcome["log_tail"] = str(gone)
         return _write_outcome(run_dir, outcome, {}, t0)
     try:
-        reply = worker.run(request, poll, reply_deadline_s(job))
+        reply = worker.run(request, poll, trial_deadline_s(job))
     except Stopped:
         slots.discard(worker)  # mid-trial: stopped by pid, its bag closed
         raise

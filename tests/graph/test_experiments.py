@@ -247,29 +247,36 @@ def test_a_worker_killed_mid_trial_fails_that_trial_alone(tmp_path):
     assert second["bag_check"] == "ok" and second["ran_on"]["process"] != worker
 
 
-def test_a_trial_past_its_reply_deadline_fails_alone_and_its_worker_is_stopped(
-    tmp_path, monkeypatch
+@pytest.mark.parametrize(
+    "composition, says",
+    [
+        ("composed", "worker0 gave no reply within 3 s"),  # in a campaign's worker
+        ("processes", "run0 did not end within 3 s"),
+    ],  # fmt: skip
+)
+def test_a_trial_past_its_deadline_fails_alone_stopped_by_pid(
+    composition, says, tmp_path, monkeypatch
 ):
-    """A worker whose reply does not come by its deadline (here 3 s for a 250 s trial)
-    is stopped by pid and its trial failed, saying why; the next trial runs on a new
-    worker and finishes; the campaign leaves nothing running. The deadline itself is
-    generous: a 250 s trial's is over an hour."""
+    """A trial that does not end by its deadline (here 3 s for a 250 s trial) is stopped
+    by pid (its worker, or its graph's processes) and fails, its outcome saying why; the
+    next trial runs and finishes (composed: on a new worker); the campaign leaves nothing
+    running. The deadline itself is generous: a 250 s trial's is over an hour."""
     from hopper_sim.common.contract import Composition
     from hopper_sim.launch import campaign as cp
 
     specs = ((0, 250.0), (1, 2.0))
     jobs = [cp.Job(f"run{k}", "asm", {"asm": {"seed": k}, "sim": {"duration_s": d}},
-                   composition=Composition.COMPOSED) for k, d in specs]  # fmt: skip
-    assert cp.reply_deadline_s(jobs[0]) > 3600.0
-    monkeypatch.setattr(cp, "reply_deadline_s", lambda job: 3.0 if job.name == "run0" else 300.0)
+                   composition=Composition(composition)) for k, d in specs]  # fmt: skip
+    assert cp.trial_deadline_s(jobs[0]) > 3600.0
+    monkeypatch.setattr(cp, "trial_deadline_s", lambda job: 3.0 if job.name == "run0" else 300.0)
     before = {k for k in descendants(os.getpid()) if alive(k)}
     done = cp.run_campaign(jobs, tmp_path / "hung", 1)
     assert not [k for k in descendants(os.getpid()) if alive(k) and k not in before]
     first, second = sorted(done, key=lambda o: o["name"])
-    assert first["status"] == "failed", first
-    assert first["log_tail"].startswith("worker0 gave no reply within 3 s"), first["log_tail"]
+    assert first["status"] == "failed" and first["log_tail"].startswith(says), first
     assert second["status"] == "finished" and second["bag_check"] == "ok", second
-    assert second["ran_on"]["process"] != first["ran_on"]["process"]
+    if composition == "composed":
+        assert second["ran_on"]["process"] != first["ran_on"]["process"]
 
 
 def test_characterize_through_the_graph(tmp_path):
