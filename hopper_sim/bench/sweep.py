@@ -39,8 +39,8 @@ SIGMAS = (50.0, 100.0, 150.0, 200.0)  # the paper's campaign in small: 4 sigmas 
 # 30 s runs in one process, back to back), and a 30 s run before the campaign and one
 # after it came out 1.4x apart in one bench.
 CORE_SIM_S = 120.0
-# Untimed, before the first of them: a fresh process's first core run was the slowest of
-# its runs in three benches of three (12.2-12.3x against 16.9-21.1x after the campaign).
+# Untimed, before the first of them: a fresh process's first core run was its slowest in
+# two benches of three (12.2 and 12.3x against 16.9 and 20.9x after the campaign).
 WARM_UP_SIM_S = 30.0
 # phases_s key -> its label, in the order printed
 PHASES = {
