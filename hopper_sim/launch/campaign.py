@@ -251,9 +251,9 @@ def graph_phases(run_dir: Path, graph_s: float) -> dict[str, float]:
 # A trial (its graph's processes, or a worker's reply) is waited for at most its graph's
 # start-up time, its settle and sim time at this real-time factor and the close and
 # check after it: a hung trial fails alone, stopped by pid, where it held its campaign
-# for ever. Why this low: trials ran at 6-22x real time here composed (the slowest day's
-# 6x), 2-4x as processes, ~0.4x under callgrind's instrumentation; the deadline is for a
-# trial that stopped, never for a slow one.
+# for ever. Why this low: composed trials ran at 6-22x real time here (the slowest day's
+# 6x), as three processes at 7-9x, under callgrind's instrumentation at 0.13-0.4x; the
+# deadline is for a trial that stopped, never for a slow one.
 TRIAL_MIN_RTF = 0.05
 AFTER_TRIAL_S = 120.0  # its close, the bag check, the summary and Fig. 8 (~1 s here)
 

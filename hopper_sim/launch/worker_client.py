@@ -68,10 +68,10 @@ class ComposedWorker:
     def run(
         self, request: dict, poll: Callable[[], None] | None = None, deadline_s: float | None = None
     ) -> dict:
-        """Send a trial's request and wait for its reply, at most ``deadline_s`` (s; None:
-        for ever, then WorkerGone: the caller stops the worker); ``poll()`` is called a
-        few times a second meanwhile (it raises to stop waiting: the caller then stops
-        the worker)."""
+        """Send a trial's request and wait for its reply, at most ``deadline_s`` s (None:
+        no limit; past it WorkerGone, and the caller stops the worker); ``poll()`` is
+        called a few times a second meanwhile (it raises to stop waiting: the caller then
+        stops the worker)."""
         if poll is not None:
             poll()  # not a trial started only to be stopped
         try:
