@@ -109,12 +109,7 @@ def cmd_tune(args) -> int:
     cfg = tn.load_config(args.config)
     tab = tn.table(cfg, tn.run(args.out, cfg, args.jobs, args.dask_scheduler))
     write_rows(args.out / "tune.csv", tab)
-    curves = {
-        f"a_min {rs[0]['bearing_a_min']:g}, k {rs[0]['k']:g}": rs
-        for rs in ([r for r in tab if r["setting"] == lab] for lab in dict.fromkeys(
-            r["setting"] for r in tab))
-    }  # fmt: skip
-    plot_curves(args.out / "tune.png", curves, default_gain(), TUNE_TITLE)
+    plot_curves(args.out / "tune.png", tn.curves(tab), default_gain(), TUNE_TITLE)
     for r in tab:
         print(
             f"a_min {r['bearing_a_min']:g}, k {r['k']:g}, sigma {r['sigma']:g}: average "

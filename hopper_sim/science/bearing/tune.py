@@ -4,7 +4,7 @@
 Each setting's trials run on the physics and ASM cores in one loop
 (``goal.trial.asm_trial``, the graph's trials bit for bit), every one kept as it ends
 (``DIR/tune_trials.jsonl``: a stopped tuning resumes re-running nothing). The table is
-one row per setting and sigma (``goal_score.sigma_stats``); the choice is the config's
+one row per setting and sigma (``noise.curve.table``'s columns); the choice is the config's
 rule: the lowest average distance, a tie going to the lower minimum.
 """
 
@@ -15,7 +15,6 @@ from pathlib import Path
 
 import yaml
 
-from hopper_sim.analysis.goal_score import sigma_stats
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
 from hopper_sim.common.param_spec import ParameterError
@@ -23,23 +22,28 @@ from hopper_sim.launch.campaign import trial_seed
 from hopper_sim.science.goal.evaluate import trial_task
 from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
 from hopper_sim.science.goal.trial import PAPER_GOAL_M
+from hopper_sim.science.noise.curve import table as curve_table
 
 CONFIG = contract.REPO_ROOT / "hopper_sim" / "config" / "bearing_tune.yaml"
 TIE_M = 1e-3  # averages this close count as a tie (the minimum decides)
-HELD_OUT = range(20)  # the campaign's trials 0-19: never a tuning trial
 
 
 def load_config(path: Path | None = None) -> dict:
     """The tuning's config, its settings checked against asm_node.yaml's specs
-    (ParameterError) and its trials kept apart from the held-out ones."""
+    (ParameterError) and its trials kept apart from the held-out ones (the goal search's
+    ``held_out_trials``, the campaign's)."""
     from hopper_asm.asm_params import asm_params
+    from hopper_sim.science.goal.candidates import load_config as goal_config
 
     cfg = yaml.safe_load(Path(path or CONFIG).read_text())
     for s in cfg["settings"]:
         asm_params(**setting_overrides(s))
-    shared = set(cfg["tuning_trials"]) & set(HELD_OUT)
+    held_out = goal_config()["seeds"]["held_out_trials"]
+    shared = set(cfg["tuning_trials"]) & set(held_out)
     if shared:
-        raise ParameterError(f"tuning trials {sorted(shared)} are held-out trials (0-19)")
+        raise ParameterError(
+            f"tuning trials {sorted(shared)} are held-out trials ({min(held_out)}-{max(held_out)})"
+        )
     return cfg
 
 
@@ -77,20 +81,25 @@ def run(out: Path, cfg: dict, jobs: int, scheduler: str | None = None) -> dict[s
 
 
 def table(cfg: dict, rows_by_label: dict[str, list]) -> list[dict]:
-    """One row per setting and sigma: its values, trials, average and minimum distance
-    with standard errors (m), median switches."""
+    """One row per setting and sigma: its values and the noise curve's columns
+    (``noise.curve.table``: trials, average and minimum distance with standard errors,
+    median switches, unstable share)."""
     from hopper_asm.asm_params import asm_params
 
     out = []
     for s in cfg["settings"]:
         p = asm_params(**setting_overrides(s))  # the defaults filled in
-        for sigma, st in sigma_stats(rows_by_label[setting_label(s)]).items():
-            out.append({
-                "setting": setting_label(s), "bearing_a_min": float(p["bearing_a_min"]),
-                "k": float(p["k"]), "sigma": sigma, "trials": st.trials,
-                "avg_m": st.avg_m, "avg_se_m": st.avg_se_m, "min_m": st.min_m,
-                "min_se_m": st.min_se_m, "switches_median": st.switches_median,
-            })  # fmt: skip
+        values = {"setting": setting_label(s), "bearing_a_min": float(p["bearing_a_min"]),
+                  "k": float(p["k"])}  # fmt: skip
+        out += [values | r for r in curve_table(rows_by_label[setting_label(s)])]
+    return out
+
+
+def curves(tab: list[dict]) -> dict[str, list[dict]]:
+    """``table``'s rows as one curve per setting, labelled by its values."""
+    out: dict[str, list[dict]] = {}
+    for r in tab:
+        out.setdefault(f"a_min {r['bearing_a_min']:g}, k {r['k']:g}", []).append(r)
     return out
 
 
