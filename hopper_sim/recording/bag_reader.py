@@ -270,11 +270,8 @@ def _read_file(path: Path, report: ReadReport) -> Iterator[BagMessage]:
                 fh, emit_chunks=True, validate_crcs=True, record_size_limit=RECORD_SIZE_LIMIT
             )
             for rec in _records(reader):
-                # a chunk's message comes as (channel id, log time, data): the most of them
-                if type(rec) is tuple or isinstance(rec, Message):
-                    cid, log_time, data = (
-                        rec if type(rec) is tuple else (rec.channel_id, rec.log_time, rec.data)
-                    )
+                if type(rec) is tuple:  # a message: (channel id, log time, data)
+                    cid, log_time, data = rec
                     topic = topics.get(cid)
                     if topic is None:
                         raise BagError(f"message on unknown channel {cid}")
@@ -320,10 +317,13 @@ class _StreamReader(StreamReader):
 
 
 def _records(reader: StreamReader) -> Iterator:
-    """The reader's records, each chunk's records in its place (``_chunk_records``)."""
+    """The reader's records, each chunk's records in its place (``_chunk_records``); every
+    message, in a chunk or not, as (channel id, log time, data)."""
     for rec in reader.records:
         if isinstance(rec, Chunk):
             yield from _chunk_records(rec)
+        elif isinstance(rec, Message):  # outside a chunk (an unchunked MCAP file)
+            yield rec.channel_id, rec.log_time, rec.data
         else:
             yield rec
 

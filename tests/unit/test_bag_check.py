@@ -371,3 +371,26 @@ def test_the_tolerant_readers_warn_of_a_damaged_metadata_yaml_in_one_line(
     assert len(warnings) == 1 and "metadata.yaml" in err, err
     assert warnings[0].startswith(f"{reader}: warning: {run / 'metadata.yaml'}: "), err
     assert warnings[0].endswith("; read the MCAP files directly"), err
+
+
+@pytest.mark.parametrize("chunked", [False, True])
+def test_messages_read_alike_in_a_chunk_or_outside_one(chunked, tmp_path):
+    """An MCAP file written without chunks (another writer's) reads as a chunked one: the
+    same topics, log times and bytes, complete."""
+    from mcap.writer import Writer
+
+    from hopper_sim.recording.bag_reader import ReadReport, read_bag
+
+    path = tmp_path / "bag_0.mcap"
+    with open(path, "wb") as fh:
+        w = Writer(fh, use_chunking=chunked)
+        w.start(profile="ros2")
+        sid = w.register_schema("std_msgs/msg/String", "ros2msg", b"string data")
+        cid = w.register_channel("/t", "cdr", sid)
+        for i in range(3):
+            w.add_message(cid, log_time=i, data=bytes([i]), publish_time=i)
+        w.finish()
+    report = ReadReport()
+    got = [(m.topic.name, m.log_time_ns, m.data) for m in read_bag(path, report)]
+    assert got == [("/t", i, bytes([i])) for i in range(3)]
+    assert report.complete and report.messages == 3 and report.topic_counts["/t"] == 3
