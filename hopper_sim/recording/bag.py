@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import enum
 import shutil
-import struct
 import sys
 from collections import Counter
 from dataclasses import dataclass, field
@@ -29,7 +28,14 @@ import yaml
 from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import ExitCode
-from hopper_sim.recording.bag_reader import BagError, ReadReport, bag_files, load_yaml, read_bag
+from hopper_sim.recording.bag_reader import (
+    BagError,
+    ReadReport,
+    bag_files,
+    load_yaml,
+    read_bag,
+    tally_bag,
+)
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
 PROG = "hopper-bag"
@@ -104,31 +110,18 @@ def _scan(path: str | Path) -> tuple[ReadReport, Counter, dict]:
     the log time furthest from its message's sim stamp (``STAMPED``): (|offset| ns,
     topic, stamp ns, log time ns), or None."""
     report = ReadReport()
-    counts: Counter = Counter()
-    extent: dict = {"start_ns": None, "end_ns": None, "qos": {}, "clock_off": None}
-    for m in read_bag(path, report):
-        counts[(m.topic.name, m.topic.type)] += 1
-        if extent["start_ns"] is None:
-            extent["start_ns"] = m.log_time_ns
-        extent["end_ns"] = m.log_time_ns
-        if m.topic.name not in extent["qos"]:  # parsed once per topic, not per message
-            extent["qos"][m.topic.name] = _qos_words(m.topic.offered_qos_profiles)
-        if m.topic.name in STAMPED:
-            stamp = _stamp_ns(m.data)
-            off = None if stamp is None else (abs(m.log_time_ns - stamp), m.topic.name)
-            if off is not None and (extent["clock_off"] is None or off > extent["clock_off"][:2]):
-                extent["clock_off"] = (*off, stamp, m.log_time_ns)
-    return report, counts, extent
-
-
-def _stamp_ns(data: bytes) -> int | None:
-    """The stamp leading a CDR message (a header's or /clock's ``builtin_interfaces/Time``),
-    ns; None if too short to hold one."""
-    if len(data) < 12:
-        return None
-    order = "<" if data[1] & 1 else ">"  # the encapsulation: CDR little or big endian
-    sec, nsec = struct.unpack_from(order + "iI", data, 4)
-    return sec * 10**9 + nsec
+    tally = tally_bag(path, STAMPED, report)
+    extent = {
+        "start_ns": tally.start_ns,
+        "end_ns": tally.end_ns,
+        "qos": {
+            name: _qos_words(t.offered_qos_profiles)
+            for name, t in tally.topics.items()
+            if any(n == name for n, _ in tally.counts)
+        },
+        "clock_off": tally.furthest,
+    }
+    return report, tally.counts, extent
 
 
 def _qos_words(offered: str) -> str:

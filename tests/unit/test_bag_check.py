@@ -36,10 +36,13 @@ def published(sim: dict = SIM) -> dict[str, int]:
     return want
 
 
-def write_run(run: Path, sim: dict = SIM, jump_from_s: float | None = None) -> Path:
+def write_run(
+    run: Path, sim: dict = SIM, jump_from_s: float | None = None, chunk_every: int = 0
+) -> Path:
     """A run directory as run_demo leaves it, holding exactly what a trial of ``sim``
     publishes, logged at each message's stamp; from ``jump_from_s`` on, logged at a wall
-    clock instead (a recorder whose use_sim_time was switched off)."""
+    clock instead (a recorder whose use_sim_time was switched off); ``chunk_every``: a
+    chunk ended after every so many messages (0: one chunk)."""
     params = run / "params"
     params.mkdir(parents=True)
     doc = {contract.SIM_NODE: {"ros__parameters": sim}}
@@ -52,9 +55,11 @@ def write_run(run: Path, sim: dict = SIM, jump_from_s: float | None = None) -> P
     writer = BagWriter(run, compression="none")
     for topic in want:
         writer.add_topic(TopicInfo(topic, contract.TOPIC_TYPES[topic], definition=""))
-    for t_ns, topic in sorted(msgs):
+    for i, (t_ns, topic) in enumerate(sorted(msgs), 1):
         jumped = jump_from_s is not None and t_ns >= jump_from_s * 1e9
         writer.write(topic, stamped(t_ns), t_ns + JUMP_NS if jumped else t_ns)
+        if chunk_every and i % chunk_every == 0:
+            writer.flush()
     writer.close()
     return run
 
@@ -394,3 +399,44 @@ def test_messages_read_alike_in_a_chunk_or_outside_one(chunked, tmp_path):
     got = [(m.topic.name, m.log_time_ns, m.data) for m in read_bag(path, report)]
     assert got == [("/t", i, bytes([i])) for i in range(3)]
     assert report.complete and report.messages == 3 and report.topic_counts["/t"] == 3
+
+
+def _read_alike(path: Path) -> tuple:
+    """What ``read_bag`` gives of ``path``, in the terms of a ``Tally``: its report,
+    counts per (topic, type), first and last log time, the furthest stamp."""
+    from collections import Counter
+
+    from hopper_sim.recording.bag import STAMPED
+    from hopper_sim.recording.bag_reader import ReadReport, read_bag
+
+    report, counts, times, furthest = ReadReport(), Counter(), [], None
+    for m in read_bag(path, report):
+        counts[(m.topic.name, m.topic.type)] += 1
+        times.append(m.log_time_ns)
+        if m.topic.name in STAMPED:
+            sec, nsec = struct.unpack_from("<iI", m.data, 4)
+            off = (abs(m.log_time_ns - (sec * 10**9 + nsec)), m.topic.name)
+            if furthest is None or off > furthest[:2]:
+                furthest = (*off, sec * 10**9 + nsec, m.log_time_ns)
+    ends = (times[0], times[-1]) if times else (None, None)
+    return report, counts, ends, furthest
+
+
+@pytest.mark.parametrize("damage", [None, truncate, flip])
+def test_a_tally_counts_what_read_bag_gives(tmp_path, damage):
+    """The check's pass (``tally_bag``: messages counted where they lie) finds what
+    reading every message finds: the same report (damage, counts, where it stopped),
+    counts per topic, first and last log time and the stamp furthest from its log time."""
+    from hopper_sim.recording.bag import STAMPED
+    from hopper_sim.recording.bag_reader import ReadReport, tally_bag
+
+    run = write_run(tmp_path / "run", jump_from_s=0.5, chunk_every=40)
+    if damage:
+        damage(run / "run_0.mcap")
+    want_report, counts, ends, furthest = _read_alike(run)
+    report = ReadReport()
+    tally = tally_bag(run, STAMPED, report)
+    assert report == want_report and (damage is None) == report.complete, report.describe()
+    assert tally.counts == counts and sum(counts.values()) == report.messages > 0
+    assert (tally.start_ns, tally.end_ns) == ends and tally.furthest == furthest
+    assert furthest[0] > JUMP_NS / 2 if damage is None else True  # the jump was counted
