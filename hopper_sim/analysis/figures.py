@@ -39,8 +39,7 @@ def preload() -> None:
 
 def fig_trial(trial: Trial, path: Path) -> None:
     """Fig. 8 style: omega(t) with the attractors; xy path with heading arrows every 50 s."""
-    plt = _plt()
-    fig, (ax_w, ax_xy) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, ax_w, ax_xy = _trial_axes()
     t_w, w = (trial.t_w, trial.omega) if trial.omega else (trial.t_cmd, trial.cmd)
     ax_w.plot(t_w, w, lw=0.6, color="tab:blue")
     for a in trial.attractors:
@@ -64,11 +63,34 @@ def fig_trial(trial: Trial, path: Path) -> None:
     ax_xy.plot(0, 0, "ko", ms=4, label="start")
     ax_xy.set(xlabel="x (m)", ylabel="y (m)", aspect="equal")
     ax_xy.legend(loc="best", fontsize=8)
-    # Fixed margins, not tight_layout (which draws the figure once more to measure it):
-    # 0.19 s a figure against 0.30, drawn once per trial of a campaign, the same look.
-    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.12, top=0.93, wspace=0.2)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
+
+
+# Fig. 8's figure, made once a process and emptied for each trial: a new one made its
+# axes' ticks again (0.18-0.21 s a figure against ~0.12; a campaign's worker draws one per
+# trial). The same pixels as a new figure's (tests/unit/test_figures.py).
+_TRIAL_FIGURE: list = []
+
+
+def _trial_axes():
+    """Fig. 8's figure and its two axes, empty: no line, arrow, legend or title left."""
+    if not _TRIAL_FIGURE:
+        fig, (ax_w, ax_xy) = _plt().subplots(1, 2, figsize=(11, 4.2))
+        # Fixed margins, not tight_layout (which draws the figure once more to measure
+        # it): 0.19 s a figure against 0.30, the same look.
+        fig.subplots_adjust(left=0.06, right=0.985, bottom=0.12, top=0.93, wspace=0.2)
+        _TRIAL_FIGURE.extend((fig, ax_w, ax_xy))
+        return fig, ax_w, ax_xy
+    fig, *axes = _TRIAL_FIGURE
+    for ax in axes:
+        for artist in [*ax.lines, *ax.texts]:
+            artist.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        ax.set_title("")
+        ax.relim()
+        ax.autoscale()  # the limits of what is drawn next, as a new axes' are
+    return fig, *axes
 
 
 def _title(trial: Trial) -> str:
