@@ -132,12 +132,15 @@ def run_held_experiment(args, jobs) -> int:
     bar = tqdm(total=len(jobs), desc=args.experiment, unit="run", disable=args.quiet)
     failed = []
     marks = {"started_at_s": time.monotonic()}
+    # on Dask the trials run on its workers, not here: the imports start now
+    imports = IdleImports(len(jobs), len(jobs) + 1 if args.dask_scheduler else args.jobs)
 
     def on_done(outcome):
         if outcome["status"] != Status.FINISHED.value:
             failed.append(outcome)
             tqdm.write(f"{PROG}: {outcome['name']}: {outcome['status']}", file=sys.stderr)
         bar.update(1)
+        imports.one_done()
 
     stop = threading.Event()
 
@@ -147,10 +150,6 @@ def run_held_experiment(args, jobs) -> int:
 
     for sig in contract.STOP_SIGNALS:  # SIGTERM stops the campaign like Ctrl-C
         signal.signal(sig, on_signal)
-    # The analysis's imports (matplotlib: ~1 s) while the trials run: after them, every
-    # worker would wait for them
-    imports = threading.Thread(target=_import_analysis, daemon=True, name="imports")
-    imports.start()
     try:
         outcomes = campaign.run_campaign(
             jobs, args.out, args.jobs, args.dask_scheduler, on_done, stop
@@ -173,6 +172,40 @@ def run_held_experiment(args, jobs) -> int:
         )
         return ExitCode.FAILURE
     return ExitCode.FAILURE if bad else ExitCode.OK
+
+
+class IdleImports:
+    """The analysis's imports (matplotlib: ~0.5 s of CPU) in a thread, started once fewer
+    trials are left than there are workers: a worker is then idle, so its core imports
+    them for nothing. Started with the trials, they took that time from a worker's
+    trial (two workers on two cores); after the trials, the analysis would wait for them.
+
+    Args:
+        trials: the campaign's trials (done ones included: each counts down once).
+        workers: the trials run at a time (``--jobs``).
+    """
+
+    def __init__(self, trials: int, workers: int):
+        self.left, self.workers = trials, workers
+        self.lock = threading.Lock()
+        self.thread = threading.Thread(target=_import_analysis, daemon=True, name="imports")
+        self._start_if_idle()
+
+    def one_done(self) -> None:
+        with self.lock:
+            self.left -= 1
+            self._start_if_idle()
+
+    def _start_if_idle(self) -> None:
+        if self.left < self.workers and self.thread.ident is None:  # ident: started
+            self.thread.start()
+
+    def join(self) -> None:
+        """After the trials: the imports done (started now if no worker was idle)."""
+        with self.lock:
+            if self.thread.ident is None:
+                self.thread.start()
+        self.thread.join()
 
 
 def _import_analysis() -> None:
