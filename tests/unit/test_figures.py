@@ -23,8 +23,7 @@ def a_trial(name: str, turn: float, sigma: float, attractors: list[float]) -> Tr
     heading = turn * t / 250.0
     trial.t_pose, trial.heading = list(t), list(heading)
     trial.xy = [
-        (0.004 * s * math.cos(h), 0.004 * s * math.sin(h))
-        for s, h in zip(t, heading, strict=True)
+        (0.004 * s * math.cos(h), 0.004 * s * math.sin(h)) for s, h in zip(t, heading, strict=True)
     ]
     trial.goal = (1.0, 1.0)
     return trial
