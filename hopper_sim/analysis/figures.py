@@ -6,6 +6,7 @@ characterization) and the grid campaign's figure."""
 from __future__ import annotations
 
 import math
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +39,13 @@ def preload() -> None:
 
 
 def fig_trial(trial: Trial, path: Path) -> None:
-    """Fig. 8 style: omega(t) with the attractors; xy path with heading arrows every 50 s."""
+    """Fig. 8 style: omega(t) with the attractors; xy path with heading arrows every 50 s.
+    Thread-safe: a campaign's threads each draw their trial's (a process a trial)."""
+    with _TRIAL_FIGURE_LOCK:  # one figure a process, and pyplot is not thread-safe
+        _draw_trial(trial, path)
+
+
+def _draw_trial(trial: Trial, path: Path) -> None:
     fig, ax_w, ax_xy = _trial_axes()
     t_w, w = (trial.t_w, trial.omega) if trial.omega else (trial.t_cmd, trial.cmd)
     ax_w.plot(t_w, w, lw=0.6, color="tab:blue")
@@ -70,6 +77,7 @@ def fig_trial(trial: Trial, path: Path) -> None:
 # axes' ticks again (0.18-0.21 s a figure against ~0.12; a campaign's worker draws one per
 # trial). The same pixels as a new figure's (tests/unit/test_figures.py).
 _TRIAL_FIGURE: list = []
+_TRIAL_FIGURE_LOCK = threading.Lock()
 
 
 def _trial_axes():

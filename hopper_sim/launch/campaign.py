@@ -7,9 +7,9 @@ trial after trial: ``launch.composed_worker``), or on a Dask distributed cluster
 directory and returns the run directory's files, which are written here. A trial whose
 run directory holds ``outcome.yaml`` with status finished is complete and is not run
 again (resumable). Each outcome also holds its bag check (done once, as the trial ends),
-the wall time of its phases (``phases_s``: the campaign's breakdown) and, from a worker,
-the trial's summary row. One campaign at a time holds an output directory
-(``hold_out_dir``): a second one into it is refused before it writes.
+the wall time of its phases (``phases_s``: the campaign's breakdown) and the trial's
+summary row, made where it ran (``launch.live_summary``). One campaign at a time holds an
+output directory (``hold_out_dir``): a second one into it is refused before it writes.
 """
 
 from __future__ import annotations
@@ -52,7 +52,6 @@ from hopper_sim.launch.worker_client import (
     WorkerGone,
     WorkerSlots,
 )
-from hopper_sim.recording.bag import check
 
 OUTCOME_FILE = "outcome.yaml"
 # The output directory's lock (its holder's pid inside): kept after the campaign, since
@@ -195,10 +194,17 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
         node = next(n for n in trial.graph.nodes if n.name == result.node)
         outcome["log_tail"] = late + node.log_tail(10)
     elif trial.spec.record:
-        t2 = time.monotonic()
-        outcome["bag_check"] = check(run_dir).verdict.value
-        phases["check_s"] = time.monotonic() - t2
+        from hopper_sim.launch.live_summary import summarise_bag  # its analysis imports
+
+        # checked and summarised here, where the trial ran (a Dask worker, say), as a
+        # composed worker does: the analysis at the end then reads no bag of it
+        outcome |= summarise_bag(run_dir, figure_path(job, run_dir.parent), phases)
     return _write_outcome(run_dir, outcome, phases, t0)
+
+
+def figure_path(job: Job, out: Path) -> Path | None:
+    """Where ``job``'s Fig. 8 goes in the campaign's ``out`` (None: it draws none)."""
+    return out / f"{job.name}_trajectory.png" if job.figure else None
 
 
 def job_spec(job: Job, run_dir: Path) -> TrialSpec:
@@ -361,7 +367,9 @@ def _run_remote(job: Job) -> dict:
         files = {
             str(p.relative_to(run_dir)): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()
         }
-    return {"outcome": outcome, "files": files}
+        figure = figure_path(job, Path(tmp))  # drawn there, beside the run directory
+        drawn = figure.read_bytes() if figure is not None and figure.is_file() else None
+    return {"outcome": outcome, "files": files, "figure": drawn}
 
 
 def run_campaign(
@@ -405,8 +413,7 @@ def _run_campaign(jobs, out, n_jobs, scheduler, on_done, stop, workers) -> list[
     def run(job: Job) -> dict:
         if not workers or job.composition is not Composition.COMPOSED:
             return run_job(job, out / job.name, stop)
-        figure = out / f"{job.name}_trajectory.png" if job.figure else None
-        return run_job_in_worker(job, out / job.name, slots, stop, figure)
+        return run_job_in_worker(job, out / job.name, slots, stop, figure_path(job, out))
 
     try:
         pending = {pool.submit(run, j) for j in todo}
@@ -447,6 +454,8 @@ def _run_dask(jobs: list[Job], out: Path, scheduler: str, on_done) -> list[dict]
                 path = run_dir / rel
                 path.parent.mkdir(parents=True, exist_ok=True)
                 path.write_bytes(data)
+            if res.get("figure") is not None:
+                (out / f"{res['outcome']['name']}_trajectory.png").write_bytes(res["figure"])
             results.append(res["outcome"])
             if on_done:
                 on_done(res["outcome"])

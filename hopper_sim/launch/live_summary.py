@@ -1,6 +1,8 @@
 """A trial's check and summary as its campaign worker ends it (no rclpy): the bag checked
 once (``recording.bag.check``), the trial read from the bytes its recorder wrote
-(``RecorderCore.kept``), not from the bag read back and decoded again.
+(``RecorderCore.kept``), not from the bag read back and decoded again; a trial whose
+recorder ran in a process of its own (``--composition processes``, on Dask) from those
+bytes read back from its bag (``summarise_bag``), where the trial ran.
 
 Why: after a campaign, the analysis read every bag whole and decoded five topics of it
 with the schemas stored in the bag (mcap_ros2's decoders, in Python), one bag after
@@ -31,7 +33,7 @@ from hopper_sim.analysis.trials import (
 )
 from hopper_sim.common import contract
 from hopper_sim.recording.bag import check
-from hopper_sim.recording.bag_reader import ReadReport
+from hopper_sim.recording.bag_reader import ReadReport, read_bag
 from hopper_sim.wire.cdr import HEADER_FIELDS, reader
 
 _STAMP = list(HEADER_FIELDS[:2])
@@ -65,15 +67,39 @@ def summarise(run_dir: Path, records, custom: dict, figure: Path | None, phases:
     """Check the bag of ``run_dir`` and, if the check read it whole, the trial's summary
     row (but the bag's path), its custom data and its Fig. 10 series (``save_series``),
     and Fig. 8 into ``figure``; the wall time of each step into ``phases`` (s)."""
+    out, whole = checked(run_dir, phases)
+    return out | summary(run_dir, records, custom, figure, phases) if whole else out
+
+
+def summarise_bag(run_dir: Path, figure: Path | None, phases: dict) -> dict:
+    """``summarise`` for a trial whose recorder was not in the process: the summary
+    topics and the custom data read back from its bag (the bytes it wrote, in its order;
+    ~0.2 s a 250 s bag), after the check."""
+    out, whole = checked(run_dir, phases)
+    if not whole:
+        return out
+    report, t0 = ReadReport(), time.monotonic()
+    records = [(m.topic.name, m.data) for m in read_bag(run_dir, report) if m.topic.name in KEEP]
+    phases["check_s"] += time.monotonic() - t0  # a read of the bag, as the check's
+    return out | summary(run_dir, records, report.custom_data, figure, phases)
+
+
+def checked(run_dir: Path, phases: dict) -> tuple[dict, bool]:
+    """The check of ``run_dir``'s bag (its time into ``phases``): its verdict (and why,
+    if not ok), and whether it read the bag whole (then a summary can be made)."""
     t0 = time.monotonic()
     result = check(run_dir)
     out: dict = {"bag_check": result.verdict.value}
     if result.verdict.failed or not result.verdict.verified:
         out["bag_check_detail"] = describe_check(result)
+    phases["check_s"] = time.monotonic() - t0
+    return out, result.verdict.read_whole
+
+
+def summary(run_dir: Path, records, custom: dict, figure: Path | None, phases: dict) -> dict:
+    """The trial of ``records`` (``summarise``'s): its summary row, version and custom
+    data; its Fig. 10 series saved, its Fig. 8 drawn into ``figure``."""
     t1 = time.monotonic()
-    phases["check_s"] = t1 - t0
-    if not result.verdict.read_whole:
-        return out
     trial = trial_from_records(run_dir, records, custom)
     row = summary_row(trial)
     del row["bag"]  # the campaign's path to it, which the analysis gives
@@ -85,7 +111,7 @@ def summarise(run_dir: Path, records, custom: dict, figure: Path | None, phases:
 
         fig_trial(trial, Path(figure))
         phases["figure_s"] = time.monotonic() - t2
-    return out | {"summary": row, "summary_version": SUMMARY_VERSION, "custom": dict(custom)}
+    return {"summary": row, "summary_version": SUMMARY_VERSION, "custom": dict(custom)}
 
 
 def describe_check(result) -> str:

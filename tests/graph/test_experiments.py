@@ -161,6 +161,18 @@ def test_noise_sweep_on_a_dask_local_cluster(tmp_path):
         assert ran_on["worker"] in workers, (ran_on, workers)
         rec = yaml.safe_load((run / "params" / f"{contract.RECORDER_NODE}.yaml").read_text())
         assert "hopper-trial-" in rec[contract.RECORDER_NODE]["ros__parameters"]["bag_path"]
+        # checked and summarised there too, Fig. 8 drawn there and brought back with them
+        outcome = yaml.safe_load((run / OUTCOME_FILE).read_text())
+        assert outcome["bag_check"] == "ok" and "summary" in outcome, outcome
+        assert (run / "trial_series.npz").is_file()
+        assert (run.parent / f"{run.name}_trajectory.png").stat().st_size > 10_000
+    from hopper_sim.analysis.cli import analyse
+
+    analyse(tmp_path / "dask", tmp_path / "reread", figures=False)  # the bags read back
+    reread = read_csv(tmp_path / "reread" / "summary.csv")
+    assert [{k: v for k, v in r.items() if k != "bag"} for r in rows] == [
+        {k: v for k, v in r.items() if k != "bag"} for r in reread
+    ]
 
 
 def _rows_but_the_bag(rows: list[dict]) -> list[dict]:
@@ -185,13 +197,19 @@ def test_trials_in_a_long_lived_worker_give_the_summaries_of_a_process_each(tmp_
         job.composition, job.figure = Composition.COMPOSED, True
     old, new = tmp_path / "old", tmp_path / "new"
     before = run_campaign(jobs, old, 2, workers=False)
-    reference = analyse(old, old)
+    # a process a trial summarises it from its bag as it ends, and draws its Fig. 8
+    assert all("summary" in o for o in before), before
+    drawn = [(old / f"{j.name}_trajectory.png").stat().st_size for j in jobs]
+    assert min(drawn) > 10_000
+    from_outcomes = analyse(old, tmp_path / "known", known={old / o["name"]: o for o in before})
+    reference = analyse(old, old)  # every bag read back
     outcomes = run_campaign(jobs, new, 1)
     known = {new / o["name"]: o for o in outcomes}
     assert all("summary" in o for o in outcomes), outcomes
     rows = analyse(new, new, known=known)
     reread = analyse(new, tmp_path / "reread", figures=False)
     assert len(rows) == 2 and _rows_but_the_bag(rows) == _rows_but_the_bag(reference)
+    assert _rows_but_the_bag(from_outcomes) == _rows_but_the_bag(reference)
     assert _rows_but_the_bag(reread) == _rows_but_the_bag(rows)
     assert [r["bag"] for r in rows] == sorted(str(new / j.name) for j in jobs)
     old_csv, new_csv = (read_csv(d / "summary.csv") for d in (old, new))

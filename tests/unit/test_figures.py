@@ -48,3 +48,19 @@ def test_a_kept_figure_draws_what_a_new_one_draws(tmp_path):
     new, again = pixels(tmp_path / "new.png"), pixels(tmp_path / "kept.png")
     assert new.shape == again.shape and np.array_equal(new, again)
     assert not np.array_equal(new, pixels(tmp_path / "first.png"))  # a different trial
+
+
+def test_threads_drawing_at_once_each_get_their_trials_figure(tmp_path):
+    """A campaign's threads (a process a trial) draw their Fig. 8s at the same time: each
+    file is its trial's, as drawn alone."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    trials = [a_trial(f"t{k}", 0.5 * k, 50.0 * (k + 1), [27.5, 42.5]) for k in range(4)]
+    figures._TRIAL_FIGURE.clear()
+    for t in trials:
+        figures.fig_trial(t, tmp_path / f"{t.label}_alone.png")
+    with ThreadPoolExecutor(4) as pool:
+        list(pool.map(lambda t: figures.fig_trial(t, tmp_path / f"{t.label}.png"), trials * 3))
+    for t in trials:
+        alone, together = (pixels(tmp_path / f"{t.label}{s}.png") for s in ("_alone", ""))
+        assert np.array_equal(alone, together), t.label
