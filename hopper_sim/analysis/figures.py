@@ -74,8 +74,8 @@ def _draw_trial(trial: Trial, path: Path) -> None:
 
 
 # Fig. 8's figure, made once a process and emptied for each trial: a new one made its
-# axes' ticks again (0.18-0.21 s a figure against ~0.12; a campaign's worker draws one per
-# trial). The same pixels as a new figure's (tests/unit/test_figures.py).
+# axes' ticks again (0.19-0.21 s a figure against 0.13-0.17; a campaign's worker draws
+# one a trial). The same pixels as a new figure's (tests/unit/test_figures.py).
 _TRIAL_FIGURE: list = []
 _TRIAL_FIGURE_LOCK = threading.Lock()
 
