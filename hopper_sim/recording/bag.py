@@ -111,14 +111,11 @@ def _scan(path: str | Path) -> tuple[ReadReport, Counter, dict]:
     topic, stamp ns, log time ns), or None."""
     report = ReadReport()
     tally = tally_bag(path, STAMPED, report)
+    recorded = {name for name, _type in tally.counts}  # the topics with a message
     extent = {
         "start_ns": tally.start_ns,
         "end_ns": tally.end_ns,
-        "qos": {
-            name: _qos_words(t.offered_qos_profiles)
-            for name, t in tally.topics.items()
-            if any(n == name for n, _ in tally.counts)
-        },
+        "qos": {n: _qos_words(tally.topics[n].offered_qos_profiles) for n in recorded},
         "clock_off": tally.furthest,
     }
     return report, tally.counts, extent

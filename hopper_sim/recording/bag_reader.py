@@ -279,7 +279,7 @@ class Tally:
 def tally_bag(path: str | Path, stamped=(), report: ReadReport | None = None) -> Tally:
     """``read_bag``'s pass over the bag (the same damage found, the same ``report``, the
     metadata.yaml held to the files), every message counted where it lies, not handed
-    over: a check's pass over a 250 s trial's 96,000 messages in ~0.1 s against ~0.3."""
+    over: a check's pass over a 250 s trial's 96,262 messages in 0.17 s against 0.28."""
     report = report if report is not None else ReadReport()
     tally = Tally(frozenset(stamped))
     for _ in read_bag(path, report, tally=tally):
@@ -443,7 +443,7 @@ def _chunk_records(chunk: Chunk, counted: _Counted | None = None) -> Iterator:
 def _counted(data: bytes, size: int, counted: _Counted) -> Iterator:
     """A chunk's messages (its decompressed ``data``) counted where they lie into
     ``counted`` (no slice, no tuple handed on: a 250 s trial's check 0.17 s against
-    0.30), its schemas and channels given; what was counted before any damage stays
+    0.28), its schemas and channels given; what was counted before any damage stays
     counted, as the messages given before it stay given."""
     topics, per_channel, tally = counted.topics, counted.per_channel, counted.tally
     stamped, at = tally.stamped, _RECORD.size + _MESSAGE.size
