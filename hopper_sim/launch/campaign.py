@@ -30,11 +30,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 from hopper_sim.body.robot_params import DEFAULT_ROBOT_YAML
 from hopper_sim.common.contract import COMPOSED_PROCESS, Composition, ExitCode, Outcome, Status
+from hopper_sim.common.seeds import trial_seed
 from hopper_sim.launch.graph import log_path, log_tail
 from hopper_sim.launch.trial_runner import (
     TIMING_FILE,
@@ -119,11 +119,6 @@ def _lock(out: Path) -> int:
     os.ftruncate(fd, 0)
     os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
     return fd
-
-
-def trial_seed(sigma: float, trial: int) -> int:
-    """The ASM seed of trial ``trial`` at noise ``sigma``: any trial can be rerun alone."""
-    return int(np.random.SeedSequence([round(sigma * 1000), int(trial)]).generate_state(1)[0])
 
 
 @dataclass

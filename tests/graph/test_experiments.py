@@ -31,7 +31,8 @@ from process_helpers import (
 
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
-from hopper_sim.launch.campaign import LOCK_FILE, OUTCOME_FILE, trial_seed
+from hopper_sim.common.seeds import trial_seed
+from hopper_sim.launch.campaign import LOCK_FILE, OUTCOME_FILE
 from hopper_sim.recording.bag_reader import read_bag
 
 

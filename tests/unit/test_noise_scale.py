@@ -109,7 +109,7 @@ def test_the_curves_table_reads_summary_rows():
 
 
 def test_a_campaigns_rows_count_as_done_only_for_the_curves_own_trials(tmp_path):
-    from hopper_sim.launch.campaign import trial_seed
+    from hopper_sim.common.seeds import trial_seed
     from hopper_sim.science.goal.store import TrialStore
 
     keys = [("lab", "trial", 50.0, trial_seed(50.0, t)) for t in range(2)]

@@ -18,7 +18,7 @@ from hopper_sim.analysis.goal_score import SIGMAS
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.common.cells import cell
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.calibration.body import body, variant
 from hopper_sim.science.goal.trial import facing_goal
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from hopper_sim.analysis.goal_score import goal_score
 from hopper_sim.body.robot_params import RobotParams
-from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.calibration.statements import load_config as calibration_config
 from hopper_sim.science.calibration.statements import nominal_statements
 from hopper_sim.science.goal.candidates import (

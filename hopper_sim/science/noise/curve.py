@@ -21,7 +21,7 @@ import yaml
 from hopper_sim.analysis.goal_score import SIGMAS, sigma_stats
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.goal.evaluate import trial_task
 from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
 

@@ -33,7 +33,7 @@ import yaml
 from hopper_asm.asm import Asm
 from hopper_asm.asm_params import asm_config
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.launch.campaign import trial_seed
+from hopper_sim.common.seeds import trial_seed
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "noise_scale.yaml"
 STATEMENTS = ("still_8a", "starts_8b", "alternates_8c", "frequent_8d")
