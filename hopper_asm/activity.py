@@ -12,6 +12,9 @@
   angle beta between the current gait's direction of travel and the direction to the goal,
   A = k * (a_min + (1 - a_min) * (1 + cos beta) / 2): k facing the goal, k * a_min facing
   away (docs/paper.md, "Bearing activity").
+- ``constant``: the control of every claim that the feedback guides: A held at one value
+  whatever the robot senses, by default the start's k / d (the first reading's), so the
+  same ASM and noise run without sensing (docs/guidance.md).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ class Activity(enum.Enum):
     K_OVER_D = "k_over_d"
     PROGRESS = "progress"
     BEARING = "bearing"
+    CONSTANT = "constant"
 
 
 class KOverD:
@@ -91,3 +95,22 @@ class Bearing:
         beta = bearing_rad - self.offsets_rad[basin]
         facing = 0.5 * (1.0 + math.cos(beta))  # 1 facing, 0 away
         return self.k * (self.a_min + (1.0 - self.a_min) * facing)
+
+
+class Constant:
+    """A held at ``a`` whatever is sensed; ``a`` = 0: k / d of the first reading (the
+    start's, d floored as ``KOverD``), so the control starts where the feedback does."""
+
+    name = Activity.CONSTANT.value
+    uses_bearing = False
+
+    def __init__(self, k: float, d_floor_m: float, a: float):
+        if not (math.isfinite(a) and a >= 0.0):
+            raise ValueError(f"constant_a must be finite and >= 0, got {a}")
+        self.k, self.d_floor = k, d_floor_m
+        self.a: float | None = a if a > 0.0 else None
+
+    def __call__(self, d_m: float, dt_s: float, bearing_rad=None, basin: int = 0) -> float:
+        if self.a is None:
+            self.a = self.k / max(d_m, self.d_floor)
+        return self.a

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hopper_asm.activity import Activity, Bearing, KOverD, Progress
+from hopper_asm.activity import Activity, Bearing, Constant, KOverD, Progress
 from hopper_asm.native_flow import native_flow
 from hopper_asm.potential import Potential, horner_source
 
@@ -131,6 +131,8 @@ def _activity(cfg: AsmConfig):
         return KOverD(cfg.k, cfg.d_floor_m)
     if kind is Activity.PROGRESS:
         return Progress(cfg.k, cfg.progress_v_ref_m_s, cfg.progress_tau_s, cfg.progress_a_min)
+    if kind is Activity.CONSTANT:
+        return Constant(cfg.k, cfg.d_floor_m, cfg.constant_a)
     return Bearing(
         cfg.k, cfg.bearing_a_min, cfg.bearing_heading_offset_rad, len(cfg.attractors_rad_s)
     )
@@ -161,6 +163,7 @@ class AsmConfig:
     progress_a_min: float
     bearing_a_min: float  # activity 'bearing': A / k facing away from the goal
     bearing_heading_offset_rad: tuple[float, ...]  # 'bearing': each gait's travel direction
+    constant_a: float  # activity 'constant': A held at this value; 0: the start's k / d
 
     @classmethod
     def from_params(cls, p: dict) -> AsmConfig:
@@ -180,6 +183,7 @@ class AsmConfig:
             progress_a_min=p["progress_a_min"],
             bearing_a_min=p["bearing_a_min"],
             bearing_heading_offset_rad=tuple(p["bearing_heading_offset_rad"]),
+            constant_a=p["constant_a"],
         )
 
 

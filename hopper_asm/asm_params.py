@@ -32,6 +32,9 @@ ASM_SPECS = [
         unit="rad",
         help="each attractor's direction of travel from the body's +x (one value: all)",
     ),
+    # activity 'constant' (the control, no sensing): A held at this value; 0 = k / d of the
+    # first reading, the start's
+    Spec("constant_a", float, 0.0, 1e6, help="A held by activity 'constant' (0: the start's k/d)"),
     Spec("command_min_rad_s", float, -1e3, 1e3, unit="rad/s"),
     Spec("command_max_rad_s", float, -1e3, 1e3, unit="rad/s"),
 ]

@@ -10,6 +10,7 @@ hopper_asm:
     initial: "first"              # Sec. 4.2: "omega(t) starts from the bottom of the first attractor"
     noise_model: "held"           # held (eps sampled each control period) | white (README)
     activity: "k_over_d"          # k_over_d (Eq. 14) | progress | bearing (Sec. 5; docs/paper.md)
+                                  # | constant (the control: no sensing; docs/guidance.md)
     d_floor_m: 0.001              # Sec. 4.1: small constant guarding A against d = 0
     seed: 0                       # noise seed (run_demo derives it from sigma and trial)
     progress_v_ref_m_s: 0.01      # activity 'progress': approach speed giving A = k
@@ -19,6 +20,8 @@ hopper_asm:
     # activity 'bearing', [-pi, pi] rad each: every attractor's direction of travel from the
     # body's +x (one value: all); the default body's slow and fast gaits (hopper-bearing gaits)
     bearing_heading_offset_rad: [-0.852, 2.553]
+    constant_a: 0.0               # activity 'constant': A held at this value; 0 = k / d of the
+                                  # first reading (the start's: 1 / |(1, 1)| = 0.707 by default)
     # control_dt_s (the first step's period; later ones from the stamps) and the command
     # limits (command_min_rad_s / command_max_rad_s, the sent commands are clipped to) are
     # the simulator's: control_dt_s, omega_min_rad_s / omega_max_rad_s in

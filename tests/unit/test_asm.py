@@ -134,6 +134,27 @@ def test_progress_activity_rewards_approach():
     assert approaching > 5 * receding
 
 
+def test_constant_activity_holds_the_start_k_over_d_whatever_is_sensed():
+    """The control: A is the first reading's k / d, then blind to the distance."""
+    a = Asm(asm_config(sigma=150.0, activity="constant", k=2.0), rng=5)
+    held = [a.step(d).activity for d in (D0, 0.1, 5.0, 1e-6, 3.0)]
+    assert held == [2.0 / D0] * 5
+    fixed = Asm(asm_config(activity="constant", constant_a=0.25), rng=0)
+    assert [fixed.step(d).activity for d in (D0, 0.2)] == [0.25, 0.25]
+
+
+def test_constant_activity_at_the_start_value_is_the_feedback_at_a_fixed_distance():
+    """Same seed, same A: the omega series are the same bits (the noise is the same draw)."""
+    w_fb, _ = run(150.0, steps=2000, seed=3)
+    w_ct, _ = run(150.0, steps=2000, seed=3, d=0.37, activity="constant", constant_a=1 / D0)
+    assert np.array_equal(w_fb, w_ct)
+
+
+def test_constant_activity_refuses_a_negative_value():
+    with pytest.raises(ParameterError):
+        asm_config(activity="constant", constant_a=-1.0)
+
+
 # ---------------------------------------------------------------- activity 'bearing' (Sec. 5)
 def bearing_asm(seed: int = 0, **kw) -> Asm:
     """An ASM on the bearing activity, its gaits travelling along +x unless ``kw`` says."""
