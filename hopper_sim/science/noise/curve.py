@@ -11,41 +11,16 @@ The curve steers nothing: it is drawn for a body and gain already fixed, on the 
 from __future__ import annotations
 
 import csv
-import hashlib
 import math
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from hopper_sim.analysis.goal_score import SIGMAS, sigma_stats
-from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.goal.evaluate import trial_task
 from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
-
-
-def reading(params_file: Path | None) -> tuple[str, dict, tuple[float, float], dict]:
-    """``(label, body, goal (m), asm overrides)`` of a ``--params`` file (its ``sim``
-    model_file, goal_x_m, goal_y_m and its ``asm`` values; absent: the YAMLs' defaults).
-    The label names the reading: 12 hex digits of the body's, goal's and ASM values'
-    YAML. Everything is checked here, before any trial runs (ParameterError)."""
-    from hopper_asm.asm_params import asm_params
-    from hopper_sim.nodes.sim_params import sim_config
-
-    p = (yaml.safe_load(params_file.read_text()) if params_file else None) or {}
-    sim, asm = (p.get("sim") or {}, p.get("asm") or {}) if isinstance(p, dict) else (0, 0)
-    if not (isinstance(sim, dict) and isinstance(asm, dict)):
-        raise ParameterError(f"{params_file}: not a --params file (sim: and asm: mappings)")
-    asm_params(**asm)
-    cfg = sim_config(**{k: sim[k] for k in ("goal_x_m", "goal_y_m") if k in sim})
-    body = load_robot_params(sim.get("model_file"))
-    text = yaml.safe_dump({"body": body.to_dict(), "goal": [cfg.goal_x_m, cfg.goal_y_m],
-                           "asm": asm}, sort_keys=True)  # fmt: skip
-    label = hashlib.sha1(text.encode()).hexdigest()[:12]
-    return label, body, (cfg.goal_x_m, cfg.goal_y_m), dict(asm)
-
+from hopper_sim.science.reading import reading
 
 SUMMARY_FIELDS = ("unstable", "mean_distance_m", "min_distance_m", "final_distance_m", "switches")
 

@@ -1,0 +1,211 @@
+"""``hopper-guidance``: is the goal approach guided? The distance feedback against its
+own absence, with the goal at bearings all around the start (docs/guidance.md).
+
+``hopper-guidance run --out DIR [--params FILE] [--sigmas 50,100,150,200] [--trials tuning]``
+    Both arms (``trials.Arm``) of the setting a ``hopper-demo --params`` file gives (the
+    defaults without one) on the core loop, every trial kept as it ends in
+    ``DIR/trials.jsonl`` (run again to resume), then the report below.
+``hopper-guidance report DIR [--params FILE] [--sigmas ...] [--trials tuning]``
+    From the stored trials: ``DIR/guidance.csv`` (a row per sigma and goal, and over all
+    goals: both arms' average and minimum distance, the share within 0.3 and 0.5 m at some
+    time and when, the feedback's advantage with its standard error over seeds),
+    ``DIR/polar.png`` (the average distance per goal bearing, both arms) and
+    ``DIR/fig9_guidance.png`` (Fig. 9 over the bearings, both arms).
+``hopper-guidance screen --out DIR [--bodies 64]``
+    The body statements (Fig. 8a's wander, the fast gait's straightness: ``statements``)
+    of the first N bodies of the box's Sobol sequence (``config/guidance.yaml`` ``box``),
+    into ``DIR/screen.csv``.
+``hopper-guidance map --out DIR [--bodies 64] [--top 8] [--sigmas 150] [--seeds 4]``
+    Both arms on the TOP screened bodies nearest to passing (passing first), on the first
+    SEEDS tuning trials: ``DIR/map.csv``, the feedback's advantage over the box.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line, int_in, number_grid
+from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.launch.workers import interruptible
+
+PROG = "hopper-guidance"
+TRIAL_SETS = ("tuning", "check")  # config/guidance.yaml ``trials``
+
+
+def _setting(args):
+    from hopper_sim.science.guidance.config import load_config
+    from hopper_sim.science.reading import reading
+
+    cfg = load_config(args.config)
+    sigmas = args.sigmas or [float(s) for s in cfg["sigmas"]]
+    trials = [int(t) for t in cfg["trials"][args.trials]]
+    return cfg, sigmas, trials, reading(args.params)
+
+
+def cmd_run(args) -> int:
+    cfg, sigmas, trials, (label, body, goal, asm) = _setting(args)  # checked, then physics
+    from hopper_sim.science.goal.store import TrialStore, executor
+    from hopper_sim.science.guidance.run import measure
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    store = TrialStore(args.out / "trials.jsonl")
+    n = [0]
+
+    def progress(_kind):
+        n[0] += 1
+        if n[0] % 10 == 0:
+            print(f"  {n[0]} trials done", flush=True)
+
+    with executor(args.jobs, args.dask_scheduler) as pool:
+        measure(pool, store, label, body, goal, asm, cfg, sigmas, trials, progress)
+    return cmd_report(args)
+
+
+def cmd_report(args) -> int:
+    path = args.out / "trials.jsonl"
+    if not path.is_file():
+        raise ParameterError(f"{path}: no stored trials (run hopper-guidance run first)")
+    cfg, sigmas, trials, (label, _body, goal, _asm) = _setting(args)
+    from hopper_sim.analysis.guidance_figures import plot_fig9, plot_polar
+    from hopper_sim.common.cells import write_rows
+    from hopper_sim.common.seeds import trial_seed
+    from hopper_sim.science.goal.store import TrialStore
+    from hopper_sim.science.guidance.score import lines, table
+    from hopper_sim.science.guidance.trials import bearing_goals
+
+    rows = TrialStore(path).rows
+    tab = [
+        r for s in sigmas for r in table(rows, label, cfg, [s], [trial_seed(s, t) for t in trials])
+    ]
+    if not tab:
+        raise ParameterError(f"{path}: no finished seed of setting {label} on these trials")
+    goals = bearing_goals(goal, int(cfg["bearings"]))
+    write_rows(args.out / "guidance.csv", [{"setting": label, **r} for r in tab])
+    plot_polar(args.out / "polar.png", tab, goals)
+    plot_fig9(args.out / "fig9_guidance.png", tab)
+    print("\n".join(lines(tab, goals, cfg["near_m"])))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _progress(every: int = 10):
+    n = [0]
+
+    def tick(_kind):
+        n[0] += 1
+        if n[0] % every == 0:
+            print(f"  {n[0]} tasks done", flush=True)
+
+    return tick
+
+
+def cmd_screen(args, log=print) -> list[dict]:
+    cfg, _s, _t, (_label, base, _goal, asm) = _setting(args)
+    from hopper_sim.common.cells import write_rows
+    from hopper_sim.science.goal.store import TrialStore, executor
+    from hopper_sim.science.guidance import screen as sc
+
+    found = sc.bodies(base, sc.box_points(cfg, args.bodies))
+    args.out.mkdir(parents=True, exist_ok=True)
+    store = TrialStore(args.out / "screen.jsonl")
+    with executor(args.jobs, args.dask_scheduler) as pool:
+        rows = sc.screen(pool, store, found, cfg, asm, _progress())
+    write_rows(args.out / "screen.csv", rows)
+    n = len(rows)
+    for key in ("slow_wander_holds", "fast_straight_holds"):
+        log(f"{key[:-6]}: {sum(bool(r.get(key)) for r in rows)} of {n} bodies")
+    log(f"both: {len(sc.passing(rows))} of {n} bodies; wrote {args.out / 'screen.csv'}")
+    return rows
+
+
+def cmd_map(args) -> int:
+    from hopper_sim.common.cells import write_rows
+    from hopper_sim.common.seeds import trial_seed
+    from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
+    from hopper_sim.science.guidance import screen as sc
+    from hopper_sim.science.guidance.run import tasks
+    from hopper_sim.science.guidance.score import ALL, table
+
+    rows = cmd_screen(args)
+    cfg, sigmas, trials, (_label, body, goal, asm) = _setting(args)
+    trials = trials[: args.seeds]
+    found = sc.bodies(body, sc.box_points(cfg, args.bodies))
+    chosen = sc.closest(rows, cfg, args.top)
+    store = TrialStore(args.out / "trials.jsonl")
+    todo = {}
+    for r in chosen:  # one task list: the workers never wait for a body's last trials
+        todo.update(tasks(r["cid"], found[r["cid"]][1], goal, asm, cfg, sigmas, trials))
+    with executor(args.jobs, args.dask_scheduler) as pool:
+        run_tasks(pool, todo, store, _progress())
+    out = []
+    for r in chosen:
+        for s in sigmas:
+            seeds = [trial_seed(s, t) for t in trials]
+            for t in table(store.rows, r["cid"], cfg, [s], seeds):
+                if t["goal"] == ALL:
+                    out.append({**r, **t})
+                    print(
+                        f"body {r['index']} ({r['cid']}) sigma {s:g}: advantage "
+                        f"{t['advantage_m']:+.3f} +- {t['advantage_se_m']:.3f} m, feedback "
+                        f"{t['feedback_avg_m']:.3f}, control {t['control_avg_m']:.3f}"
+                    )
+    write_rows(args.out / "map.csv", out)
+    print(f"wrote {args.out / 'map.csv'}")
+    return 0
+
+
+def parse_args(argv):
+    ap = OneLineParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="verb", required=True)
+    verbs = (("run", "run both arms, then report"), ("report", "report stored trials"),
+             ("screen", "the body statements over the box"),
+             ("map", "the screen, then both arms on the bodies nearest to passing"))  # fmt: skip
+    for name, text in verbs:
+        p = sub.add_parser(name, help=text)
+        if name in ("screen", "map"):
+            p.add_argument("--bodies", type=int_in(1, 4096), default=64,
+                           help="the first N points of the box's Sobol sequence (64)")  # fmt: skip
+        if name == "map":
+            p.add_argument("--top", type=int_in(1, 512), default=8,
+                           help="bodies measured, the nearest to passing (8)")  # fmt: skip
+            p.add_argument("--seeds", type=int_in(1, 1000), default=4,
+                           help="the first N trials of the chosen set (4)")  # fmt: skip
+        if name != "report":
+            p.add_argument("--out", type=Path, required=True, help="the results' directory")
+            p.add_argument("--jobs", type=int_in(1, 64), default=2, help="worker processes (2)")
+            p.add_argument("--dask-scheduler", metavar="ADDRESS",
+                           help="run the trials on a Dask cluster instead")  # fmt: skip
+        else:
+            p.add_argument("out", type=Path, help="the results' directory")
+        p.add_argument(
+            "--params",
+            type=Path,
+            default=None,
+            help="a hopper-demo --params file (default: the YAMLs' setting)",
+        )
+        p.add_argument("--config", type=Path, default=None,
+                       help="the measurement's YAML (default: config/guidance.yaml)")  # fmt: skip
+        p.add_argument("--sigmas", type=number_grid(0.0, 1e4), default=None,
+                       help="noise levels (default: the config's, Sec. 4.2's four)")  # fmt: skip
+        p.add_argument("--trials", choices=TRIAL_SETS, default="tuning",
+                       help="the config's trial numbers to run: tuning or the held-out check "
+                       "(default: tuning)")  # fmt: skip
+    return ap.parse_args(argv)
+
+
+@interruptible(PROG)
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    return input_errors_in_one_line(
+        PROG,
+        lambda: {
+            "run": cmd_run,
+            "report": cmd_report,
+            "map": cmd_map,
+            "screen": lambda a: cmd_screen(a) and 0,
+        }[args.verb](args),  # fmt: skip
+    )
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

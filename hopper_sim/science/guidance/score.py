@@ -1,0 +1,100 @@
+"""What a guidance measurement says: per sigma, arm and goal (and over all goals), the
+average and minimum distance, the share of trials within each ``near_m`` at some time and
+the time of that first approach; and the feedback's advantage, control minus feedback.
+
+The advantage's standard error is over seeds: per seed, the difference of the two arms
+averaged over the goals it is taken on, then the spread of those over the seeds. The
+control's goals share one path a seed, so the goals of a seed are not independent draws;
+a seed is.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hopper_sim.science.guidance.run import kind
+from hopper_sim.science.guidance.trials import Arm
+
+ALL = "all"  # the row over every goal
+
+
+def _se(x) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) > 1 else math.nan
+
+
+def figures(store_rows: dict, label: str, sigma: float, seeds, bearings: int):
+    """``{arm: array [seed, goal] of the per-goal dicts}`` of one setting and sigma; a
+    task not stored yet (or failed) is None."""
+    out = {}
+    for arm in Arm:
+        grid = []
+        for seed in seeds:
+            row = []
+            for j in range(bearings):
+                k = kind(arm, j) if arm is Arm.FEEDBACK else kind(arm)
+                r = store_rows.get((label, k, float(sigma), seed))
+                row.append(None if r is None or "goals" not in r else r["goals"][str(j)])
+            grid.append(row)
+        out[arm] = grid
+    return out
+
+
+def _arm_stats(cells: list[dict], near_m) -> dict:
+    """Average, minimum (m, mean +- se), within shares and mean first-approach times."""
+    avg = [c["mean_m"] for c in cells]
+    mn = [c["min_m"] for c in cells]
+    out = {"trials": len(cells), "avg_m": float(np.mean(avg)), "avg_se_m": _se(avg),
+           "min_m": float(np.mean(mn)), "min_se_m": _se(mn)}  # fmt: skip
+    for r in near_m:
+        times = [c[f"first_{r:g}_s"] for c in cells if c[f"first_{r:g}_s"] is not None]
+        out[f"within_{r:g}_share"] = len(times) / len(cells)
+        out[f"first_{r:g}_s"] = float(np.mean(times)) if times else math.nan
+    return out
+
+
+def table(store_rows: dict, label: str, cfg: dict, sigmas, seeds) -> list[dict]:
+    """One row per sigma and goal (``goal`` its index; ``all``: every goal), both arms'
+    figures side by side (``feedback_*``, ``control_*``) and the advantage (m) with its
+    standard error over seeds; only seeds whose every task is stored are counted."""
+    b, near = int(cfg["bearings"]), tuple(cfg["near_m"])
+    rows = []
+    for s in sigmas:
+        fig = figures(store_rows, label, s, seeds, b)
+        done = [
+            i for i in range(len(seeds)) if all(c is not None for arm in Arm for c in fig[arm][i])
+        ]
+        if not done:
+            continue
+        for j in [*range(b), ALL]:
+            goals = range(b) if j == ALL else [j]
+            row = {"sigma": float(s), "goal": j, "seeds": len(done)}
+            for arm in Arm:
+                cells = [fig[arm][i][g] for i in done for g in goals]
+                row.update({f"{arm.value}_{k}": v for k, v in _arm_stats(cells, near).items()})
+            diff = [np.mean([fig[Arm.CONTROL][i][g]["mean_m"] - fig[Arm.FEEDBACK][i][g]["mean_m"]
+                             for g in goals]) for i in done]  # fmt: skip
+            row.update(advantage_m=float(np.mean(diff)), advantage_se_m=_se(diff))
+            rows.append(row)
+    return rows
+
+
+def lines(tab: list[dict], goals, near_m) -> list[str]:
+    """The table as text, a line per sigma and goal."""
+    out = []
+    for r in tab:
+        where = (
+            "all goals" if r["goal"] == ALL else "goal ({:+.2f}, {:+.2f})".format(*goals[r["goal"]])
+        )
+        arms = "; ".join(
+            f"{a.value} avg {r[f'{a.value}_avg_m']:.3f} min {r[f'{a.value}_min_m']:.3f} "
+            + " ".join(f"<{n:g} m {r[f'{a.value}_within_{n:g}_share']:.0%}" for n in near_m)
+            for a in Arm
+        )
+        out.append(
+            f"sigma {r['sigma']:g}, {where}, {r['seeds']} seeds: {arms}; advantage "
+            f"{r['advantage_m']:+.3f} +- {r['advantage_se_m']:.3f} m"
+        )
+    return out
