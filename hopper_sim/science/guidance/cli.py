@@ -11,6 +11,10 @@ own absence, with the goal at bearings all around the start (docs/guidance.md).
     time and when, the feedback's advantage with its standard error over seeds),
     ``DIR/polar.png`` (the average distance per goal bearing, both arms) and
     ``DIR/fig9_guidance.png`` (Fig. 9 over the bearings, both arms).
+``hopper-guidance check --out DIR [--params FILE] [--sigmas ...] [--jobs 2]``
+    The held-out check (the config's ``check`` trials, fixed before any run) through the
+    node graph, each trial a composed graph recording a bag, each bag scored
+    (``graph``); then the report, in DIR. Resumable as a campaign is.
 ``hopper-guidance screen --out DIR [--bodies 64]``
     The body statements (Fig. 8a's wander, the fast gait's straightness: ``statements``)
     of the first N bodies of the box's Sobol sequence (``config/guidance.yaml`` ``box``),
@@ -58,6 +62,26 @@ def cmd_run(args) -> int:
 
     with executor(args.jobs, args.dask_scheduler) as pool:
         measure(pool, store, label, body, goal, asm, cfg, sigmas, trials, progress)
+    return cmd_report(args)
+
+
+def cmd_check(args) -> int:
+    import yaml
+
+    args.trials = "check"
+    cfg, sigmas, trials, (label, _body, goal, asm) = _setting(args)
+    p = (yaml.safe_load(args.params.read_text()) if args.params else None) or {}
+    model = (p.get("sim") or {}).get("model_file")
+    from hopper_sim.science.guidance.graph import run_check
+
+    done = [0]
+
+    def on_done(_outcome):
+        done[0] += 1
+        print(f"  {done[0]} graph trials done", flush=True)
+
+    sim = {"model_file": str(model)} if model else {}
+    run_check(args.out, label, cfg, goal, asm, sim, sigmas, trials, args.jobs, on_done)
     return cmd_report(args)
 
 
@@ -154,14 +178,41 @@ def cmd_map(args) -> int:
     return 0
 
 
+VERBS = {
+    "run": "run both arms on the core loop, then report",
+    "report": "report the stored trials",
+    "check": "the held-out check through the node graph, then report",
+    "screen": "the body statements over the box",
+    "map": "the screen, then both arms on the bodies nearest to passing",
+}
+
+
+def _common(p) -> None:
+    """The options every verb takes: the setting, the config, the sigmas, the trials."""
+    p.add_argument("--params", type=Path, default=None,
+                   help="a hopper-demo --params file (default: the YAMLs' setting)")  # fmt: skip
+    p.add_argument("--config", type=Path, default=None,
+                   help="the measurement's YAML (default: config/guidance.yaml)")  # fmt: skip
+    p.add_argument("--sigmas", type=number_grid(0.0, 1e4), default=None,
+                   help="noise levels (default: the config's, Sec. 4.2's four)")  # fmt: skip
+    p.add_argument("--trials", choices=TRIAL_SETS, default="tuning",
+                   help="the config's trial numbers: tuning, or the held-out check "
+                   "(default: tuning; check always runs the check's)")  # fmt: skip
+
+
 def parse_args(argv):
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="verb", required=True)
-    verbs = (("run", "run both arms, then report"), ("report", "report stored trials"),
-             ("screen", "the body statements over the box"),
-             ("map", "the screen, then both arms on the bodies nearest to passing"))  # fmt: skip
-    for name, text in verbs:
-        p = sub.add_parser(name, help=text)
+    for name, text in VERBS.items():
+        p = sub.add_parser(name, help=text, description=text)
+        if name == "report":
+            p.add_argument("out", type=Path, help="the results' directory")
+        else:
+            p.add_argument("--out", type=Path, required=True, help="the results' directory")
+            p.add_argument("--jobs", type=int_in(1, 64), default=2, help="worker processes (2)")
+        if name in ("run", "screen", "map"):
+            p.add_argument("--dask-scheduler", metavar="ADDRESS",
+                           help="run the tasks on a Dask cluster instead")  # fmt: skip
         if name in ("screen", "map"):
             p.add_argument("--bodies", type=int_in(1, 4096), default=64,
                            help="the first N points of the box's Sobol sequence (64)")  # fmt: skip
@@ -170,26 +221,7 @@ def parse_args(argv):
                            help="bodies measured, the nearest to passing (8)")  # fmt: skip
             p.add_argument("--seeds", type=int_in(1, 1000), default=4,
                            help="the first N trials of the chosen set (4)")  # fmt: skip
-        if name != "report":
-            p.add_argument("--out", type=Path, required=True, help="the results' directory")
-            p.add_argument("--jobs", type=int_in(1, 64), default=2, help="worker processes (2)")
-            p.add_argument("--dask-scheduler", metavar="ADDRESS",
-                           help="run the trials on a Dask cluster instead")  # fmt: skip
-        else:
-            p.add_argument("out", type=Path, help="the results' directory")
-        p.add_argument(
-            "--params",
-            type=Path,
-            default=None,
-            help="a hopper-demo --params file (default: the YAMLs' setting)",
-        )
-        p.add_argument("--config", type=Path, default=None,
-                       help="the measurement's YAML (default: config/guidance.yaml)")  # fmt: skip
-        p.add_argument("--sigmas", type=number_grid(0.0, 1e4), default=None,
-                       help="noise levels (default: the config's, Sec. 4.2's four)")  # fmt: skip
-        p.add_argument("--trials", choices=TRIAL_SETS, default="tuning",
-                       help="the config's trial numbers to run: tuning or the held-out check "
-                       "(default: tuning)")  # fmt: skip
+        _common(p)
     return ap.parse_args(argv)
 
 
