@@ -107,3 +107,35 @@ def test_the_bearing_activity_steps_on_the_bearings_the_bag_carries(tmp_path):
     assert graph.bearing[:-1] == list(core.bearing_rad)
     assert graph.d[:-1] == list(core.distance_m)
     assert graph.cmd[:-1] == list(core.omega_rad_s)
+
+
+def test_the_guidance_check_through_the_graph_scores_as_the_core_loop(tmp_path):
+    """``hopper-guidance check``'s trials (composed graphs, their bags read back) give the
+    core loop's figures against every goal, for the feedback and for the control: the
+    same paths, since the graph's trials are the core loop's bit for bit."""
+    from hopper_sim.science.guidance.config import load_config
+    from hopper_sim.science.guidance.graph import run_check
+    from hopper_sim.science.guidance.score import table
+    from hopper_sim.science.guidance.trials import bearing_goals, guidance_trial
+
+    cfg = {**load_config(), "bearings": 2, "duration_s": 6.0}
+    seed = 4242
+    store = run_check(tmp_path / "check", "L", cfg, (1.0, 1.0), {}, {}, [200.0], [seed])
+    goals = bearing_goals((1.0, 1.0), 2)
+    near = tuple(cfg["near_m"])
+    from hopper_sim.common.seeds import trial_seed
+
+    s = trial_seed(200.0, seed)
+    body = load_robot_params()
+    for arm, which in (("feedback:0", [0]), ("feedback:1", [1]), ("control", [0, 1])):
+        graph = store.rows[("L", arm, 200.0, s)]
+        core = guidance_trial(body, arm.split(":")[0], 200.0, s, goals, which, 6.0, {}, near)
+        for j in map(str, which):
+            for k in ("mean_m", "min_m", "final_m", "min_time_s"):
+                assert graph["goals"][j][k] == pytest.approx(core["goals"][j][k], abs=1e-9), (
+                    arm,
+                    j,
+                    k,
+                )
+    tab = table(store.rows, "L", cfg, [200.0], [s])
+    assert {r["goal"] for r in tab} == {0, 1, "all"}

@@ -57,13 +57,17 @@ def check_jobs(cfg: dict, goal_m, asm: dict, sim: dict, sigmas, trials) -> list[
     return jobs
 
 
-def scored(run_dir: Path, goals: list, which: list[int], near_m) -> dict:
+def scored(run_dir: Path, goals: list, which: list[int], near_m, duration_s: float) -> dict:
     """A finished trial's bag read back: the per-goal figures of ``trials.approach`` from
-    its recorded pose of J (``/hopper/pose``, one a control period)."""
+    its recorded pose of J (``/hopper/pose``, one a control period), the poses of the
+    periods before ``duration_s`` (the core loop's: the reading at the end is answered by
+    no period)."""
     import numpy as np
 
     tr = load_trial(run_dir)
     t, xy = np.asarray(tr.t_pose), np.asarray(tr.xy)
+    keep = t < duration_s - 1e-9
+    t, xy = t[keep], xy[keep]
     return {
         "switches": tr.metrics.switches,
         "goals": {str(j): approach(t, xy, goals[j], near_m) for j in which},
@@ -87,5 +91,6 @@ def run_check(out: Path, label: str, cfg: dict, goal_m, asm: dict, sim: dict, si
         if key not in store.rows:
             which = list(range(len(goals))) if arm is Arm.CONTROL else [int(g)]
             store.put({"cid": key[0], "kind": key[1], "sigma": s, "seed": key[3],
-                       **scored(out / job.name, goals, which, tuple(cfg["near_m"]))})  # fmt: skip
+                       **scored(out / job.name, goals, which, tuple(cfg["near_m"]),
+                              float(cfg["duration_s"]))})  # fmt: skip
     return store

@@ -61,8 +61,9 @@ def passing(rows: list[dict]) -> list[dict]:
 
 
 def closest(rows: list[dict], cfg: dict, n: int) -> list[dict]:
-    """The ``n`` rows nearest to passing: the worst of the three figures' shortfalls,
-    each as a fraction of its threshold, smallest first."""
+    """The ``n`` rows nearest to passing: the sum of the three figures' shortfalls, each
+    as a fraction of its threshold in [0, 1] (0: it holds), smallest first; a refused
+    body last."""
     st = cfg["statements"]
     sw, fs = st["slow_wander"], st["fast_straight"]
 
@@ -72,6 +73,6 @@ def closest(rows: list[dict], cfg: dict, n: int) -> list[dict]:
         parts = (1 - r["slow_spread_deg"] / sw["spread_min_deg"],
                  1 - r["slow_both_ways_share"] / sw["both_ways_min_share"],
                  1 - min(r["fast_radius_m"], 1e3) / fs["radius_min_m"])  # fmt: skip
-        return max(0.0, *parts)
+        return sum(min(1.0, max(0.0, x)) for x in parts)
 
     return sorted(rows, key=shortfall)[:n]
