@@ -94,7 +94,7 @@ def cmd_report(args) -> int:
     from hopper_sim.common.cells import write_rows
     from hopper_sim.common.seeds import trial_seed
     from hopper_sim.science.goal.store import TrialStore
-    from hopper_sim.science.guidance.score import lines, table
+    from hopper_sim.science.guidance.score import fig8b_line, lines, table
     from hopper_sim.science.guidance.trials import bearing_goals
 
     rows = TrialStore(path).rows
@@ -108,6 +108,9 @@ def cmd_report(args) -> int:
     plot_polar(args.out / "polar.png", tab, goals)
     plot_fig9(args.out / "fig9_guidance.png", tab)
     print("\n".join(lines(tab, goals, cfg["near_m"])))
+    line = fig8b_line(rows, label, cfg, sigmas, trials)
+    if line:
+        print(line)
     print(f"wrote {args.out}")
     return 0
 

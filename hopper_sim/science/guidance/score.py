@@ -14,7 +14,9 @@ import math
 
 import numpy as np
 
+from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.guidance.run import kind
+from hopper_sim.science.guidance.statements import starts_8b
 from hopper_sim.science.guidance.trials import Arm
 
 ALL = "all"  # the row over every goal
@@ -98,3 +100,20 @@ def lines(tab: list[dict], goals, near_m) -> list[str]:
             f"{r['advantage_m']:+.3f} +- {r['advantage_se_m']:.3f} m"
         )
     return out
+
+
+def fig8b_line(store_rows: dict, label: str, cfg: dict, sigmas, trials) -> str | None:
+    """Fig. 8b's statement (``statements.starts_8b``) on the feedback's stored trials at
+    its sigma, as a line; None where that sigma was not measured."""
+    st = cfg["statements"]["starts_8b"]
+    sigma = float(st["sigma"])
+    if sigma not in [float(s) for s in sigmas]:
+        return None
+    seeds = {trial_seed(sigma, t) for t in trials}
+    sw = [r["switches"] for k, r in store_rows.items()
+          if k[0] == label and k[2] == sigma and k[3] in seeds and "goals" in r
+          and k[1].startswith(Arm.FEEDBACK.value)]  # fmt: skip
+    s8 = starts_8b(sw, st)
+    return (f"Fig. 8b at sigma {sigma:g}: {s8['starts_8b_share']:.0%} of {len(sw)} feedback "
+            f"trials reach the second well (holds: {s8['starts_8b_holds']}, "
+            f"band {st['share']})")  # fmt: skip
