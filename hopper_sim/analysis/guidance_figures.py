@@ -49,10 +49,11 @@ def plot_polar(path: Path, tab: list[dict], goals: list[tuple[float, float]]) ->
                      f"+- {allr['advantage_se_m']:.2f} m", fontsize=9)  # fmt: skip
         ax.set_rlim(0, max(2.5, ax.get_rmax()))
         ax.tick_params(labelsize=7)
-    axes[0][0].legend(loc="lower left", bbox_to_anchor=(0.0, -0.32), fontsize=7, frameon=False)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
     fig.suptitle("Average distance to a goal at each bearing from the start "
                  f"(dotted: the start's {d0:.2f} m)", fontsize=10)  # fmt: skip
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -72,7 +73,7 @@ def plot_fig9(path: Path, tab: list[dict]) -> None:
         ax.axhline(math.sqrt(2.0), color="0.6", ls=":", lw=1)
         ax.set_xlabel("sigma (Sec. 4.2)")
         ax.set_title(f"{name} distance, over all goal bearings", fontsize=10)
-    axes[0].set_ylabel("distance to the goal (m; bars: standard error)")
+    axes[0].set_ylabel("distance to the goal (m; bars: standard error over seeds)")
     axes[0].legend(fontsize=8)
     n = rows[0]["feedback_trials"] if rows else 0
     fig.suptitle(f"Fig. 9 with the goal all around the start ({n} trials a point and arm)",

@@ -100,6 +100,8 @@ def test_table_gives_both_arms_and_the_advantage_over_seeds():
     assert allr["advantage_m"] == pytest.approx(np.mean(diffs))
     assert allr["advantage_se_m"] == pytest.approx(np.std(diffs, ddof=1) / math.sqrt(3))
     assert allr["feedback_avg_m"] == pytest.approx(np.mean(fb))
+    seed_means = np.mean(ct, axis=1)  # the control's goals share a path: a seed is the draw
+    assert allr["control_avg_se_m"] == pytest.approx(np.std(seed_means, ddof=1) / math.sqrt(3))
     assert allr["control_within_0.3_share"] == pytest.approx(1 / 6)
     assert allr["control_first_0.3_s"] == pytest.approx(10.0)
     assert by_goal[0]["feedback_trials"] == 3 and allr["control_trials"] == 6

@@ -2,10 +2,10 @@
 average and minimum distance, the share of trials within each ``near_m`` at some time and
 the time of that first approach; and the feedback's advantage, control minus feedback.
 
-The advantage's standard error is over seeds: per seed, the difference of the two arms
-averaged over the goals it is taken on, then the spread of those over the seeds. The
-control's goals share one path a seed, so the goals of a seed are not independent draws;
-a seed is.
+Every standard error is over seeds: per seed, the figure (or the difference of the two
+arms) averaged over the goals it is taken on, then the spread of those over the seeds.
+The control's goals share one path a seed, so the goals of a seed are not independent
+draws; a seed is.
 """
 
 from __future__ import annotations
@@ -44,12 +44,14 @@ def figures(store_rows: dict, label: str, sigma: float, seeds, bearings: int):
     return out
 
 
-def _arm_stats(cells: list[dict], near_m) -> dict:
-    """Average, minimum (m, mean +- se), within shares and mean first-approach times."""
-    avg = [c["mean_m"] for c in cells]
-    mn = [c["min_m"] for c in cells]
-    out = {"trials": len(cells), "avg_m": float(np.mean(avg)), "avg_se_m": _se(avg),
-           "min_m": float(np.mean(mn)), "min_se_m": _se(mn)}  # fmt: skip
+def _arm_stats(by_seed: list[list[dict]], near_m) -> dict:
+    """Average and minimum distance (m, mean over the trials, standard error over the
+    seeds' means), the shares within ``near_m`` and the mean first-approach times (s)."""
+    cells = [c for seed in by_seed for c in seed]
+    out = {"trials": len(cells)}
+    for key, name in (("mean_m", "avg"), ("min_m", "min")):
+        out[f"{name}_m"] = float(np.mean([c[key] for c in cells]))
+        out[f"{name}_se_m"] = _se([np.mean([c[key] for c in seed]) for seed in by_seed])
     for r in near_m:
         times = [c[f"first_{r:g}_s"] for c in cells if c[f"first_{r:g}_s"] is not None]
         out[f"within_{r:g}_share"] = len(times) / len(cells)
@@ -74,8 +76,8 @@ def table(store_rows: dict, label: str, cfg: dict, sigmas, seeds) -> list[dict]:
             goals = range(b) if j == ALL else [j]
             row = {"sigma": float(s), "goal": j, "seeds": len(done)}
             for arm in Arm:
-                cells = [fig[arm][i][g] for i in done for g in goals]
-                row.update({f"{arm.value}_{k}": v for k, v in _arm_stats(cells, near).items()})
+                by_seed = [[fig[arm][i][g] for g in goals] for i in done]
+                row.update({f"{arm.value}_{k}": v for k, v in _arm_stats(by_seed, near).items()})
             diff = [np.mean([fig[Arm.CONTROL][i][g]["mean_m"] - fig[Arm.FEEDBACK][i][g]["mean_m"]
                              for g in goals]) for i in done]  # fmt: skip
             row.update(advantage_m=float(np.mean(diff)), advantage_se_m=_se(diff))
