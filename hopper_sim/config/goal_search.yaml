@@ -45,6 +45,8 @@ statements:
   weight: 0.2                                  # objective = goal score + weight * statements
 
 score:
+  control: true                                # each trial's control beside it (A held at k/d0, no
+                                               # sensing: docs/guidance.md); the advantage printed
   margin_m: 0.02                               # sigma 150 below 50 and 100 by at least this
   switches_200: 20.0                           # "alternates often" at sigma 200 (Fig. 8d)
 

@@ -54,11 +54,14 @@ def test_search_resume_dask_and_map(tmp_path):
     assert len(rows) == 2 and all(r["goal_total"] for r in rows)
     n = len(load_config()["sigmas"])  # the paper's four and the axis past them
     assert sum(json.loads(x)["kind"] == "trial" for x in lines) == 2 * n  # 2 bodies, n sigmas
+    assert sum(json.loads(x)["kind"] == "control" for x in lines) == 2 * n  # each beside
     cli("search", *common, "--generations", "1", "--jobs", "2", "--resume")
     assert store.read_text().splitlines() == lines  # nothing ran again
 
     local = tmp_path / "local"
-    cli("score", "--out", str(local), "--config", str(cfg), "--candidate", "start", "--jobs", "2")
+    text = cli("score", "--out", str(local), "--config", str(cfg), "--candidate", "start",
+               "--jobs", "2")  # fmt: skip
+    assert "sigma 150: the feedback's advantage over its control" in text
     with LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
     ) as cluster:

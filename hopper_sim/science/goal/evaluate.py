@@ -6,8 +6,11 @@ candidate, screen listed bodies, score a noise sweep's summary)."""
 from __future__ import annotations
 
 import csv
+import math
 import time
 from pathlib import Path
+
+import numpy as np
 
 from hopper_sim.analysis.goal_score import goal_score
 from hopper_sim.body.robot_params import RobotParams
@@ -61,14 +64,45 @@ def probe_tasks(bodies: dict, cfg: dict) -> dict[tuple, tuple]:
     return tasks
 
 
+def control_asm(asm: dict | None, goal: tuple) -> dict:
+    """The control of a sweep's trial: the same ASM and noise with A held at k / d0, d0
+    the goal's distance from the start (activity ``constant``, no sensing)."""
+    from hopper_asm.asm_params import asm_params
+
+    k = asm_params(**(asm or {}))["k"]
+    return {**(asm or {}), "activity": "constant", "constant_a": k / math.hypot(*goal)}
+
+
 def sweep_tasks(row: dict, body: RobotParams, cfg: dict, trials) -> dict[tuple, tuple]:
     """The 250 s trials of one candidate's sweep, one per (sigma, seed) of ``trials``,
-    from its facing reading and noise reading (``row``)."""
+    from its facing reading and noise reading (``row``); where the config's
+    ``score: control`` is set, each with its control beside it (kind ``control``)."""
     goal, asm = facing_goal(row["facing_rad"]), noise_of(row)
-    return {
-        (row["cid"], "trial", s, seed): (trial_task, (body, s, seed, goal, cfg["duration_s"], asm))
-        for s, seed in trials
-    }
+    dur = cfg["duration_s"]
+    out = {(row["cid"], "trial", s, seed): (trial_task, (body, s, seed, goal, dur, asm))
+           for s, seed in trials}  # fmt: skip
+    if cfg["score"].get("control"):
+        ctl = control_asm(asm, goal)
+        out.update({(row["cid"], "control", s, seed): (trial_task, (body, s, seed, goal, dur, ctl))
+                    for s, seed in trials})  # fmt: skip
+    return out
+
+
+def advantages(cid: str, cfg: dict, store: TrialStore, held_out=False) -> dict:
+    """Per sigma, the feedback's advantage over its control (m, control minus feedback in
+    average distance, mean and standard error over the seeds); {} without controls."""
+    out = {}
+    for s in cfg["sigmas"]:
+        keys = [(sg, seed) for sg, _t, seed in seeds(cfg, held_out) if sg == float(s)]
+        pairs = [(store.rows.get((cid, "trial", *k)), store.rows.get((cid, "control", *k)))
+                 for k in keys]  # fmt: skip
+        d = [c["mean_distance_m"] - f["mean_distance_m"] for f, c in pairs
+             if f and c and "error" not in f and "error" not in c]  # fmt: skip
+        if d:
+            se = float(np.std(d, ddof=1) / math.sqrt(len(d))) if len(d) > 1 else math.nan
+            out.update({f"advantage_{float(s):g}_m": float(np.mean(d)),
+                        f"advantage_{float(s):g}_se_m": se})  # fmt: skip
+    return out
 
 
 def _gated(row: dict, st: dict, px: dict, cfg: dict, gate: bool) -> bool:
@@ -131,6 +165,7 @@ def sweep_score(row: dict, cfg: dict, store: TrialStore, held_out=False) -> dict
         "note": "",
     }
     out.update(sc.terms)
+    out.update(advantages(row["cid"], cfg, store, held_out))
     for s, v in sc.stats.items():
         out.update(
             {f"avg_{s:g}_m": v.avg_m, f"min_{s:g}_m": v.min_m, f"switches_{s:g}": v.switches_median}
@@ -162,6 +197,14 @@ def score_candidate(out: Path, cfg: dict, base: RobotParams, which: str, checks:
         trials = sweep_trials(row["cid"], cfg, store, held_out)
         sc = goal_score(trials, cfg["score"]["margin_m"], cfg["score"]["switches_200"])
         log("\n".join(sc.lines()))
+        adv = advantages(row["cid"], cfg, store, held_out)
+        for s in cfg["sigmas"]:
+            if f"advantage_{float(s):g}_m" in adv:
+                v, se = adv[f"advantage_{float(s):g}_m"], adv[f"advantage_{float(s):g}_se_m"]
+                log(
+                    f"sigma {float(s):g}: the feedback's advantage over its control "
+                    f"{v:+.3f} +- {se:.3f} m (control minus feedback, in average distance)"
+                )
         write_sweep(out / row["cid"], f"{which}{scale_label(x)}", trials)
     names = list(cfg["search"])
     append_rows(out / f"scores_{which}.csv", columns(names, cfg["sigmas"]), [row], -1, names)
