@@ -81,3 +81,31 @@ def plot_fig9(path: Path, tab: list[dict]) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_plane(path: Path, rows: list[dict]) -> None:
+    """The feedback's advantage over all goals (m, control minus feedback) on the k x sigma
+    plane, each cell annotated with its value and standard error; blue: the feedback
+    helps."""
+    plt = _pyplot()
+    ks = sorted({r["k"] for r in rows})
+    sig = sorted({r["sigma"] for r in rows})
+    grid = np.full((len(ks), len(sig)), np.nan)
+    for r in rows:
+        grid[ks.index(r["k"]), sig.index(r["sigma"])] = r["advantage_m"]
+    lim = max(0.05, float(np.nanmax(np.abs(grid))))
+    fig, ax = plt.subplots(figsize=(1.4 * len(sig) + 2.0, 0.9 * len(ks) + 1.8))
+    im = ax.imshow(grid, cmap="RdBu", vmin=-lim, vmax=lim, origin="lower", aspect="auto")
+    for r in rows:
+        i, j = ks.index(r["k"]), sig.index(r["sigma"])
+        ax.text(j, i, f"{r['advantage_m']:+.2f}\n+-{r['advantage_se_m']:.2f}", ha="center",
+                va="center", fontsize=7)  # fmt: skip
+    ax.set_xticks(range(len(sig)), [f"{s:g}" for s in sig])
+    ax.set_yticks(range(len(ks)), [f"{k:g}" for k in ks])
+    ax.set_xlabel("sigma (Sec. 4.2)")
+    ax.set_ylabel("k (Eq. 14)")
+    fig.colorbar(im, ax=ax, label="advantage (m): control minus feedback")
+    ax.set_title("The feedback's advantage over all goal bearings", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

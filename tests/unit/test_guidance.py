@@ -178,3 +178,13 @@ def test_cli_refuses_bad_input_in_one_line(tmp_path, argv, says):
     assert len(r.stderr.strip().splitlines()) == 1 and says in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_every_verb_parses_and_runs_a_command():
+    from hopper_sim.science.guidance import cli
+
+    assert set(cli.COMMANDS) == set(cli.VERBS)
+    for verb in cli.VERBS:
+        with pytest.raises(SystemExit) as e:
+            cli.parse_args([verb, "--help"])
+        assert e.value.code == 0

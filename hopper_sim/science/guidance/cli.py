@@ -15,6 +15,10 @@ own absence, with the goal at bearings all around the start (docs/guidance.md).
     The held-out check (the config's ``check`` trials, fixed before any run) through the
     node graph, each trial a composed graph recording a bag, each bag scored
     (``graph``); then the report, in DIR. Resumable as a campaign is.
+``hopper-guidance plane --out DIR [--params FILE] [--k 0.5,1,2] [--sigmas ...] [--seeds 4]``
+    Both arms over the k x sigma plane (Sec. 5: "the constant in A(t) and the noise level
+    can be further optimized"), on the first SEEDS tuning trials: ``DIR/plane.csv`` and
+    ``DIR/plane.png``, the feedback's advantage (over all goals) at each point.
 ``hopper-guidance screen --out DIR [--bodies 64]``
     The body statements (Fig. 8a's wander, the fast gait's straightness: ``statements``)
     of the first N bodies of the box's Sobol sequence (``config/guidance.yaml`` ``box``),
@@ -185,6 +189,7 @@ VERBS = {
     "run": "run both arms on the core loop, then report",
     "report": "report the stored trials",
     "check": "the held-out check through the node graph, then report",
+    "plane": "both arms over the k x sigma plane",
     "screen": "the body statements over the box",
     "map": "the screen, then both arms on the bodies nearest to passing",
 }
@@ -203,6 +208,39 @@ def _common(p) -> None:
                    "(default: tuning; check always runs the check's)")  # fmt: skip
 
 
+def cmd_plane(args) -> int:
+    cfg, sigmas, trials, (label, body, goal, asm) = _setting(args)
+    from hopper_sim.analysis.guidance_figures import plot_plane
+    from hopper_sim.common.cells import write_rows
+    from hopper_sim.common.seeds import trial_seed
+    from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
+    from hopper_sim.science.guidance.run import tasks
+    from hopper_sim.science.guidance.score import ALL, table
+
+    trials = trials[: args.seeds]
+    args.out.mkdir(parents=True, exist_ok=True)
+    store = TrialStore(args.out / "trials.jsonl")
+    todo = {}
+    for k in args.k:
+        todo.update(tasks(f"{label}_k{k:g}", body, goal, {**asm, "k": k}, cfg, sigmas, trials))
+    with executor(args.jobs, args.dask_scheduler) as pool:
+        run_tasks(pool, todo, store, _progress())
+    out = []
+    for k in args.k:
+        for s in sigmas:
+            seeds = [trial_seed(s, t) for t in trials]
+            for r in table(store.rows, f"{label}_k{k:g}", cfg, [s], seeds):
+                if r["goal"] == ALL:
+                    out.append({"setting": label, "k": k, **r})
+                    print(f"k {k:g}, sigma {s:g}: advantage {r['advantage_m']:+.3f} +- "
+                          f"{r['advantage_se_m']:.3f} m, feedback {r['feedback_avg_m']:.3f}, "
+                          f"control {r['control_avg_m']:.3f}")  # fmt: skip
+    write_rows(args.out / "plane.csv", out)
+    plot_plane(args.out / "plane.png", out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def parse_args(argv):
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="verb", required=True)
@@ -213,7 +251,7 @@ def parse_args(argv):
         else:
             p.add_argument("--out", type=Path, required=True, help="the results' directory")
             p.add_argument("--jobs", type=int_in(1, 64), default=2, help="worker processes (2)")
-        if name in ("run", "screen", "map"):
+        if name in ("run", "screen", "map", "plane"):
             p.add_argument("--dask-scheduler", metavar="ADDRESS",
                            help="run the tasks on a Dask cluster instead")  # fmt: skip
         if name in ("screen", "map"):
@@ -222,24 +260,24 @@ def parse_args(argv):
         if name == "map":
             p.add_argument("--top", type=int_in(1, 512), default=8,
                            help="bodies measured, the nearest to passing (8)")  # fmt: skip
+        if name == "plane":
+            p.add_argument("--k", type=number_grid(1e-6, 1e6), default=[0.5, 1.0, 2.0],
+                           help="the values of k (Eq. 14) (0.5,1,2)")  # fmt: skip
+        if name in ("map", "plane"):
             p.add_argument("--seeds", type=int_in(1, 1000), default=4,
                            help="the first N trials of the chosen set (4)")  # fmt: skip
         _common(p)
     return ap.parse_args(argv)
 
 
+COMMANDS = {"run": cmd_run, "report": cmd_report, "check": cmd_check, "plane": cmd_plane,
+            "screen": lambda a: cmd_screen(a) and 0, "map": cmd_map}  # fmt: skip
+
+
 @interruptible(PROG)
 def main(argv=None) -> int:
     args = parse_args(argv)
-    return input_errors_in_one_line(
-        PROG,
-        lambda: {
-            "run": cmd_run,
-            "report": cmd_report,
-            "map": cmd_map,
-            "screen": lambda a: cmd_screen(a) and 0,
-        }[args.verb](args),  # fmt: skip
-    )
+    return input_errors_in_one_line(PROG, lambda: COMMANDS[args.verb](args))
 
 
 if __name__ == "__main__":
