@@ -19,6 +19,11 @@ own absence, with the goal at bearings all around the start (docs/guidance.md).
     Both arms over the k x sigma plane (Sec. 5: "the constant in A(t) and the noise level
     can be further optimized"), on the first SEEDS tuning trials: ``DIR/plane.csv`` and
     ``DIR/plane.png``, the feedback's advantage (over all goals) at each point.
+``hopper-guidance gaits [--params FILE] --omegas 26.5:28.5:0.5 [--duration 40]``
+    Each omega held alone on the setting's body: the heading rate (deg/s) and speed
+    (mm/s) fitted from 10 s (``goal.trial.gait_line``), and the ASM's own spread of
+    omega in the first well at each config sigma (at the start distance): whether the
+    noise within a well can turn the heading both ways.
 ``hopper-guidance screen --out DIR [--bodies 64]``
     The body statements (Fig. 8a's wander, the fast gait's straightness: ``statements``)
     of the first N bodies of the box's Sobol sequence (``config/guidance.yaml`` ``box``),
@@ -32,7 +37,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line, int_in, number_grid
+from hopper_sim.common.cli import (
+    OneLineParser,
+    float_in,
+    input_errors_in_one_line,
+    int_in,
+    number_grid,
+)
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
 
@@ -190,6 +201,7 @@ VERBS = {
     "report": "report the stored trials",
     "check": "the held-out check through the node graph, then report",
     "plane": "both arms over the k x sigma plane",
+    "gaits": "heading rate and speed at each omega; omega's spread in the first well",
     "screen": "the body statements over the box",
     "map": "the screen, then both arms on the bodies nearest to passing",
 }
@@ -241,6 +253,29 @@ def cmd_plane(args) -> int:
     return 0
 
 
+def cmd_gaits(args) -> int:
+    _cfg, sigmas, _t, (_label, body, _goal, asm) = _setting(args)
+    import math
+
+    import numpy as np
+
+    from hopper_asm.asm import Asm
+    from hopper_asm.asm_params import asm_config
+    from hopper_sim.science.goal.trial import constant_run, gait_line
+
+    for s in sigmas:
+        a = Asm(asm_config(**{**asm, "sigma": float(s)}), rng=1)
+        w = np.array([a.step(math.sqrt(2.0)).omega_rad_s for _ in range(5000)])
+        w = w[w < float(np.mean(asm_config(**asm).attractors_rad_s[:2]))]
+        print(f"sigma {s:g}: omega in the first well {w.mean():.2f} +- {w.std():.3f} rad/s "
+              f"(sd over 250 s at the start distance)")  # fmt: skip
+    for w in args.omegas:
+        g = gait_line(constant_run(body, w, args.duration), 10.0)
+        print(f"omega {w:g} rad/s: heading rate {g['rate_deg_s']:+.3f} deg/s, "
+              f"speed {g['speed_mm_s']:.2f} mm/s, turn radius {g['radius_m']:.2f} m")  # fmt: skip
+    return 0
+
+
 def parse_args(argv):
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="verb", required=True)
@@ -248,6 +283,11 @@ def parse_args(argv):
         p = sub.add_parser(name, help=text, description=text)
         if name == "report":
             p.add_argument("out", type=Path, help="the results' directory")
+        elif name == "gaits":
+            p.add_argument("--omegas", type=number_grid(0.0, 200.0), required=True,
+                           help="rotor frequencies held, rad/s (A:B:STEP or A,B,...)")  # fmt: skip
+            p.add_argument("--duration", type=float_in(11.0, 3600.0), default=40.0,
+                           help="s of each run, fitted from 10 s (40)")  # fmt: skip
         else:
             p.add_argument("--out", type=Path, required=True, help="the results' directory")
             p.add_argument("--jobs", type=int_in(1, 64), default=2, help="worker processes (2)")
@@ -271,6 +311,7 @@ def parse_args(argv):
 
 
 COMMANDS = {"run": cmd_run, "report": cmd_report, "check": cmd_check, "plane": cmd_plane,
+            "gaits": cmd_gaits,
             "screen": lambda a: cmd_screen(a) and 0, "map": cmd_map}  # fmt: skip
 
 
