@@ -1,0 +1,2 @@
+asm:
+  activity: progress
