@@ -161,36 +161,25 @@ def cmd_screen(args, log=print) -> list[dict]:
 
 
 def cmd_map(args) -> int:
-    from hopper_sim.common.cells import write_rows
-    from hopper_sim.common.seeds import trial_seed
-    from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
-    from hopper_sim.science.guidance import screen as sc
-    from hopper_sim.science.guidance.run import tasks
-    from hopper_sim.science.guidance.score import ALL, table
-
     rows = cmd_screen(args)
     cfg, sigmas, trials, (_label, body, goal, asm) = _setting(args)
+    from hopper_sim.common.cells import write_rows
+    from hopper_sim.science.goal.store import TrialStore, executor
+    from hopper_sim.science.guidance import screen as sc
+    from hopper_sim.science.guidance.sweeps import advantage_line, all_goals_rows, measure_many
+
     trials = trials[: args.seeds]
     found = sc.bodies(body, sc.box_points(cfg, args.bodies))
     chosen = sc.closest(rows, cfg, args.top)
     store = TrialStore(args.out / "trials.jsonl")
-    todo = {}
-    for r in chosen:  # one task list: the workers never wait for a body's last trials
-        todo.update(tasks(r["cid"], found[r["cid"]][1], goal, asm, cfg, sigmas, trials))
     with executor(args.jobs, args.dask_scheduler) as pool:
-        run_tasks(pool, todo, store, _progress())
+        settings = {r["cid"]: (found[r["cid"]][1], asm) for r in chosen}
+        measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
     out = []
     for r in chosen:
-        for s in sigmas:
-            seeds = [trial_seed(s, t) for t in trials]
-            for t in table(store.rows, r["cid"], cfg, [s], seeds):
-                if t["goal"] == ALL:
-                    out.append({**r, **t})
-                    print(
-                        f"body {r['index']} ({r['cid']}) sigma {s:g}: advantage "
-                        f"{t['advantage_m']:+.3f} +- {t['advantage_se_m']:.3f} m, feedback "
-                        f"{t['feedback_avg_m']:.3f}, control {t['control_avg_m']:.3f}"
-                    )
+        for t in all_goals_rows(store.rows, r["cid"], cfg, sigmas, trials):
+            out.append({**r, **t})
+            print(advantage_line(f"body {r['index']} ({r['cid']})", t))
     write_rows(args.out / "map.csv", out)
     print(f"wrote {args.out / 'map.csv'}")
     return 0
@@ -224,29 +213,20 @@ def cmd_plane(args) -> int:
     cfg, sigmas, trials, (label, body, goal, asm) = _setting(args)
     from hopper_sim.analysis.guidance_figures import plot_plane
     from hopper_sim.common.cells import write_rows
-    from hopper_sim.common.seeds import trial_seed
-    from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
-    from hopper_sim.science.guidance.run import tasks
-    from hopper_sim.science.guidance.score import ALL, table
+    from hopper_sim.science.goal.store import TrialStore, executor
+    from hopper_sim.science.guidance.sweeps import advantage_line, all_goals_rows, measure_many
 
     trials = trials[: args.seeds]
     args.out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(args.out / "trials.jsonl")
-    todo = {}
-    for k in args.k:
-        todo.update(tasks(f"{label}_k{k:g}", body, goal, {**asm, "k": k}, cfg, sigmas, trials))
+    settings = {f"{label}_k{k:g}": (body, {**asm, "k": k}) for k in args.k}
     with executor(args.jobs, args.dask_scheduler) as pool:
-        run_tasks(pool, todo, store, _progress())
+        measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
     out = []
-    for k in args.k:
-        for s in sigmas:
-            seeds = [trial_seed(s, t) for t in trials]
-            for r in table(store.rows, f"{label}_k{k:g}", cfg, [s], seeds):
-                if r["goal"] == ALL:
-                    out.append({"setting": label, "k": k, **r})
-                    print(f"k {k:g}, sigma {s:g}: advantage {r['advantage_m']:+.3f} +- "
-                          f"{r['advantage_se_m']:.3f} m, feedback {r['feedback_avg_m']:.3f}, "
-                          f"control {r['control_avg_m']:.3f}")  # fmt: skip
+    for k, name in zip(args.k, settings, strict=True):
+        for r in all_goals_rows(store.rows, name, cfg, sigmas, trials):
+            out.append({"setting": label, "k": k, **r})
+            print(advantage_line(f"k {k:g}", r))
     write_rows(args.out / "plane.csv", out)
     plot_plane(args.out / "plane.png", out)
     print(f"wrote {args.out}")
@@ -255,19 +235,13 @@ def cmd_plane(args) -> int:
 
 def cmd_gaits(args) -> int:
     _cfg, sigmas, _t, (_label, body, _goal, asm) = _setting(args)
-    import math
-
-    import numpy as np
-
-    from hopper_asm.asm import Asm
     from hopper_asm.asm_params import asm_config
     from hopper_sim.science.goal.trial import constant_run, gait_line
+    from hopper_sim.science.guidance.sweeps import first_well_spread
 
     for s in sigmas:
-        a = Asm(asm_config(**{**asm, "sigma": float(s)}), rng=1)
-        w = np.array([a.step(math.sqrt(2.0)).omega_rad_s for _ in range(5000)])
-        w = w[w < float(np.mean(asm_config(**asm).attractors_rad_s[:2]))]
-        print(f"sigma {s:g}: omega in the first well {w.mean():.2f} +- {w.std():.3f} rad/s "
+        mean, sd = first_well_spread(asm_config(**{**asm, "sigma": float(s)}), s)
+        print(f"sigma {s:g}: omega in the first well {mean:.2f} +- {sd:.3f} rad/s "
               f"(sd over 250 s at the start distance)")  # fmt: skip
     for w in args.omegas:
         g = gait_line(constant_run(body, w, args.duration), 10.0)
