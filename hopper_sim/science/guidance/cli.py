@@ -95,7 +95,7 @@ def cmd_check(args) -> int:
         done[0] += 1
         print(f"  {done[0]} graph trials done", flush=True)
 
-    sim = {"model_file": str(model)} if model else {}
+    sim = {"model_file": str(Path(model).resolve())} if model else {}
     run_check(args.out, label, cfg, goal, asm, sim, sigmas, trials, args.jobs, on_done)
     return cmd_report(args)
 
