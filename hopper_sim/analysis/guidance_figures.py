@@ -30,7 +30,7 @@ def plot_polar(path: Path, tab: list[dict], goals: list[tuple[float, float]]) ->
     plt = _pyplot()
     sigmas = sorted({r["sigma"] for r in tab})
     fig, axes = plt.subplots(1, len(sigmas), subplot_kw={"projection": "polar"},
-                             figsize=(3.3 * len(sigmas), 3.8), squeeze=False)  # fmt: skip
+                             figsize=(max(3.3 * len(sigmas), 6.4), 4.2), squeeze=False)  # fmt: skip
     theta = np.array([math.atan2(g[1], g[0]) for g in goals])
     order = np.argsort(theta)
     d0 = math.hypot(*goals[0])
@@ -51,8 +51,8 @@ def plot_polar(path: Path, tab: list[dict], goals: list[tuple[float, float]]) ->
         ax.tick_params(labelsize=7)
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
-    fig.suptitle("Average distance to a goal at each bearing from the start "
-                 f"(dotted: the start's {d0:.2f} m)", fontsize=10)  # fmt: skip
+    fig.suptitle("Average distance to a goal at each bearing from the start\n"
+                 f"(dotted: the start's {d0:.2f} m)", fontsize=9)  # fmt: skip
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)

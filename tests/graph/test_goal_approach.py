@@ -120,7 +120,9 @@ def test_the_guidance_check_through_the_graph_scores_as_the_core_loop(tmp_path):
 
     cfg = {**load_config(), "bearings": 2, "duration_s": 6.0}
     seed = 4242
-    store = run_check(tmp_path / "check", "L", cfg, (1.0, 1.0), {}, {}, [200.0], [seed])
+    out = tmp_path / "check"
+    store = run_check(out, tmp_path / "runs", "L", cfg, (1.0, 1.0), {}, {}, [200.0], [seed])
+    assert (out / "trials.jsonl").is_file() and not list(out.glob("*/metadata.yaml"))
     goals = bearing_goals((1.0, 1.0), 2)
     near = tuple(cfg["near_m"])
     from hopper_sim.common.seeds import trial_seed

@@ -13,8 +13,9 @@ own absence, with the goal at bearings all around the start (docs/guidance.md).
     ``DIR/fig9_guidance.png`` (Fig. 9 over the bearings, both arms).
 ``hopper-guidance check --out DIR [--params FILE] [--sigmas ...] [--jobs 2]``
     The held-out check (the config's ``check`` trials, fixed before any run) through the
-    node graph, each trial a composed graph recording a bag, each bag scored
-    (``graph``); then the report, in DIR. Resumable as a campaign is.
+    node graph, each trial a composed graph recording a bag (in ``--runs``, default
+    ``./bags/guidance_check_<setting>``), each bag scored (``graph``) into DIR; then the
+    report, in DIR. Resumable as a campaign is.
 ``hopper-guidance plane --out DIR [--params FILE] [--k 0.5,1,2] [--sigmas ...] [--seeds 4]``
     Both arms over the k x sigma plane (Sec. 5: "the constant in A(t) and the noise level
     can be further optimized"), on the first SEEDS tuning trials: ``DIR/plane.csv`` and
@@ -96,7 +97,9 @@ def cmd_check(args) -> int:
         print(f"  {done[0]} graph trials done", flush=True)
 
     sim = {"model_file": str(Path(model).resolve())} if model else {}
-    run_check(args.out, label, cfg, goal, asm, sim, sigmas, trials, args.jobs, on_done)
+    runs = args.runs or Path("bags") / f"guidance_check_{label}"
+    print(f"the check's runs and bags: {runs}", flush=True)
+    run_check(args.out, runs, label, cfg, goal, asm, sim, sigmas, trials, args.jobs, on_done)
     return cmd_report(args)
 
 
@@ -265,6 +268,10 @@ def parse_args(argv):
         else:
             p.add_argument("--out", type=Path, required=True, help="the results' directory")
             p.add_argument("--jobs", type=int_in(1, 64), default=2, help="worker processes (2)")
+        if name == "check":
+            p.add_argument("--runs", type=Path, default=None,
+                           help="the trials' run directories and bags "
+                           "(default: ./bags/guidance_check_<setting>)")  # fmt: skip
         if name in ("run", "screen", "map", "plane"):
             p.add_argument("--dask-scheduler", metavar="ADDRESS",
                            help="run the tasks on a Dask cluster instead")  # fmt: skip

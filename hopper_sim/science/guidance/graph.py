@@ -74,14 +74,16 @@ def scored(run_dir: Path, goals: list, which: list[int], near_m, duration_s: flo
     }
 
 
-def run_check(out: Path, label: str, cfg: dict, goal_m, asm: dict, sim: dict, sigmas, trials,
-              jobs: int = 2, on_done=None) -> TrialStore:  # fmt: skip
-    """Every check trial not complete in ``out`` yet, through the graph; each finished
+def run_check(out: Path, runs: Path, label: str, cfg: dict, goal_m, asm: dict, sim: dict,
+              sigmas, trials, jobs: int = 2, on_done=None) -> TrialStore:  # fmt: skip
+    """Every check trial not complete in ``runs`` yet, through the graph (a run directory
+    and bag each, ~1.7 MB a 250 s lean trial: kept apart from the results); each finished
     bag scored into ``out/trials.jsonl`` under ``label`` (the rows ``score.table``
     reads)."""
     goals = bearing_goals(goal_m, int(cfg["bearings"]))
     todo = check_jobs(cfg, goal_m, asm, sim, sigmas, trials)
-    run_campaign(todo, out, jobs, on_done=on_done)
+    run_campaign(todo, runs, jobs, on_done=on_done)
+    out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(out / "trials.jsonl")
     for job in todo:
         s, t = float(job.labels["sigma"]), int(job.labels["trial"])
@@ -91,6 +93,6 @@ def run_check(out: Path, label: str, cfg: dict, goal_m, asm: dict, sim: dict, si
         if key not in store.rows:
             which = list(range(len(goals))) if arm is Arm.CONTROL else [int(g)]
             store.put({"cid": key[0], "kind": key[1], "sigma": s, "seed": key[3],
-                       **scored(out / job.name, goals, which, tuple(cfg["near_m"]),
+                       **scored(runs / job.name, goals, which, tuple(cfg["near_m"]),
                               float(cfg["duration_s"]))})  # fmt: skip
     return store
