@@ -16,9 +16,38 @@ from hopper_sim.common.contract import ExitCode
 MAX_VALUES = 10_000
 
 
+class DefaultsHelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help texts that show each option's default (as ``ArgumentDefaultsHelpFormatter``,
+    but not a second time where the text already says it, nor for a flag, an unset
+    option or an empty list); descriptions and epilogs keep their own lines."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        shown = default is not None and default is not False and default != []
+        if "default" in text or not action.option_strings or not shown:
+            return text
+        if default is argparse.SUPPRESS:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+class DefaultsRawTextFormatter(DefaultsHelpFormatter, argparse.RawTextHelpFormatter):
+    """``DefaultsHelpFormatter`` keeping the help texts' own lines too."""
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse, but a bad argument is one line on stderr and exit code 2 (no usage
-    block): ``PROG: error: what was wrong (see PROG --help)``."""
+    block): ``PROG: error: what was wrong (see PROG --help)``; the help shows every
+    option's default (``DefaultsHelpFormatter``)."""
+
+    def __init__(self, *args, **kwargs):
+        formatter = kwargs.get("formatter_class")
+        if formatter in (None, argparse.HelpFormatter, argparse.RawDescriptionHelpFormatter):
+            kwargs["formatter_class"] = DefaultsHelpFormatter
+        elif formatter is argparse.RawTextHelpFormatter:
+            kwargs["formatter_class"] = DefaultsRawTextFormatter
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         print(f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)", file=sys.stderr)

@@ -4,6 +4,7 @@ docstring, printed by --help)."""
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -276,23 +277,43 @@ def report_experiment(args, wall_s: float, outcomes: list[dict] = ()) -> None:
         )
 
 
+def chosen_domain(args) -> tuple[int | None, str]:
+    """The trial's ROS domain and where it comes from: ``--domain-id``, else the shell's
+    ``ROS_DOMAIN_ID`` (as every ROS 2 tool honours it), else None: a leased one."""
+    from hopper_sim.launch.graph import USER_DOMAIN_IDS
+
+    if args.domain_id is not None:
+        return args.domain_id, "--domain-id"
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return None, "leased for this run"
+    if not (text.isdigit() and int(text) in USER_DOMAIN_IDS):
+        raise ParameterError(f"ROS_DOMAIN_ID={text!r} in the environment: must be 0-232")
+    return int(text), "from the shell's ROS_DOMAIN_ID"
+
+
 def build_trial(args):
     """The trial's spec and graph, every parameter checked; nothing started yet."""
     from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, wait_for_subscriber
 
-    run_dir = args.bag or REPO / "bags" / datetime.now().strftime("trial_%Y%m%d_%H%M%S")
+    # Into the current directory, as ros2 bag record writes (``make demo``: the repo's).
+    stamp = datetime.now().strftime("trial_%Y%m%d_%H%M%S")
+    run_dir = (args.bag or Path("bags") / stamp).absolute()
+    overrides = overrides_from(args)  # also the controller the files set
+    domain_id, domain_from = chosen_domain(args)
     spec = TrialSpec(
         run_dir=run_dir,
         controller=args.controller,
         record=not args.no_record,
         foxglove=args.foxglove is not None,
-        overrides=overrides_from(args),
+        overrides=overrides,
         composition=args.composition,
+        discovery=args.discovery,
     )
     # The demo's progress monitor must see the trial from its first reading.
     sim = spec.overrides["sim"]
     wait_for_subscriber(sim, contract.MONITOR_NODE, [contract.GOAL_DISTANCE])
-    return spec, TrialGraph(spec)
+    return spec, TrialGraph(spec, domain_id), domain_from
 
 
 def run_trial(args, trial, monitor) -> tuple[Outcome, dict[str, int]]:
@@ -329,25 +350,68 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     if args.experiment != "trial":
         return run_experiment(args)
+    from hopper_sim.launch.graph import DomainTaken
+
     try:
-        spec, trial = build_trial(args)
-    except (ParameterError, OSError) as e:
+        spec, trial, domain_from = build_trial(args)
+    except (ParameterError, OSError, DomainTaken) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return ExitCode.USAGE
+    # This process's monitor discovers as the graph's nodes do.
+    for name in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+        if name in trial.graph.env:
+            os.environ[name] = trial.graph.env[name]
+        else:
+            os.environ.pop(name, None)
     from hopper_sim.launch.monitor import TrialMonitor
 
     monitor = TrialMonitor(trial.domain_id)
-    print(f"hopper: run directory {spec.run_dir} (ROS_DOMAIN_ID={trial.domain_id})", flush=True)
+    print(
+        f"hopper: run directory {spec.run_dir} (ROS_DOMAIN_ID={trial.domain_id}, "
+        f"{domain_from}; discovery {args.discovery})",
+        flush=True,
+    )
     if spec.foxglove:
         print_foxglove(spec)
     if args.controller == "none":
-        print(
-            f"hopper: no controller started; the simulator waits for a publisher of "
-            f"{contract.ROTOR_COMMAND} on ROS_DOMAIN_ID={trial.domain_id}, e.g.\n"
-            f"  ROS_DOMAIN_ID={trial.domain_id} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
-            f"{sys.executable} {REPO / 'hopper_asm' / 'examples' / 'outside_controller.py'}",
-            flush=True,
-        )
+        print(outside_controller_hint(trial), flush=True)
+    return finish_trial(args, spec, trial, monitor)
+
+
+def outside_controller_hint(trial) -> str:
+    """What to run where for ``--controller none``: the environment and the command."""
+    from hopper_sim.launch.graph import Discovery
+
+    env = trial.graph.env
+    where = "on the controller's machine (a checkout with its .venv)"
+    names = ["ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"]
+    if trial.graph.discovery is Discovery.LOCALHOST:
+        where = "in another shell on this machine"
+    elif env.get("ROS_STATIC_PEERS"):
+        names.append("ROS_STATIC_PEERS")
+    exports = " ".join(f"{n}={env[n]}" for n in names)
+    peers = (
+        ""
+        if trial.graph.discovery is Discovery.LOCALHOST
+        else "\n  (no multicast between the machines: add ROS_STATIC_PEERS=<this machine's "
+        f"address> there; open UDP {ports(trial.domain_id)} both ways, docs/contract.md)"
+    )
+    return (
+        f"hopper: no controller started; the simulator waits for a publisher of "
+        f"{contract.ROTOR_COMMAND}. Run {where}:\n  {exports} "
+        f"{sys.executable} {REPO / 'hopper_asm' / 'examples' / 'outside_controller.py'}" + peers
+    )
+
+
+def ports(domain_id: int) -> str:
+    """The UDP ports of a domain's RTPS traffic (the well-known ports: discovery and user
+    multicast, then each participant's unicast pair, 2 apart)."""
+    base = 7400 + 250 * domain_id
+    return f"{base}-{base + 1} (multicast) and {base + 10}-{base + 11} + 2 per participant"
+
+
+def finish_trial(args, spec, trial, monitor) -> int:
+    """Run the built trial to its end and report it: the exit code."""
     outcome, codes = run_trial(args, trial, monitor)
     if outcome.status is Status.FAILED:
         node = next(n for n in trial.graph.nodes if n.name == outcome.node)
@@ -377,6 +441,8 @@ def main(argv=None) -> int:
             f"min distance {m.min_distance_m:.3f} m, final distance {m.distance_m:.3f} m"
         )
     print(f"  logs and parameters in {spec.run_dir}; exit codes {codes}")
+    if outcome.status is Status.INTERRUPTED:  # Ctrl-C / SIGTERM: 130 from every command
+        return ExitCode.INTERRUPTED
     return ExitCode.FAILURE if failed else ExitCode.OK
 
 

@@ -18,6 +18,7 @@ faster; the default of the experiments), processes one process per node (of a tr
 from __future__ import annotations
 
 import argparse
+import inspect
 import os
 from pathlib import Path
 
@@ -35,19 +36,18 @@ from hopper_sim.common.cli import (
 )
 from hopper_sim.common.contract import Composition
 from hopper_sim.common.param_spec import ParameterError, values
-from hopper_sim.launch.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides
+from hopper_sim.launch.graph import USER_DOMAIN_IDS, Discovery
+from hopper_sim.launch.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides, set_values
 
 REPO = contract.REPO_ROOT
-PROG = "run_demo"
+PROG = "hopper-demo"  # as installed (pyproject.toml's scripts); run_demo.py runs the same
 
 
 def parse_args(argv=None) -> argparse.Namespace:
-    ap = OneLineParser(
-        prog=PROG,
-        description=__doc__ + "\n" + defaults_line(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    ap = OneLineParser(prog=PROG, description=__doc__ + "\n" + defaults_line())
     add_trial_options(ap)
+    add_parameter_options(ap)
+    add_network_options(ap)
     add_recording_options(ap)
     add_viewing_options(ap)
     add_experiment_options(ap)
@@ -72,7 +72,7 @@ def defaults_line() -> str:
 
 def _group(ap: argparse.ArgumentParser, title: str, adder) -> argparse._ArgumentGroup:
     """The option group ``title``, described by its adder's docstring."""
-    return ap.add_argument_group(title, adder.__doc__)
+    return ap.add_argument_group(title, inspect.cleandoc(adder.__doc__))
 
 
 def _from_yaml(g, flag: str, kind, what: str, role: str, key: str) -> None:
@@ -92,12 +92,25 @@ def add_trial_options(ap: argparse.ArgumentParser) -> None:
         help="ASM activity A(t): k_over_d (Eq. 14), progress (approach speed), bearing "
         f"(the goal's bearing, Sec. 5) (default: {yaml_default('asm', 'activity')})",
     )
-    g.add_argument("--goal", type=finite_float, nargs=2, metavar=("X", "Y"), help="goal (m)")
-    g.add_argument("--controller", choices=("asm", "constant", "none"), default="asm")
-    g.add_argument("--omega", type=finite_float, help="rad/s for --controller constant")
+    g.add_argument(
+        "--goal",
+        type=finite_float,
+        nargs=2,
+        metavar=("X", "Y"),
+        help=f"goal (m) (default: x {yaml_default('sim', 'goal_x_m')}, "
+        f"y {yaml_default('sim', 'goal_y_m')})",
+    )
+    g.add_argument(
+        "--controller",
+        choices=("asm", "constant", "none"),
+        help="the controller node the graph starts; none: the simulator waits for yours "
+        "(see --discovery) (default: asm, or the one controller the --params files set)",
+    )
+    _from_yaml(g, "--omega", finite_float, "rad/s for --controller constant", "constant",
+               "omega_rad_s")  # fmt: skip
     g.add_argument("--realtime", action="store_true", help="pace the simulator by the wall clock")
-    g.add_argument("--rtf", type=finite_float, help="real-time factor for --realtime")
-    g.add_argument("--params", type=Path, help="YAML of overrides: {sim: {...}, asm: {...}}")
+    _from_yaml(g, "--rtf", finite_float, "real-time factor for --realtime", "sim",
+               "real_time_factor")  # fmt: skip
     g.add_argument(
         "--attractors",
         metavar="auto|A,B,...",
@@ -119,10 +132,71 @@ def add_trial_options(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--quiet", action="store_true", help="no progress line")
 
 
+def add_parameter_options(ap: argparse.ArgumentParser) -> None:
+    """Node parameters from files and the command line, merged in this order: --params
+    files, --ros-args --params-file files, -p values, --ros-args -p values, then the
+    options above (a later value wins). A run's own params/*.yaml reruns it exactly."""
+    g = _group(ap, "parameters", add_parameter_options)
+    g.add_argument(
+        "--params",
+        type=Path,
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="FILE",
+        help="YAML parameter files, in order: ROS 2's form (node names with ros__parameters, "
+        "/** for every node: what a run writes into its params/) or {sim: {...}, asm: {...}} "
+        "(default: none)",
+    )
+    g.add_argument(
+        "-p",
+        "--param",
+        dest="set",
+        action="append",
+        default=[],
+        metavar="ROLE.NAME=VALUE",
+        help=f"one parameter of one node (roles: {', '.join(ROLES)}), e.g. -p sim.duration_s=5; "
+        "the value is YAML (default: none)",
+    )
+    g.add_argument(
+        "--ros-args",
+        nargs=argparse.REMAINDER,
+        default=[],
+        metavar="ARG",
+        help="ROS's own arguments, the last on the line: -p [NODE:]NAME:=VALUE (no NODE: "
+        "every node with that parameter) and --params-file FILE (default: none)",
+    )
+
+
+def add_network_options(ap: argparse.ArgumentParser) -> None:
+    """Where the graph can be reached: a controller on another machine
+    (docs/contract.md, "A controller on another machine")."""
+    g = _group(ap, "network", add_network_options)
+    g.add_argument(
+        "--domain-id",
+        type=int_in(USER_DOMAIN_IDS.start, USER_DOMAIN_IDS.stop - 1),
+        help="the graph's ROS_DOMAIN_ID (0-232; 0-101 keep clear of Linux's ephemeral ports) "
+        "(default: the shell's ROS_DOMAIN_ID when set, else a free one of 1-100 leased for "
+        "this run)",
+    )
+    g.add_argument(
+        "--discovery",
+        type=Discovery,
+        choices=list(Discovery),
+        default=Discovery.LOCALHOST,
+        help="localhost: this machine only; subnet: multicast on the local network and "
+        "ROS_STATIC_PEERS (kept from the shell), for a controller on another machine",
+    )
+
+
 def add_recording_options(ap: argparse.ArgumentParser) -> None:
     """Where the trial is recorded, and what."""
     g = _group(ap, "recording", add_recording_options)
-    g.add_argument("--bag", type=Path, help="run directory (default bags/trial_<time>)")
+    g.add_argument(
+        "--bag",
+        type=Path,
+        help="run directory (default: ./bags/trial_<date>_<time> in the current directory)",
+    )
     g.add_argument("--no-record", action="store_true", help="start no recorder")
     g.add_argument(
         "--record-all",
@@ -170,7 +244,10 @@ def add_experiment_options(ap: argparse.ArgumentParser) -> None:
     """Campaigns of trials: which experiment, its values, where it runs."""
     g = _group(ap, "experiments", add_experiment_options)
     g.add_argument(
-        "--experiment", choices=("trial", "characterize", "noise-sweep", "grid"), default="trial"
+        "--experiment",
+        choices=("trial", "characterize", "noise-sweep", "grid"),
+        default="trial",
+        help="one trial, or a campaign of them (see above)",
     )
     g.add_argument(
         "--grid",
@@ -193,9 +270,16 @@ def add_experiment_options(ap: argparse.ArgumentParser) -> None:
         help="noise-sweep: comma list (default: the paper's)",
     )
     g.add_argument("--trials", type=int_in(1), default=20, help="noise-sweep: trials per sigma")
-    g.add_argument("--jobs", type=int_in(1), default=os.cpu_count() or 1, help="graphs at a time")
+    g.add_argument(
+        "--jobs",
+        type=int_in(1),
+        default=os.cpu_count() or 1,
+        help="graphs at a time (default: this machine's cores, %(default)s)",
+    )
     g.add_argument("--dask-scheduler", metavar="ADDRESS", help="run trials on a Dask cluster")
-    g.add_argument("--out", type=Path, help="experiment output directory")
+    g.add_argument(
+        "--out", type=Path, help="the experiment's output directory (needed by every experiment)"
+    )
 
 
 def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -212,6 +296,10 @@ def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         )
     if args.experiment == "grid" and not args.grid:
         ap.error("--experiment grid needs at least one --grid NAME=V1,V2")
+    if args.experiment != "trial" and (
+        args.domain_id is not None or args.discovery is not Discovery.LOCALHOST
+    ):
+        ap.error("--domain-id and --discovery are one trial's: a campaign leases its domains")
     if args.experiment != "trial" and (args.foxglove is not None or args.video):
         ap.error("--foxglove and --video watch one trial: not with --experiment")
     if args.foxglove is not None and not -1 <= args.foxglove <= 65535:
@@ -257,12 +345,45 @@ def resolve_attractors(args) -> list[float] | None:
     return attractors
 
 
-def overrides_from(args) -> dict[str, dict]:
+def ros_args(items: list[str]) -> tuple[list[Path], list[str]]:
+    """``--ros-args``' parameter files and ``-p`` values (ParameterError for the rest:
+    remappings and the like have no node of this graph to go to)."""
+    files, values, it = [], [], iter(items)
+    for arg in it:
+        if arg in ("--ros-args", "--"):
+            continue
+        if arg not in ("-p", "--param", "--params-file"):
+            raise ParameterError(
+                f"--ros-args {arg}: only -p NAME:=VALUE and --params-file FILE are taken"
+            )
+        value = next(it, None)
+        if value is None:
+            raise ParameterError(f"--ros-args {arg}: needs a value")
+        (files if arg == "--params-file" else values).append(value)
+    return [Path(f) for f in files], values
+
+
+def file_overrides(args) -> dict[str, dict]:
+    """The overrides of the --params and --ros-args --params-file files and the -p
+    values, in that order; resolves ``args.controller`` when it was not given."""
     o: dict[str, dict] = {role: {} for role in ROLES}
     if args.streams is Streams.LEAN:
         read_overrides(LEAN_STREAMS, o, "--streams lean")
-    if args.params:
-        read_overrides(args.params, o)
+    files, ros_values = ros_args(args.ros_args)
+    for path in args.params:
+        read_overrides(path, o)
+    for path in files:
+        read_overrides(path, o, "--ros-args --params-file")
+    set_values(o, args.set)
+    set_values(o, ros_values)
+    if args.controller is None:  # the one controller the files set, as a rerun needs
+        named = [r for r in contract.CONTROLLER_ROLES if o[r]]
+        args.controller = named[0] if len(named) == 1 else "asm"
+    return o
+
+
+def overrides_from(args) -> dict[str, dict]:
+    o = file_overrides(args)
     if args.sigma is not None:
         o["asm"]["sigma"] = args.sigma
     if args.seed is not None:

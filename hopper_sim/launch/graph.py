@@ -3,7 +3,9 @@
 Used by ``run_demo.py``, the campaign runner and the tests, so that every graph:
 - runs on its own ``ROS_DOMAIN_ID``, leased through a lock file so that graphs started
   by different processes at once never share one;
-- limits discovery to this host (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``);
+- limits discovery to this host (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), or, for
+  a graph with a controller on another machine, opens it to the subnet (``SUBNET``, the
+  user's ``ROS_STATIC_PEERS`` kept);
 - stops every child by pid: SIGINT first (rclpy shuts down cleanly and files are
   closed), then SIGTERM, then SIGKILL after a deadline;
 - never outlives its parent: each child inherits the read end of a pipe whose write end
@@ -14,6 +16,7 @@ Used by ``run_demo.py``, the campaign runner and the tests, so that every graph:
 
 from __future__ import annotations
 
+import enum
 import fcntl
 import os
 import signal
@@ -29,6 +32,26 @@ from hopper_sim.common.contract import PARENT_FD_ENV, ExitCode
 # Fast DDS on Linux supports domain ids 0..232; with several participants per host the
 # port arithmetic stays valid up to 101. 0 is left to the user's own default graph.
 DOMAIN_ID_RANGE = range(1, 101)
+# What a user may name (``--domain-id``, ``ROS_DOMAIN_ID``): every id whose well-known
+# ports fit in 16 bits (7400 + 250 * 232 + 11 + 2 * participants < 65536), as ROS 2's
+# own domain id documentation states for Linux.
+USER_DOMAIN_IDS = range(0, 233)
+
+
+class Discovery(enum.Enum):
+    """Whom a graph's participants discover (``ROS_AUTOMATIC_DISCOVERY_RANGE``)."""
+
+    LOCALHOST = "localhost"  # this host only: graphs of tests and campaigns stay apart
+    SUBNET = "subnet"  # multicast on the subnet plus ROS_STATIC_PEERS: a remote controller
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class DomainTaken(RuntimeError):
+    """The asked domain is leased by another graph of this host."""
+
+
 DOMAIN_LOCK_DIR = Path(os.environ.get("HOPPER_DOMAIN_LOCK_DIR", "/tmp/hopper-domain-locks"))
 
 
@@ -48,7 +71,9 @@ class DomainLease:
             self.domain_id = cand
             self.fd = fd
             return
-        raise RuntimeError(f"no free ROS_DOMAIN_ID in {DOMAIN_ID_RANGE} (or {domain_id} is taken)")
+        if domain_id is not None:
+            raise DomainTaken(f"ROS_DOMAIN_ID {domain_id} is in use by another hopper graph")
+        raise RuntimeError(f"no free ROS_DOMAIN_ID in {DOMAIN_ID_RANGE}")
 
     @staticmethod
     def _order() -> list[int]:
@@ -64,12 +89,18 @@ class DomainLease:
             self.fd = None
 
 
-def ros_env(domain_id: int, base: dict[str, str] | None = None) -> dict[str, str]:
-    """Environment for a node of the graph on ``domain_id``, discovery limited to localhost."""
+def ros_env(
+    domain_id: int,
+    base: dict[str, str] | None = None,
+    discovery: Discovery = Discovery.LOCALHOST,
+) -> dict[str, str]:
+    """Environment for a node of the graph on ``domain_id``: discovery limited to this
+    host (the user's static peers dropped), or open to the subnet (theirs kept)."""
     env = dict(os.environ if base is None else base)
     env["ROS_DOMAIN_ID"] = str(domain_id)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env.pop("ROS_STATIC_PEERS", None)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = discovery.name
+    if discovery is Discovery.LOCALHOST:
+        env.pop("ROS_STATIC_PEERS", None)
     env["PYTHONUNBUFFERED"] = "1"
     # Line-buffered node logs so a failing node's last words reach its log file.
     env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "1")
@@ -120,18 +151,23 @@ class Graph:
         domain_id: int | None = None,
         env: dict | None = None,
         prefix: Sequence[str] = (),
+        discovery: Discovery = Discovery.LOCALHOST,
+        lease: DomainLease | None = None,
     ):
         """``prefix``: a command put before each node's interpreter (as ``ros2 run
         --prefix``), e.g. a profiler or valgrind; it must exec or run the command it is
-        given in the same process for the graph's stop by pid to reach the node."""
+        given in the same process for the graph's stop by pid to reach the node.
+        ``domain_id``: that domain (DomainTaken if another graph holds it), else a free
+        one of ``DOMAIN_ID_RANGE``; ``lease``: one already taken (instead of ``domain_id``)."""
         self.prefix = list(prefix)
-        self.lease = DomainLease(domain_id)
+        self.lease = lease or DomainLease(domain_id)
         self.domain_id = self.lease.domain_id
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         # Parent-liveness pipe: the children get the read end, only we hold the write end.
         self._life_r, self._life_w = os.pipe()
-        self.env = ros_env(self.domain_id, env)
+        self.discovery = discovery
+        self.env = ros_env(self.domain_id, env, discovery)
         self.nodes: list[NodeProcess] = []
 
     # -- starting -----------------------------------------------------------------

@@ -20,7 +20,7 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES, Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError, role_params
-from hopper_sim.launch.graph import Graph
+from hopper_sim.launch.graph import Discovery, DomainLease, Graph
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
 from hopper_sim.nodes.sim_params import SIM_SPECS
@@ -47,6 +47,7 @@ class TrialSpec:
     overrides: dict[str, dict] = field(default_factory=dict)  # role -> {param: value}
     composition: Composition = Composition.PROCESSES  # composed: one process (launch.composed)
     prefix: tuple[str, ...] = ()  # before each node's command (Graph's prefix), e.g. valgrind
+    discovery: Discovery = Discovery.LOCALHOST  # SUBNET: a controller on another machine
 
 
 def node_params(role: str, overrides: dict | None = None) -> dict:
@@ -72,9 +73,14 @@ def share_sim_values(overrides: dict[str, dict], roles) -> dict[str, dict]:
 
 def wait_for_subscriber(sim: dict, node: str, topics: list[str]) -> None:
     """Hold the trial (the sim node's overrides ``sim``) until ``node`` subscribes to each
-    of ``topics`` ("*": every topic published in the graph)."""
-    sim["wait_for_nodes"] = [*sim.get("wait_for_nodes", []), *[node] * len(topics)]
-    sim["wait_for_topics"] = [*sim.get("wait_for_topics", []), *topics]
+    of ``topics`` ("*": every topic published in the graph); a wait already asked (a
+    rerun from a run's own parameter files holds them) is not asked twice."""
+    nodes, wanted = list(sim.get("wait_for_nodes", [])), list(sim.get("wait_for_topics", []))
+    for topic in topics:
+        if (node, topic) not in zip(nodes, wanted, strict=False):
+            nodes.append(node)
+            wanted.append(topic)
+    sim["wait_for_nodes"], sim["wait_for_topics"] = nodes, wanted
 
 
 def write_params(role: str, run_dir: Path, overrides: dict | None) -> Path:
@@ -159,7 +165,8 @@ def prepare_run(spec: TrialSpec) -> dict[str, Path]:
     sim = overrides.setdefault("sim", {})
     if spec.foxglove:  # the live view shows the trial from its start
         wait_for_subscriber(sim, contract.FOXGLOVE_NODE, [contract.TF])
-    sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
+    # The run's own files are this run's, also when its parameters are another run's.
+    sim["timing_file"] = str(spec.run_dir / "logs" / TIMING_FILE)
     if spec.controller in contract.CONTROLLER_ROLES:  # nobody else drives this robot
         sim.setdefault("controller_node", ROLES[spec.controller].node_name)
     checked = {role: node_params(role, overrides.get(role)) for role in roles}
@@ -192,9 +199,16 @@ class TrialGraph:
     def __init__(self, spec: TrialSpec, domain_id: int | None = None):
         self.spec = spec
         self.composed = spec.composition is Composition.COMPOSED
-        self.param_files = prepare_run(spec)
+        lease = DomainLease(domain_id)  # a domain taken is refused before anything is written
+        try:
+            self.param_files = prepare_run(spec)
+        except BaseException:
+            lease.release()
+            raise
         self.roles = list(self.param_files)
-        self.graph = Graph(spec.run_dir / "logs", domain_id=domain_id, prefix=spec.prefix)
+        self.graph = Graph(
+            spec.run_dir / "logs", prefix=spec.prefix, discovery=spec.discovery, lease=lease
+        )
 
     @property
     def domain_id(self) -> int:
