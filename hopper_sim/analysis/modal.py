@@ -36,7 +36,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-import pybullet as pb
 import scipy.linalg
 from scipy.optimize import fsolve
 
@@ -45,6 +44,7 @@ from hopper_sim.body.robot_description import ROTOR_BALL_RADIUS_M
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import ExitCode
+from hopper_sim.common.lazy_pybullet import pb
 from hopper_sim.common.param_spec import ParameterError
 
 JOINT_NAMES = ["P1", "Y1", "P2", "Y2", "P3", "Y3", "P4", "Y4"]

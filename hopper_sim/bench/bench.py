@@ -30,7 +30,6 @@ import threading
 import time
 from pathlib import Path
 
-import pybullet as pb
 import yaml
 
 from hopper_sim.bench import instructions, sweep
@@ -39,6 +38,7 @@ from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common.cli import OneLineParser, count_list, float_list, int_in, spec_value
 from hopper_sim.common.contract import Composition, ExitCode, expected_counts
+from hopper_sim.common.lazy_pybullet import pb
 from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.launch.overrides import lean_overrides
 from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params

@@ -7,8 +7,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import pybullet as pb
-
 from hopper_interfaces_msgs.msg import RotorState
 from hopper_sim.body import physics as physics_mod
 from hopper_sim.body.native_step import PhysicsStep
@@ -16,6 +14,7 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Phase
+from hopper_sim.common.lazy_pybullet import pb
 from hopper_sim.common.ros_time import NS_PER_S
 from hopper_sim.nodes.sim_params import sim_config
 from hopper_sim.recording.bag_reader import read_bag

@@ -13,11 +13,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import pybullet as pb
-
 from hopper_sim.body.physics import HopperPhysics
 from hopper_sim.body.robot_description import segment_lengths_m, tip_joint_pitch_rad
 from hopper_sim.common.contract import WORLD_FRAME
+from hopper_sim.common.lazy_pybullet import pb
 
 BASE_FRAME = "foot"
 

@@ -23,7 +23,6 @@ import tempfile
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from hopper_sim.body.contact import GroundContact
 from hopper_sim.body.native_step import NativeStep, PhysicsStep
@@ -34,6 +33,7 @@ from hopper_sim.body.robot_description import (
     urdf,
 )
 from hopper_sim.body.robot_params import RobotParams
+from hopper_sim.common.lazy_pybullet import pb
 from hopper_sim.common.param_spec import role_file
 
 GRAVITY_M_S2 = 9.81

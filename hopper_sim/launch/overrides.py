@@ -111,12 +111,18 @@ def apply_value(o: dict[str, dict], roles: list[str], name: str, value, where: s
     name no node has, or a named node's unknown name, is refused (ParameterError)."""
     if name in GRAPH_OWN:
         raise ParameterError(f"{where}: {name} is set by the graph (the simulator is the clock)")
-    having = [r for r in roles if name in role_file(r)]
-    if not having or (len(roles) == 1 and roles != having):
-        known = sorted({n for r in roles for n in role_file(r)})
+    having = [r for r in roles if name in known_names(r)]
+    if not having:
+        known = sorted({n for r in roles for n in known_names(r)})
         raise ParameterError(f"{where}: unknown parameter '{name}' (known: {', '.join(known)})")
     for role in having:
         o[role][name] = value
+
+
+def known_names(role: str) -> set[str]:
+    """The parameters of ``role``'s node: its file's and those it takes from the
+    simulator's (``NodeRole.from_sim``)."""
+    return set(role_file(role)) | {name for name, _ in NODE_ROLES[role].from_sim}
 
 
 def parse_set(text: str) -> tuple[list[str], str, object]:

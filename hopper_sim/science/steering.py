@@ -96,7 +96,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
         w.writerows(rows)
 
 
-PROG = "hopper-steering"
+PROG = "python -m hopper_sim.science.steering"  # no console script of its own
 
 
 @interruptible(PROG)
