@@ -134,8 +134,8 @@ def analyse_grid(
 def main(argv=None) -> int:
     ap = OneLineParser(prog=PROG, description="Analyse recorded trials from their bags alone.")
     ap.add_argument("bag", type=Path, help="a bag directory or .mcap, or a directory of bags")
-    ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--out", type=Path, required=True, help="directory for the tables and figures")
+    ap.add_argument("--no-figures", action="store_true", help="the tables only, no figures")
     ap.add_argument(
         "--characterization",
         action="store_true",

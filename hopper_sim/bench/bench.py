@@ -220,7 +220,9 @@ def parse_args(argv=None):
     ap.add_argument(
         "--campaign", type=count_list, default="4,8,16", help="campaign sizes ('' to skip)"
     )
-    ap.add_argument("--campaign-duration", type=duration, default=5.0)
+    ap.add_argument(
+        "--campaign-duration", type=duration, default=5.0, help="sim seconds of each campaign trial"
+    )
     ap.add_argument("--repeats", type=int_in(1), default=3, help="runs of each graph row (medians)")
     ap.add_argument(
         "--calibration-jobs", type=int_in(0), default=2, help="workers of row 9 (0: skip it)"

@@ -336,12 +336,12 @@ def parser() -> argparse.ArgumentParser:
     ap = OneLineParser(prog=PROG, description="Inspect, check and recover bags.")
     sub = ap.add_subparsers(dest="verb", required=True)
     p = sub.add_parser("info", help="topics, counts and whether the bag is complete")
-    p.add_argument("bag", type=Path)
+    p.add_argument("bag", type=Path, help="a run directory (its metadata.yaml and .mcap files)")
     p.set_defaults(run=lambda a: info_verb(a.bag))
     p = sub.add_parser(
         "check", help="recorded vs published counts of finished trials (a run dir or a campaign)"
     )
-    p.add_argument("bag", type=Path)
+    p.add_argument("bag", type=Path, help="a run directory, or a campaign's directory of runs")
     p.add_argument(
         "--skip-unverifiable",
         action="store_true",
@@ -350,7 +350,7 @@ def parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=lambda a: check_verb(a.bag, a.skip_unverifiable))
     p = sub.add_parser("recover", help="rewrite a damaged bag as a complete one")
-    p.add_argument("bag", type=Path)
+    p.add_argument("bag", type=Path, help="a run directory (its metadata.yaml and .mcap files)")
     p.add_argument("--out", type=Path, help="output bag directory (default BAG_recovered)")
     p.set_defaults(run=lambda a: recover_verb(a.bag, a.out))
     return ap

@@ -242,7 +242,7 @@ def _replay(bag: Path, opts: PlayOptions) -> int:
 
 def parse_args(argv) -> tuple[Path, PlayOptions]:
     ap = OneLineParser(prog=PROG, description="Replay a recorded bag onto a live graph.")
-    ap.add_argument("bag", type=Path)
+    ap.add_argument("bag", type=Path, help="the bag to replay: a run directory or an .mcap")
     ap.add_argument("--rate", type=positive_float, default=1.0, help="playback speed factor (> 0)")
     ap.add_argument("--loop", action="store_true", help="play again from the start when done")
     ap.add_argument("--topics", nargs="*", default=[], help="topics to play (default all)")

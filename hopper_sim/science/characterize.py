@@ -84,8 +84,8 @@ def parse_args(argv=None):
         default=STATS_END_S, help="sim s per run",
     )  # fmt: skip
     ap.add_argument("--model", default=None, help="robot YAML (default config/robot.yaml)")
-    ap.add_argument("--jobs", type=int_in(1), default=2)
-    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--jobs", type=int_in(1), default=2, help="trials at a time")
+    ap.add_argument("--out", type=Path, required=True, help="directory for the table and figures")
     return ap.parse_args(argv)
 
 
