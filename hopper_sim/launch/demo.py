@@ -357,6 +357,11 @@ def main(argv=None) -> int:
     except (ParameterError, OSError, DomainTaken) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return ExitCode.USAGE
+    print(
+        f"hopper: run directory {spec.run_dir} (ROS_DOMAIN_ID={trial.domain_id}, "
+        f"{domain_from}; discovery {args.discovery})",
+        flush=True,
+    )
     # This process's monitor discovers as the graph's nodes do.
     for name in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
         if name in trial.graph.env:
@@ -365,12 +370,11 @@ def main(argv=None) -> int:
             os.environ.pop(name, None)
     from hopper_sim.launch.monitor import TrialMonitor
 
-    monitor = TrialMonitor(trial.domain_id)
-    print(
-        f"hopper: run directory {spec.run_dir} (ROS_DOMAIN_ID={trial.domain_id}, "
-        f"{domain_from}; discovery {args.discovery})",
-        flush=True,
-    )
+    try:
+        monitor = TrialMonitor(trial.domain_id)
+    except BaseException:
+        trial.stop()  # nothing started: the domain's lease let go
+        raise
     if spec.foxglove:
         print_foxglove(spec)
     if args.controller == "none":

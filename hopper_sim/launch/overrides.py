@@ -78,6 +78,12 @@ def node_names() -> list[str]:
 
 def _merge_ros_form(extra: dict, o: dict[str, dict], where: str) -> None:
     """ROS 2's form: each key a node name or a wildcard, in the file's order."""
+    mixed = [k for k in extra if k in ROLES]
+    if mixed:
+        raise ParameterError(
+            f"{where}: mixes roles ({mixed[0]}) with node names and {ROS_PARAMETERS}: "
+            "one form a file"
+        )
     for key, entry in extra.items():
         if not (isinstance(key, str) and isinstance(entry, dict)):
             raise ParameterError(f"{where}: {key!r}: must be a node name with {ROS_PARAMETERS}")

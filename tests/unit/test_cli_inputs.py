@@ -401,3 +401,128 @@ def test_a_damaged_qos_in_a_bags_channel_is_rewritten_best_effort_by_recover(
                                  capsys)  # fmt: skip
     assert code == 0 and not err and "recovered 1 messages" in out, err
     assert next(iter(read_bag(tmp_path / "r"))).topic.offered_qos == []
+
+
+def _yaml(path, doc) -> str:
+    path.write_text(yaml.safe_dump(doc))
+    return str(path)
+
+
+def test_parameter_files_in_ros_form_merge_in_order_with_wildcards(tmp_path):
+    """ROS 2's form (node names, /**) and the role form, several files merged in order as
+    ROS merges --params-file arguments (a later value wins, a wildcard reaching each node
+    that has the name), then -p and --ros-args -p."""
+    from hopper_sim.launch.demo_options import overrides_from, parse_args
+
+    every = _yaml(tmp_path / "a.yaml", {"/**": {"ros__parameters": {"control_dt_s": 0.1}}})
+    sim = _yaml(tmp_path / "b.yaml", {
+        "/hopper_sim": {"ros__parameters": {"duration_s": 3.0, "control_dt_s": 0.04}},
+        "hopper_asm": {"ros__parameters": {"sigma": 10.0}},
+    })  # fmt: skip
+    roles = _yaml(tmp_path / "c.yaml", {"asm": {"k": 2.0}})
+    ros = _yaml(tmp_path / "d.yaml", {"/**/hopper_recorder": {"ros__parameters": {"topics": []}}})
+    args = parse_args([
+        "--params", every, sim, "--params", roles, "-p", "sim.goal_x_m=2", "--ros-args",
+        "-p", "hopper_asm:sigma:=99.0", "-p", "seed:=5", "--params-file", ros,
+    ])  # fmt: skip
+    o = overrides_from(args)
+    assert o["sim"] == {"control_dt_s": 0.04, "duration_s": 3.0, "goal_x_m": 2}
+    assert o["asm"] == {"control_dt_s": 0.1, "sigma": 99.0, "k": 2.0, "seed": 5}
+    assert o["recorder"] == {"topics": []} and args.controller == "asm"
+
+
+def test_the_controller_a_runs_files_set_is_the_one_that_reruns():
+    """Without --controller, the one controller the files set (a constant run's params/)."""
+    from hopper_sim.launch.demo_options import overrides_from, parse_args
+
+    args = parse_args(["-p", "constant.omega_rad_s=30"])
+    assert overrides_from(args)["constant"] == {"omega_rad_s": 30} and args.controller == "constant"
+
+
+@pytest.mark.parametrize(
+    "doc, argv, says",
+    [
+        ({"hopper_simm": {"ros__parameters": {"duration_s": 1.0}}}, [], "names no node"),
+        ({"hopper_sim": {"ros__parameters": {"duration": 1.0}}}, [], "parameter 'duration'"),
+        ({"/**": {"ros__parameters": {"no_such": 1}}}, [], "unknown parameter 'no_such'"),
+        ({"hopper_sim": {"ros__parameters": {}, "x": 1}}, [], "must hold only"),
+        ({"/**": {"ros__parameters": {"use_sim_time": True}}}, [], "set by the graph"),
+        ({"hopper_sim": {"ros__parameters": {"duration_s": "long"}}}, [], "duration_s"),
+        ({"sim": {"duration_s": 1.0}, "hopper_asm": {"ros__parameters": {}}}, [], "one form"),
+        (None, ["-p", "sim.no_such=1"], "unknown parameter 'no_such'"),
+        (None, ["-p", "nobody.x=1"], "must be ROLE.NAME=VALUE"),
+        (None, ["-p", "sim.duration_s=-3"], "duration_s"),
+        (None, ["--ros-args", "-r", "a:=b"], "only -p NAME:=VALUE and --params-file"),
+        (None, ["--ros-args", "-p", "hopper_x:sigma:=1"], "names no node"),
+        (None, ["--ros-args", "-p"], "needs a value"),
+        (None, ["--domain-id", "233"], "--domain-id"),
+        (None, ["--discovery", "everywhere"], "--discovery"),
+        (None, ["--domain-id", "3", "--experiment", "grid", "--grid", "k=1", "--out",
+                "{work}/o"], "a campaign leases its domains"),
+    ],
+)  # fmt: skip
+def test_bad_parameter_files_and_values_are_one_line_and_write_nothing(
+    doc, argv, says, tmp_path, capsys
+):
+    work = tmp_path / "w"
+    work.mkdir()
+    files = ["--params", _yaml(tmp_path / "p.yaml", doc)] if doc is not None else []
+    argv = [a.format(work=work) for a in argv]
+    code, err = run_cli(demo_main, ["--bag", str(work / "run"), *files, *argv], capsys)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and says in lines[0], (code, err)
+    assert list(work.iterdir()) == []
+
+
+def test_a_bad_or_taken_ros_domain_id_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    from hopper_sim.launch.graph import DomainLease
+
+    work = tmp_path / "w"
+    work.mkdir()
+    monkeypatch.setenv("ROS_DOMAIN_ID", "seven")
+    code, err = run_cli(demo_main, ["--bag", str(work / "run")], capsys)
+    assert code == 2 and "ROS_DOMAIN_ID='seven'" in err and len(err.splitlines()) == 1, err
+    held = DomainLease()  # another graph of this host holds this domain
+    try:
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(held.domain_id))
+        code, err = run_cli(demo_main, ["--bag", str(work / "run")], capsys)
+        assert code == 2 and "is in use by another hopper graph" in err, err
+        code, err = run_cli(demo_main, ["--domain-id", str(held.domain_id), "--bag",
+                                        str(work / "run")], capsys)  # fmt: skip
+        assert code == 2 and "is in use by another hopper graph" in err, err
+    finally:
+        held.release()
+    assert list(work.iterdir()) == []
+
+
+def test_the_shells_ros_domain_id_is_honoured_and_said(tmp_path, monkeypatch, capsys):
+    """An exported ROS_DOMAIN_ID is the graph's (as every ROS 2 tool takes it), and the
+    printed line says where the domain came from; --domain-id wins over it."""
+    from hopper_sim.launch.graph import DomainLease
+
+    free = DomainLease()
+    domain = free.domain_id
+    free.release()
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+    with pytest.raises(WorkStarted):  # the graph built on that domain, about to start
+        demo_main(["--bag", str(tmp_path / "run"), "--quiet"])
+    out = capsys.readouterr().out
+    assert f"(ROS_DOMAIN_ID={domain}, from the shell's ROS_DOMAIN_ID; discovery localhost)" in out
+    other = DomainLease()
+    mine = other.domain_id
+    other.release()
+    with pytest.raises(WorkStarted):
+        demo_main(["--bag", str(tmp_path / "run2"), "--quiet", "--domain-id", str(mine)])
+    assert f"(ROS_DOMAIN_ID={mine}, --domain-id;" in capsys.readouterr().out
+
+
+def test_the_default_run_directory_is_under_the_current_one(tmp_path, monkeypatch, capsys):
+    """./bags/trial_<date>_<time>, as ros2 bag record writes where the user stands."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("ROS_DOMAIN_ID", raising=False)
+    with pytest.raises(WorkStarted):
+        demo_main(["--quiet"])
+    out = capsys.readouterr().out
+    (run,) = (tmp_path / "bags").iterdir()
+    assert run.name.startswith("trial_") and f"run directory {run} " in out
+    assert (run / "params" / f"{contract.SIM_NODE}.yaml").exists()
