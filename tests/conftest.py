@@ -13,6 +13,7 @@ import pytest
 # test modules import the helpers beside this file (ros_helpers, process_helpers).
 REPO = Path(__file__).resolve().parents[1]
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # before any graph starts
+os.environ.pop("ROS_DOMAIN_ID", None)  # hopper-demo would take the shell's: graphs lease theirs
 
 from hopper_sim.launch.graph import Graph  # noqa: E402
 

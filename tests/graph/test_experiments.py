@@ -31,6 +31,7 @@ from process_helpers import (
 
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
+from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.launch.campaign import LOCK_FILE, OUTCOME_FILE
 from hopper_sim.recording.bag_reader import read_bag
@@ -401,7 +402,7 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, compos
     out, err = finish(demo, 30)  # then run_demo summarises the bag and draws its figure
     logs = "\n".join(p.read_text()[-1500:] for p in (run / "logs").glob("*.log"))
     assert stopped_s < 5.0, f"the nodes took {stopped_s:.1f} s to stop\n{out}\n{err}\n{logs}"
-    assert demo.returncode == 0, err
+    assert demo.returncode == ExitCode.INTERRUPTED, err
     assert set(exit_codes(out).values()) == {0}, out + logs  # every node closed cleanly
     trial = load_trial(run)
     assert trial.report.complete and trial.metrics.readings > 0  # MCAP footer: complete
@@ -420,8 +421,8 @@ def test_signal_stops_every_child_and_keeps_a_readable_bag(tmp_path, sig, compos
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_stops_the_tools_that_wait_for_others(tmp_path, graph, sig):
     """run_demo waiting for an outside controller (``--controller none``, up to an hour)
-    and the standalone Foxglove bridge (until stopped) end on SIGINT or SIGTERM: exit 0,
-    every process gone."""
+    and the standalone Foxglove bridge (until stopped) end on SIGINT or SIGTERM: run_demo
+    exits 130 (interrupted), the bridge 0 (a node's clean stop), every process gone."""
     run = tmp_path / "run"
     demo = subprocess.Popen(
         [*DEMO, "--controller", "none", "--no-record", "--bag", str(run), "--quiet"],
@@ -439,7 +440,8 @@ def test_a_signal_stops_the_tools_that_wait_for_others(tmp_path, graph, sig):
         wait_for(lambda: not any(alive(k) for k in kids), 10, "run_demo's nodes to stop")
     finally:
         out, err = finish(demo, 30)
-    assert demo.returncode == 0 and set(exit_codes(out).values()) == {0}, out + err
+    assert demo.returncode == ExitCode.INTERRUPTED, out + err
+    assert set(exit_codes(out).values()) == {0}, out + err
     code = "import sys; from hopper_sim.nodes.foxglove_bridge import standalone; "
     code += "sys.exit(standalone(['--port', '0']))"
     bridge = graph.start("foxglove", [sys.executable, "-c", code])
