@@ -6,8 +6,14 @@ the message package.
 Rule (a run-and-tumble, no ASM): keep the current rotor frequency while the goal distance
 shrinks, switch to the other one when it grows.
 
-    ROS_DOMAIN_ID=<id printed by run_demo.py --controller none> \
+    ROS_DOMAIN_ID=<id printed by hopper-demo --controller none> \
+        ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
         .venv/bin/python hopper_asm/examples/outside_controller.py
+
+From another machine (``hopper-demo --controller none --discovery subnet``): the same,
+with ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` (hopper-demo prints the line to run;
+docs/contract.md lists the UDP ports to open). ROS arguments pass through
+(``--ros-args -r __node:=...``).
 """
 
 import signal
