@@ -25,6 +25,7 @@ from process_helpers import DEMO, exit_codes, finish
 
 from hopper_interfaces_msgs.msg import RotorCommand, RotorState, TrialStatus
 from hopper_sim.common import contract
+from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.launch.graph import DomainLease
 from hopper_sim.recording.bag_reader import read_bag
 
@@ -171,7 +172,11 @@ def test_a_controller_on_another_host_drives_a_trial_to_its_end(hosts, tmp_path)
     assert set(exit_codes(out).values()) == {0}, out
     assert "commands applied 40; rejected: non-finite 0, out of range 0, stale 0" in out, out
     commands = messages(run, contract.ROTOR_COMMAND, RotorCommand)
-    assert len(commands) == 40 and {c.controller for c in commands} == {"outside_controller"}
+    assert {c.controller for c in commands} == {"outside_controller"}
+    # every applied period's reading answered from the other side (the answer to the
+    # last reading, at the end, may or may not be recorded: the trial is over by then)
+    answered = {stamp_ns(c.header.stamp) for c in commands}
+    assert {k * 50_000_000 for k in range(40)} <= answered, sorted(answered)
     assert ctl.returncode == 0, ctl.stderr.read()
 
 
