@@ -3,6 +3,7 @@ params/*.yaml rerun it exactly, and Ctrl-C ends a trial with 130 and nothing lef
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import subprocess
 
@@ -62,7 +63,9 @@ def test_ctrl_c_ends_a_trial_with_130_and_leaves_nothing_running(tmp_path):
         demo.send_signal(signal.SIGINT)
         out, err = finish(demo, timeout_s=60)
     finally:
-        finish(demo, 0)
+        if demo.poll() is None:  # a failure: killed, with every process it started
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                finish(demo, 0)
     assert demo.returncode == ExitCode.INTERRUPTED == 130, err
     assert "Traceback" not in err and "hopper: interrupted" in out, out + err
     wait_for(lambda: not any(alive(p) for p in family), 15, "every process of the trial gone")

@@ -11,6 +11,7 @@ the simulator must, so every message crosses the veth link. Without the rights f
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import signal
@@ -116,7 +117,7 @@ def start_remote_trial(hosts: Hosts, run: Path, *args: str):
         assert said in lines[-1], "".join(lines) + demo.stderr.read()
         lines.append(demo.stdout.readline())
     except BaseException:
-        finish(demo, 0)
+        end(demo)
         raise
     return demo, domain, "".join(lines)
 
@@ -131,6 +132,13 @@ def start_controller(hosts: Hosts, said: str) -> subprocess.Popen:
          sys.executable, str(CONTROLLER)],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
+
+
+def end(demo: subprocess.Popen) -> None:
+    """hopper-demo and every process it started killed, if it still runs (a failure)."""
+    if demo.poll() is None:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            finish(demo, 0)
 
 
 def stop(proc: subprocess.Popen | None) -> None:
@@ -166,7 +174,7 @@ def test_a_controller_on_another_host_drives_a_trial_to_its_end(hosts, tmp_path)
         ctl = start_controller(hosts, said)
         out, err = finish(demo, timeout_s=120)
     finally:
-        finish(demo, 0)
+        end(demo)
         stop(ctl)
     assert demo.returncode == 0, out + err
     assert set(exit_codes(out).values()) == {0}, out
@@ -190,7 +198,8 @@ def test_the_watchdog_stops_the_rotor_when_the_remote_controller_goes_silent(hos
     sim_log = run / "logs" / "sim.log"
     try:
         ctl = start_controller(hosts, said)
-        wait_for(lambda: "pinned" in sim_log.read_text(), 60, "the remote controller pinned")
+        wait_for(lambda: sim_log.exists() and "pinned" in sim_log.read_text(), 60,
+                 "the remote controller pinned")  # fmt: skip
         stops = sim_log.read_text().count("no rotor command for")  # at start-up, if any
         if hosts.link_down:
             cut = subprocess.run(hosts.link_down, capture_output=True, text=True, timeout=10)
@@ -201,7 +210,7 @@ def test_the_watchdog_stops_the_rotor_when_the_remote_controller_goes_silent(hos
                  "the watchdog's stop")  # fmt: skip
         out, err = finish(demo, timeout_s=60)
     finally:
-        finish(demo, 0)
+        end(demo)
         stop(ctl)
     assert demo.returncode == 0, out + err
     phases = [s.phase for s in messages(run, contract.TRIAL_STATUS, TrialStatus)]
