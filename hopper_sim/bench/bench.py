@@ -30,7 +30,6 @@ import threading
 import time
 from pathlib import Path
 
-import pybullet as pb
 import yaml
 
 from hopper_sim.bench import instructions, sweep
@@ -39,6 +38,7 @@ from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common.cli import OneLineParser, count_list, float_list, int_in, spec_value
 from hopper_sim.common.contract import Composition, ExitCode, expected_counts
+from hopper_sim.common.lazy_pybullet import pb
 from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.launch.overrides import lean_overrides
 from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
@@ -220,7 +220,9 @@ def parse_args(argv=None):
     ap.add_argument(
         "--campaign", type=count_list, default="4,8,16", help="campaign sizes ('' to skip)"
     )
-    ap.add_argument("--campaign-duration", type=duration, default=5.0)
+    ap.add_argument(
+        "--campaign-duration", type=duration, default=5.0, help="sim seconds of each campaign trial"
+    )
     ap.add_argument("--repeats", type=int_in(1), default=3, help="runs of each graph row (medians)")
     ap.add_argument(
         "--calibration-jobs", type=int_in(0), default=2, help="workers of row 9 (0: skip it)"
