@@ -43,12 +43,14 @@ NO_RCLPY = ("common", "wire", "body", "analysis", "viewing")  # whole rooms with
 # science's own rooms -> those they may import (docs/architecture.md "The science")
 SCIENCE = {
     "box": set(),
+    "reading": set(),
     "characterize": set(),
     "calibration": {"characterize", "box"},
     "steering": {"calibration", "characterize"},
     "goal": {"calibration", "box"},
-    "noise": {"goal", "calibration", "characterize", "box"},
-    "bearing": {"noise", "goal", "calibration", "characterize", "box"},
+    "noise": {"goal", "calibration", "characterize", "box", "reading"},
+    "bearing": {"noise", "goal", "calibration", "characterize", "box", "reading"},
+    "guidance": {"goal", "calibration", "box", "reading"},
 }
 
 
