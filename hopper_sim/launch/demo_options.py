@@ -90,7 +90,8 @@ def add_trial_options(ap: argparse.ArgumentParser) -> None:
         "--activity",
         choices=values(Activity),
         help="ASM activity A(t): k_over_d (Eq. 14), progress (approach speed), bearing "
-        f"(the goal's bearing, Sec. 5) (default: {yaml_default('asm', 'activity')})",
+        "(the goal's bearing, Sec. 5), constant (the control: A held, no sensing; "
+        f"docs/guidance.md) (default: {yaml_default('asm', 'activity')})",
     )
     g.add_argument(
         "--goal",
