@@ -126,6 +126,7 @@ CONSTANT_NODE = "hopper_constant"
 RECORDER_NODE = "hopper_recorder"
 MONITOR_NODE = "hopper_monitor"
 FOXGLOVE_NODE = "hopper_foxglove"
+REPLAY_NODE = "hopper_replay"  # hopper-replay's node: its ~/resume service
 
 
 @dataclass(frozen=True)

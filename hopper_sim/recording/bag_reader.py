@@ -496,3 +496,28 @@ def _custom(rec: Metadata, report: ReadReport) -> None:
         report.custom_data = dict(info.get("custom_data") or {})
     except (yaml.YAMLError, AttributeError, TypeError, ValueError):
         pass
+
+
+def bag_topics(path: str | Path) -> dict[str, BagTopic]:
+    """The topics of a bag by name, from the summaries of its MCAP files (a name's first
+    channel), without reading a message: what a player offers before it plays. A file
+    without a readable summary (cut short, damaged) gives none here: its topics are
+    known once its messages are read. BagError as ``bag_files``."""
+    from mcap.reader import make_reader
+
+    topics: dict[str, BagTopic] = {}
+    for f in bag_files(path):
+        try:
+            with open(f, "rb") as fh:
+                summary = make_reader(fh).get_summary()
+        except Exception:  # a damaged file: no summary to read
+            continue
+        if summary is None:
+            continue
+        for cid in sorted(summary.channels):
+            try:
+                t = _topic(summary.channels[cid], summary.schemas)
+            except BagError:
+                continue
+            topics.setdefault(t.name, t)
+    return topics

@@ -313,14 +313,17 @@ class FakePlayer:
     """Stands in for the replay's ROS side (no graph in a unit test): every message it is
     given counts as published."""
 
-    def __init__(self, _node, msgs, _opts):
-        self.msgs, self.pubs = msgs, {m.topic.name: None for m in msgs}
+    def __init__(self, _node, topics, _opts):
+        self.pubs, self.sent = dict(topics), 0
 
     def wait_for_subscribers(self) -> bool:
         return True
 
-    def play(self) -> int:
-        return len(self.msgs)
+    def play(self, first, stream, _reopen=None) -> int:
+        while first is not None:  # the stream to its end, as a pass of the player
+            self.pubs.setdefault(first.topic.name, None)
+            self.sent, first = self.sent + 1, stream.next(5.0)
+        return self.sent
 
 
 @pytest.fixture
