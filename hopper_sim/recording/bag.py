@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import enum
+import os
 import shutil
 import sys
 from collections import Counter
@@ -30,8 +31,10 @@ from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import (
     BagError,
+    MetadataError,
     ReadReport,
     bag_files,
+    load_metadata,
     load_yaml,
     read_bag,
     tally_bag,
@@ -268,30 +271,122 @@ def verdict(rows: dict[str, tuple[int, int]]) -> Verdict:
 # ---------------------------------------------------------------------- the verbs
 
 
-def info_verb(bag: Path) -> int:
-    """Print topics, types, counts and whether the bag is complete: exit 0 complete, 1
-    readable but damaged (``recover`` it: a partial MCAP file, or a metadata.yaml that is
-    damaged or untrue, one warning line on stderr), 2 nothing readable."""
+def info_verb(bag: Path, topic_names: bool = False) -> int:
+    """Print the bag as ``ros2 bag info`` does (Jazzy's fields and layout: ``Files:``,
+    ``Bag size:``, ..., ``Topic information: Topic: T | Type: ... | Count: N |
+    Serialization Format: cdr``, ``Service:``), then the project's own lines: the chunk
+    compression, each topic's offered QoS and whether the bag is complete.
+    ``topic_names``: the topic names alone, one a line (``ros2 bag info -t``). Exit 0
+    complete, 1 readable but damaged (``recover`` it: a partial MCAP file, or a
+    metadata.yaml that is damaged or untrue, one warning line on stderr), 2 nothing
+    readable."""
     report, counts, extent = _scan(bag)
     if not counts and not report.complete:
         raise BagError(f"{bag}: no readable message ({report.describe()})")
     if report.metadata:
         print(f"{PROG}: warning: {report.metadata_warning()}", file=sys.stderr)
-    files = bag_files(bag)
-    start, end = extent["start_ns"] * 1e-9, extent["end_ns"] * 1e-9
-    print(f"Files:             {', '.join(f.name for f in files)}")
-    print(f"Bag size:          {sum(f.stat().st_size for f in files) / 2**20:.2f} MiB")
-    print("Storage id:        mcap")
-    print(f"Duration:          {end - start:.3f} s")
-    print(f"Start:             {start:.3f} s (log time: sim time)")
-    print(f"End:               {end:.3f} s")
-    print(f"Messages:          {sum(counts.values())}")
-    print(f"Chunk compression: {_chunk_compression(files)}")
-    print("Topics:")
-    for (topic, typ), n in sorted(counts.items()):
-        print(f"{n:9d}  {topic}  [{typ}]  {extent['qos'][topic]}")
-    print(report.describe())
+    topics = _topic_rows(bag, counts)
+    if topic_names:
+        print("\n".join(name for name, _type, _n in topics))
+    else:
+        files = bag_files(bag)
+        print(rosbag2_info(files, _bag_size(bag), extent, topics, _distro(bag)), end="")
+        _print_extras(files, extent, topics, report)
     return ExitCode.OK if report.complete and not report.metadata else ExitCode.FAILURE
+
+
+INDENT = " " * 19  # rosbag2's: its longest field name ("Topic information: ")
+
+
+def rosbag2_info(files, size: int, extent: dict, topics, distro: str) -> str:
+    """The text ``ros2 bag info`` prints (Jazzy's ``format_bag_meta_data``): a blank line
+    first; times as local dates and s.ns; sizes in B/KiB/MiB/GiB; services: none (the
+    project records no service)."""
+    start, end = extent["start_ns"] or 0, extent["end_ns"] or 0
+    rows = [
+        f"Topic: {n} | Type: {t} | Count: {c} | Serialization Format: cdr" for n, t, c in topics
+    ]
+    names = [f.name for f in files]
+    lines = [
+        "",
+        "Files:             " + f"\n{INDENT}".join(names),
+        f"Bag size:          {_file_size(size)}",
+        "Storage id:        mcap",
+        f"ROS Distro:        {distro}",
+        f"Duration:          {_seconds(end - start)}s",
+        f"Start:             {_time_point(start)}",
+        f"End:               {_time_point(end)}",
+        f"Messages:          {sum(c for _n, _t, c in topics)}",
+        "Topic information: " + f"\n{INDENT}".join(rows),
+        "Service:           0",
+        "Service information: ",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _seconds(ns: int) -> str:
+    return f"{ns // 10**9}.{ns % 10**9:09d}"
+
+
+def _time_point(ns: int) -> str:
+    """'Jan  1 1970 01:00:04.990000000 (4.990000000)': local time, as rosbag2."""
+    import time
+
+    t = time.localtime(ns // 10**9)
+    frac = f"{ns % 10**9:09d}"
+    return f"{time.strftime('%b %e %Y', t)} {time.strftime('%H:%M:%S', t)}.{frac} ({_seconds(ns)})"
+
+
+def _file_size(size: int) -> str:
+    """rosbag2's: B without a decimal, then KiB, MiB, GiB, TiB with one."""
+    value, units = float(size), ["B", "KiB", "MiB", "GiB", "TiB"]
+    i = 0
+    while value >= 1024 and i < 4:
+        value, i = value / 1024, i + 1
+    return f"{value:.{0 if i == 0 else 1}f} {units[i]}"
+
+
+def _bag_size(bag: Path) -> int:
+    """rosbag2's bag size: the files directly in the bag directory (not its
+    subdirectories), or the one file."""
+    if bag.is_file():
+        return bag.stat().st_size
+    return sum(f.stat().st_size for f in bag.iterdir() if f.is_file())
+
+
+def _distro(bag: Path) -> str:
+    """metadata.yaml's ``ros_distro`` ('unknown' without one, as rosbag2)."""
+    try:
+        distro = load_metadata(bag).get("ros_distro") if bag.is_dir() else None
+    except MetadataError:
+        distro = None
+    return distro if isinstance(distro, str) and distro else "unknown"
+
+
+def _topic_rows(bag: Path, counts: Counter) -> list[tuple[str, str, int]]:
+    """(name, type, count) by name: the topics with messages, and those metadata.yaml
+    lists without any (rosbag2 lists every topic its recorder took, 0 for a silent one)."""
+    rows = {name: (name, typ, n) for (name, typ), n in counts.items()}
+    try:
+        listed = load_metadata(bag)["topics_with_message_count"] if bag.is_dir() else []
+    except MetadataError:
+        listed = []
+    for entry in listed:
+        meta = entry.get("topic_metadata") if isinstance(entry, dict) else None
+        name = meta.get("name") if isinstance(meta, dict) else None
+        if isinstance(name, str) and name not in rows:
+            rows[name] = (name, str(meta.get("type", "?")), 0)
+    return [rows[n] for n in sorted(rows)]
+
+
+def _print_extras(files, extent: dict, topics, report: ReadReport) -> None:
+    """The project's lines under rosbag2's: what ``ros2 bag info`` does not say."""
+    qos = [f"{n}: {extent['qos'].get(n, '-')}" for n, _t, _c in topics]
+    print()
+    print("Log time:          sim time (the recorder runs with use_sim_time)")
+    print(f"Chunk compression: {_chunk_compression(files)}")
+    print("Offered QoS:       " + f"\n{INDENT}".join(qos))
+    print(f"Read:              {report.describe()}")
 
 
 def check_verb(path: Path, skip_unverifiable: bool = False) -> int:
@@ -335,9 +430,16 @@ def recover_verb(bag: Path, out: Path | None) -> int:
 def parser() -> argparse.ArgumentParser:
     ap = OneLineParser(prog=PROG, description="Inspect, check and recover bags.")
     sub = ap.add_subparsers(dest="verb", required=True)
-    p = sub.add_parser("info", help="topics, counts and whether the bag is complete")
+    p = sub.add_parser(
+        "info",
+        help="the bag as ros2 bag info prints it, then whether it is complete",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     p.add_argument("bag", type=Path)
-    p.set_defaults(run=lambda a: info_verb(a.bag))
+    p.add_argument(
+        "-t", "--topic-name", action="store_true", help="only the topic names, one a line"
+    )
+    p.set_defaults(run=lambda a: info_verb(a.bag, a.topic_name))
     p = sub.add_parser(
         "check", help="recorded vs published counts of finished trials (a run dir or a campaign)"
     )
@@ -363,6 +465,9 @@ def main(argv=None) -> int:
     except (BagError, FileExistsError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return ExitCode.USAGE
+    except BrokenPipeError:  # `hopper-bag info -t BAG | head`: the reader has had enough
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return ExitCode.OK
 
 
 if __name__ == "__main__":
