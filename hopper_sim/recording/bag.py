@@ -45,17 +45,18 @@ PROG = "hopper-bag"
 RUN_PARAMS = "params"  # a run directory's parameter files, which ``check`` reads
 
 
-def recover(src: str | Path, dst: str | Path) -> ReadReport:
+def recover(src: str | Path, dst: str | Path, progress: bool = False) -> ReadReport:
     """Rewrite what is readable of ``src`` as a complete bag ``dst`` (the run's custom data
     comes along, from the record at the start of each file, and a run directory's params/).
     On a write error (a full disk) nothing of ``dst`` is left behind, so a retry elsewhere
-    or later is not blocked."""
+    or later is not blocked. ``progress``: a bar of the messages written on stderr, when
+    that is a terminal."""
     report = ReadReport()
     writer = None
     dst = Path(dst)
     existed, had_params = dst.exists(), (dst / RUN_PARAMS).exists()
     try:
-        for m in read_bag(src, report):
+        for m in _counted(read_bag(src, report), progress):
             if writer is None:
                 writer = BagWriter(dst, custom_data=report.custom_data)
             t = m.topic
@@ -78,6 +79,24 @@ def recover(src: str | Path, dst: str | Path) -> ReadReport:
     if writer is None:
         raise BagError(f"{src}: no readable message to recover ({report.describe()})")
     return report
+
+
+def _counted(messages, progress: bool, every: int = 1000):
+    """``messages`` as they are, counted on a tqdm bar (``every`` at a time: a bar's
+    update a message would cost more than the message; a 250 s trial's 96,262 messages
+    recover in ~1 s) where ``progress`` and stderr is a terminal (tqdm's disable=None)."""
+    from tqdm import tqdm
+
+    with tqdm(
+        desc="recover", unit="msg", unit_scale=True, disable=None if progress else True
+    ) as bar:
+        n = 0
+        for m in messages:
+            yield m
+            n += 1
+            if n % every == 0:
+                bar.update(every)
+        bar.update(n % every)
 
 
 def _copy_params(src: Path, dst: Path) -> None:
@@ -421,10 +440,18 @@ def check_verb(path: Path, skip_unverifiable: bool = False) -> int:
 def recover_verb(bag: Path, out: Path | None) -> int:
     """Rewrite a damaged bag as a complete one (default output BAG_recovered)."""
     out = out or bag.with_name(bag.name.removesuffix(".mcap") + "_recovered")
-    report = recover(bag, out)
+    report = recover(bag, out, progress=True)
     source = report.describe() + (f"; {report.metadata}" if report.metadata else "")
     print(f"recovered {report.messages} messages into {out} (source: {source})")
     return ExitCode.OK
+
+
+class DefaultsHelp(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in its help, but for a default of None (no value: the
+    help says what then). The bag tools' and the replay's."""
+
+    def _get_help_string(self, action):
+        return action.help if action.default is None else super()._get_help_string(action)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -433,7 +460,7 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "info",
         help="the bag as ros2 bag info prints it, then whether it is complete",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=DefaultsHelp,
     )
     p.add_argument("bag", type=Path)
     p.add_argument(
@@ -441,7 +468,9 @@ def parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=lambda a: info_verb(a.bag, a.topic_name))
     p = sub.add_parser(
-        "check", help="recorded vs published counts of finished trials (a run dir or a campaign)"
+        "check",
+        help="recorded vs published counts of finished trials (a run dir or a campaign)",
+        formatter_class=DefaultsHelp,
     )
     p.add_argument("bag", type=Path)
     p.add_argument(
@@ -451,7 +480,11 @@ def parser() -> argparse.ArgumentParser:
         "ended early, not a run) as skipped, not as a failure",
     )
     p.set_defaults(run=lambda a: check_verb(a.bag, a.skip_unverifiable))
-    p = sub.add_parser("recover", help="rewrite a damaged bag as a complete one")
+    p = sub.add_parser(
+        "recover",
+        help="rewrite a damaged bag as a complete one",
+        formatter_class=DefaultsHelp,
+    )
     p.add_argument("bag", type=Path)
     p.add_argument("--out", type=Path, help="output bag directory (default BAG_recovered)")
     p.set_defaults(run=lambda a: recover_verb(a.bag, a.out))

@@ -47,6 +47,7 @@ from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser, float_in, int_in, positive_float
 from hopper_sim.common.contract import STOP_SIGNALS, ExitCode
 from hopper_sim.common.ros_time import to_stamp
+from hopper_sim.recording.bag import DefaultsHelp
 from hopper_sim.recording.bag_reader import BagError, BagTopic, ReadReport, bag_topics
 from hopper_sim.recording.playback import MAX_OFFSET_S, READ_AHEAD, PlayOptions, ReadAhead
 from hopper_sim.recording.playback import messages as played_messages
@@ -372,13 +373,6 @@ def _take_bag(ap: argparse.ArgumentParser, a: argparse.Namespace) -> None:
     a.bag = Path(words.pop(ends[pick]))
     if n == 1:
         ap.error(f"{opt} needs at least one word before the bag {a.bag}")
-
-
-class DefaultsHelp(argparse.ArgumentDefaultsHelpFormatter):
-    """Every option's default in its help, but for a default of None (no value)."""
-
-    def _get_help_string(self, action):
-        return action.help if action.default is None else super()._get_help_string(action)
 
 
 def parser() -> argparse.ArgumentParser:

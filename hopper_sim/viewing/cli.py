@@ -13,15 +13,19 @@ from pathlib import Path
 from hopper_sim.common.cli import OneLineParser, finite_float, float_in, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.recording.bag import DefaultsHelp
 from hopper_sim.recording.bag_reader import BagError, ReadReport
 
 PROG = "hopper-render"
 
 
+class Help(argparse.RawDescriptionHelpFormatter, DefaultsHelp):
+    """The description as written, and every option's default in its help (but for a
+    default of None: no value, the help says what then)."""
+
+
 def parse_args(argv=None) -> argparse.Namespace:
-    ap = OneLineParser(
-        prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = OneLineParser(prog=PROG, description=__doc__, formatter_class=Help)
     ap.add_argument("bag", nargs="?", type=Path, help="run directory or .mcap of a trial")
     ap.add_argument(
         "--out", type=Path, required=True, help=".mp4 or .gif (a bag); .png (rest pose)"
@@ -39,7 +43,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--width", type=int_in(64, 3840), default=640, help="3D view width (px)")
     ap.add_argument("--height", type=int_in(64, 2160), default=480, help="3D view height (px)")
     ap.add_argument("--rest-pose", action="store_true", help="the rest pose picture, no bag")
-    ap.add_argument("--model", help="--rest-pose: robot YAML (default: config/robot.yaml)")
+    ap.add_argument(
+        "--model", help="--rest-pose: robot YAML (default: hopper_sim/config/robot.yaml)"
+    )
     args = ap.parse_args(argv)
     if args.rest_pose == (args.bag is not None):
         ap.error("give a BAG to render, or --rest-pose (not both)")

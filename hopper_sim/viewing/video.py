@@ -226,7 +226,9 @@ def render_bag(
     opts.out.parent.mkdir(parents=True, exist_ok=True)
     try:
         with imageio.get_writer(opts.out, **kwargs) as writer:
-            for t in tqdm(times, desc="frames", unit="frame", disable=not progress):
+            # disable=None: a bar on a terminal only, quiet into a pipe or a log
+            bar = tqdm(times, desc="frames", unit="frame", disable=None if progress else True)
+            for t in bar:
                 i = max(0, int(np.searchsorted(stamps, t, side="right")) - 1)
                 scene.pose(motion.foot[i], motion.joints[i])
                 view = scene.image(motion.foot[i][0], opts)
