@@ -4,6 +4,7 @@ independent readers (rosbags, mcap_ros2)."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import time
@@ -330,7 +331,7 @@ def test_replay_start_offset_and_loop(recorded, graph, ros):
     )
     per_pass = len(expected)
     wait_for(lambda: len(got) >= 2 * per_pass + 1, 60, "two passes of the replay")
-    assert graph.stop_node(replay) == 0
+    assert graph.stop_node(replay) == contract.ExitCode.INTERRUPTED  # a loop ends on SIGINT
     stamps = [stamp_ns(m.header.stamp) for m in got[: 2 * per_pass + 1]]
     assert stamps[:per_pass] == expected
     assert stamps[per_pass:] == expected + expected[:1]  # the loop starts over, the same
@@ -340,8 +341,8 @@ def test_replay_start_offset_and_loop(recorded, graph, ros):
 @pytest.mark.parametrize("phase", ["between two messages", "while waiting for a subscriber"])
 def test_a_signal_stops_a_waiting_replay(recorded, graph, ros, sig, phase):
     """Between two messages 50,000 s apart (--rate 1e-6) or waiting for a subscriber that
-    never comes, SIGTERM and SIGINT stop the replay: exit 0 (the nodes' clean stop), the
-    log saying where it stopped. (Before, SIGTERM left it waiting: alive 16 s after
+    never comes, SIGTERM and SIGINT stop the replay: exit 130 (``ExitCode.INTERRUPTED``),
+    the log saying where it stopped. (Before, SIGTERM left it waiting: alive 16 s after
     ``timeout 8``.)"""
     between = phase == "between two messages"
     # The readings logged at the first one's log time go out at once; the next is at
@@ -349,11 +350,13 @@ def test_a_signal_stops_a_waiting_replay(recorded, graph, ros, sig, phase):
     logged = [m.log_time_ns for m in read_bag(recorded) if m.topic.name == contract.GOAL_DISTANCE]
     at_once = logged.count(logged[0]) if between else 0
     got = ros.collect(GoalDistance, contract.GOAL_DISTANCE, qos.CONTROL)
-    wait = contract.GOAL_DISTANCE if between else "/nobody_subscribes_here"
+    # waiting: on a played topic nobody subscribes to (the recorded /clock)
+    wait = contract.GOAL_DISTANCE if between else contract.CLOCK
     replay = graph.start_module(
         "replay",
         "hopper_sim.recording.replay",
-        [str(recorded), "--topics", contract.GOAL_DISTANCE, "--rate", "1e-6"]
+        [str(recorded), "--topics", contract.GOAL_DISTANCE, *([] if between else [contract.CLOCK])]
+        + ["--rate", "1e-6"]
         + ["--wait-for", wait, "--wait-timeout", "600"],
     )
     if between:
@@ -366,7 +369,7 @@ def test_a_signal_stops_a_waiting_replay(recorded, graph, ros, sig, phase):
     os.kill(replay.pid, sig)
     wait_for(lambda: replay.returncode() is not None, 10, "the replay to stop")
     print(f"stopped in {time.monotonic() - t0:.3f} s")
-    assert replay.returncode() == 0, replay.log_tail()
+    assert replay.returncode() == contract.ExitCode.INTERRUPTED, replay.log_tail()
     where = f"after {at_once} messages" if between else phase
     assert f"stopped by a signal {where}" in replay.log_tail(), replay.log_tail()
     assert len(got) == at_once
@@ -495,7 +498,7 @@ def test_bag_info_and_recover_command_lines(recorded, tmp_path, capsys):
     out = capsys.readouterr().out
     total = sum(1 for _ in read_bag(recorded))
     assert f"Messages:          {total}" in out and "complete" in out.splitlines()[-1]
-    assert f"  {contract.TF}  [tf2_msgs/msg/TFMessage]  reliable, volatile" in out
+    assert f"                   {contract.TF}: reliable, volatile" in out
     cut = tmp_path / "cut"
     copy_without(recorded, cut, chunk_size=32 * 1024)  # many chunks, whatever the flushes
     (mcap,) = cut.glob("*.mcap")
@@ -512,6 +515,46 @@ def test_bag_info_and_recover_command_lines(recorded, tmp_path, capsys):
     assert bag_main(["info", str(tmp_path / "fixed")]) == 0
     assert f"Messages:          {got}" in capsys.readouterr().out
     assert bag_main(["recover", str(cut), "--out", str(tmp_path / "fixed")]) == 2  # exists
+
+
+ROSBAG2_FIELDS = ["Files", "Bag size", "Storage id", "ROS Distro", "Duration", "Start", "End",
+                  "Messages", "Topic information", "Service", "Service information"]  # fmt: skip
+
+
+def test_bag_info_prints_ros2_bag_infos_fields_and_layout(recorded, capsys):
+    """A recorded trial's ``hopper-bag info`` as ``ros2 bag info`` prints it (Jazzy's
+    format_bag_meta_data): a blank line, its fields in its order, values at column 19,
+    one ``Topic: T | Type: ... | Count: N | Serialization Format: cdr`` line per topic of
+    metadata.yaml with its count; ``-t`` the names alone."""
+    from hopper_sim.recording.bag import main as bag_main
+
+    meta = yaml.safe_load((recorded / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    capsys.readouterr()
+    assert bag_main(["info", str(recorded)]) == 0
+    lines = capsys.readouterr().out.split("\n")
+    assert lines[0] == ""
+    block = lines[1 : lines.index("", 1)]
+    fields = [ln.split(":", 1)[0] for ln in block if not ln.startswith(" ")]
+    assert fields == ROSBAG2_FIELDS, block
+    assert all(ln[19] != " " for ln in block if not ln.startswith("Service information")), block
+    value = {ln.split(":", 1)[0]: ln[19:] for ln in block if not ln.startswith(" ")}
+    assert value["Files"] == meta["relative_file_paths"][0]
+    assert value["Storage id"] == "mcap" and value["ROS Distro"] == "jazzy"
+    assert value["Messages"] == str(meta["message_count"]) and value["Service"] == "0"
+    assert re.fullmatch(r"\d+\.\d{9}s", value["Duration"]), value["Duration"]
+    assert re.fullmatch(r"\w{3} [ \d]\d \d{4} \d\d:\d\d:\d\d\.\d{9} \(\d+\.\d{9}\)", value["End"])
+    assert re.fullmatch(r"\d+(\.\d)? (B|KiB|MiB|GiB)", value["Bag size"]), value["Bag size"]
+    at = block.index(next(ln for ln in block if ln.startswith("Topic information:")))
+    rows = [ln[19:] for ln in block[at : block.index(f"Service:           {value['Service']}")]]
+    want = sorted(
+        (t["topic_metadata"]["name"], t["topic_metadata"]["type"], t["message_count"])
+        for t in meta["topics_with_message_count"]
+    )
+    assert rows == [f"Topic: {n} | Type: {t} | Count: {c} | Serialization Format: cdr"
+                    for n, t, c in want]  # fmt: skip
+    assert block[at + 1].startswith(" " * 19 + "Topic: ")
+    assert bag_main(["info", "-t", str(recorded)]) == 0
+    assert capsys.readouterr().out.split() == [n for n, _t, _c in want]
 
 
 def test_replay_paces_by_rate_publishes_clock_and_keeps_the_recorded_qos(recorded, graph, ros):

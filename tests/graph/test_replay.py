@@ -162,8 +162,14 @@ def test_a_docs_replay_example_runs_as_written(line, bag, graph, ros):
     got = ros.collect(GoalDistance, GOAL, RELIABLE, raw=True)
     env = ros_env(graph.domain_id, {**os.environ, "BAG": str(path)})
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
-    proc = subprocess.Popen(["bash", "-c", f"exec {line}"], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        ["bash", "-c", f"exec {line}"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
         words = line.split("#")[0].split()
         if "-p" in words or "--start-paused" in words:
