@@ -189,3 +189,53 @@ def test_a_docs_replay_example_runs_as_written(line, bag, graph, ros):
             finish(proc, 10)
     assert proc.returncode == 0, out
     assert "published" in out, out
+
+
+# ------------------------------------------------------------ memory over a long bag
+
+# The smoke length runs in the suite; ``HOPPER_SOAK_REPLAY_S`` (``make soak``'s length
+# is the default of the soak-marked run: a 1,700 s trial at the sim's rates) makes it long.
+SMOKE_S = 120.0
+SOAK_S = float(os.environ.get("HOPPER_SOAK_REPLAY_S", 1700.0))
+# What the replay may gain from 10 % of its messages to its end: its read-ahead queue
+# (1,000 messages of at most ~1 kB here) and the chunk being decoded (1 MiB compressed),
+# with room for the allocator's arenas. Loaded whole, a 1,700 s bag (620,502 messages)
+# is a BagMessage each, ~250 B with its payload: ~150 MiB more than at 10 %.
+GROWTH_LIMIT_B = 16 * 2**20
+
+
+def rss_bytes(pid: int) -> int:
+    status = Path(f"/proc/{pid}/status").read_text()
+    return int(re.search(r"VmRSS:\s+(\d+) kB", status).group(1)) * 1024
+
+
+@pytest.mark.parametrize(
+    "bag_s", [SMOKE_S, pytest.param(SOAK_S, marks=pytest.mark.soak)], ids=["smoke", "soak"]
+)
+@pytest.mark.timeout(900)
+def test_a_long_replay_streams_in_bounded_memory(bag_s, graph, ros, tmp_path):
+    """A trial's bag of ``bag_s`` s at the sim's rates, replayed as fast as it goes: the
+    replay's resident memory at its end is within GROWTH_LIMIT_B of its peak over the
+    first 10 % of its messages (progress: the readings a subscriber has seen)."""
+    path = tmp_path / "long"
+    counts = write_trial_bag(path, bag_s)
+    got = ros.collect(GoalDistance, GOAL, RELIABLE, raw=True)
+    args = [str(path), "-r", "1000000", "--wait-for", GOAL]
+    proc = graph.start_module("replay", REPLAY, args)
+    early, late = 0, 0
+    while proc.returncode() is None:
+        try:
+            rss = rss_bytes(proc.pid)
+        except (OSError, AttributeError):  # ended between the poll and the read
+            break
+        if len(got) <= counts[GOAL] // 10:
+            early = max(early, rss)
+        else:
+            late = max(late, rss)
+        time.sleep(0.05)
+    assert proc.returncode() == 0, proc.log_tail()
+    assert published(proc.log_tail()) == (sum(counts.values()), len(counts))
+    assert early and late, (early, late)
+    print(f"\nreplay of {sum(counts.values())} messages ({bag_s:g} s): RSS {early / 2**20:.1f} "
+          f"MiB at 10 %, {late / 2**20:.1f} MiB peak after", file=sys.__stdout__)  # fmt: skip
+    assert late - early < GROWTH_LIMIT_B
