@@ -134,7 +134,7 @@ class Player:
         """Play ``first`` and the rest of ``stream``; with ``loop``, again from
         ``reopen()`` (a fresh stream and its first message) until stopped. The number
         of messages sent, every pass."""
-        while True:
+        while first is not None:  # None: a stop came while the next pass opened
             self.play_once(first, stream)
             if not self.opts.loop or stop_requested() or reopen is None:
                 break
