@@ -199,8 +199,9 @@ SMOKE_S = 120.0
 SOAK_S = float(os.environ.get("HOPPER_SOAK_REPLAY_S", 1700.0))
 # What the replay may gain from 10 % of its messages to its end: its read-ahead queue
 # (1,000 messages of at most ~1 kB here) and the chunk being decoded (1 MiB compressed),
-# with room for the allocator's arenas. Loaded whole, a 1,700 s bag (620,502 messages)
-# is a BagMessage each, ~250 B with its payload: ~150 MiB more than at 10 %.
+# with room for the allocator's arenas. Measured: 92.0 MiB at 10 % and 92.0 MiB peak
+# after over the 1,700 s bag (620,502 messages), 90.6 and 92.1 over the smoke's 120 s;
+# loaded whole, as the replay did before, that bag took 147 MiB (83.9 -> 231.3 MiB).
 GROWTH_LIMIT_B = 16 * 2**20
 
 
