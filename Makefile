@@ -76,8 +76,8 @@ demo: setup
 test: setup foxglove-js
 	$(PY) -m pytest -m "not soak" --durations=15 $(TEST_ARGS)
 
-# The soak tests at length: 100 cold starts, 30 recorder kills, a 1700 s trial's memory, a 1700 s bag replayed
-# (about 15 min here).
+# The soak tests at length: 100 cold starts, 30 recorder kills, a 1700 s trial's memory,
+# a 1700 s bag's replay (about 15 min here).
 soak: setup
 	HOPPER_SOAK_CYCLES=100 HOPPER_SOAK_KILLS=30 $(PY) -m pytest tests/graph/test_soak.py \
 		tests/graph/test_replay.py::test_a_long_replay_streams_in_bounded_memory $(TEST_ARGS)
