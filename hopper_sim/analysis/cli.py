@@ -1,134 +1,16 @@
-"""Offline analysis from bags alone (no ROS graph, no rclpy): ``python -m hopper_sim.analysis.cli
-BAG_OR_DIR --out DIR``.
-
-Per trial: trajectory, d(t), omega(t), A(t), and the metrics of ``trial_metrics`` (the
-same code the live recorder runs, fed the messages in the bag's order, so the numbers are
-the live ones). Over a directory of trials (a campaign): ``summary.csv`` (one row per
-trial), Fig. 8 (omega(t) with the attractors and the xy trajectory with heading arrows
-every 50 s) per trial, Fig. 9 (mean distance, minimum distance and % unstable against
-sigma) and Fig. 10 (joint density of omega and d per sigma). Messages are decoded with
-the schemas stored in the bag (mcap_ros2), not with installed message packages.
-"""
+"""``hopper-analyze`` (``python -m hopper_sim.analysis.cli BAG_OR_DIR --out DIR``): the
+command line of the offline analysis, ``analysis.campaign_analysis`` (what it writes is
+that module's docstring); it parses and calls."""
 
 from __future__ import annotations
 
-import csv
-import math
 import sys
 from pathlib import Path
 
-from hopper_sim.analysis.figures import (
-    fig_characterization,
-    fig_density,
-    fig_grid,
-    fig_noise,
-    fig_trial,
-)
-from hopper_sim.analysis.trials import (
-    GRID_COLUMNS,
-    SERIES_FILE,
-    characterization_rows,
-    find_bags,
-    grid_cells,
-    known_trial,
-    load_trial,
-    summary_row,
-    write_summary,
-)
-from hopper_sim.common.cells import cell
+from hopper_sim.analysis.campaign_analysis import PROG, analyse, analyse_characterization
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import BagError
-
-PROG = "hopper-analyze"
-
-
-def warn(trial) -> None:
-    """A line on stderr for a bag read as a partial result, one for a damaged or untrue
-    metadata.yaml (the numbers are the MCAP files': a tool that trusts that file would not
-    see the bag so)."""
-    if not trial.report.complete:
-        print(f"{PROG}: {trial.bag}: {trial.report.describe()}", file=sys.stderr)
-    if trial.report.metadata:
-        print(f"{PROG}: warning: {trial.report.metadata_warning()}", file=sys.stderr)
-
-
-def analyse_characterization(path: Path, out: Path, figures: bool = True) -> list[dict]:
-    from hopper_sim.analysis.characterization import write_csv
-
-    trials = [load_trial(b, tip=True) for b in find_bags(path)]
-    trials = [t for t in trials if t.custom.get("controller") == "constant"]
-    if not trials:
-        raise BagError(f"{path}: no constant-omega runs found")
-    for t in trials:
-        warn(t)
-    rows = characterization_rows(trials)
-    out.mkdir(parents=True, exist_ok=True)
-    write_csv(rows, out / "characterization.csv")
-    if figures:
-        fig_characterization(rows, out)
-    return rows
-
-
-# ---------------------------------------------------------------------------- entry
-def analyse(
-    path: Path,
-    out: Path,
-    figures: bool = True,
-    extra_columns: list[str] | tuple = (),
-    known: dict[Path, dict] | None = None,
-) -> list[dict]:
-    """``extra_columns``: more values from the bags' custom data (e.g. a grid's k).
-    ``known``: bag -> {"summary": its row but the bag's path, "custom": its custom data},
-    the runs a campaign's worker analysed as their trials ended, from the bytes their
-    recorder wrote (``summary_row`` of the same feed: the same row), their bags checked
-    complete and their Fig. 8 drawn then: such a bag is not read again (its Fig. 10
-    series come from ``SERIES_FILE``)."""
-    bags = find_bags(path)
-    if not bags:
-        raise BagError(f"{path}: no bags found")
-    known = {b: k for b, k in (known or {}).items() if (b / SERIES_FILE).is_file()}
-    trials = [known_trial(b, known[b]["custom"]) if b in known else load_trial(b) for b in bags]
-    for t in trials:  # nothing is written before every bag has something to analyse
-        if t.bag not in known and t.report.messages == 0:
-            raise BagError(f"{t.bag}: no readable message ({t.report.describe()})")
-    out.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for trial in trials:
-        if trial.bag in known:
-            row = dict(known[trial.bag]["summary"]) | {"bag": str(trial.bag)}
-        else:
-            warn(trial)
-            row = summary_row(trial)
-            if figures:
-                fig_trial(trial, out / f"{trial.label}_trajectory.png")
-        rows.append(row | {n: trial.number(n) for n in extra_columns})
-    write_summary(rows, out / "summary.csv", list(extra_columns))
-    if figures and len(trials) > 1:
-        fig_noise(rows, out / "fig9_noise.png")
-        fig_density(trials, out / "fig10_density.png")
-    return rows
-
-
-def analyse_grid(
-    path: Path, out: Path, names: list[str], figures: bool = True, known: dict | None = None
-) -> list[dict]:
-    """A grid campaign: summary.csv over every trial, grid.csv per cell (best first);
-    ``known`` as ``analyse``'s."""
-    rows = analyse(path, out, figures=False, extra_columns=names, known=known)
-    for r in rows:
-        for n in names:
-            if not math.isfinite(r[n]):
-                raise BagError(f"{r['bag']}: no grid parameter '{n}' in the bag's custom data")
-    cells = grid_cells(rows, names)
-    with open(out / "grid.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, ["sigma", *names, *GRID_COLUMNS])
-        w.writeheader()
-        for c in cells:
-            w.writerow({k: cell(v) for k, v in c.items()})
-    if figures:
-        fig_grid(cells, names, out / "fig_grid.png")
-    return cells
 
 
 def main(argv=None) -> int:

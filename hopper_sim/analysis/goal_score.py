@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SIGMAS = (50.0, 100.0, 150.0, 200.0)  # Sec. 4.2: the paper's noise levels, the one source
+from hopper_sim.common.paper import PAPER_SIGMAS as SIGMAS  # the four the score compares
+
 TERMS = (
     "avg150_below_50",
     "avg150_below_100",

@@ -39,9 +39,11 @@ from hopper_sim.body.native_step import PhysicsStep
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common.cli import OneLineParser, count_list, float_list, int_in, spec_value
 from hopper_sim.common.contract import Composition, ExitCode, expected_counts
+from hopper_sim.common.paper import PAPER_SIGMAS, TRIAL_DURATION_S
+from hopper_sim.common.run_layout import sim_timing_path
 from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.launch.overrides import lean_overrides
-from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec, node_params
+from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, node_params
 from hopper_sim.launch.workers import interruptible, worker_pool
 from hopper_sim.nodes.sim_params import SIM_SPECS, sim_params
 from hopper_sim.recording.bag_reader import read_bag
@@ -153,7 +155,7 @@ def bench_graph(
     finally:
         trial.stop()
         rss.stop()
-    timing = yaml.safe_load((run_dir / "logs" / TIMING_FILE).read_text())
+    timing = yaml.safe_load(sim_timing_path(run_dir).read_text())
     wall = timing["trial_wall_s"]
     out = {
         "outcome": str(outcome),
@@ -230,9 +232,11 @@ def parse_args(argv=None):
         "--sweep-trials", type=int_in(0), default=2,
         help="row 11: trials per sigma of the paper's campaign (0: skip it)",
     )  # fmt: skip
-    ap.add_argument("--sweep-duration", type=duration, default=250.0, help="row 11: sim s a trial")
     ap.add_argument(
-        "--sweep-sigmas", type=float_list, default=",".join(f"{s:g}" for s in sweep.SIGMAS),
+        "--sweep-duration", type=duration, default=TRIAL_DURATION_S, help="row 11: sim s a trial"
+    )
+    ap.add_argument(
+        "--sweep-sigmas", type=float_list, default=",".join(f"{s:g}" for s in PAPER_SIGMAS),
         help="row 11: the campaign's sigmas",
     )  # fmt: skip
     ap.add_argument("--sweep-jobs", type=int_in(1), default=2, help="row 11: --jobs")

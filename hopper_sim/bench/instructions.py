@@ -52,7 +52,8 @@ import yaml
 from hopper_sim.bench.core_runs import applied_omegas, bench_core
 from hopper_sim.body.native_step import POSTFIX, PhysicsStep
 from hopper_sim.common.contract import Composition, Status
-from hopper_sim.launch.trial_runner import TIMING_FILE, TrialGraph, TrialSpec
+from hopper_sim.common.run_layout import sim_timing_path
+from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec
 
 TOOLS = ("valgrind", "callgrind_annotate")  # Debian's valgrind package has both
 NO_REP_MOVSB = "GLIBC_TUNABLES=glibc.cpu.x86_rep_movsb_threshold=4294967295"
@@ -133,7 +134,7 @@ def count_graph(duration_s: float, tmp: Path) -> tuple[Counts, list[float], floa
         trial.stop()
     if outcome.status is not Status.FINISHED:
         raise RuntimeError(f"the trial under callgrind ended {outcome}: see {run_dir}/logs")
-    timing = yaml.safe_load((run_dir / "logs" / TIMING_FILE).read_text())
+    timing = yaml.safe_load(sim_timing_path(run_dir).read_text())
     return read_counts(out), applied_omegas(run_dir), timing["trial_wall_s"]
 
 

@@ -29,11 +29,13 @@ from pathlib import Path
 
 import yaml
 
-from hopper_sim.launch.campaign import OUTCOME_FILE
-from hopper_sim.launch.demo import TIMING_FILE as MARKS_FILE
-from hopper_sim.launch.trial_runner import TIMING_FILE
+from hopper_sim.common.run_layout import (
+    CAMPAIGN_TIMING_FILE,
+    LOGS_DIR,
+    OUTCOME_FILE,
+    SIM_TIMING_FILE,
+)
 
-SIGMAS = (50.0, 100.0, 150.0, 200.0)  # the paper's campaign in small: 4 sigmas x 2 trials x 250 s
 # The bare core's runs around the campaign, sim s each (~6-10 s of wall time here). Why
 # this long: the core's speed wanders within seconds on this VM (11.4-21.1x over five
 # 30 s runs in one process, back to back), and a 30 s run before the campaign and one
@@ -70,7 +72,9 @@ def run_sweep(out: Path, sigmas, trials: int, duration_s: float, jobs: int) -> d
     if proc.returncode != 0:
         raise RuntimeError(f"the campaign failed (exit {proc.returncode}):\n{proc.stderr}")
     outcomes = [yaml.safe_load(p.read_text()) for p in sorted(out.glob(f"*/{OUTCOME_FILE}"))]
-    timings = [yaml.safe_load(p.read_text()) for p in sorted(out.glob(f"*/logs/{TIMING_FILE}"))]
+    timings = [
+        yaml.safe_load(p.read_text()) for p in sorted(out.glob(f"*/{LOGS_DIR}/{SIM_TIMING_FILE}"))
+    ]
     return {
         "started_s": t0,
         "ended_s": t1,
@@ -79,7 +83,7 @@ def run_sweep(out: Path, sigmas, trials: int, duration_s: float, jobs: int) -> d
         "sim_s": len(sigmas) * trials * duration_s,
         "outcomes": outcomes,
         "physics_s": [t["physics_s"] for t in timings],  # each trial's, as its simulator timed it
-        "marks": yaml.safe_load((out / MARKS_FILE).read_text()),
+        "marks": yaml.safe_load((out / CAMPAIGN_TIMING_FILE).read_text()),
         "stdout": proc.stdout,
     }
 

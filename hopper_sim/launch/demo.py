@@ -15,6 +15,7 @@ from pathlib import Path
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ExitCode, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
+from hopper_sim.common.run_layout import CAMPAIGN_TIMING_FILE
 from hopper_sim.launch.demo_options import PROG, overrides_from, parse_args
 
 REPO = contract.REPO_ROOT
@@ -209,13 +210,10 @@ class IdleImports:
 
 
 def _import_analysis() -> None:
-    from hopper_sim.analysis import cli  # noqa: F401 - its modules, loaded
+    from hopper_sim.analysis import campaign_analysis  # noqa: F401 - its modules, loaded
     from hopper_sim.analysis.figures import preload
 
     preload()
-
-
-TIMING_FILE = "campaign_timing.yaml"  # in --out: when the campaign ran and was analysed
 
 
 def write_timing(out: Path, marks: dict, jobs: int, trials: int) -> None:
@@ -224,7 +222,7 @@ def write_timing(out: Path, marks: dict, jobs: int, trials: int) -> None:
     import yaml
 
     record = {"jobs": jobs, "trials": trials, **marks}
-    (out / TIMING_FILE).write_text(yaml.safe_dump(record, sort_keys=False))
+    (out / CAMPAIGN_TIMING_FILE).write_text(yaml.safe_dump(record, sort_keys=False))
 
 
 def report_checks(out: Path, outcomes: list[dict]) -> list[str]:
@@ -250,7 +248,7 @@ def report_checks(out: Path, outcomes: list[dict]) -> list[str]:
 def report_experiment(args, wall_s: float, outcomes: list[dict] = ()) -> None:
     """Analyse the campaign's bags and say where the tables and figures are; a run its
     worker summarised as it ended (``outcome["summary"]``) is not read again."""
-    from hopper_sim.analysis import cli as analysis
+    from hopper_sim.analysis import campaign_analysis as analysis
     from hopper_sim.analysis.trials import stored_summary
 
     usable = {o["name"]: stored_summary(o) for o in outcomes}

@@ -20,6 +20,7 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES, Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError, role_params
+from hopper_sim.common.run_layout import sim_timing_path
 from hopper_sim.launch.graph import Graph
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
@@ -32,7 +33,6 @@ ROLE_SPECS = {
     "recorder": RECORDER_SPECS,
     "foxglove": FOXGLOVE_SPECS,
 }
-TIMING_FILE = "sim_timing.yaml"  # in the run's logs/: the sim node's timing report
 # The recorder drains what its subscriptions hold after SIGINT (recorder_node.DRAIN_MAX_S)
 RECORDER_STOP_S = 15.0
 
@@ -159,7 +159,7 @@ def prepare_run(spec: TrialSpec) -> dict[str, Path]:
     sim = overrides.setdefault("sim", {})
     if spec.foxglove:  # the live view shows the trial from its start
         wait_for_subscriber(sim, contract.FOXGLOVE_NODE, [contract.TF])
-    sim.setdefault("timing_file", str(spec.run_dir / "logs" / TIMING_FILE))
+    sim.setdefault("timing_file", str(sim_timing_path(spec.run_dir)))
     if spec.controller in contract.CONTROLLER_ROLES:  # nobody else drives this robot
         sim.setdefault("controller_node", ROLES[spec.controller].node_name)
     checked = {role: node_params(role, overrides.get(role)) for role in roles}

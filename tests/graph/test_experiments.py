@@ -167,7 +167,7 @@ def test_noise_sweep_on_a_dask_local_cluster(tmp_path):
         assert outcome["bag_check"] == "ok" and "summary" in outcome, outcome
         assert (run / "trial_series.npz").is_file()
         assert (run.parent / f"{run.name}_trajectory.png").stat().st_size > 10_000
-    from hopper_sim.analysis.cli import analyse
+    from hopper_sim.analysis.campaign_analysis import analyse
 
     analyse(tmp_path / "dask", tmp_path / "reread", figures=False)  # the bags read back
     reread = read_csv(tmp_path / "reread" / "summary.csv")
@@ -189,7 +189,7 @@ def test_trials_in_a_long_lived_worker_give_the_summaries_of_a_process_each(tmp_
     process, each on a domain of its own), summarised as they ended: every summary.csv
     row the same in every column but the bag's path, and the same as its bag's when read
     back; every bag checked once, ok; each trial's phases recorded."""
-    from hopper_sim.analysis.cli import analyse
+    from hopper_sim.analysis.campaign_analysis import analyse
     from hopper_sim.common.contract import Composition
     from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 
@@ -282,12 +282,14 @@ def test_a_trial_past_its_deadline_fails_alone_stopped_by_pid(
     running. The deadline itself is generous: a 250 s trial's is over an hour."""
     from hopper_sim.common.contract import Composition
     from hopper_sim.launch import campaign as cp
+    from hopper_sim.launch import job_run
 
     specs = ((0, 250.0), (1, 2.0))
     jobs = [cp.Job(f"run{k}", "asm", {"asm": {"seed": k}, "sim": {"duration_s": d}},
                    composition=Composition(composition)) for k, d in specs]  # fmt: skip
     assert cp.trial_deadline_s(jobs[0]) > 3600.0
-    monkeypatch.setattr(cp, "trial_deadline_s", lambda job: 3.0 if job.name == "run0" else 300.0)
+    deadline = lambda job: 3.0 if job.name == "run0" else 300.0  # noqa: E731
+    monkeypatch.setattr(job_run, "trial_deadline_s", deadline)
     before = {k for k in descendants(os.getpid()) if alive(k)}
     done = cp.run_campaign(jobs, tmp_path / "hung", 1)
     assert not [k for k in descendants(os.getpid()) if alive(k) and k not in before]

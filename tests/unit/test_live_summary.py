@@ -15,7 +15,7 @@ import yaml
 from geometry_msgs.msg import PoseStamped
 
 from hopper_interfaces_msgs.msg import AsmState, GoalDistance, RotorCommand, TipState, TrialStatus
-from hopper_sim.analysis.cli import analyse
+from hopper_sim.analysis.campaign_analysis import analyse
 from hopper_sim.analysis.trials import SERIES_FILE, load_trial, summary_row
 from hopper_sim.bench.sweep import PHASES, breakdown, own_physics
 from hopper_sim.common import contract

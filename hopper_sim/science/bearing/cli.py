@@ -8,7 +8,7 @@
     ``[--sigmas LO,HI]``: only those sigmas.
     Fig. 9's curves (``hopper-noise-scale curve`` tables) in one figure
     (``DIR/fig9_activities.png``), and per campaign and sigma the share of trials ending
-    within 0.3 m of the goal and the mean time to the closest approach
+    within ``common.paper.NEAR_M`` (0.3 m) of the goal and the mean time to the closest approach
     (``DIR/comparison.csv``, ``compare``).
 ``hopper-bearing tune --out DIR [--config FILE] [--jobs 2]``
     ``bearing_a_min`` and k on tuning seeds of their own (``config/bearing_tune.yaml``,
@@ -30,6 +30,7 @@ from hopper_sim.common.cli import (
     number_grid,
     positive_float,
 )
+from hopper_sim.common.paper import NEAR_M, PAPER_SIGMAS, TRIAL_DURATION_S
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
 
@@ -91,7 +92,7 @@ def cmd_compare(args) -> int:
     for r in tab:
         print(
             f"{r['activity']} sigma {r['sigma']:g}: {r['ends_near_share']:.0%} end within "
-            f"{cp.NEAR_M:g} m ({r['comes_near_share']:.0%} come within), closest approach "
+            f"{NEAR_M:g} m ({r['comes_near_share']:.0%} come within), closest approach "
             f"at {r['closest_time_s']:.0f} +- {r['closest_time_se_s']:.0f} s, average "
             f"{r['avg_m']:.3f} m, minimum {r['min_m']:.3f} m"
         )
@@ -119,10 +120,12 @@ def cmd_tune(args) -> int:
     best = tn.choose(tab)
     params = args.out / "chosen_params.yaml"
     params.write_text(yaml.safe_dump(tn.chosen_params(cfg, best), sort_keys=False))
+    sigmas = ",".join(f"{s:g}" for s in PAPER_SIGMAS)
     print(
         f"chosen: a_min {best['bearing_a_min']:g}, k {best['k']:g} (sigma {best['sigma']:g}: "
         f"average {best['avg_m']:.3f} m); its held-out check: hopper-demo --experiment "
-        f"noise-sweep --sigmas 50,100,150,200 --trials 20 --duration 250 --params {params}"
+        f"noise-sweep --sigmas {sigmas} --trials 20 --duration {TRIAL_DURATION_S:g} "
+        f"--params {params}"
     )
     return 0
 

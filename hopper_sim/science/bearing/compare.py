@@ -16,9 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from hopper_sim.analysis.goal_score import sigma_stats
+from hopper_sim.common.paper import NEAR_M
 from hopper_sim.science.noise.curve import draw, sigma_axis
-
-NEAR_M = 0.3  # "within 0.3 m of the goal": the comparison's reach
 
 
 def read_rows(path: Path) -> list[dict]:
