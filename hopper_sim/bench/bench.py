@@ -49,7 +49,7 @@ from hopper_sim.nodes.sim_params import SIM_SPECS, sim_params
 from hopper_sim.recording.bag_reader import read_bag
 from hopper_sim.science.calibration.body import variant
 from hopper_sim.science.calibration.statements import load_config, run_duration_s, run_list
-from hopper_sim.science.characterize import run_constant
+from hopper_sim.science.constant_omega import run_constant
 
 
 def bench_calibration(physics_step: PhysicsStep, jobs: int, cfg: dict) -> float:

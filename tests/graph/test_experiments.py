@@ -318,7 +318,7 @@ def test_characterize_through_the_graph(tmp_path):
     # through the graph (lockstep, recorded, analysed from the bags) as on the physics
     # core alone: the same numbers
     from hopper_sim.body.robot_params import load_robot_params
-    from hopper_sim.science.characterize import run_constant
+    from hopper_sim.science.constant_omega import run_constant
 
     for r in rows:
         core = run_constant(load_robot_params(), float(r["omega_rad_s"]), 10.0)

@@ -24,7 +24,7 @@ from hopper_sim.recording import replay
 from hopper_sim.recording.bag import main as bag_main
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.replay import main as replay_main
-from hopper_sim.science import characterize, steering
+from hopper_sim.science import constant_omega, heading_rates
 from hopper_sim.science.bearing.cli import main as bearing_main
 from hopper_sim.science.calibration import run as calibration_run
 from hopper_sim.science.calibration.cli import main as calibrate_main
@@ -59,7 +59,7 @@ def no_work(monkeypatch):
     for owner, name in [
         (bench, "bench_core"), (bench, "bench_row"), (bench, "bench_campaign"),
         (bench, "bench_calibration"), (bench.instructions, "bench_instructions"),
-        (characterize, "sweep"), (calibration_run.Calibration, "run"), (steering, "run"),
+        (constant_omega, "sweep"), (calibration_run.Calibration, "run"), (heading_rates, "run"),
         (campaign, "run_campaign"), (trial_runner.TrialGraph, "start"),
         (video, "frame_times"), (replay.rclpy, "init"), (foxglove_bridge, "main"),
         (composed, "init"), (modal, "check_jacobian"), (modal, "analyse"),

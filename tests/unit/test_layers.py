@@ -43,12 +43,23 @@ NO_RCLPY = ("common", "wire", "body", "analysis", "viewing")  # whole rooms with
 # science's own rooms -> those they may import (docs/architecture.md "The science")
 SCIENCE = {
     "box": set(),
-    "characterize": set(),
-    "calibration": {"characterize", "box"},
-    "steering": {"calibration", "characterize"},
+    "constant_omega": set(),
+    "characterize": {"constant_omega"},  # hopper-characterize
+    "calibration": {"constant_omega", "box"},
+    "heading_rates": {"calibration", "constant_omega"},
+    "steering": {"heading_rates"},  # python -m hopper_sim.science.steering
     "goal": {"calibration", "box"},
-    "noise": {"goal", "calibration", "characterize", "box"},
-    "bearing": {"noise", "goal", "calibration", "characterize", "box"},
+    "noise": {"goal", "calibration", "constant_omega", "box"},
+    "bearing": {"noise", "goal", "calibration", "constant_omega", "box"},
+}
+# Modules with a main() that others still import, each to be split by its room's owner
+# into a task and a command line (run_demo.py's import of launch.demo is the entry point)
+MAIN_IMPORTED = {
+    "hopper_sim.body.native_step",  # its build / where commands beside the step
+    "hopper_sim.launch.composed",  # hopper-composed beside composed.run
+    "hopper_sim.recording.bag",  # hopper-bag beside bag.check
+    "hopper_asm.native_flow",  # its build command beside the integrator
+    "hopper_sim.launch.demo",  # run_demo.py's
 }
 
 
@@ -132,4 +143,19 @@ def test_the_science_rooms_import_one_way_and_no_one_imports_a_command_line():
                 wrong.append(f"{module} imports {name}")
     rooms = {science_room(m) for m, _ in sources()} - {None, "__init__"}
     assert rooms <= set(SCIENCE), rooms - set(SCIENCE)
+    assert not wrong, "\n".join(wrong)
+
+
+def defines_main(path: Path) -> bool:
+    return any(isinstance(n, ast.FunctionDef) and n.name == "main"
+               for n in ast.parse(path.read_text()).body)  # fmt: skip
+
+
+def test_no_module_imports_a_command_line():
+    """A module with a ``main()`` is a command line: its task lives in a module of its
+    own, which the command line and everyone else import (``MAIN_IMPORTED``: the ones
+    not split yet)."""
+    commands = {m for m, p in sources() if defines_main(p)} - MAIN_IMPORTED
+    wrong = [f"{m} imports the command line {n}" for m, p in sources()
+             for n in imported(p) if n in commands and n != m]  # fmt: skip
     assert not wrong, "\n".join(wrong)

@@ -24,7 +24,7 @@ from hopper_asm.asm_params import asm_params
 from hopper_sim.analysis.motion import heading_rate_fit
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.science.characterize import run_constant
+from hopper_sim.science.constant_omega import run_constant
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "calibration.yaml"
 PENALTY_CAP = 3.0  # one criterion can cost at most this much (keeps the landscape smooth)
