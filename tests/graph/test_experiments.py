@@ -718,7 +718,7 @@ def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp
     from rclpy.serialization import deserialize_message
 
     from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
-    from hopper_sim.bench.bench import bench_graph
+    from hopper_sim.bench.rows import bench_graph
     from hopper_sim.body.robot_params import load_robot_params
     from hopper_sim.body.simulator import HopperSimulator
     from hopper_sim.common.contract import Composition

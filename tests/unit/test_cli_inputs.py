@@ -57,8 +57,8 @@ def no_work(monkeypatch):
     and an input that got through would fail it at once rather than run for minutes."""
 
     for owner, name in [
-        (bench, "bench_core"), (bench, "bench_row"), (bench, "bench_campaign"),
-        (bench, "bench_calibration"), (bench.instructions, "bench_instructions"),
+        (bench.rows, "bench_core"), (bench.rows, "bench_row"), (bench.rows, "bench_campaign"),
+        (bench.rows, "bench_calibration"), (bench.instructions, "bench_instructions"),
         (constant_omega, "sweep"), (calibration_run.Calibration, "run"), (heading_rates, "run"),
         (campaign, "run_campaign"), (trial_runner.TrialGraph, "start"),
         (video, "frame_times"), (replay.rclpy, "init"), (foxglove_bridge, "main"),
