@@ -62,7 +62,7 @@ def no_work(monkeypatch):
         (constant_omega, "sweep"), (calibration_run.Calibration, "run"), (heading_rates, "run"),
         (campaign, "run_campaign"), (trial_runner.TrialGraph, "start"),
         (video, "frame_times"), (replay.rclpy, "init"), (foxglove_bridge, "main"),
-        (composed, "init"), (modal, "check_jacobian"), (modal, "analyse"),
+        (composed, "init"), (modal.modal_check, "check_jacobian"), (modal.modal_model, "analyse"),
         (goal_store, "worker_pool"),
     ]:  # fmt: skip
         monkeypatch.setattr(owner, name, started)

@@ -3,11 +3,63 @@ come from, each checked against the nonlinear simulation started along it."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pybullet as pb
 import pytest
 
-from hopper_sim.analysis.modal import analyse, free_vibration, spectral_peak
-from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.analysis.modal_model import Analysis, analyse
+from hopper_sim.body.physics import HopperPhysics, sim_physics_dt_s
+from hopper_sim.body.robot_params import RobotParams, load_robot_params
+
+
+# The time domain the modes are held against: the nonlinear body started along a mode
+def free_vibration(
+    params: RobotParams,
+    a: Analysis,
+    mode_index: int,
+    amp_rad: float = 0.01,
+    duration_s: float = 2.0,
+    joint: int | None = None,
+):
+    """Foot-welded HopperPhysics run from q0 + amp * shape (rotor held at 0 rad/s by its
+    velocity motor); returns (t, q(t) of ``joint``, all joint angles, motor-COM positions)."""
+    shape = a.modes[mode_index].joint_shape
+    joint = int(np.argmax(np.abs(shape))) if joint is None else joint
+    sim = HopperPhysics(params, sim_physics_dt_s(), fixed_foot=True)
+    try:
+        q_init = a.q0 + amp_rad * shape
+        for qi, j in zip(q_init, sim.spring_idx, strict=True):
+            pb.resetJointState(sim.body, j, float(qi), 0.0, physicsClientId=sim.cid)
+        pb.resetJointState(sim.body, sim.rotor_idx, a.rotor_angle, 0.0, physicsClientId=sim.cid)
+        n = round(duration_s / sim.dt)
+        Q = np.empty((n, 8))
+        X = np.empty((n, 3))  # motor centre of mass, world
+        for i in range(n):
+            sim.step(1)
+            Q[i] = sim.joint_positions()
+            X[i] = pb.getLinkState(
+                sim.body, sim.tip_link, computeForwardKinematics=1, physicsClientId=sim.cid
+            )[0]
+        t = (np.arange(n) + 1) * sim.dt
+        return t, Q[:, joint], Q, X
+    finally:
+        sim.close()
+
+
+def spectral_peak(t: np.ndarray, x: np.ndarray, pad: int = 64) -> float:
+    """Peak of the zero-padded, Hann-windowed FFT (rad/s), parabolic interpolation."""
+    x = x - x.mean()
+    n = len(x)
+    X = np.abs(np.fft.rfft(x * np.hanning(n), n * pad))
+    f = np.fft.rfftfreq(n * pad, t[1] - t[0])
+    i = int(np.argmax(X[1:])) + 1
+    if i + 1 >= len(X):
+        return float("nan")
+    y0, y1, y2 = np.log(X[i - 1 : i + 2])
+    delta = 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
+    return 2 * math.pi * (f[i] + delta * (f[1] - f[0]))
 
 
 @pytest.fixture(scope="module")

@@ -225,7 +225,7 @@ def test_quasi_static_settle_meets_the_static_solve_without_overshoot(params):
     as P1 of the default body at 0.0002 rad, has no meaningful share of its own; measured
     on the default body: 0.05 % at the end, 0.8 % at worst); released under full gravity
     at once, the same body strays by over 40 % (measured: 99 %)."""
-    from hopper_sim.analysis.modal import analyse
+    from hopper_sim.analysis.modal_model import analyse
 
     q_static = np.array(analyse(params).q0)
     pitch = [i for i, s in enumerate(spring_joints_of(params)) if s.kind == "pitch"]
