@@ -1,0 +1,67 @@
+"""The docs' tables of the code agree with the tree by construction: the README's layout
+and docs/architecture.md's layers list every package directory, and architecture.md's
+tools table every console script of pyproject.toml."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+
+from conftest import REPO
+
+
+def packages() -> set[str]:
+    """The project's package directories: hopper_sim's subpackages and hopper_asm."""
+    subs = {f"hopper_sim/{p.parent.name}/" for p in (REPO / "hopper_sim").glob("*/__init__.py")}
+    return subs | {"hopper_asm/"}
+
+
+def table(text: str, heading: str) -> list[list[str]]:
+    """The rows (cells) of the first table under ``heading`` (a Markdown heading line)."""
+    lines = text.split(f"\n{heading}\n", 1)[1].splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("|"))
+    rows = []
+    for line in lines[start + 2 :]:  # past the header and its rule
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip("|").split(" | ")])
+    return rows
+
+
+def first_column_names(rows: list[list[str]]) -> set[str]:
+    """Every backticked name in the rows' first cells, up to a space or a pipe."""
+    return {m.split(" ")[0].split("\\|")[0] for r in rows for m in re.findall(r"`([^`]+)`", r[0])}
+
+
+def subpackages() -> dict[str, set[str]]:
+    """hopper_sim's subpackage -> the packages inside it (``noise/`` of ``science/``)."""
+    inner = {}
+    for p in (REPO / "hopper_sim").glob("*/*/__init__.py"):
+        inner.setdefault(f"hopper_sim/{p.parent.parent.name}/", set()).add(f"{p.parent.name}/")
+    return inner
+
+
+def missing(rows: list[list[str]]) -> list[str]:
+    """The packages ``rows`` do not list: a row of their own, or named in their parent's."""
+    listed = first_column_names(rows)
+    out = sorted(packages() - listed)
+    for parent, names in subpackages().items():
+        row = " ".join(" ".join(r) for r in rows if parent in first_column_names([r]))
+        out += [parent + n for n in sorted(names) if f"`{n}" not in row]
+    return out
+
+
+def test_the_readme_layout_lists_every_package():
+    assert not missing(table((REPO / "README.md").read_text(), "## Layout"))
+
+
+def test_the_architecture_layers_list_every_package():
+    text = (REPO / "docs" / "architecture.md").read_text()
+    assert not missing(table(text, "Lowest first:"))
+
+
+def test_the_architecture_tools_table_lists_every_console_script():
+    scripts = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+    text = (REPO / "docs" / "architecture.md").read_text()
+    listed = first_column_names(table(text, "## Running the tools"))
+    assert set(scripts) <= listed, set(scripts) - listed
