@@ -108,28 +108,6 @@ def composite_inertia(boxes: list[Box]) -> tuple[float, np.ndarray, np.ndarray]:
     return m, com, inertia
 
 
-def rest_pose_points(p: RobotParams) -> dict[str, np.ndarray]:
-    """World positions at rest (before gravity sag) of J, each beam joint, tip, motor, rotor."""
-
-    def rot_y(a):
-        c, s = math.cos(a), math.sin(a)
-        return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-    pts = {"J": connection_point_foot_frame(p)}
-    pos, rot = pts["J"].copy(), np.eye(3)
-    lengths = segment_lengths_m(p)
-    for j, (sj, a) in enumerate(zip(spring_joints(p), joint_rest_pitch_rad(p), strict=True)):
-        rot = rot @ rot_y(a)
-        pts[sj.name] = pos.copy()
-        pos = pos + rot @ np.array([lengths[j], 0.0, 0.0])
-    pts["tip"] = pos.copy()
-    rot = rot @ rot_y(tip_joint_pitch_rad(p))
-    pts["motor"] = pos + rot @ np.array([p.l_o_m, 0.0, 0.0])
-    pts["rotor_axis"] = pts["motor"] + rot @ np.array([0.0, p.rotor_offset_y_m, 0.0])
-    pts["rotor_mass"] = pts["rotor_axis"] + rot @ np.array([p.l_r_m, 0.0, 0.0])
-    return pts
-
-
 # ---------------------------------------------------------------------------- URDF
 def _v(xs) -> str:
     return " ".join(f"{float(x):.9g}" for x in xs)

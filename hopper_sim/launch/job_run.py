@@ -84,11 +84,11 @@ def run_job(job: Job, run_dir: Path, stop: threading.Event | None = None) -> dic
         node = next(n for n in trial.graph.nodes if n.name == result.node)
         outcome["log_tail"] = late + node.log_tail(10)
     elif trial.spec.record:
-        from hopper_sim.launch.live_summary import summarise_bag  # its analysis imports
+        from hopper_sim.launch.live_summary import summarise_read_back  # its analysis imports
 
         # checked and summarised here, where the trial ran (a Dask worker, say), as a
         # composed worker does: the analysis at the end then reads no bag of it
-        outcome |= summarise_bag(run_dir, figure_path(job, run_dir.parent), phases)
+        outcome |= summarise_read_back(run_dir, figure_path(job, run_dir.parent), phases)
     return _write_outcome(run_dir, outcome, phases, t0)
 
 

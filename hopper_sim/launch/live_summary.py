@@ -2,7 +2,7 @@
 once (``recording.bag.check``), the trial read from the bytes its recorder wrote
 (``RecorderCore.kept``), not from the bag read back and decoded again; a trial whose
 recorder ran in a process of its own (``--composition processes``, on Dask) from those
-bytes read back from its bag (``summarise_bag``), where the trial ran.
+bytes read back from its bag (``summarise_read_back``), where the trial ran.
 
 Why: after a campaign, the analysis read every bag whole and decoded five topics of it
 with the schemas stored in the bag (mcap_ros2's decoders, in Python), one bag after
@@ -71,7 +71,7 @@ def summarise(run_dir: Path, records, custom: dict, figure: Path | None, phases:
     return out | summary(run_dir, records, custom, figure, phases) if whole else out
 
 
-def summarise_bag(run_dir: Path, figure: Path | None, phases: dict) -> dict:
+def summarise_read_back(run_dir: Path, figure: Path | None, phases: dict) -> dict:
     """``summarise`` for a trial whose recorder was not in the process: the summary
     topics and the custom data read back from its bag (the bytes it wrote, in its order;
     ~0.2 s a 250 s bag), after the check."""
