@@ -4,14 +4,13 @@ The physics-core sweep and the analysis of recorded runs both use it (no rclpy).
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 
 from hopper_sim.analysis.motion import dominant_amplitudes, motion_stats
-from hopper_sim.common.cells import cell
+from hopper_sim.common.cells import write_rows
 
 COLUMNS = [
     "omega_rad_s",
@@ -65,8 +64,5 @@ def characterization_row(omega: float, times, xy, heading, tip_times, tips, unst
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: cell(r[k]) for k in COLUMNS})
+    """The runs as ``characterization.csv`` (``COLUMNS``; a run's arrays left out)."""
+    write_rows(path, [{k: r[k] for k in COLUMNS} for r in rows], COLUMNS)

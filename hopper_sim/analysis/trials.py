@@ -5,7 +5,6 @@ summary row; the cells of a grid campaign; a characterization run's row."""
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +16,7 @@ from mcap_ros2.decoder import DecoderFactory
 from hopper_sim.analysis.characterization import characterization_row
 from hopper_sim.analysis.trial_metrics import TrialMetrics
 from hopper_sim.common import contract
-from hopper_sim.common.cells import cell
+from hopper_sim.common.cells import write_rows
 from hopper_sim.common.ros_time import NS_PER_S, seconds
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 
@@ -230,11 +229,8 @@ def summary_row(trial: Trial) -> dict:
 
 
 def write_summary(rows: list[dict], path: Path, extra_columns: list[str] | None = None) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, SUMMARY_COLUMNS + (extra_columns or []))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: cell(v) for k, v in r.items()})
+    """``summary.csv``: a row a trial, ``SUMMARY_COLUMNS`` and the ``extra_columns``."""
+    write_rows(path, rows, SUMMARY_COLUMNS + (extra_columns or []))
 
 
 # ---------------------------------------------------------------------------- figures

@@ -9,12 +9,13 @@ def cell(v):
     return f"{v:.6g}" if isinstance(v, float) else v
 
 
-def write_rows(path, rows: list[dict]) -> None:
-    """``rows`` (dicts of the same keys, in order) as a CSV at ``path``, a header of the
-    first row's keys, every cell ``cell``'s."""
+def write_rows(path, rows: list[dict], columns: list[str] | None = None, extra="raise") -> None:
+    """``rows`` as a CSV at ``path``, every cell ``cell``'s: a header of ``columns`` (by
+    default the first row's keys), a key of a row not among them an error (``extra``
+    "ignore": left out), a column a row lacks an empty cell."""
     import csv
 
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, list(rows[0]))
+        w = csv.DictWriter(f, columns or list(rows[0]), extrasaction=extra)
         w.writeheader()
         w.writerows({k: cell(v) for k, v in r.items()} for r in rows)

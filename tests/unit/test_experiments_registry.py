@@ -1,0 +1,70 @@
+"""run_demo's experiments in one registry (``launch.experiments``): every choice makes
+its jobs from a ``Setting``, each job named, seeded and labelled as the campaign
+functions make them, and the paper's setting agrees with the nodes' YAML defaults."""
+
+from __future__ import annotations
+
+import pytest
+
+from hopper_sim.common import paper
+from hopper_sim.common.seeds import trial_seed
+from hopper_sim.launch.experiments import (
+    CHOICES,
+    EXPERIMENTS,
+    TRIAL,
+    Setting,
+    characterize_jobs,
+    experiment_jobs,
+    grid_jobs,
+    noise_sweep_jobs,
+)
+from hopper_sim.nodes.sim_params import sim_params
+
+
+def test_the_choices_are_the_trial_and_the_registry():
+    assert CHOICES == (TRIAL, "characterize", "noise-sweep", "grid")
+    assert [e.name for e in EXPERIMENTS.values()] == list(CHOICES[1:])
+
+
+@pytest.mark.parametrize(
+    "name, direct",
+    [
+        ("characterize", lambda s: characterize_jobs(s.omegas, s.duration_s, s.extra)),
+        ("noise-sweep", lambda s: noise_sweep_jobs(s.sigmas, s.trials, s.duration_s, s.extra)),
+        ("grid", lambda s: grid_jobs(s.sigmas, s.grid, s.trials, s.duration_s, s.extra)),
+    ],
+)
+def test_an_experiments_jobs_are_its_campaign_functions(name, direct):
+    setting = Setting(3.0, {"sim": {"seed": 1}}, (50.0, 200.0), 2, (10.0, 27.5), {"k": [1.0, 2.0]})
+    jobs = experiment_jobs(name, setting)
+    assert [(j.name, j.overrides, j.labels) for j in jobs] == [
+        (j.name, j.overrides, j.labels) for j in direct(setting)
+    ]
+    assert all(j.figure is EXPERIMENTS[name].trial_figure for j in jobs)
+
+
+def test_a_sweeps_jobs_are_trial_major_and_seeded_by_sigma_and_trial():
+    jobs = experiment_jobs("noise-sweep", Setting(2.0, trials=2))
+    assert [j.name for j in jobs][:5] == [
+        "sigma50_trial00", "sigma100_trial00", "sigma150_trial00", "sigma200_trial00",
+        "sigma50_trial01",
+    ]  # fmt: skip
+    for job in jobs:
+        asm = job.overrides["asm"]
+        assert asm["seed"] == trial_seed(asm["sigma"], int(job.labels["trial"]))
+        assert job.overrides["sim"]["duration_s"] == 2.0 and job.figure
+
+
+def test_a_grids_cells_see_the_same_seeds():
+    jobs = experiment_jobs("grid", Setting(2.0, sigmas=(150.0,), trials=1, grid={"k": [1.0, 2.0]}))
+    assert [j.name for j in jobs] == ["sigma150_k1_trial00", "sigma150_k2_trial00"]
+    assert len({j.overrides["asm"]["seed"] for j in jobs}) == 1
+    assert [j.labels["k"] for j in jobs] == ["1", "2"]
+
+
+def test_the_papers_setting_is_the_sim_nodes_default():
+    """common/paper.py states Sec. 4's setting once for the code; the sim node's YAML
+    carries the same values as its defaults."""
+    sim = sim_params()
+    assert sim["duration_s"] == paper.TRIAL_DURATION_S
+    assert (sim["goal_x_m"], sim["goal_y_m"]) == paper.GOAL_XY_M
