@@ -106,7 +106,7 @@ def test_the_attractors_run_long_and_their_heading_rate_is_the_long_run_fit():
 def test_the_bench_times_a_bodys_calibration_runs_with_each_physics_step():
     """Row 9 of hopper-bench: body evaluations per minute, every run of a body's run list
     (here three short runs, each still settled first as a calibration's are)."""
-    from hopper_sim.bench.bench import bench_calibration
+    from hopper_sim.bench.rows import bench_calibration
     from hopper_sim.body.native_step import PhysicsStep
     from hopper_sim.science.calibration.statements import load_config, run_list
 
