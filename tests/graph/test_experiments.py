@@ -168,7 +168,7 @@ def test_noise_sweep_on_a_dask_local_cluster(tmp_path):
         assert outcome["bag_check"] == "ok" and "summary" in outcome, outcome
         assert (run / "trial_series.npz").is_file()
         assert (run.parent / f"{run.name}_trajectory.png").stat().st_size > 10_000
-    from hopper_sim.analysis.cli import analyse
+    from hopper_sim.analysis.campaign_analysis import analyse
 
     analyse(tmp_path / "dask", tmp_path / "reread", figures=False)  # the bags read back
     reread = read_csv(tmp_path / "reread" / "summary.csv")
@@ -190,7 +190,7 @@ def test_trials_in_a_long_lived_worker_give_the_summaries_of_a_process_each(tmp_
     process, each on a domain of its own), summarised as they ended: every summary.csv
     row the same in every column but the bag's path, and the same as its bag's when read
     back; every bag checked once, ok; each trial's phases recorded."""
-    from hopper_sim.analysis.cli import analyse
+    from hopper_sim.analysis.campaign_analysis import analyse
     from hopper_sim.common.contract import Composition
     from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 
@@ -283,12 +283,14 @@ def test_a_trial_past_its_deadline_fails_alone_stopped_by_pid(
     running. The deadline itself is generous: a 250 s trial's is over an hour."""
     from hopper_sim.common.contract import Composition
     from hopper_sim.launch import campaign as cp
+    from hopper_sim.launch import job_run
 
     specs = ((0, 250.0), (1, 2.0))
     jobs = [cp.Job(f"run{k}", "asm", {"asm": {"seed": k}, "sim": {"duration_s": d}},
                    composition=Composition(composition)) for k, d in specs]  # fmt: skip
     assert cp.trial_deadline_s(jobs[0]) > 3600.0
-    monkeypatch.setattr(cp, "trial_deadline_s", lambda job: 3.0 if job.name == "run0" else 300.0)
+    deadline = lambda job: 3.0 if job.name == "run0" else 300.0  # noqa: E731
+    monkeypatch.setattr(job_run, "trial_deadline_s", deadline)
     before = {k for k in descendants(os.getpid()) if alive(k)}
     done = cp.run_campaign(jobs, tmp_path / "hung", 1)
     assert not [k for k in descendants(os.getpid()) if alive(k) and k not in before]
@@ -317,7 +319,7 @@ def test_characterize_through_the_graph(tmp_path):
     # through the graph (lockstep, recorded, analysed from the bags) as on the physics
     # core alone: the same numbers
     from hopper_sim.body.robot_params import load_robot_params
-    from hopper_sim.science.characterize import run_constant
+    from hopper_sim.science.constant_omega import run_constant
 
     for r in rows:
         core = run_constant(load_robot_params(), float(r["omega_rad_s"]), 10.0)
@@ -718,7 +720,7 @@ def test_the_bench_compares_a_graph_with_the_core_on_the_graphs_own_commands(tmp
     from rclpy.serialization import deserialize_message
 
     from hopper_interfaces_msgs.msg import GoalDistance, RotorCommand
-    from hopper_sim.bench.bench import bench_graph
+    from hopper_sim.bench.rows import bench_graph
     from hopper_sim.body.robot_params import load_robot_params
     from hopper_sim.body.simulator import HopperSimulator
     from hopper_sim.common.contract import Composition
