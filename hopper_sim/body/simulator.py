@@ -89,7 +89,7 @@ class SimConfig:
 
     def tip_samples_per_marker(self) -> int:
         """Tip samples per marker array (0: no markers); the nearest whole number, so the
-        marker rate is approximate (README "Topic contract": ~25 Hz)."""
+        marker rate is approximate (docs/contract.md: ~25 Hz)."""
         if not self.marker_rate_hz:
             return 0
         return max(1, round(self.tip_rate_hz / self.marker_rate_hz))

@@ -112,14 +112,6 @@ def positive_float(text: str) -> float:
     return value
 
 
-def non_negative_float(text: str) -> float:
-    """A finite number >= 0."""
-    value = finite_float(text)
-    if not value >= 0:
-        raise Bad(f"{text!r}: must be >= 0")
-    return value
-
-
 def int_in(lo: int, hi: int | None = None) -> Callable[[str], int]:
     """A whole number in [lo, hi] (no upper bound for ``hi`` None)."""
 

@@ -1,7 +1,7 @@
 """The graph's contract in one place (no rclpy): topic names, node names and their
 roles, the trial phases of ``TrialStatus.msg`` and the outcome of a trial's graph. Every
 module that names a topic, a node or a phase takes it from here; the QoS of each topic is
-in ``hopper_sim.ros.qos``. See README "Topic contract".
+in ``hopper_sim.ros.qos``. See docs/contract.md.
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def expected_counts(
     state_rate_hz: float = 0.0,
 ) -> dict[str, int]:
     """What the lockstep simulator and its controller publish in a trial that runs its
-    whole duration (README "Topic contract"): readings at t_0 .. t_N (N = duration /
+    whole duration (docs/contract.md): readings at t_0 .. t_N (N = duration /
     control period) with their clock, pose and rotor state; a command answering each; the
     tip samples of the N periods, every (tip_rate / marker_rate)-th a marker array, every
     (tip_rate / state_rate)-th the joint states and frames, and the static frames once.
@@ -100,10 +100,6 @@ class Phase(enum.IntEnum):
     FAILED = 3  # the simulator could not go on; trial over
     COMMAND_TIMEOUT = 4  # real-time mode: no fresh command, rotor stopped
     WAITING = 5  # lockstep mode: waiting for the command of the current step
-
-    @property
-    def terminal(self) -> bool:
-        return self in TERMINAL_PHASES
 
 
 TERMINAL_PHASES = frozenset({Phase.UNSTABLE, Phase.FINISHED, Phase.FAILED})

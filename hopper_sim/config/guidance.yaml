@@ -5,9 +5,10 @@
 
 bearings: 8                  # goals at 360/8 deg steps around the start, at the paper's goal's
                              # distance; bearing 0 is the paper's goal (sim_node.yaml, Sec. 4.1)
-sigmas: [50.0, 100.0, 150.0, 200.0]  # Sec. 4.2
-duration_s: 250.0            # Sec. 4.1
-near_m: [0.3, 0.5]           # "within": the share of trials that come this close at some time
+# The sigmas (Sec. 4.2) and the trial's 250 s (Sec. 4.1) are the paper's
+# (hopper_sim/common/paper.py), unless given here as sigmas: / duration_s:.
+near_m: [0.5]                # "within": the share of trials that come this close at some time,
+                             # beside common/paper.py's NEAR_M (0.3 m)
 
 # Noise trials: trial_seed(sigma, T) of these trial numbers (hopper_sim.common.seeds).
 # tuning: what measures and steers (the screen, the search, the maps of this page);

@@ -39,6 +39,7 @@ import rclpy
 from rclpy.utilities import remove_ros_args
 
 from hopper_sim.common import contract
+from hopper_sim.common.run_layout import logs_dir
 from hopper_sim.launch import composed, live_summary
 from hopper_sim.launch.graph import DomainLease, log_path
 from hopper_sim.ros.node_main import init, install_stop_handlers, stop_requested, stop_with_parent
@@ -128,7 +129,7 @@ def serve(request: dict, leases: DomainLeases) -> dict:
     """Run a request's trial, check and summarise it: the reply."""
     run_dir = Path(request["run_dir"])
     t0 = time.monotonic()
-    with trial_log(log_path(run_dir / "logs", contract.COMPOSED_PROCESS)):
+    with trial_log(log_path(logs_dir(run_dir), contract.COMPOSED_PROCESS)):
         code, tap = run_trial(request["argv"], leases)
         closed = time.monotonic()
         stopped = stop_requested()

@@ -20,7 +20,7 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES, Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError, role_params
-from hopper_sim.common.run_layout import sim_timing_path
+from hopper_sim.common.run_layout import LOGS_DIR, logs_dir, sim_timing_path
 from hopper_sim.launch.graph import Discovery, DomainLease, Graph
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
@@ -207,7 +207,7 @@ class TrialGraph:
             raise
         self.roles = list(self.param_files)
         self.graph = Graph(
-            spec.run_dir / "logs", prefix=spec.prefix, discovery=spec.discovery, lease=lease
+            logs_dir(spec.run_dir), prefix=spec.prefix, discovery=spec.discovery, lease=lease
         )
 
     @property
@@ -271,7 +271,7 @@ def holds_run(run_dir: Path) -> bool:
     """A run directory already used: a bag, its metadata or a node's parameter files."""
     return (
         run_dir.is_dir()
-        and any((run_dir / n).exists() for n in ("metadata.yaml", "params", "logs"))
+        and any((run_dir / n).exists() for n in ("metadata.yaml", "params", LOGS_DIR))
         or any(run_dir.glob("*.mcap"))
     )
 

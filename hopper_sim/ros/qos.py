@@ -1,4 +1,4 @@
-"""The QoS of the graph's topics (see README "Topic contract")."""
+"""The QoS of the graph's topics (see docs/contract.md)."""
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 

@@ -14,9 +14,9 @@ from pathlib import Path
 import yaml
 
 from hopper_asm.asm import NoiseModel
-from hopper_sim.analysis.goal_score import SIGMAS
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.common.cells import cell
+from hopper_sim.common.paper import PAPER_SIGMAS as SIGMAS
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.calibration.body import body, variant

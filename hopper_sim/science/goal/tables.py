@@ -7,8 +7,9 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from hopper_sim.analysis.goal_score import SIGMAS, TERMS
+from hopper_sim.analysis.goal_score import TERMS
 from hopper_sim.common.cells import cell
+from hopper_sim.common.paper import PAPER_SIGMAS as SIGMAS
 from hopper_sim.science.calibration.statements import NOMINAL_FIGURES
 from hopper_sim.science.goal.trial import PROXY_KEYS
 

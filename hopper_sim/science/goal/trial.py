@@ -31,6 +31,7 @@ from hopper_sim.analysis.trial_metrics import TrialMetrics
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.body.simulator import HopperSimulator
 from hopper_sim.common.contract import Phase
+from hopper_sim.common.paper import TRIAL_DURATION_S
 from hopper_sim.nodes.sim_params import sim_config
 from hopper_sim.science.calibration.statements import attractors_rad_s
 
@@ -74,7 +75,7 @@ def asm_trial(
     params: RobotParams,
     sigma: float,
     seed: int,
-    duration_s: float = 250.0,
+    duration_s: float = TRIAL_DURATION_S,
     goal_m: tuple[float, float] = PAPER_GOAL_M,
     asm_overrides: dict | None = None,
     keep_path: bool = False,

@@ -23,6 +23,7 @@ from hopper_sim.common.cli import (
     number_grid,
     positive_float,
 )
+from hopper_sim.common.paper import TRIAL_DURATION_S
 from hopper_sim.launch.workers import interruptible
 
 
@@ -87,7 +88,8 @@ def parse_args(argv):
         help="sigma values or LO:HI:STEP (default 0:400:25)",
     )  # fmt: skip
     cur.add_argument("--trials", type=int_in(2, 1000), default=10, help="trials a sigma (10)")
-    cur.add_argument("--duration", type=positive_float, default=250.0, help="s (Sec. 4.1)")
+    cur.add_argument("--duration", type=positive_float, default=TRIAL_DURATION_S,
+                     help="s (Sec. 4.1)")  # fmt: skip
     cur.add_argument(
         "--reuse", type=Path, default=None, metavar="SUMMARY_CSV",
         help="a noise sweep's summary.csv of the same --params: its trials count as done",

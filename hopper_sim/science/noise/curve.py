@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hopper_sim.analysis.goal_score import SIGMAS, sigma_stats
+from hopper_sim.analysis.goal_score import sigma_stats
+from hopper_sim.common.paper import PAPER_SIGMAS as SIGMAS
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.goal.evaluate import trial_task
 from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
