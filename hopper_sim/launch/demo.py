@@ -18,6 +18,7 @@ from hopper_sim.common.contract import ExitCode, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.run_layout import CAMPAIGN_TIMING_FILE
 from hopper_sim.launch.demo_options import PROG, overrides_from, parse_args
+from hopper_sim.launch.experiments import TRIAL
 
 REPO = contract.REPO_ROOT
 
@@ -80,24 +81,24 @@ def render_video(run_dir: Path, out: Path, quiet: bool) -> None:
     print(f"  video {path} ({frames} frames)")
 
 
-def experiment_jobs(args) -> list:
-    """The campaign's jobs of ``--experiment`` (ParameterError for a bad value)."""
-    from hopper_sim.launch import campaign
-    from hopper_sim.launch.trial_runner import check_jobs
+def experiment_setting(args):
+    """The ``experiments.Setting`` of the command line's values."""
+    from hopper_sim.launch.experiments import Setting
     from hopper_sim.nodes.sim_params import sim_params
 
     duration = args.duration if args.duration is not None else sim_params()["duration_s"]
-    extra = overrides_from(args)
-    sigmas = args.sigmas
-    if args.experiment == "characterize":
-        jobs = campaign.characterize_jobs(args.omegas, duration, extra)
-    elif args.experiment == "grid":
-        jobs = campaign.grid_jobs(sigmas, args.grid, args.trials, duration, extra)
-    else:
-        jobs = campaign.noise_sweep_jobs(sigmas, args.trials, duration, extra)
+    return Setting(duration, overrides_from(args), tuple(args.sigmas), args.trials,
+                   tuple(args.omegas or ()), dict(args.grid))  # fmt: skip
+
+
+def experiment_jobs(args) -> list:
+    """The campaign's jobs of ``--experiment`` (ParameterError for a bad value)."""
+    from hopper_sim.launch.experiments import experiment_jobs as jobs_of
+    from hopper_sim.launch.trial_runner import check_jobs
+
+    jobs = jobs_of(args.experiment, experiment_setting(args))
     for job in jobs:
         job.composition = args.composition
-        job.figure = args.experiment == "noise-sweep"  # Fig. 8 of each trial
     check_jobs(jobs)
     return jobs
 
@@ -249,30 +250,14 @@ def report_checks(out: Path, outcomes: list[dict]) -> list[str]:
 def report_experiment(args, wall_s: float, outcomes: list[dict] = ()) -> None:
     """Analyse the campaign's bags and say where the tables and figures are; a run its
     worker summarised as it ended (``outcome["summary"]``) is not read again."""
-    from hopper_sim.analysis import campaign_analysis as analysis
     from hopper_sim.analysis.trials import stored_summary
+    from hopper_sim.launch.experiments import EXPERIMENTS
 
     usable = {o["name"]: stored_summary(o) for o in outcomes}
     known = {args.out / o["name"]: o for o in outcomes if usable[o["name"]] is not None}
-    if args.experiment == "characterize":
-        analysis.analyse_characterization(args.out, args.out)
-        print(f"hopper: {args.out / 'characterization.csv'} and Figs. 4-6 ({wall_s:.0f} s)")
-    elif args.experiment == "grid":
-        names = list(args.grid)
-        cells = analysis.analyse_grid(args.out, args.out, names, known=known)
-        b = cells[0]
-        setting = ", ".join(f"{n} = {b[n]:g}" for n in names)
-        print(
-            f"hopper: {len(cells)} cells, {args.out / 'grid.csv'}, {args.out / 'fig_grid.png'} "
-            f"({wall_s:.0f} s)\n  best: sigma = {b['sigma']:g}, {setting}: average distance "
-            f"{b['mean_distance_m']:.3f} m, minimum {b['min_distance_m']:.3f} m, "
-            f"unstable {b['unstable_pct']:.0f} % ({b['trials']} trials)"
-        )
-    else:
-        rows = analysis.analyse(args.out, args.out, known=known)
-        print(
-            f"hopper: {len(rows)} trials, {args.out / 'summary.csv'}, Figs. 8-10 ({wall_s:.0f} s)"
-        )
+    experiment, setting = EXPERIMENTS[args.experiment], experiment_setting(args)
+    result = experiment.analyse(args.out, setting, known)
+    print(f"hopper: {experiment.said(args.out, setting, result, wall_s)}")
 
 
 def chosen_domain(args) -> tuple[int | None, str]:
@@ -346,7 +331,7 @@ def run_trial(args, trial, monitor) -> tuple[Outcome, dict[str, int]]:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    if args.experiment != "trial":
+    if args.experiment != TRIAL:
         return run_experiment(args)
     from hopper_sim.launch.graph import DomainTaken
 

@@ -23,7 +23,6 @@ import os
 from pathlib import Path
 
 from hopper_asm.activity import Activity
-from hopper_sim.analysis.goal_score import SIGMAS
 from hopper_sim.common import contract
 from hopper_sim.common.cli import (
     OneLineParser,
@@ -35,7 +34,9 @@ from hopper_sim.common.cli import (
     yaml_default,
 )
 from hopper_sim.common.contract import Composition
+from hopper_sim.common.paper import PAPER_SIGMAS as SIGMAS
 from hopper_sim.common.param_spec import ParameterError, values
+from hopper_sim.launch.experiments import CHOICES, EXPERIMENTS, TRIAL
 from hopper_sim.launch.graph import USER_DOMAIN_IDS, Discovery
 from hopper_sim.launch.overrides import LEAN_STREAMS, ROLES, Streams, read_overrides, set_values
 
@@ -53,7 +54,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     add_experiment_options(ap)
     args = ap.parse_args(argv)
     args.streams = Streams(args.streams)
-    default = Composition.PROCESSES if args.experiment == "trial" else Composition.COMPOSED
+    default = Composition.PROCESSES if args.experiment == TRIAL else Composition.COMPOSED
     args.composition = Composition(args.composition) if args.composition else default
     check_args(ap, args)
     return args
@@ -246,8 +247,8 @@ def add_experiment_options(ap: argparse.ArgumentParser) -> None:
     g = _group(ap, "experiments", add_experiment_options)
     g.add_argument(
         "--experiment",
-        choices=("trial", "characterize", "noise-sweep", "grid"),
-        default="trial",
+        choices=CHOICES,
+        default=TRIAL,
         help="one trial, or a campaign of them (see above)",
     )
     g.add_argument(
@@ -285,7 +286,7 @@ def add_experiment_options(ap: argparse.ArgumentParser) -> None:
 
 def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """The combinations of options that cannot work: one line (``ap.error``, exit 2)."""
-    if args.experiment != "trial" and args.out is None:
+    if args.experiment != TRIAL and args.out is None:
         ap.error(f"--experiment {args.experiment} needs --out DIR")
     args.grid = dict(args.grid)
     known = grid_names()
@@ -295,13 +296,13 @@ def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
             f"--grid {unknown[0]}: not a numeric ASM parameter (sigma has --sigmas; "
             f"known: {', '.join(known)})"
         )
-    if args.experiment == "grid" and not args.grid:
-        ap.error("--experiment grid needs at least one --grid NAME=V1,V2")
-    if args.experiment != "trial" and (
+    if args.experiment != TRIAL and EXPERIMENTS[args.experiment].needs_grid and not args.grid:
+        ap.error(f"--experiment {args.experiment} needs at least one --grid NAME=V1,V2")
+    if args.experiment != TRIAL and (
         args.domain_id is not None or args.discovery is not Discovery.LOCALHOST
     ):
         ap.error("--domain-id and --discovery are one trial's: a campaign leases its domains")
-    if args.experiment != "trial" and (args.foxglove is not None or args.video):
+    if args.experiment != TRIAL and (args.foxglove is not None or args.video):
         ap.error("--foxglove and --video watch one trial: not with --experiment")
     if args.foxglove is not None and not -1 <= args.foxglove <= 65535:
         ap.error(f"--foxglove {args.foxglove}: a port is 0..65535")
@@ -311,7 +312,11 @@ def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         ap.error("--video renders the trial's bag: not with --no-record")
     if args.streams is Streams.LEAN and (args.foxglove is not None or args.video):
         ap.error("--streams lean publishes no frames or markers: not with --foxglove or --video")
-    if args.streams is Streams.LEAN and args.experiment == "characterize":
+    if (
+        args.streams is Streams.LEAN
+        and args.experiment != TRIAL
+        and not EXPERIMENTS[args.experiment].lean
+    ):
         ap.error("--streams lean samples the tip at the control rate; Fig. 4 needs it at 100 Hz")
 
 

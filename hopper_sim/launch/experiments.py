@@ -106,6 +106,25 @@ def _analyse_sweep(out: Path, setting: Setting, known: dict) -> list[dict]:
     return analyse(out, out, known=known)
 
 
+def _said_characterization(out: Path, _setting: Setting, _rows: list[dict], wall_s: float) -> str:
+    return f"{out / 'characterization.csv'} and Figs. 4-6 ({wall_s:.0f} s)"
+
+
+def _said_sweep(out: Path, _setting: Setting, rows: list[dict], wall_s: float) -> str:
+    return f"{len(rows)} trials, {out / 'summary.csv'}, Figs. 8-10 ({wall_s:.0f} s)"
+
+
+def _said_grid(out: Path, setting: Setting, cells: list[dict], wall_s: float) -> str:
+    b = cells[0]
+    best = ", ".join(f"{n} = {b[n]:g}" for n in setting.grid)
+    return (
+        f"{len(cells)} cells, {out / 'grid.csv'}, {out / 'fig_grid.png'} ({wall_s:.0f} s)\n"
+        f"  best: sigma = {b['sigma']:g}, {best}: average distance "
+        f"{b['mean_distance_m']:.3f} m, minimum {b['min_distance_m']:.3f} m, "
+        f"unstable {b['unstable_pct']:.0f} % ({b['trials']} trials)"
+    )
+
+
 def _analyse_grid(out: Path, setting: Setting, known: dict) -> list[dict]:
     from hopper_sim.analysis.campaign_analysis import analyse_grid
 
@@ -121,6 +140,8 @@ class Experiment:
     # grid's, best first) or the characterization's; ``known``: the runs summarised
     # where they ran (``analysis.campaign_analysis.analyse``'s)
     analyse: Callable[[Path, Setting, dict], list[dict]]
+    # what its analysis wrote, as a line: (out, setting, the analysis's rows, wall s)
+    said: Callable[[Path, Setting, list[dict], float], str]
     trial_figure: bool = False  # each trial's Fig. 8 drawn as it ends
     lean: bool = True  # may record the lean streams
     needs_grid: bool = False  # at least one --grid NAME=V1,V2
@@ -134,6 +155,7 @@ EXPERIMENTS = {
             "constant-omega runs: Sec. 3.2, Figs. 4-6",
             lambda s: characterize_jobs(s.omegas, s.duration_s, s.extra),
             _analyse_characterization,
+            _said_characterization,
             lean=False,  # Fig. 4 needs the tip at 100 Hz, lean samples it once a period
         ),
         Experiment(
@@ -141,6 +163,7 @@ EXPERIMENTS = {
             "trials at each sigma: Sec. 4.2, Figs. 8-10",
             lambda s: noise_sweep_jobs(s.sigmas, s.trials, s.duration_s, s.extra),
             _analyse_sweep,
+            _said_sweep,
             trial_figure=True,
         ),
         Experiment(
@@ -148,6 +171,7 @@ EXPERIMENTS = {
             "the noise sweep at every point of ASM parameter values: grid.csv",
             lambda s: grid_jobs(s.sigmas, s.grid, s.trials, s.duration_s, s.extra),
             _analyse_grid,
+            _said_grid,
             needs_grid=True,
         ),
     )

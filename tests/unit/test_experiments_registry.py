@@ -68,3 +68,17 @@ def test_the_papers_setting_is_the_sim_nodes_default():
     sim = sim_params()
     assert sim["duration_s"] == paper.TRIAL_DURATION_S
     assert (sim["goal_x_m"], sim["goal_y_m"]) == paper.GOAL_XY_M
+
+
+def test_each_experiment_says_what_its_analysis_wrote(tmp_path):
+    """run_demo reads the line from the registry: one per experiment, no name compared."""
+    from hopper_sim.launch.experiments import EXPERIMENTS
+
+    grid = Setting(2.0, grid={"k": [1.0, 2.0]})
+    cell = {"sigma": 150.0, "k": 2.0, "mean_distance_m": 1.2, "min_distance_m": 0.6,
+            "unstable_pct": 0.0, "trials": 4}  # fmt: skip
+    assert "best: sigma = 150, k = 2: average distance 1.200 m" in EXPERIMENTS["grid"].said(
+        tmp_path, grid, [cell], 12.0
+    )
+    assert "3 trials" in EXPERIMENTS["noise-sweep"].said(tmp_path, grid, [{}] * 3, 5.0)
+    assert "characterization.csv" in EXPERIMENTS["characterize"].said(tmp_path, grid, [], 5.0)
