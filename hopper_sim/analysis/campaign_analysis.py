@@ -52,10 +52,22 @@ def warn(trial) -> None:
         print(f"{PROG}: warning: {trial.report.metadata_warning()}", file=sys.stderr)
 
 
-def analyse_characterization(path: Path, out: Path, figures: bool = True) -> list[dict]:
+def _reading(bags: list[Path], progress: bool):
+    """``bags``, with a bar of the bags read where ``progress`` and stderr is a terminal
+    (tqdm's disable=None: quiet into a pipe or a log)."""
+    if not progress:
+        return bags
+    from tqdm import tqdm
+
+    return tqdm(bags, desc="reading bags", unit="bag", disable=None)
+
+
+def analyse_characterization(
+    path: Path, out: Path, figures: bool = True, progress: bool = False
+) -> list[dict]:
     from hopper_sim.analysis.characterization import write_csv
 
-    trials = [load_trial(b, tip=True) for b in find_bags(path)]
+    trials = [load_trial(b, tip=True) for b in _reading(find_bags(path), progress)]
     trials = [t for t in trials if t.custom.get("controller") == "constant"]
     if not trials:
         raise BagError(f"{path}: no constant-omega runs found")
@@ -75,18 +87,21 @@ def analyse(
     figures: bool = True,
     extra_columns: list[str] | tuple = (),
     known: dict[Path, dict] | None = None,
+    progress: bool = False,
 ) -> list[dict]:
     """``extra_columns``: more values from the bags' custom data (e.g. a grid's k).
     ``known``: bag -> {"summary": its row but the bag's path, "custom": its custom data},
     the runs a campaign's worker analysed as their trials ended, from the bytes their
     recorder wrote (``summary_row`` of the same feed: the same row), their bags checked
     complete and their Fig. 8 drawn then: such a bag is not read again (its Fig. 10
-    series come from ``SERIES_FILE``)."""
+    series come from ``SERIES_FILE``). ``progress``: a bar of the bags read, on a
+    terminal."""
     bags = find_bags(path)
     if not bags:
         raise BagError(f"{path}: no bags found")
     known = {b: k for b, k in (known or {}).items() if (b / SERIES_FILE).is_file()}
-    trials = [known_trial(b, known[b]["custom"]) if b in known else load_trial(b) for b in bags]
+    trials = [known_trial(b, known[b]["custom"]) if b in known else load_trial(b)
+              for b in _reading(bags, progress)]  # fmt: skip
     for t in trials:  # nothing is written before every bag has something to analyse
         if t.bag not in known and t.report.messages == 0:
             raise BagError(f"{t.bag}: no readable message ({t.report.describe()})")

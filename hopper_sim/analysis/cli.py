@@ -26,10 +26,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         if args.characterization:
-            analyse_characterization(args.bag, args.out, not args.no_figures)
+            analyse_characterization(args.bag, args.out, not args.no_figures, progress=True)
             print(f"wrote {args.out / 'characterization.csv'}")
             return ExitCode.OK
-        rows = analyse(args.bag, args.out, not args.no_figures)
+        rows = analyse(args.bag, args.out, not args.no_figures, progress=True)
     except BagError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return ExitCode.USAGE
