@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A controller written against the topic contract only (README "Topic contract"), as
+"""A controller written against the topic contract only (docs/contract.md), as
 someone would for their own hardware-style experiment: it imports nothing of hopper but
 the message package.
 
