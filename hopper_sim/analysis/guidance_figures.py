@@ -73,11 +73,11 @@ def plot_fig9(path: Path, tab: list[dict]) -> None:
         ax.axhline(math.sqrt(2.0), color="0.6", ls=":", lw=1)
         ax.set_xlabel("sigma (Sec. 4.2)")
         ax.set_title(f"{name} distance, over all goal bearings", fontsize=10)
-    axes[0].set_ylabel("distance to the goal (m; bars: standard error over seeds)")
+    axes[0].set_ylabel("distance to the goal (m)")
     axes[0].legend(fontsize=8)
     n = rows[0]["feedback_trials"] if rows else 0
-    fig.suptitle(f"Fig. 9 with the goal all around the start ({n} trials a point and arm)",
-                 fontsize=10)  # fmt: skip
+    fig.suptitle(f"Fig. 9 with the goal all around the start ({n} trials a point and arm; "
+                 "bars: standard error over seeds)", fontsize=10)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
