@@ -446,21 +446,12 @@ def recover_verb(bag: Path, out: Path | None) -> int:
     return ExitCode.OK
 
 
-class DefaultsHelp(argparse.ArgumentDefaultsHelpFormatter):
-    """Every option's default in its help, but for a default of None (no value: the
-    help says what then). The bag tools' and the replay's."""
-
-    def _get_help_string(self, action):
-        return action.help if action.default is None else super()._get_help_string(action)
-
-
 def parser() -> argparse.ArgumentParser:
     ap = OneLineParser(prog=PROG, description="Inspect, check and recover bags.")
     sub = ap.add_subparsers(dest="verb", required=True)
     p = sub.add_parser(
         "info",
         help="the bag as ros2 bag info prints it, then whether it is complete",
-        formatter_class=DefaultsHelp,
     )
     p.add_argument("bag", type=Path, help="a run directory (its metadata.yaml and .mcap files)")
     p.add_argument(
@@ -470,7 +461,6 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "check",
         help="recorded vs published counts of finished trials (a run dir or a campaign)",
-        formatter_class=DefaultsHelp,
     )
     p.add_argument("bag", type=Path, help="a run directory, or a campaign's directory of runs")
     p.add_argument(
@@ -483,7 +473,6 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "recover",
         help="rewrite a damaged bag as a complete one",
-        formatter_class=DefaultsHelp,
     )
     p.add_argument("bag", type=Path, help="a run directory (its metadata.yaml and .mcap files)")
     p.add_argument("--out", type=Path, help="output bag directory (default BAG_recovered)")

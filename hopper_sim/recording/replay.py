@@ -47,7 +47,6 @@ from hopper_sim.common import contract
 from hopper_sim.common.cli import OneLineParser, float_in, int_in, positive_float
 from hopper_sim.common.contract import STOP_SIGNALS, ExitCode
 from hopper_sim.common.ros_time import to_stamp
-from hopper_sim.recording.bag import DefaultsHelp
 from hopper_sim.recording.bag_reader import BagError, BagTopic, ReadReport, bag_topics
 from hopper_sim.recording.playback import MAX_OFFSET_S, READ_AHEAD, PlayOptions, ReadAhead
 from hopper_sim.recording.playback import messages as played_messages
@@ -379,7 +378,6 @@ def parser() -> argparse.ArgumentParser:
     ap = OneLineParser(
         prog=PROG,
         description="Replay a recorded bag onto a live graph, as ros2 bag play.",
-        formatter_class=DefaultsHelp,
     )
     ap.add_argument(
         "bag",

@@ -13,19 +13,13 @@ from pathlib import Path
 from hopper_sim.common.cli import OneLineParser, finite_float, float_in, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.recording.bag import DefaultsHelp
 from hopper_sim.recording.bag_reader import BagError, ReadReport
 
 PROG = "hopper-render"
 
 
-class Help(argparse.RawDescriptionHelpFormatter, DefaultsHelp):
-    """The description as written, and every option's default in its help (but for a
-    default of None: no value, the help says what then)."""
-
-
 def parse_args(argv=None) -> argparse.Namespace:
-    ap = OneLineParser(prog=PROG, description=__doc__, formatter_class=Help)
+    ap = OneLineParser(prog=PROG, description=__doc__)
     ap.add_argument("bag", nargs="?", type=Path, help="run directory or .mcap of a trial")
     ap.add_argument(
         "--out", type=Path, required=True, help=".mp4 or .gif (a bag); .png (rest pose)"

@@ -14,7 +14,6 @@ from pathlib import Path
 from hopper_sim.common.cli import OneLineParser
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
-from hopper_sim.viewing.cli import Help
 
 PROG = "hopper-urdf"
 
@@ -23,7 +22,6 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap = OneLineParser(
         prog=PROG,
         description=__doc__,
-        formatter_class=Help,
     )
     ap.add_argument("--out", type=Path, help="file to write (default: stdout)")
     ap.add_argument(
