@@ -11,15 +11,14 @@ core loop.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
-from hopper_asm.asm_params import asm_params
 from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common.contract import Composition
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.launch.campaign import Job, run_campaign
 from hopper_sim.launch.overrides import lean_overrides
+from hopper_sim.science.goal.evaluate import control_asm
 from hopper_sim.science.goal.store import TrialStore
 from hopper_sim.science.guidance.run import kind
 from hopper_sim.science.guidance.trials import Arm, approach, bearing_goals
@@ -37,7 +36,6 @@ def check_jobs(cfg: dict, goal_m, asm: dict, sim: dict, sigmas, trials) -> list[
     control once (A held at k / d0), with the setting's ``sim`` and ``asm`` overrides;
     trial-major, so a stopped check has every sigma equally far along."""
     goals = bearing_goals(goal_m, int(cfg["bearings"]))
-    k = asm_params(**asm)["k"]
     dur = {"duration_s": float(cfg["duration_s"])}
     jobs = []
     for t in trials:
@@ -49,7 +47,7 @@ def check_jobs(cfg: dict, goal_m, asm: dict, sim: dict, sigmas, trials) -> list[
                 jobs.append(
                     _job(f"sigma{s:g}_trial{t}_goal{j}", at, noise, {**labels, "goal": str(j)})
                 )
-            ctl = {**noise, "activity": "constant", "constant_a": k / math.hypot(*goals[0])}
+            ctl = control_asm(noise, goals[0])
             at = {**sim, **dur, "goal_x_m": goals[0][0], "goal_y_m": goals[0][1]}
             jobs.append(
                 _job(f"sigma{s:g}_trial{t}_control", at, ctl, {**labels, "goal": "control"})

@@ -21,8 +21,8 @@ import math
 
 import numpy as np
 
-from hopper_asm.asm_params import asm_params
 from hopper_sim.body.robot_params import RobotParams
+from hopper_sim.science.goal.evaluate import control_asm
 from hopper_sim.science.goal.trial import asm_trial
 
 
@@ -72,10 +72,7 @@ def guidance_trial(
     """One trial of ``arm`` at noise ``sigma`` (Eq. 12), noise seed ``seed``, run towards
     ``goals[which[0]]`` and scored against each goal of ``which`` (indices into ``goals``,
     m in the start frame); ``asm``: asm_node.yaml overrides (the control's on top)."""
-    over = dict(asm)
-    if arm == Arm.CONTROL.value:
-        k = asm_params(**asm)["k"]
-        over.update(activity="constant", constant_a=k / math.hypot(*goals[which[0]]))
+    over = control_asm(asm, goals[which[0]]) if arm == Arm.CONTROL.value else dict(asm)
     tr = asm_trial(params, sigma, seed, duration_s, goals[which[0]], over, keep_path=True)
     return {
         "switches": tr.row["switches"],
