@@ -23,7 +23,7 @@ from hopper_sim.launch.campaign import noise_sweep_jobs, run_campaign
 from hopper_sim.launch.overrides import lean_overrides
 from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, node_params
 from hopper_sim.launch.workers import worker_pool
-from hopper_sim.recording.bag import check
+from hopper_sim.recording.bag_check import check
 from hopper_sim.recording.bag_reader import read_bag
 from hopper_sim.science.calibration.body import variant
 from hopper_sim.science.calibration.statements import run_duration_s, run_list
@@ -191,7 +191,7 @@ def bench_graph(
 
 def recorded_stats(spec: TrialSpec, wall_s: float) -> dict:
     """What the recorder of a graph row took: its rates per wall second (every message
-    and byte of the bag), the losses against what the trial published (``bag.check``'s
+    and byte of the bag), the losses against what the trial published (``bag_check.check``'s
     counts; a bag it could not count: its verdict), the omegas the simulator applied."""
     n, size = 0, 0
     for m in read_bag(spec.run_dir):

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+PARAMS_DIR = "params"  # in a run directory: each node's parameter file as it ran
 LOGS_DIR = "logs"  # in a run directory: the processes' logs and the timing report
 SIM_TIMING_FILE = "sim_timing.yaml"  # in LOGS_DIR: the sim node's settle and loop wall s
 OUTCOME_FILE = "outcome.yaml"  # in a run directory: a campaign trial's outcome

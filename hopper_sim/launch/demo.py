@@ -28,7 +28,7 @@ def summarize_bag(run_dir: Path):
     the bag check (recorded against published counts); returns the check's ``Verdict``."""
     from hopper_sim.analysis.figures import fig_trial
     from hopper_sim.analysis.trials import load_trial, summary_row
-    from hopper_sim.recording.bag import check
+    from hopper_sim.recording.bag_check import check
 
     trial = load_trial(run_dir)
     r = summary_row(trial)
@@ -232,7 +232,7 @@ def report_checks(out: Path, outcomes: list[dict]) -> list[str]:
     they were is checked now); the runs whose check failed, each named on stderr."""
     from collections import Counter
 
-    from hopper_sim.recording.bag import Verdict, check
+    from hopper_sim.recording.bag_check import Verdict, check
 
     verdicts, bad = Counter(), []
     for o in outcomes:

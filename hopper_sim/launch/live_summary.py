@@ -1,5 +1,5 @@
 """A trial's check and summary as its campaign worker ends it (no rclpy): the bag checked
-once (``recording.bag.check``), the trial read from the bytes its recorder wrote
+once (``recording.bag_check.check``), the trial read from the bytes its recorder wrote
 (``RecorderCore.kept``), not from the bag read back and decoded again; a trial whose
 recorder ran in a process of its own (``--composition processes``, on Dask) from those
 bytes read back from its bag (``summarise_read_back``), where the trial ran.
@@ -32,7 +32,7 @@ from hopper_sim.analysis.trials import (
     summary_row,
 )
 from hopper_sim.common import contract
-from hopper_sim.recording.bag import check
+from hopper_sim.recording.bag_check import check
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 from hopper_sim.wire.cdr import HEADER_FIELDS, reader
 

@@ -20,7 +20,7 @@ from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
 from hopper_sim.common.contract import ROLES, Composition, Outcome, Status
 from hopper_sim.common.param_spec import ParameterError, role_params
-from hopper_sim.common.run_layout import LOGS_DIR, logs_dir, sim_timing_path
+from hopper_sim.common.run_layout import LOGS_DIR, PARAMS_DIR, logs_dir, sim_timing_path
 from hopper_sim.launch.graph import Discovery, DomainLease, Graph
 from hopper_sim.nodes.foxglove_params import FOXGLOVE_SPECS
 from hopper_sim.nodes.recorder_params import RECORDER_SPECS, TopicFilter
@@ -86,7 +86,7 @@ def wait_for_subscriber(sim: dict, node: str, topics: list[str]) -> None:
 def write_params(role: str, run_dir: Path, overrides: dict | None) -> Path:
     node_name = ROLES[role].node_name
     values = node_params(role, overrides)
-    path = run_dir / "params" / f"{node_name}.yaml"
+    path = run_dir / PARAMS_DIR / f"{node_name}.yaml"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(
         yaml.safe_dump({node_name: {"ros__parameters": copy.deepcopy(values)}}, sort_keys=False)
@@ -271,7 +271,7 @@ def holds_run(run_dir: Path) -> bool:
     """A run directory already used: a bag, its metadata or a node's parameter files."""
     return (
         run_dir.is_dir()
-        and any((run_dir / n).exists() for n in ("metadata.yaml", "params", LOGS_DIR))
+        and any((run_dir / n).exists() for n in ("metadata.yaml", PARAMS_DIR, LOGS_DIR))
         or any(run_dir.glob("*.mcap"))
     )
 

@@ -18,7 +18,7 @@ from process_helpers import DEMO, exit_codes, run_to_end
 
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Composition
-from hopper_sim.recording.bag import Verdict, check
+from hopper_sim.recording.bag_check import Verdict, check
 from hopper_sim.recording.bag_reader import read_bag
 
 

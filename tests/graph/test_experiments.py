@@ -621,7 +621,7 @@ def test_an_unstable_body_ends_the_trial_unstable_end_to_end(tmp_path):
     summary and the bag check all say so."""
     from hopper_sim.analysis.trials import summary_row
     from hopper_sim.launch.trial_runner import TrialSpec
-    from hopper_sim.recording.bag import Verdict, check
+    from hopper_sim.recording.bag_check import Verdict, check
 
     spec = TrialSpec(
         run_dir=tmp_path / "run",

@@ -27,8 +27,9 @@ from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, node_params, write_params
-from hopper_sim.recording.bag import Verdict, check, recover
+from hopper_sim.recording.bag_check import Verdict, check
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
+from hopper_sim.recording.bag_recover import recover
 from hopper_sim.ros import qos
 
 # tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)

@@ -24,8 +24,8 @@ from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.common.ros_time import stamp_ns
 from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec
-from hopper_sim.recording.bag import recover
 from hopper_sim.recording.bag_reader import read_bag
+from hopper_sim.recording.bag_recover import recover
 from hopper_sim.ros import qos
 
 TIMEOUT_S = 0.5

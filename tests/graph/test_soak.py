@@ -22,8 +22,8 @@ from hopper_sim.analysis.trials import load_trial
 from hopper_sim.common import contract
 from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, node_params
-from hopper_sim.recording.bag import recover
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
+from hopper_sim.recording.bag_recover import recover
 from hopper_sim.recording.replay import PlayOptions
 from hopper_sim.recording.replay import load as replay_load
 

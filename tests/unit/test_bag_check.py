@@ -13,8 +13,8 @@ import pytest
 import yaml
 
 from hopper_sim.common import contract
-from hopper_sim.recording.bag import CLOCK_TOLERANCE_S, Verdict, check
 from hopper_sim.recording.bag import main as bag_main
+from hopper_sim.recording.bag_check import CLOCK_TOLERANCE_S, Verdict, check
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 
 SIM = {"mode": "lockstep", "duration_s": 1.0, "control_dt_s": 0.05, "tip_rate_hz": 100.0,
@@ -409,7 +409,7 @@ def _read_alike(path: Path) -> tuple:
     counts per (topic, type), first and last log time, the furthest stamp."""
     from collections import Counter
 
-    from hopper_sim.recording.bag import STAMPED
+    from hopper_sim.recording.bag_info import STAMPED
     from hopper_sim.recording.bag_reader import ReadReport, read_bag
 
     report, counts, times, furthest = ReadReport(), Counter(), [], None
@@ -430,7 +430,7 @@ def test_a_tally_counts_what_read_bag_gives(tmp_path, damage):
     """The check's pass (``tally_bag``: messages counted where they lie) finds what
     reading every message finds: the same report (damage, counts, where it stopped),
     counts per topic, first and last log time and the stamp furthest from its log time."""
-    from hopper_sim.recording.bag import STAMPED
+    from hopper_sim.recording.bag_info import STAMPED
     from hopper_sim.recording.bag_reader import ReadReport, tally_bag
 
     run = write_run(tmp_path / "run", jump_from_s=0.5, chunk_every=40)

@@ -213,7 +213,7 @@ def test_cli_tools_report_bad_files_without_traceback(small_bag, tmp_path):
 
 
 def test_bag_check_tells_lost_from_extra():
-    from hopper_sim.recording.bag import Verdict, verdict
+    from hopper_sim.recording.bag_check import Verdict, verdict
 
     assert verdict({"/a": (10, 10), "/b": (5, 5)}) is Verdict.OK
     assert verdict({"/a": (10, 9), "/b": (5, 6)}) is Verdict.LOST  # a loss is never hidden

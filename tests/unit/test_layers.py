@@ -59,7 +59,6 @@ SCIENCE = {
 MAIN_IMPORTED = {
     "hopper_sim.body.native_step",  # its build / where commands beside the step
     "hopper_sim.launch.composed",  # hopper-composed beside composed.run
-    "hopper_sim.recording.bag",  # hopper-bag beside bag.check
     "hopper_asm.native_flow",  # its build command beside the integrator
     "hopper_sim.launch.demo",  # run_demo.py's
 }
