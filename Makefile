@@ -62,11 +62,11 @@ $(TF2_STAMP): $(DEPS_STAMP) $(wildcard $(TF2_SRC)/msg/*.msg) $(TF2_SRC)/CMakeLis
 # The native physics step: a PyBullet plugin, built against the installed pybullet with
 # the plugin headers of its own source distribution (downloaded once into build/).
 $(STEP_LIB): $(DEPS_STAMP) $(STEP_SRC) hopper_sim/body/native_step.py
-	$(PY) -m hopper_sim.body.native_step build --force --work build/native_step
+	$(PY) -m hopper_sim.body.native_step_cli build --force --work build/native_step
 
 # The ASM's integrator in C (hopper_asm/native_flow.py): the same bits as its Python.
 $(FLOW_LIB): $(DEPS_STAMP) $(FLOW_SRC) hopper_asm/native_flow.py
-	$(PY) -m hopper_asm.native_flow build --force
+	$(PY) -m hopper_asm.native_flow_cli build --force
 
 demo: setup
 	$(PY) run_demo.py $(DEMO_ARGS)

@@ -7,11 +7,8 @@ through ctypes) ~18 us, the same operations in the same order without fused
 multiply-adds: the same bits (``tests/unit/test_asm.py``). ``Asm`` uses it
 when it is built and the generated Python otherwise.
 
-Built by ``make setup`` (``python -m hopper_asm.native_flow build``) with the C compiler
-(``CC``, default ``cc``) into the venv:
-
-    python -m hopper_asm.native_flow build [--force]   # build into the venv
-    python -m hopper_asm.native_flow where             # print the library's path
+Built by ``make setup`` (``python -m hopper_asm.native_flow_cli build``, ``build`` here)
+with the C compiler (``CC``, default ``cc``) into the venv.
 """
 
 from __future__ import annotations
@@ -19,12 +16,11 @@ from __future__ import annotations
 import ctypes
 import os
 import subprocess
-import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from hopper_sim.common.native_lib import build_command, run_build_command, venv_library
+from hopper_sim.common.native_lib import venv_library
 
 SOURCE = Path(__file__).with_name("native") / "asm_flow.c"
 CFLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-Wextra")
@@ -86,15 +82,3 @@ def native_flow(
         return out.value, code == _STIFF
 
     return integrate
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap, _ = build_command("python -m hopper_asm.native_flow", __doc__, "the ASM integrator")
-    args = ap.parse_args(argv)
-    return run_build_command(
-        args, "ASM integrator", COMPILER, library_path, lambda a: build(a.force)
-    )
-
-
-if __name__ == "__main__":
-    sys.exit(main())

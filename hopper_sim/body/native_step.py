@@ -7,13 +7,10 @@ contact points, about two thirds of a step's time. The plugin
 pre-tick callback, with the same operations in the same order: the trajectories are
 bit-identical to the Python step's (tested), only faster.
 
-Built by ``make setup`` (``python -m hopper_sim.body.native_step build``) against the
-installed pybullet: its plugin headers come from pybullet's own source distribution on PyPI
-(the same version), the library links against the installed pybullet module. Nothing of
-PyBullet is vendored in this repository.
-
-    python -m hopper_sim.body.native_step build [--force]   # build into the venv
-    python -m hopper_sim.body.native_step where             # print the library's path
+Built by ``make setup`` (``python -m hopper_sim.body.native_step_cli build``, ``build``
+here) against the installed pybullet: its plugin headers come from pybullet's own source
+distribution on PyPI (the same version), the library links against the installed pybullet
+module. Nothing of PyBullet is vendored in this repository.
 """
 
 from __future__ import annotations
@@ -28,7 +25,7 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
-from hopper_sim.common.native_lib import build_command, run_build_command, venv_library
+from hopper_sim.common.native_lib import venv_library
 
 SOURCE = Path(__file__).with_name("native") / "hopper_step_plugin.cpp"
 # PyBullet looks up initPlugin<postfix>, preTickPluginCallback<postfix>, ...
@@ -158,17 +155,3 @@ class NativeStep:
     def steps_applied(self) -> int:
         """Physics steps the plugin has applied forces to (modulo 2^31)."""
         return self._command([_TICKS])
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap, build_verb = build_command("python -m hopper_sim.body.native_step", __doc__, "the plugin")
-    build_verb.add_argument("--work", type=Path, default=Path("build/native_step"),
-                            help="where pybullet's source distribution is kept")  # fmt: skip
-    args = ap.parse_args(argv)
-    return run_build_command(
-        args, "native step", COMPILER, library_path, lambda a: build(a.work, a.force)
-    )
-
-
-if __name__ == "__main__":
-    sys.exit(main())

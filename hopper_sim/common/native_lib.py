@@ -2,8 +2,8 @@
 
 ``make setup`` builds two small libraries into the venv, each beside the Python it stands
 in for and giving the same bits: the native physics step (``body.native_step``, a PyBullet
-plugin) and the ASM's integrator (``hopper_asm.native_flow``). Both modules are also
-commands, ``python -m <module> build [--force]`` and ``python -m <module> where``.
+plugin) and the ASM's integrator (``hopper_asm.native_flow``). Each has its command,
+``python -m <module>_cli build [--force]`` and ``python -m <module>_cli where``.
 """
 
 from __future__ import annotations

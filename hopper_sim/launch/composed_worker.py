@@ -7,7 +7,7 @@ its first step, and after the campaign its bag was read back for its summary; he
 first is paid once a worker, the second not at all. Each trial still gets a graph of
 its own: a fresh rclpy context on a ROS domain
 of its own (``DomainLeases``: never the previous trial's), fresh nodes and intra-process
-delivery (``composed.run``, the same code as ``hopper-composed``), its parameter files
+delivery (``composed_trial.run``, the same code as ``hopper-composed``), its parameter files
 and its log (``logs/composed.log``) in its run directory; then its bag is checked and
 its summary read here from what its recorder wrote (``live_summary``), while the
 campaign's other worker runs its trial.
@@ -40,7 +40,7 @@ from rclpy.utilities import remove_ros_args
 
 from hopper_sim.common import contract
 from hopper_sim.common.run_layout import logs_dir
-from hopper_sim.launch import composed, live_summary
+from hopper_sim.launch import composed_trial, live_summary
 from hopper_sim.launch.graph import DomainLease, log_path
 from hopper_sim.ros.node_main import init, install_stop_handlers, stop_requested, stop_with_parent
 
@@ -106,23 +106,23 @@ def trial_log(path: Path):
         os.close(saved)
 
 
-def run_trial(argv: list[str], leases: DomainLeases) -> tuple[int, composed.Tap]:
+def run_trial(argv: list[str], leases: DomainLeases) -> tuple[int, composed_trial.Tap]:
     """One composed trial on a fresh context and domain (``tap.domain_id``): its exit
     code, and what it gave."""
-    tap = composed.Tap(keep=live_summary.KEEP)
+    tap = composed_trial.Tap(keep=live_summary.KEEP)
     try:
-        roles = composed.parse_roles(remove_ros_args([PROG, *argv])[1:])
+        roles = composed_trial.parse_roles(remove_ros_args([PROG, *argv])[1:])
     except SystemExit as e:  # its one line is in the log
         return int(e.code or contract.ExitCode.USAGE), tap
     try:
         tap.domain_id = leases.next()
         init([PROG, *argv], domain_id=tap.domain_id)
-        return composed.run(roles, tap), tap
+        return composed_trial.run(roles, tap), tap
     except Exception:
         traceback.print_exc()
         return contract.ExitCode.FAILURE, tap
     finally:
-        rclpy.try_shutdown()  # composed.run's close did, unless init failed
+        rclpy.try_shutdown()  # composed_trial.run's close did, unless init failed
 
 
 def serve(request: dict, leases: DomainLeases) -> dict:
@@ -147,7 +147,7 @@ def serve(request: dict, leases: DomainLeases) -> dict:
     return reply
 
 
-def trial_phases(t0: float, tap: composed.Tap, closed: float) -> dict[str, float]:
+def trial_phases(t0: float, tap: composed_trial.Tap, closed: float) -> dict[str, float]:
     """The wall s of a trial's phases: its graph made and matched (context, nodes, the
     recorder subscribed; the settle apart), the settle, the trial loop, its close (the
     final status, the recorder's last batch and its bag's close, the context's end)."""
@@ -167,7 +167,7 @@ def main() -> int:
     os.dup2(2, 1)  # print() goes to the log, never into the replies
     install_stop_handlers()
     stop_with_parent()
-    composed.node_classes()  # their imports now, the worker's start (not its first trial's)
+    composed_trial.node_classes()  # their imports now, the worker's start (not its first trial's)
     leases = DomainLeases()
 
     def send(reply: dict) -> None:

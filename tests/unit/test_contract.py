@@ -22,7 +22,7 @@ def test_every_role_names_its_node_class():
     builds (``node_classes``) and what ``python -m <module>`` runs are the same class."""
     import importlib
 
-    from hopper_sim.launch.composed import node_classes
+    from hopper_sim.launch.composed_trial import node_classes
 
     for r in contract.ROLES.values():
         cls = getattr(importlib.import_module(r.module), r.node_class)

@@ -57,9 +57,6 @@ SCIENCE = {
 # Modules with a main() that others still import, each to be split by its room's owner
 # into a task and a command line (run_demo.py's import of launch.demo is the entry point)
 MAIN_IMPORTED = {
-    "hopper_sim.body.native_step",  # its build / where commands beside the step
-    "hopper_sim.launch.composed",  # hopper-composed beside composed.run
-    "hopper_asm.native_flow",  # its build command beside the integrator
     "hopper_sim.launch.demo",  # run_demo.py's
 }
 
