@@ -374,7 +374,8 @@ def test_the_help_texts_say_the_defaults_of_the_node_yamls(tmp_path, monkeypatch
 
 
 def test_the_activity_option_reaches_the_asm_and_only_when_given():
-    from hopper_sim.launch.demo_options import overrides_from, parse_args
+    from hopper_sim.launch.demo_options import parse_args
+    from hopper_sim.launch.demo_overrides import overrides_from
 
     assert overrides_from(parse_args(["--activity", "bearing"]))["asm"]["activity"] == "bearing"
     assert "activity" not in overrides_from(parse_args([]))["asm"]
@@ -412,7 +413,8 @@ def test_parameter_files_in_ros_form_merge_in_order_with_wildcards(tmp_path):
     """ROS 2's form (node names, /**) and the role form, several files merged in order as
     ROS merges --params-file arguments (a later value wins, a wildcard reaching each node
     that has the name), then -p and --ros-args -p."""
-    from hopper_sim.launch.demo_options import overrides_from, parse_args
+    from hopper_sim.launch.demo_options import parse_args
+    from hopper_sim.launch.demo_overrides import overrides_from
 
     every = _yaml(tmp_path / "a.yaml", {"/**": {"ros__parameters": {"control_dt_s": 0.1}}})
     sim = _yaml(tmp_path / "b.yaml", {
@@ -433,7 +435,8 @@ def test_parameter_files_in_ros_form_merge_in_order_with_wildcards(tmp_path):
 
 def test_the_controller_a_runs_files_set_is_the_one_that_reruns():
     """Without --controller, the one controller the files set (a constant run's params/)."""
-    from hopper_sim.launch.demo_options import overrides_from, parse_args
+    from hopper_sim.launch.demo_options import parse_args
+    from hopper_sim.launch.demo_overrides import overrides_from
 
     args = parse_args(["-p", "constant.omega_rad_s=30"])
     assert overrides_from(args)["constant"] == {"omega_rad_s": 30} and args.controller == "constant"

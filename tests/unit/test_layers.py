@@ -54,11 +54,8 @@ SCIENCE = {
     "bearing": {"noise", "goal", "calibration", "constant_omega", "box", "reading"},
     "guidance": {"goal", "calibration", "box", "reading"},
 }
-# Modules with a main() that others still import, each to be split by its room's owner
-# into a task and a command line (run_demo.py's import of launch.demo is the entry point)
-MAIN_IMPORTED = {
-    "hopper_sim.launch.demo",  # run_demo.py's
-}
+# run_demo.py is hopper-demo's command line itself: it runs launch.demo's main()
+ENTRY_POINT = ("run_demo", "hopper_sim.launch.demo")
 
 
 def room(module: str) -> str | None:
@@ -151,9 +148,10 @@ def defines_main(path: Path) -> bool:
 
 def test_no_module_imports_a_command_line():
     """A module with a ``main()`` is a command line: its task lives in a module of its
-    own, which the command line and everyone else import (``MAIN_IMPORTED``: the ones
-    not split yet)."""
-    commands = {m for m, p in sources() if defines_main(p)} - MAIN_IMPORTED
-    wrong = [f"{m} imports the command line {n}" for m, p in sources()
-             for n in imported(p) if n in commands and n != m]  # fmt: skip
+    own, which the command line and everyone else import (but the entry point
+    ``run_demo.py``, which runs ``launch.demo``'s)."""
+    commands = {m for m, p in sources() if defines_main(p)}
+    assert ENTRY_POINT[1] in commands
+    wrong = [f"{m} imports the command line {n}" for m, p in sources() for n in imported(p)
+             if n in commands and n != m and (m, n) != ENTRY_POINT]  # fmt: skip
     assert not wrong, "\n".join(wrong)
