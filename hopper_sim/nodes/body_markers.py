@@ -59,7 +59,7 @@ class BodyMarkers:
         stamp and point set to a value of its own, serialized, and looked up (once each)."""
         from rclpy.serialization import serialize_message
 
-        from hopper_sim.wire.cdr import canonical
+        from hopper_sim.wire.cdr_canonical import canonical
 
         stamps, points = [], []
         for i, m in enumerate(self.msg.markers):

@@ -13,7 +13,7 @@ from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 
 from hopper_sim.body.body_state import BodyState, Frame
-from hopper_sim.wire.cdr import JointStateCdr, TFMessageCdr
+from hopper_sim.wire.cdr_templates import JointStateCdr, TFMessageCdr
 
 
 def _transform(frame: Frame) -> TransformStamped:

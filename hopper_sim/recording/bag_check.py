@@ -14,8 +14,8 @@ import yaml
 
 from hopper_sim.common import contract
 from hopper_sim.common.run_layout import PARAMS_DIR
+from hopper_sim.recording.bag_directory import BagError, load_yaml
 from hopper_sim.recording.bag_info import scan
-from hopper_sim.recording.bag_reader import BagError, load_yaml
 
 PROG = "hopper-bag"  # the command whose ``recover`` a bad metadata.yaml's verdict names
 

@@ -10,15 +10,14 @@ from pathlib import Path
 import yaml
 
 from hopper_sim.common import contract
-from hopper_sim.recording.bag_reader import (
+from hopper_sim.recording.bag_directory import (
     BagError,
     MetadataError,
-    ReadReport,
     bag_files,
     load_metadata,
     load_yaml,
-    tally_bag,
 )
+from hopper_sim.recording.bag_reader import ReadReport, tally_bag
 
 
 def info(path: str | Path) -> tuple[ReadReport, Counter]:

@@ -2,7 +2,7 @@
 ``flush_period_s`` old when it died) written as a complete bag: MCAP with footer and
 summary, and metadata.yaml with the right counts. Schemas, QoS and type hashes are taken
 from the damaged file itself, not from the installed packages. A bag whose metadata.yaml
-is damaged or untrue (``bag_reader.check_metadata``) is recovered the same way, as
+is damaged or untrue (``bag_directory.check_metadata``) is recovered the same way, as
 ``ros2 bag reindex`` would: its metadata.yaml written anew from the MCAP files
 (``hopper-bag recover``, ``recording/bag.py``).
 """

@@ -143,3 +143,10 @@ class ReadAhead:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def load(bag: Path, opts: PlayOptions):
+    """Every message ``opts`` plays, in a list, and the reader's report: for a look at a
+    small bag (a test's). The player never loads a bag: it streams it (``ReadAhead``)."""
+    report = ReadReport()
+    return list(messages(bag, opts, report)), report

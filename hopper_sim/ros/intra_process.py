@@ -32,7 +32,7 @@ serialization, the middleware and an executor round.
 - A raw subscription (the recorder) gets the CDR bytes the middleware would carry: a
   message object is packed by ``wire.cdr.encoder`` (its padding zeroed, its length
   the message's, as Fast DDS sends it), or for a type it cannot pack serialized with
-  rclpy's ``serialize_message`` and made canonical (``wire.cdr.canonical``); bytes
+  rclpy's ``serialize_message`` and made canonical (``wire.cdr_canonical.canonical``); bytes
   are passed as they are; a typed one gets the object (bytes are
   deserialized). Transient-local publishers also keep their last ``depth`` messages for
   transient-local subscriptions created later in the process (the recorder's).
@@ -49,7 +49,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 
-from hopper_sim.wire.cdr import canonical, encoder
+from hopper_sim.wire.cdr import encoder
+from hopper_sim.wire.cdr_canonical import canonical
 
 
 @dataclass

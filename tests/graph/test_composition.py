@@ -173,7 +173,7 @@ def test_intra_process_delivery_is_deferred_ordered_and_canonical(context):
     from rclpy.serialization import serialize_message
 
     from hopper_sim.ros.intra_process import ComposableNode, IntraProcess
-    from hopper_sim.wire.cdr import canonical
+    from hopper_sim.wire.cdr_canonical import canonical
 
     intra = IntraProcess(["/a", "/b"])
     a = ComposableNode("a", intra=intra, context=context)
@@ -283,7 +283,8 @@ def test_canonical_cdr_is_what_the_middleware_carries():
     from visualization_msgs.msg import Marker, MarkerArray
 
     import hopper_interfaces_msgs.msg as hm
-    from hopper_sim.wire.cdr import canonical, field_names, packer
+    from hopper_sim.wire.cdr import field_names, packer
+    from hopper_sim.wire.cdr_canonical import canonical
 
     js = JointState(name=["a"], position=[1.0])
     js.header.frame_id = "ab"
@@ -326,7 +327,8 @@ def test_the_fast_encoder_and_reader_agree_with_rclpy():
     from tf2_msgs.msg import TFMessage
 
     import hopper_interfaces_msgs.msg as hm
-    from hopper_sim.wire.cdr import canonical, encoder, field_names, packer, reader
+    from hopper_sim.wire.cdr import encoder, field_names, packer, reader
+    from hopper_sim.wire.cdr_canonical import canonical
 
     rng = random.Random(5)
 

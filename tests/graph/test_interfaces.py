@@ -105,7 +105,8 @@ def test_packed_stream_messages_are_what_rclpy_serializes():
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from hopper_sim.wire.cdr import HEADER_FIELDS, canonical, field_names, packer
+    from hopper_sim.wire.cdr import HEADER_FIELDS, field_names, packer
+    from hopper_sim.wire.cdr_canonical import canonical
 
     def check(msg, values) -> None:
         cls = type(msg)
@@ -143,7 +144,7 @@ def test_cdr_templates_are_what_rclpy_serializes():
     from sensor_msgs.msg import JointState
     from tf2_msgs.msg import TFMessage
 
-    from hopper_sim.wire.cdr import JointStateCdr, TFMessageCdr
+    from hopper_sim.wire.cdr_templates import JointStateCdr, TFMessageCdr
 
     rng = random.Random(7)
     stamp, same = _stamp, _same

@@ -21,7 +21,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from hopper_interfaces_msgs.msg import GoalDistance
 from hopper_sim.common import contract
 from hopper_sim.launch.graph import ros_env
-from hopper_sim.recording.replay import RESUME_SERVICE
+from hopper_sim.recording.player import RESUME_SERVICE
 
 REPLAY = "hopper_sim.recording.replay"
 BAG_S = 5.0  # the small bag's log time (s)

@@ -24,8 +24,8 @@ from hopper_sim.common.contract import Outcome, Status
 from hopper_sim.launch.trial_runner import TrialGraph, TrialSpec, node_params
 from hopper_sim.recording.bag_reader import ReadReport, read_bag
 from hopper_sim.recording.bag_recover import recover
-from hopper_sim.recording.replay import PlayOptions
-from hopper_sim.recording.replay import load as replay_load
+from hopper_sim.recording.playback import PlayOptions
+from hopper_sim.recording.playback import load as replay_load
 
 # tip samples per control period, from the sim node's own YAML (tip_rate_hz * 0.05 s)
 TIPS_PER_PERIOD = round(node_params("sim")["tip_rate_hz"] * node_params("sim")["control_dt_s"])

@@ -328,16 +328,16 @@ class FakePlayer:
 
 @pytest.fixture
 def no_ros(monkeypatch):
-    from hopper_sim.recording import replay
+    from hopper_sim.recording import replay_session
 
     class Node:
         def destroy_node(self):
             pass
 
-    monkeypatch.setattr(replay, "init", lambda _argv: None)
-    monkeypatch.setattr(replay.rclpy, "create_node", lambda _name: Node())
-    monkeypatch.setattr(replay.rclpy, "try_shutdown", lambda: None)
-    monkeypatch.setattr(replay, "Player", FakePlayer)
+    monkeypatch.setattr(replay_session, "init", lambda _argv: None)
+    monkeypatch.setattr(replay_session.rclpy, "create_node", lambda _name: Node())
+    monkeypatch.setattr(replay_session.rclpy, "try_shutdown", lambda: None)
+    monkeypatch.setattr(replay_session, "Player", FakePlayer)
 
 
 def tolerant_readers(run: Path, work: Path) -> dict:

@@ -20,7 +20,7 @@ from hopper_sim.common import contract
 from hopper_sim.launch import campaign, composed, trial_runner
 from hopper_sim.launch.demo import main as demo_main
 from hopper_sim.nodes import foxglove_bridge
-from hopper_sim.recording import replay
+from hopper_sim.recording import replay_session
 from hopper_sim.recording.bag import main as bag_main
 from hopper_sim.recording.bag_writer import BagWriter, TopicInfo
 from hopper_sim.recording.replay import main as replay_main
@@ -61,7 +61,7 @@ def no_work(monkeypatch):
         (bench.rows, "bench_calibration"), (bench.instructions, "bench_instructions"),
         (constant_omega, "sweep"), (calibration_run.Calibration, "run"), (heading_rates, "run"),
         (campaign, "run_campaign"), (trial_runner.TrialGraph, "start"),
-        (video, "frame_times"), (replay.rclpy, "init"), (foxglove_bridge, "main"),
+        (video, "frame_times"), (replay_session.rclpy, "init"), (foxglove_bridge, "main"),
         (composed, "init"), (modal.modal_check, "check_jacobian"), (modal.modal_model, "analyse"),
         (goal_store, "worker_pool"),
     ]:  # fmt: skip

@@ -155,3 +155,12 @@ def test_no_module_imports_a_command_line():
     wrong = [f"{m} imports the command line {n}" for m, p in sources() for n in imported(p)
              if n in commands and n != m and (m, n) != ENTRY_POINT]  # fmt: skip
     assert not wrong, "\n".join(wrong)
+
+
+MAX_MODULE_LINES = 400  # past ~350 a module holds more than one concern: split it by concern
+
+
+def test_no_module_is_over_400_lines():
+    """A module over ``MAX_MODULE_LINES`` lines is split by concern, so each stays one."""
+    long = {m: n for m, p in sources() if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES}
+    assert not long, long

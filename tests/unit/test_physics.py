@@ -174,7 +174,7 @@ def test_body_markers_follow_the_body_and_reuse_one_message(params):
         from rclpy.serialization import deserialize_message, serialize_message
         from visualization_msgs.msg import MarkerArray
 
-        from hopper_sim.wire.cdr import canonical
+        from hopper_sim.wire.cdr_canonical import canonical
 
         for _ in range(3):
             sim.advance(45.0)
