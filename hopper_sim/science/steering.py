@@ -4,11 +4,11 @@ what is fitted) into ``DIR/steering.csv``; it parses and calls."""
 
 from __future__ import annotations
 
-import csv
 import sys
 from pathlib import Path
 
 from hopper_sim.body.robot_params import load_robot_params
+from hopper_sim.common.cells import as_is, write_rows
 from hopper_sim.common.cli import OneLineParser, float_in, grid_entry, int_in
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
@@ -25,10 +25,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     # the csv module's cells (a float's repr), not ``common.cells``' .6g: the tables in
     # results/ were written so
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, heading_rates.COLUMNS)
-        w.writeheader()
-        w.writerows(rows)
+    write_rows(path, rows, heading_rates.COLUMNS, as_cell=as_is)
 
 
 @interruptible(PROG)

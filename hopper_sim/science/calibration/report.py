@@ -12,7 +12,7 @@ import numpy as np
 import yaml
 
 from hopper_sim.body.robot_params import RobotParams
-from hopper_sim.common.cells import cell
+from hopper_sim.common.cells import write_rows
 from hopper_sim.science.calibration.body import body
 from hopper_sim.science.calibration.statements import run_list
 
@@ -22,13 +22,10 @@ BEST_KEYS = ("body_mass_kg", "beam_linear_density_kg_per_m", "foot_linear_densit
 
 def write_probes(probes: list[dict], path: Path) -> None:
     """Every probe run of an evaluation: variant, omega (rad/s) and its figures."""
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, list(probes[0]))
-        w.writeheader()
-        for p in probes:
-            w.writerow(
-                {k: cell(float(v) if isinstance(v, np.floating) else v) for k, v in p.items()}
-            )
+    rows = [
+        {k: float(v) if isinstance(v, np.floating) else v for k, v in p.items()} for p in probes
+    ]
+    write_rows(path, rows)
 
 
 def read_evaluations(path: Path) -> list[dict]:

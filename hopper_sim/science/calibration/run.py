@@ -20,7 +20,7 @@ import yaml
 from tqdm import tqdm
 
 from hopper_sim.body.robot_params import RobotParams
-from hopper_sim.common.cells import cell
+from hopper_sim.common.cells import write_rows
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import worker_pool
 from hopper_sim.science.box import Box, save_state
@@ -149,15 +149,10 @@ class Calibration:
         return bodies
 
     def _append(self, cands: list[dict], rows: list[dict]) -> None:
-        new = not self.csv_path.exists()
-        with open(self.csv_path, "a", newline="") as f:
-            w = csv.DictWriter(f, self.columns)
-            if new:
-                w.writeheader()
-            for i, (x, r) in enumerate(zip(cands, rows, strict=True)):
-                row = {"reading": self.reading, "seed": self.seed,
-                       "generation": self.generation, "candidate": i, **x, **r}  # fmt: skip
-                w.writerow({k: cell(row.get(k, "")) for k in self.columns})
+        head = {"reading": self.reading, "seed": self.seed, "generation": self.generation}
+        out = [{**head, "candidate": i, **x, **r}
+               for i, (x, r) in enumerate(zip(cands, rows, strict=True))]  # fmt: skip
+        write_rows(self.csv_path, out, self.columns, extra="ignore", append=True)
 
     def _save_state(self) -> None:
         save_state(

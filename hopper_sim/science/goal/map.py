@@ -21,7 +21,6 @@ another map ran is not run again, and a stopped map resumes); the points into
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -30,6 +29,7 @@ from scipy.stats import qmc, spearmanr
 
 from hopper_sim.analysis.goal_score import sigma_stats
 from hopper_sim.body.robot_params import RobotParams
+from hopper_sim.common.cells import write_rows
 from hopper_sim.science.box import Box
 from hopper_sim.science.goal.candidates import bodies_of, candidate_id, find_candidate, seeds
 from hopper_sim.science.goal.evaluate import probe_tasks, sweep_tasks
@@ -139,12 +139,9 @@ def write_csv(path: Path, rows: list[dict], names: list[str]) -> None:
     cols = ["part", "cid", *names, "statements", "avg_50_m", "min_50_m", "avg_150_m",
             "min_150_m", "d_avg_m", "d_min_m", "beats", "switches_150", *PROXY_COLUMNS,
             "note"]  # fmt: skip
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, cols, extrasaction="ignore")
-        w.writeheader()
-        # the unknowns to the last bit: a map id read back (``score --candidate``) is the
-        # body the map ran
-        w.writerows(csv_row(r, set(names)) for r in rows)
+    # the unknowns to the last bit: a map id read back (``score --candidate``) is the body
+    # the map ran
+    write_rows(path, [csv_row(r, set(names)) for r in rows], cols, extra="ignore")
 
 
 def plot(path: Path, vol: list[dict], sl: list[dict], axes: tuple[str, str], steps: int) -> None:

@@ -4,11 +4,10 @@ the screen), its cells (the searched values to the last bit), and a swept candid
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 from hopper_sim.analysis.goal_score import TERMS
-from hopper_sim.common.cells import cell
+from hopper_sim.common.cells import cell, write_rows
 from hopper_sim.common.paper import PAPER_SIGMAS as SIGMAS
 from hopper_sim.science.calibration.statements import NOMINAL_FIGURES
 from hopper_sim.science.goal.trial import PROXY_KEYS
@@ -39,13 +38,10 @@ def csv_row(row: dict, exact=()) -> dict:
 
 def append_rows(path: Path, cols: list[str], rows: list[dict], generation: int, exact=()) -> None:
     """Rows appended to a CSV (header first), the ``exact`` columns to the last bit."""
-    new = not path.exists()
-    with open(path, "a", newline="") as f:
-        w = csv.DictWriter(f, cols, extrasaction="ignore")
-        if new:
-            w.writeheader()
-        for i, r in enumerate(rows):
-            w.writerow(csv_row({"generation": generation, "index": i, **r}, exact))
+    cells = [
+        csv_row({"generation": generation, "index": i, **r}, exact) for i, r in enumerate(rows)
+    ]
+    write_rows(path, cells, cols, extra="ignore", append=True)
 
 
 def write_sweep(d: Path, name: str, trials: list[dict]) -> None:
@@ -53,8 +49,5 @@ def write_sweep(d: Path, name: str, trials: list[dict]) -> None:
     from hopper_sim.analysis.figures import fig_noise
 
     d.mkdir(parents=True, exist_ok=True)
-    with open(d / f"summary_{name}.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, SUMMARY, extrasaction="ignore")
-        w.writeheader()
-        w.writerows({k: cell(v) for k, v in t.items()} for t in trials)
+    write_rows(d / f"summary_{name}.csv", trials, SUMMARY, extra="ignore")
     fig_noise(trials, d / f"fig9_{name}.png")

@@ -4,11 +4,11 @@ map of ``config/noise_scale.yaml`` on worker processes, each kept as it ends
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 
+from hopper_sim.common.cells import as_is, write_rows
 from hopper_sim.science.goal.store import TrialStore, executor, run_tasks
 from hopper_sim.science.noise import ladder as ld
 
@@ -69,12 +69,12 @@ def write_band(path: Path, verdicts_by_gain: dict[float, dict]) -> None:
     """One row per band gain: the statements (1 holds, 0 not) and their figures."""
     cols = ["gain", *ld.STATEMENTS, "all"]
     cols += [k for k in next(iter(verdicts_by_gain.values())) if k not in cols]
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, cols)
-        w.writeheader()
-        for g, v in verdicts_by_gain.items():
-            flags = {k: int(v[k]) for k in ld.STATEMENTS}
-            w.writerow({"gain": f"{g:g}", **v, **flags, "all": int(all(flags.values()))})
+    rows = []
+    for g, v in verdicts_by_gain.items():
+        flags = {k: int(v[k]) for k in ld.STATEMENTS}
+        rows.append({"gain": f"{g:g}", **v, **flags, "all": int(all(flags.values()))})
+    # the csv module's cells (a float's repr): the committed ladder_band.csv was written so
+    write_rows(path, rows, cols, as_cell=as_is)
 
 
 def map_table(store: TrialStore, cfg: dict) -> list[dict]:
