@@ -26,8 +26,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from hopper_sim.body.command_rules import Mode, Stepper, Watchdog
 from hopper_sim.body.simulator import HopperSimulator, Reading, TipSample
-from hopper_sim.body.stepper import Mode, Stepper, Watchdog
 from hopper_sim.common.contract import Phase
 
 # At the end, time for reliable subscribers (the recorder) to take everything sent:

@@ -106,7 +106,7 @@ TERMINAL_PHASES = frozenset({Phase.UNSTABLE, Phase.FINISHED, Phase.FAILED})
 
 
 class Mode(enum.Enum):
-    """How the simulator keeps time (sim_node.yaml ``mode``; the rules: body/stepper.py):
+    """How the simulator keeps time (sim_node.yaml ``mode``; the rules: body/command_rules.py):
     waiting for each reading's command, or against the wall clock."""
 
     LOCKSTEP = "lockstep"

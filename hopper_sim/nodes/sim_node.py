@@ -4,7 +4,7 @@ Publishes /clock, the pose, tip and rotor state, the goal distance (the robot's 
 sensor), trial status, the URDF and markers (``nodes.sim_messages``); takes RotorCommand.
 The trial itself is ``body.simulator.HopperSimulator``; which command applies when
 (lockstep or real time), the watchdog and the wall-time accounts are
-``body.stepper.Stepper``; the loop around them (the lockstep wait, the re-send and the
+``body.command_rules.Stepper``; the loop around them (the lockstep wait, the re-send and the
 give-up, the hold for a lagging recorder, the real-time pacing, the finish) is
 ``body.trial_loop.TrialLoop``. This node only reads its parameters, waits for the graph,
 wires the loop's ports to its publishers and executor, and spins.
@@ -22,10 +22,10 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from hopper_interfaces_msgs.msg import RotorCommand, TrialMetrics
 from hopper_sim.body.command_filter import CommandFilter
+from hopper_sim.body.command_rules import Mode, Stepper
 from hopper_sim.body.native_step import NativeStepUnavailable
 from hopper_sim.body.robot_params import RobotParams, load_robot_params
 from hopper_sim.body.simulator import HopperSimulator, SimConfig
-from hopper_sim.body.stepper import Mode, Stepper
 from hopper_sim.body.trial_loop import ACK_BUDGET_S, TrialLoop, TrialPorts
 from hopper_sim.common import contract
 from hopper_sim.common.param_spec import ParameterError

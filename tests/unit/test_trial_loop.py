@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from hopper_sim.body.command_filter import CommandFilter
+from hopper_sim.body.command_rules import Mode, Stepper
 from hopper_sim.body.simulator import Reading
-from hopper_sim.body.stepper import Mode, Stepper
 from hopper_sim.body.trial_loop import (
     ACK_BUDGET_S,
     RECORDER_STALL_S,

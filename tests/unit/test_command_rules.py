@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from hopper_sim.body.command_filter import CommandFilter
+from hopper_sim.body.command_rules import Mode, Stepper, Watchdog
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.body.simulator import HopperSimulator
-from hopper_sim.body.stepper import Mode, Stepper, Watchdog
 from hopper_sim.nodes.sim_params import sim_config
 
 
@@ -59,7 +59,7 @@ def test_realtime_holds_the_newest_command_and_the_watchdog_stops_and_resumes(si
 
 
 def test_wall_time_report_sums_and_percentiles():
-    from hopper_sim.body.stepper import WallTime
+    from hopper_sim.body.command_rules import WallTime
 
     w = WallTime(physics_s=1.5, publish_s=0.25, wait_s=0.5, round_trips_s=[0.001] * 99 + [0.01])
     r = w.report(sim_time_s=10.0, trial_wall_s=2.5)
@@ -92,7 +92,7 @@ def test_with_no_controller_named_the_first_that_answers_is_pinned(sim):
 def test_round_trips_keep_a_fixed_size_and_their_percentiles():
     """A million round trips take no more room than one; the percentiles stay within the
     bins' 0.25 % of numpy's exact ones."""
-    from hopper_sim.body.stepper import RoundTrips
+    from hopper_sim.body.command_rules import RoundTrips
 
     rng = np.random.default_rng(3)
     values = rng.lognormal(math.log(2e-3), 0.6, 200_000)
