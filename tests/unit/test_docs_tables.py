@@ -65,3 +65,29 @@ def test_the_architecture_tools_table_lists_every_console_script():
     text = (REPO / "docs" / "architecture.md").read_text()
     listed = first_column_names(table(text, "## Running the tools"))
     assert set(scripts) <= listed, set(scripts) - listed
+
+
+def sweep_figures() -> list[str]:
+    """The noise sweep's headline figures, from its committed summary.csv: each sigma's
+    average and minimum distance as the docs state them, "mean +- standard error" (m)."""
+    import csv
+    import statistics
+
+    rows = list(csv.DictReader((REPO / "results" / "noise_sweep" / "summary.csv").open()))
+    out = []
+    for sigma in sorted({float(r["sigma"]) for r in rows}):
+        for key in ("mean_distance_m", "min_distance_m"):
+            v = [float(r[key]) for r in rows if float(r["sigma"]) == sigma]
+            out.append(f"{statistics.mean(v):.3f} +- {statistics.stdev(v) / len(v) ** 0.5:.3f}")
+    return out
+
+
+def test_the_noise_sweeps_figures_are_stated_on_one_page():
+    """docs/experiments.md states the sweep's figures; the README and the other pages link
+    to its table (a figure stated twice is a figure that can disagree with itself)."""
+    pages = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+    texts = {p.relative_to(REPO).as_posix(): p.read_text() for p in pages}
+    figures = sweep_figures()
+    assert len(figures) == 14, figures  # seven sigmas, two figures each
+    where = {f: sorted(name for name, text in texts.items() if f in text) for f in figures}
+    assert all(w == ["docs/experiments.md"] for w in where.values()), where
