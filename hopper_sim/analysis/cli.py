@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from hopper_sim.analysis.campaign_analysis import PROG, analyse, analyse_characterization
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_reader import BagError
 
@@ -24,15 +24,16 @@ def main(argv=None) -> int:
         help="constant-omega runs: characterization.csv and Figs. 4-6",
     )
     args = ap.parse_args(argv)
-    try:
-        if args.characterization:
-            analyse_characterization(args.bag, args.out, not args.no_figures, progress=True)
-            print(f"wrote {args.out / 'characterization.csv'}")
-            return ExitCode.OK
-        rows = analyse(args.bag, args.out, not args.no_figures, progress=True)
-    except BagError as e:
-        print(f"{PROG}: {e}", file=sys.stderr)
-        return ExitCode.USAGE
+    return input_errors_in_one_line(PROG, lambda: run(args), (BagError,))
+
+
+def run(args) -> int:
+    """The analysis the parsed ``args`` ask for, its tables' paths printed."""
+    if args.characterization:
+        analyse_characterization(args.bag, args.out, not args.no_figures, progress=True)
+        print(f"wrote {args.out / 'characterization.csv'}")
+        return ExitCode.OK
+    rows = analyse(args.bag, args.out, not args.no_figures, progress=True)
     for r in rows:
         print(
             f"{r['bag']}: mean {r['mean_distance_m']:.3f} m, min {r['min_distance_m']:.3f} m, "

@@ -12,7 +12,7 @@ import numpy as np
 from hopper_sim.analysis import modal_check, modal_model
 from hopper_sim.analysis.modal_model import JOINT_NAMES, Analysis
 from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 
@@ -55,11 +55,12 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--model", default=None, help="robot YAML (default config/robot.yaml)")
     args = ap.parse_args(argv)
-    try:
-        p = load_robot_params(args.model)
-    except ParameterError as e:
-        print(f"hopper-modal: {e}", file=sys.stderr)
-        return ExitCode.USAGE
+    return input_errors_in_one_line("hopper-modal", lambda: run(args.model), (ParameterError,))
+
+
+def run(model: str | None) -> int:
+    """The Jacobian check and the modes' tables of the body ``model`` describes."""
+    p = load_robot_params(model)
     print(
         "Jacobian check (max |pybullet - finite difference|, m/rad):",
         {k: f"{v:.1e}" for k, v in modal_check.check_jacobian(p).items()},

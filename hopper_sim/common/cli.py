@@ -59,17 +59,19 @@ def one_line(text: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
-def input_errors_in_one_line(prog: str, run: Callable[[], int]) -> int:
-    """``run()``'s exit code; an input it refuses (a bad file, value or YAML: the
-    project's ParameterError, OSError, KeyError, ValueError, YAMLError) is one line on
-    stderr naming ``prog`` and exit 2, never a traceback."""
+def input_errors_in_one_line(prog: str, run: Callable[[], int], errors: tuple = ()) -> int:
+    """``run()``'s exit code; an input it refuses is one line on stderr naming ``prog``
+    and exit 2, never a traceback. ``errors``: the exceptions that say so (by default a
+    bad file, value or YAML: the project's ParameterError, OSError, KeyError, ValueError,
+    YAMLError)."""
     import yaml
 
     from hopper_sim.common.param_spec import ParameterError
 
+    errors = errors or (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError)
     try:
         return run()
-    except (ParameterError, OSError, KeyError, ValueError, yaml.YAMLError) as e:
+    except errors as e:
         print(f"{prog}: {' '.join(str(e).split())}", file=sys.stderr)  # YAML errors span lines
         return ExitCode.USAGE
 

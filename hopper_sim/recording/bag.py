@@ -17,7 +17,7 @@ import sys
 from collections import Counter
 from pathlib import Path
 
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.recording.bag_check import PROG, Verdict, check, runs_in
 from hopper_sim.recording.bag_info import info_text
@@ -103,10 +103,7 @@ def parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.run(args)
-    except (BagError, FileExistsError) as e:
-        print(f"{PROG}: {e}", file=sys.stderr)
-        return ExitCode.USAGE
+        return input_errors_in_one_line(PROG, lambda: args.run(args), (BagError, FileExistsError))
     except BrokenPipeError:  # `hopper-bag info -t BAG | head`: the reader has had enough
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return ExitCode.OK

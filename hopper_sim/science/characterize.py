@@ -4,13 +4,18 @@ body characterized on the physics core alone, Sec. 3.2's Figs. 4-6
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from hopper_sim.analysis.characterization import write_csv
 from hopper_sim.analysis.figures import fig_characterization
 from hopper_sim.body.robot_params import load_robot_params
-from hopper_sim.common.cli import OneLineParser, float_in, int_in, number_grid
+from hopper_sim.common.cli import (
+    OneLineParser,
+    float_in,
+    input_errors_in_one_line,
+    int_in,
+    number_grid,
+)
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
@@ -44,11 +49,12 @@ def parse_args(argv=None):
 @interruptible(PROG)
 def main(argv=None) -> int:
     args = parse_args(argv)
-    try:
-        params = load_robot_params(args.model)
-    except ParameterError as e:
-        print(f"{PROG}: {e}", file=sys.stderr)
-        return ExitCode.USAGE
+    return input_errors_in_one_line(PROG, lambda: run(args), (ParameterError,))
+
+
+def run(args) -> int:
+    """The constant-omega sweep the parsed ``args`` ask for: its table and Figs. 4-6."""
+    params = load_robot_params(args.model)
     args.out.mkdir(parents=True, exist_ok=True)
     rows = constant_omega.sweep(params, args.omegas, args.duration, args.jobs)
     write_csv(rows, args.out / "characterization.csv")

@@ -10,7 +10,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from hopper_sim.common.cli import OneLineParser, finite_float, float_in, int_in
+from hopper_sim.common.cli import (
+    OneLineParser,
+    finite_float,
+    float_in,
+    input_errors_in_one_line,
+    int_in,
+)
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.recording.bag_reader import BagError, ReadReport
@@ -58,27 +64,31 @@ def warn(report: ReadReport) -> None:
 def main(argv=None) -> int:
     args = parse_args(argv)
     if args.rest_pose:
-        from hopper_sim.body.robot_params import load_robot_params
-        from hopper_sim.viewing.render import render
+        return input_errors_in_one_line(PROG, lambda: rest_pose(args), (ParameterError,))
+    from hopper_sim.viewing.video import VideoError
 
-        try:
-            load_robot_params(args.model)
-        except ParameterError as e:
-            print(f"{PROG}: {e}", file=sys.stderr)
-            return ExitCode.USAGE
-        render(args.model, args.out)
-        print(f"wrote {args.out}")
-        return ExitCode.OK
-    from hopper_sim.viewing.video import VideoError, VideoOptions, render_bag
+    return input_errors_in_one_line(PROG, lambda: video(args), (VideoError, BagError))
+
+
+def rest_pose(args) -> int:
+    """The picture of the body ``args.model`` describes, at rest, into ``args.out``."""
+    from hopper_sim.body.robot_params import load_robot_params
+    from hopper_sim.viewing.render import render
+
+    load_robot_params(args.model)  # its values checked before PyBullet starts
+    render(args.model, args.out)
+    print(f"wrote {args.out}")
+    return ExitCode.OK
+
+
+def video(args) -> int:
+    """The video of the bag ``args.bag`` into ``args.out``."""
+    from hopper_sim.viewing.video import VideoOptions, render_bag
 
     opts = VideoOptions(
         args.out, args.speed, args.fps, args.start, args.end, args.width, args.height
     )
-    try:
-        frames = render_bag(args.bag, opts, progress=True, on_read=warn)
-    except (VideoError, BagError) as e:
-        print(f"{PROG}: {e}", file=sys.stderr)
-        return ExitCode.USAGE
+    frames = render_bag(args.bag, opts, progress=True, on_read=warn)
     print(f"wrote {args.out} ({frames} frames)")
     return ExitCode.OK
 

@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from hopper_sim.common.cli import OneLineParser
+from hopper_sim.common.cli import OneLineParser, input_errors_in_one_line
 from hopper_sim.common.contract import ExitCode
 from hopper_sim.common.param_spec import ParameterError
 
@@ -47,19 +47,19 @@ def robot_urdf(model_file: Path | None = None) -> str:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    try:
-        text = robot_urdf(args.model_file)
-    except ParameterError as e:
-        print(f"{PROG}: {e}", file=sys.stderr)
-        return ExitCode.USAGE
+    return input_errors_in_one_line(PROG, lambda: write_urdf(args), (ParameterError,))
+
+
+def write_urdf(args) -> int:
+    """The URDF of ``args.model_file`` to ``args.out`` (stdout without one)."""
+    text = robot_urdf(args.model_file)
     if args.out is None:
         sys.stdout.write(text)
         return ExitCode.OK
     try:
         args.out.write_text(text)
     except OSError as e:
-        print(f"{PROG}: cannot write {args.out}: {e.strerror}", file=sys.stderr)
-        return ExitCode.USAGE
+        raise ParameterError(f"cannot write {args.out}: {e.strerror}") from None
     print(f"wrote {args.out}", file=sys.stderr)
     return ExitCode.OK
 
