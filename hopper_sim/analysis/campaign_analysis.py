@@ -18,6 +18,8 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from hopper_sim.analysis.figures import (
     fig_characterization,
     fig_density,
@@ -36,7 +38,8 @@ from hopper_sim.analysis.trials import (
     write_summary,
 )
 from hopper_sim.common.cells import write_rows
-from hopper_sim.common.run_layout import trajectory_figure
+from hopper_sim.common.run_layout import ADVANTAGE_FILE, trajectory_figure
+from hopper_sim.common.run_layout import ARM_LABEL as ARM
 from hopper_sim.recording.bag_reader import BagError
 
 PROG = "hopper-analyze"  # the name its warnings go under
@@ -123,18 +126,57 @@ def analyse(
     return rows
 
 
+def advantage(rows: list[dict], names: list[str]) -> list[dict]:
+    """Per sigma and setting of the grid's ``names`` (the arm's left out): the feedback's
+    advantage over its control (m, control minus feedback in average distance), mean
+    and standard error over the trials whose both arms ended, paired by trial number."""
+    groups: dict[tuple, dict] = {}
+    for r in rows:
+        key = (r["sigma"], *(r[n] for n in names if n != ARM))
+        groups.setdefault(key, {}).setdefault(r["trial"], {})[int(r[ARM])] = r["mean_distance_m"]
+    out = []
+    for key, by_trial in sorted(groups.items()):
+        d = np.array([t[1] - t[0] for t in by_trial.values() if 0 in t and 1 in t])
+        if len(d):
+            se = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else math.nan
+            where = "".join(f", {n} = {v:g}" for n, v in zip(
+                [n for n in names if n != ARM], key[1:], strict=True))  # fmt: skip
+            out.append({"sigma": key[0], "where": where, "pairs": len(d),
+                        "advantage_m": float(d.mean()), "advantage_se_m": se})  # fmt: skip
+    return out
+
+
+def read_advantage(out: Path) -> list[dict]:
+    """``advantage.csv`` of a campaign's directory, its numbers as numbers."""
+    import csv
+
+    with open(out / ADVANTAGE_FILE) as f:
+        rows = list(csv.DictReader(f))
+    nums = ("sigma", "pairs", "advantage_m", "advantage_se_m")
+    return [{k: (float(v) if k in nums else v) for k, v in r.items()} for r in rows]
+
+
 def analyse_grid(
-    path: Path, out: Path, names: list[str], figures: bool = True, known: dict | None = None
+    path: Path,
+    out: Path,
+    names: list[str],
+    figures: bool = True,
+    known: dict | None = None,
+    control: bool = False,
 ) -> list[dict]:
     """A grid campaign: summary.csv over every trial, grid.csv per cell (best first);
-    ``known`` as ``analyse``'s."""
-    rows = analyse(path, out, figures=False, extra_columns=names, known=known)
+    ``known`` as ``analyse``'s; ``control``: the arm among ``names`` (its label), and the
+    feedback's advantage per sigma and setting in ``advantage.csv``."""
+    cols = [*names, "trial"] if control else names
+    rows = analyse(path, out, figures=False, extra_columns=cols, known=known)
     for r in rows:
         for n in names:
             if not math.isfinite(r[n]):
                 raise BagError(f"{r['bag']}: no grid parameter '{n}' in the bag's custom data")
     cells = grid_cells(rows, names)  # keys: sigma, the names, then GRID_COLUMNS
     write_rows(out / "grid.csv", cells)
+    if control:
+        write_rows(out / ADVANTAGE_FILE, advantage(rows, names))
     if figures:
         fig_grid(cells, names, out / "fig_grid.png")
     return cells

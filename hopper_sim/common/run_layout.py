@@ -25,6 +25,11 @@ CAMPAIGN_TIMING_FILE = "campaign_timing.yaml"  # in --out: when it ran and was a
 # The output directory's lock (its holder's pid inside): kept after the campaign, since
 # removing it would let a third campaign lock a new file while a second holds the old one.
 LOCK_FILE = ".campaign.lock"
+# A campaign with controls (--control): each trial's arm, a label in its bag's custom data
+# (a number, as a grid's parameters are: 0 the feedback, 1 its control), and the
+# feedback's advantage over its control, in --out.
+ARM_LABEL = "control"
+ADVANTAGE_FILE = "advantage.csv"
 TRAJECTORY_SUFFIX = "_trajectory.png"  # a campaign trial's Fig. 8: <out>/<name><suffix>
 
 

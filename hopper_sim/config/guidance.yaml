@@ -13,13 +13,17 @@ near_m: [0.5]                # "within": the share of trials that come this clos
 # Noise trials: trial_seed(sigma, T) of these trial numbers (hopper_sim.common.seeds).
 # tuning: what measures and steers (the screen, the search, the maps of this page);
 # check: held out, fixed here before any run, never used by a search, run once through
-# the graph for the adopted setting. The check's numbers are in no other config and were
-# run by nothing before this page was written (0-19: the noise sweep's, 1000-1003 and 2000:
-# the goal search's; 3000-3019 are also the ladder's, ASM-alone tuning trials).
+# the graph for the setting the search offers. Its numbers are in no other config and were
+# run by nothing before they were written here (0-19: the noise sweep's, 1000-1003 and
+# 2000: the goal search's; 3000-3019 are also the ladder's, ASM-alone tuning trials).
+# first_check: the first held-out set, used once, by the check of the map's guided body
+# (docs/guidance.md); kept to report that check again, never to run a new one.
 trials:
   tuning: [3000, 3001, 3002, 3003, 3004, 3005, 3006, 3007]
-  check: [9000, 9001, 9002, 9003, 9004, 9005, 9006, 9007, 9008, 9009,
-          9010, 9011, 9012, 9013, 9014, 9015, 9016, 9017, 9018, 9019]
+  check: [9100, 9101, 9102, 9103, 9104, 9105, 9106, 9107, 9108, 9109,
+          9110, 9111, 9112, 9113, 9114, 9115, 9116, 9117, 9118, 9119]
+  first_check: [9000, 9001, 9002, 9003, 9004, 9005, 9006, 9007, 9008, 9009,
+                9010, 9011, 9012, 9013, 9014, 9015, 9016, 9017, 9018, 9019]
 
 # Fig. 8a and 8b's words as statements (Sec. 3.2, 4.2), written from the text and fixed
 # here before any run they steer (science/guidance/statements.py). The body's screen: the
@@ -53,3 +57,26 @@ box:
   rotor_offset_y_m: [-0.10, 0.0]
   l_o_direction_rad: [2.8, 4.0]
   rotor_shaft_tilt_rad: [-1.5708, 1.5708]
+
+# The guided body's search (hopper-guidance search, science/guidance/search.py), on the
+# tuning trials only. Stage 1, seconds a body: CMA-ES over the box above on Sec. 3.2's
+# statements under the goal search's gate (config/goal_search.yaml statements) and the fast
+# gait's straightness (statements.fast_straight); a body passes when both hold. Stage 2,
+# minutes a body: both arms on the passing bodies of lowest cost, all goals.
+search:
+  seed: 0                      # the optimiser's
+  start:                       # the guided body of the map (docs/guidance.md), which breaks
+    motor_mass_kg: 0.0374      #   Sec. 3.2: the search starts where guidance was seen
+    beam_linear_density_kg_per_m: 0.1460
+    joint_damping_n_m_s_per_rad: 0.0722
+    rotor_offset_y_m: -0.0170
+    l_o_direction_rad: 3.2359
+    rotor_shaft_tilt_rad: -1.3308
+  optimizer:
+    population: 8
+    sigma0: 0.25               # unit-cube lengths
+  straight_weight: 3.0         # cost of the straightness's shortfall (a fraction of its radius)
+  bonus: 0.5                   # less up to this for the fast run's speed, full at:
+  speed_full_mm_s: 11.3        # the start distance in half a trial (1.414 m / 125 s)
+  statements_weight: 0.25      # plus this x the statements penalty / the gate (nearer Sec. 3.2)
+  apart: 0.1                   # stage 2's bodies at least this far apart (unit-cube length)

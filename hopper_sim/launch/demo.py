@@ -88,7 +88,7 @@ def experiment_setting(args):
 
     duration = args.duration if args.duration is not None else sim_params()["duration_s"]
     return Setting(duration, overrides_from(args), tuple(args.sigmas), args.trials,
-                   tuple(args.omegas or ()), dict(args.grid))  # fmt: skip
+                   tuple(args.omegas or ()), dict(args.grid), args.control)  # fmt: skip
 
 
 def experiment_jobs(args) -> list:

@@ -273,6 +273,12 @@ def add_experiment_options(ap: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--trials", type=int_in(1), default=20, help="noise-sweep: trials per sigma")
     g.add_argument(
+        "--control",
+        action="store_true",
+        help="noise-sweep, grid: each trial's control beside it, the same ASM and noise with "
+        "A held at k/d0 (no sensing); advantage.csv: the feedback's advantage (docs/guidance.md)",
+    )
+    g.add_argument(
         "--jobs",
         type=int_in(1),
         default=os.cpu_count() or 1,
@@ -296,6 +302,8 @@ def check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
             f"--grid {unknown[0]}: not a numeric ASM parameter (sigma has --sigmas; "
             f"known: {', '.join(known)})"
         )
+    if args.control and (args.experiment == TRIAL or not EXPERIMENTS[args.experiment].controllable):
+        ap.error("--control runs a campaign's controls: with --experiment noise-sweep or grid")
     if args.experiment != TRIAL and EXPERIMENTS[args.experiment].needs_grid and not args.grid:
         ap.error(f"--experiment {args.experiment} needs at least one --grid NAME=V1,V2")
     if args.experiment != TRIAL and (

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hopper_sim.common.paper import PAPER_SIGMAS
+from hopper_sim.common.run_layout import ARM_LABEL as CONTROL
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.launch.jobs import Job
 
@@ -82,6 +83,34 @@ def characterize_jobs(
     return jobs
 
 
+def control_of(job: Job) -> Job:
+    """``job``'s control: the same ASM, noise seed and body with A held at k / d0 (activity
+    ``constant``; k the job's, d0 the start's distance from its goal): no sensing, the
+    paper's A at the start (docs/guidance.md)."""
+    import math
+
+    from hopper_asm.asm_params import asm_params
+    from hopper_sim.nodes.sim_params import sim_params
+
+    sim, asm = job.overrides.get("sim", {}), job.overrides.get("asm", {})
+    goal = sim_params(**{k: v for k, v in sim.items() if k.startswith("goal_")})
+    d0 = math.hypot(goal["goal_x_m"], goal["goal_y_m"])
+    k = asm_params(**{n: v for n, v in asm.items() if n not in ("activity", "constant_a")})["k"]
+    overrides = {role: dict(v) for role, v in job.overrides.items()}
+    overrides["asm"].update(activity="constant", constant_a=k / d0)
+    name = job.name.replace("_trial", "_control_trial", 1)
+    return Job(name, job.controller, overrides, {**job.labels, CONTROL: "1"})
+
+
+def with_controls(jobs: list[Job]) -> list[Job]:
+    """Each job (labelled the feedback) followed by its control (``control_of``)."""
+    out = []
+    for job in jobs:
+        job.labels[CONTROL] = "0"
+        out += [job, control_of(job)]
+    return out
+
+
 @dataclass
 class Setting:
     """An experiment's values from the command line."""
@@ -92,6 +121,7 @@ class Setting:
     trials: int = 1
     omegas: tuple[float, ...] = ()
     grid: dict[str, list[float]] = field(default_factory=dict)
+    control: bool = False  # each trial's control beside it (``with_controls``)
 
 
 def _analyse_characterization(out: Path, setting: Setting, known: dict) -> list[dict]:
@@ -103,6 +133,8 @@ def _analyse_characterization(out: Path, setting: Setting, known: dict) -> list[
 def _analyse_sweep(out: Path, setting: Setting, known: dict) -> list[dict]:
     from hopper_sim.analysis.campaign_analysis import analyse
 
+    if setting.control:
+        return _analyse_grid(out, setting, known)
     return analyse(out, out, known=known)
 
 
@@ -110,25 +142,45 @@ def _said_characterization(out: Path, _setting: Setting, _rows: list[dict], wall
     return f"{out / 'characterization.csv'} and Figs. 4-6 ({wall_s:.0f} s)"
 
 
-def _said_sweep(out: Path, _setting: Setting, rows: list[dict], wall_s: float) -> str:
+def _said_sweep(out: Path, setting: Setting, rows: list[dict], wall_s: float) -> str:
+    if setting.control:
+        return _said_grid(out, setting, rows, wall_s)
     return f"{len(rows)} trials, {out / 'summary.csv'}, Figs. 8-10 ({wall_s:.0f} s)"
+
+
+def _said_advantage(out: Path) -> str:
+    """The advantage lines of a campaign with controls (``advantage.csv``)."""
+    from hopper_sim.analysis.campaign_analysis import read_advantage
+
+    rows = read_advantage(out)
+    return "".join(
+        f"\n  sigma {r['sigma']:g}{r['where']}: the feedback's advantage "
+        f"{r['advantage_m']:+.3f} +- {r['advantage_se_m']:.3f} m (control minus feedback, "
+        f"{r['pairs']} pairs)"
+        for r in rows
+    )
 
 
 def _said_grid(out: Path, setting: Setting, cells: list[dict], wall_s: float) -> str:
     b = cells[0]
-    best = ", ".join(f"{n} = {b[n]:g}" for n in setting.grid)
+    best = ", ".join(f"{n} = {b[n]:g}" for n in _grid_names(setting))
     return (
         f"{len(cells)} cells, {out / 'grid.csv'}, {out / 'fig_grid.png'} ({wall_s:.0f} s)\n"
         f"  best: sigma = {b['sigma']:g}, {best}: average distance "
         f"{b['mean_distance_m']:.3f} m, minimum {b['min_distance_m']:.3f} m, "
         f"unstable {b['unstable_pct']:.0f} % ({b['trials']} trials)"
-    )
+    ) + (_said_advantage(out) if setting.control else "")
+
+
+def _grid_names(setting: Setting) -> list[str]:
+    """The grid's parameters, and the arm where the controls run."""
+    return [*setting.grid, *([CONTROL] if setting.control else [])]
 
 
 def _analyse_grid(out: Path, setting: Setting, known: dict) -> list[dict]:
     from hopper_sim.analysis.campaign_analysis import analyse_grid
 
-    return analyse_grid(out, out, list(setting.grid), known=known)
+    return analyse_grid(out, out, _grid_names(setting), known=known, control=setting.control)
 
 
 @dataclass(frozen=True)
@@ -145,6 +197,7 @@ class Experiment:
     trial_figure: bool = False  # each trial's Fig. 8 drawn as it ends
     lean: bool = True  # may record the lean streams
     needs_grid: bool = False  # at least one --grid NAME=V1,V2
+    controllable: bool = False  # --control: each trial's control beside it
 
 
 EXPERIMENTS = {
@@ -165,6 +218,7 @@ EXPERIMENTS = {
             _analyse_sweep,
             _said_sweep,
             trial_figure=True,
+            controllable=True,
         ),
         Experiment(
             "grid",
@@ -173,6 +227,7 @@ EXPERIMENTS = {
             _analyse_grid,
             _said_grid,
             needs_grid=True,
+            controllable=True,
         ),
     )
 }
@@ -183,6 +238,8 @@ def experiment_jobs(name: str, setting: Setting) -> list[Job]:
     """The jobs of experiment ``name``, each trial's Fig. 8 set as the experiment says."""
     experiment = EXPERIMENTS[name]
     jobs = experiment.jobs(setting)
+    if setting.control and experiment.controllable:
+        jobs = with_controls(jobs)
     for job in jobs:
         job.figure = experiment.trial_figure
     return jobs

@@ -364,6 +364,36 @@ def test_grid_over_k_reports_the_best_setting_from_the_bags(tmp_path):
     assert (out_dir / "fig_grid.png").stat().st_size > 10_000
 
 
+def test_a_noise_sweep_with_controls_reports_the_feedbacks_advantage(tmp_path):
+    """--control: each trial's control through the graph beside it (A held at k/d0), the
+    arms read back from the bags' labels, the advantage paired by trial."""
+    out_dir = tmp_path / "guided"
+    out = run_demo("--experiment", "noise-sweep", "--control", "--sigmas", "150",
+                   "--trials", "2", "--duration", "3", "--jobs", "2", "--out", str(out_dir),
+                   "--quiet")  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    rows = read_csv(out_dir / "summary.csv")
+    assert sorted((r["trial"], r["control"]) for r in rows) == [
+        ("0", "0"), ("0", "1"), ("1", "0"), ("1", "1")]  # fmt: skip
+    assert len({r["seed"] for r in rows}) == 2  # an arm's pair shares its noise
+    by = {(r["trial"], r["control"]): float(r["mean_distance_m"]) for r in rows}
+    (adv,) = read_csv(out_dir / "advantage.csv")
+    d = [by[(t, "1")] - by[(t, "0")] for t in ("0", "1")]
+    assert int(adv["pairs"]) == 2
+    assert float(adv["advantage_m"]) == pytest.approx(sum(d) / 2, abs=1e-5)  # cells: 6 digits
+    assert "the feedback's advantage" in out.stdout
+    cells = read_csv(out_dir / "grid.csv")
+    assert sorted(c["control"] for c in cells) == ["0", "1"]
+    control_bag = next(out_dir.glob("sigma150_control_trial00/**/metadata.yaml")).parent
+    assert next(read_bag(control_bag), None) is not None  # a graph of its own, recorded
+
+
+def test_control_needs_a_campaign_that_has_one(tmp_path):
+    out = run_demo("--control", "--experiment", "characterize", "--out", str(tmp_path / "c"))
+    assert out.returncode == 2 and "--control" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1 and not (tmp_path / "c").exists()
+
+
 def test_attractors_auto_from_a_characterization(tmp_path):
     char = tmp_path / "characterization.csv"
     fields = ["omega_rad_s", "D_m_m", "sigma_theta_rad", "unstable"]

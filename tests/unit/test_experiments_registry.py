@@ -82,3 +82,37 @@ def test_each_experiment_says_what_its_analysis_wrote(tmp_path):
     )
     assert "3 trials" in EXPERIMENTS["noise-sweep"].said(tmp_path, grid, [{}] * 3, 5.0)
     assert "characterization.csv" in EXPERIMENTS["characterize"].said(tmp_path, grid, [], 5.0)
+
+
+def test_control_trials_hold_a_at_k_over_d0_on_the_same_noise():
+    """--control: each trial followed by its control, the same seed and body, A held at
+    the grid point's k over the start's distance; the arm a label of both."""
+    import math
+
+    setting = Setting(2.0, sigmas=(150.0,), trials=1, grid={"k": [2.0]}, control=True)
+    jobs = experiment_jobs("grid", setting)
+    assert [j.name for j in jobs] == ["sigma150_k2_trial00", "sigma150_k2_control_trial00"]
+    feedback, control = jobs
+    assert (feedback.labels["control"], control.labels["control"]) == ("0", "1")
+    assert control.overrides["asm"]["seed"] == feedback.overrides["asm"]["seed"]
+    assert "activity" not in feedback.overrides["asm"]
+    assert control.overrides["asm"]["activity"] == "constant"
+    d0 = math.hypot(*paper.GOAL_XY_M)
+    assert control.overrides["asm"]["constant_a"] == pytest.approx(2.0 / d0)
+    far = Setting(2.0, extra={"sim": {"goal_x_m": 3.0, "goal_y_m": 4.0}}, sigmas=(50.0,),
+                  control=True)  # fmt: skip
+    assert experiment_jobs("noise-sweep", far)[1].overrides["asm"]["constant_a"] == 0.2
+    # the characterization has no control to run
+    assert not EXPERIMENTS["characterize"].controllable
+
+
+def test_the_advantage_pairs_the_arms_by_trial():
+    from hopper_sim.analysis.campaign_analysis import advantage
+
+    rows = [{"sigma": 150.0, "k": 1.0, "trial": t, "control": c, "mean_distance_m": m}
+            for t, c, m in ((0, 0, 1.0), (0, 1, 1.5), (1, 0, 1.2), (1, 1, 1.3),
+                            (2, 0, 0.9))]  # fmt: skip
+    (r,) = advantage(rows, ["k", "control"])
+    assert r["pairs"] == 2 and r["where"] == ", k = 1"
+    assert r["advantage_m"] == pytest.approx(0.3)
+    assert r["advantage_se_m"] == pytest.approx(0.2)  # sd 0.283 of (0.5, 0.1), over sqrt 2

@@ -188,3 +188,87 @@ def test_every_verb_parses_and_runs_a_command():
         with pytest.raises(SystemExit) as e:
             cli.parse_args([verb, "--help"])
         assert e.value.code == 0
+
+
+# ------------------------------------------------------------------- the body search
+def _body_row(statements=1.0, radius=5.0, speed=20.0, error=None):
+    if error:
+        return {"error": error}
+    return {"statements": statements, "fast_radius_m": radius, "fast_speed_mm_s": speed}
+
+
+def test_search_cost_orders_what_the_body_statements_say():
+    from hopper_sim.science.guidance.search import REFUSED, cost, passes
+
+    cfg = load_config()
+    gate = 2.0
+    good = _body_row()
+    assert passes(good, cfg, gate)
+    assert not passes(_body_row(statements=2.5), cfg, gate)  # Sec. 3.2 above the gate
+    assert not passes(_body_row(radius=1.0), cfg, gate)  # the fast gait circles
+    assert not passes(_body_row(error="unstable"), cfg, gate)
+    assert cost(_body_row(error="x"), cfg, gate) == REFUSED
+    # more excess, more shortfall, less speed, or nearer the gate: each costs more
+    assert cost(good, cfg, gate) < cost(_body_row(statements=2.5), cfg, gate)
+    assert cost(good, cfg, gate) < cost(_body_row(radius=1.0), cfg, gate)
+    assert cost(good, cfg, gate) < cost(_body_row(speed=2.0), cfg, gate)
+    assert cost(_body_row(statements=0.5), cfg, gate) < cost(good, cfg, gate)
+
+
+def test_search_chooses_passing_bodies_apart():
+    from hopper_sim.science.box import Box
+    from hopper_sim.science.guidance.search import chosen
+
+    box = Box.of({"a": [0.0, 1.0], "b": [0.0, 1.0]})
+    rows = [
+        {"cid": "near", "a": 0.50, "b": 0.51, "cost": -0.4, "passes": True},
+        {"cid": "best", "a": 0.50, "b": 0.50, "cost": -0.5, "passes": True},
+        {"cid": "far", "a": 0.90, "b": 0.10, "cost": -0.1, "passes": True},
+        {"cid": "fails", "a": 0.10, "b": 0.90, "cost": -0.9, "passes": False},
+    ]
+    assert [r["cid"] for r in chosen(rows, 3, box, apart=0.1)] == ["best", "far"]
+    assert [r["cid"] for r in chosen(rows, 1, box, apart=0.0)] == ["best"]
+
+
+def test_search_resumes_without_running_a_body_again(tmp_path, monkeypatch):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from hopper_sim.body.robot_params import load_robot_params
+    from hopper_sim.science.guidance import search as se
+
+    ran = []
+
+    def fake_task(params, _gate_cfg, _cfg, _asm):  # stage 1 without physics
+        ran.append(params.motor_mass_kg)
+        return _body_row(radius=10.0 * params.motor_mass_kg / 0.05)
+
+    monkeypatch.setattr(se, "body_task", fake_task)
+    cfg = load_config()
+    cfg["search"]["optimizer"] = {"population": 4, "sigma0": 0.2}
+    base = load_robot_params()
+    with ThreadPoolExecutor(2) as pool:
+        se.BodySearch(cfg, base, {}, tmp_path).run(2, pool, log=lambda _m: None)
+        first = len(ran)
+        s = se.BodySearch(cfg, base, {}, tmp_path)  # a new process: the state on disk
+        assert s.generation == 2
+        s.run(2, pool, log=lambda _m: None)
+        assert len(ran) == first  # nothing run again
+        s.run(3, pool, log=lambda _m: None)
+    rows = s.rows()
+    assert len(rows) == 12 and {r["generation"] for r in rows} == {0, 1, 2}
+    assert all(r["cost"] == se.cost(r, cfg, s.gate) for r in rows)
+
+
+def test_the_trial_sets_never_share_a_number():
+    """The held-out check is in no other set: not the tuning's, not the first check's,
+    not the statements', not the goal search's."""
+    from hopper_sim.science.goal.candidates import load_config as goal_search_config
+
+    cfg, gs = load_config(), goal_search_config()
+    sets = {**cfg["trials"], "slow_wander": cfg["statements"]["slow_wander"]["trials"],
+            "goal_tuning": gs["seeds"]["tuning_trials"],
+            "goal_held_out": gs["seeds"]["held_out_trials"]}  # fmt: skip
+    names = list(sets)
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            assert not set(sets[a]) & set(sets[b]), (a, b)

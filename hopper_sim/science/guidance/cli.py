@@ -32,6 +32,11 @@ own absence, with the goal at bearings all around the start (docs/guidance.md).
 ``hopper-guidance map --out DIR [--bodies 64] [--top 8] [--sigmas 150] [--seeds 4]``
     Both arms on the TOP screened bodies nearest to passing (passing first), on the first
     SEEDS tuning trials: ``DIR/map.csv``, the feedback's advantage over the box.
+``hopper-guidance search --out DIR [--generations 10] [--top 6] [--sigmas 150] [--seeds 4]``
+    Stage 1, CMA-ES over the box on Sec. 3.2's statements (the goal search's gate) and
+    the fast gait's straightness (``search``, seconds a body: ``DIR/screen.csv``); stage 2,
+    both arms on the TOP passing bodies of lowest cost, on the first SEEDS tuning trials
+    (``DIR/map.csv``). Run again, with more generations, to resume or extend.
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
 
 PROG = "hopper-guidance"
-TRIAL_SETS = ("tuning", "check")  # config/guidance.yaml ``trials``
+TRIAL_SETS = ("tuning", "check", "first_check")  # config/guidance.yaml ``trials``
 
 
 def _setting(args):
@@ -188,6 +193,38 @@ def cmd_map(args) -> int:
     return 0
 
 
+def cmd_search(args) -> int:
+    cfg, sigmas, trials, (_label, base, goal, asm) = _setting(args)
+    from hopper_sim.common.cells import write_rows
+    from hopper_sim.science.goal.store import TrialStore, executor
+    from hopper_sim.science.guidance import search as se
+    from hopper_sim.science.guidance.sweeps import advantage_line, all_goals_rows, measure_many
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    trials = trials[: args.seeds]
+    with executor(args.jobs, args.dask_scheduler) as pool:
+        s = se.BodySearch(cfg, base, asm, args.out)
+        s.run(args.generations, pool)
+        rows = s.rows()
+        write_rows(args.out / "screen.csv", rows)
+        picked = se.chosen(rows, args.top, s.box, float(cfg["search"]["apart"]))
+        print(f"{sum(r['passes'] for r in rows)} of {len(rows)} bodies pass; measuring "
+              f"{len(picked)}", flush=True)  # fmt: skip
+        found = {r["cid"]: se.bodies(base, [{k: r[k] for k in s.box.names}]) for r in picked}
+        settings = {c: (f[c][1], asm) for c, f in found.items()}
+        store = TrialStore(args.out / "trials.jsonl")
+        measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
+    out = []
+    for r in picked:
+        for t in all_goals_rows(store.rows, r["cid"], cfg, sigmas, trials):
+            out.append({**r, **t})
+            print(advantage_line(f"body {r['cid']} (cost {r['cost']:.3f})", t))
+    if out:
+        write_rows(args.out / "map.csv", out)
+    print(f"wrote {args.out / 'screen.csv'}" + (f" and {args.out / 'map.csv'}" if out else ""))
+    return 0
+
+
 VERBS = {
     "run": "run both arms on the core loop, then report",
     "report": "report the stored trials",
@@ -196,6 +233,7 @@ VERBS = {
     "gaits": "heading rate and speed at each omega; omega's spread in the first well",
     "screen": "the body statements over the box",
     "map": "the screen, then both arms on the bodies nearest to passing",
+    "search": "CMA-ES on the body statements, then both arms on the best that pass",
 }
 
 
@@ -272,19 +310,23 @@ def parse_args(argv):
             p.add_argument("--runs", type=Path, default=None,
                            help="the trials' run directories and bags "
                            "(default: ./bags/guidance_check_<setting>)")  # fmt: skip
-        if name in ("run", "screen", "map", "plane"):
+        if name == "search":
+            p.add_argument("--generations", type=int_in(0, 1000), default=10,
+                           help="CMA-ES generations in all, a resume included (10)")  # fmt: skip
+        if name in ("run", "screen", "map", "plane", "search"):
             p.add_argument("--dask-scheduler", metavar="ADDRESS",
                            help="run the tasks on a Dask cluster instead")  # fmt: skip
         if name in ("screen", "map"):
             p.add_argument("--bodies", type=int_in(1, 4096), default=64,
                            help="the first N points of the box's Sobol sequence (64)")  # fmt: skip
-        if name == "map":
-            p.add_argument("--top", type=int_in(1, 512), default=8,
+        if name in ("map", "search"):
+            least = 0 if name == "search" else 1  # 0: the search's first stage alone
+            p.add_argument("--top", type=int_in(least, 512), default=8,
                            help="bodies measured, the nearest to passing (8)")  # fmt: skip
         if name == "plane":
             p.add_argument("--k", type=number_grid(1e-6, 1e6), default=[0.5, 1.0, 2.0],
                            help="the values of k (Eq. 14) (0.5,1,2)")  # fmt: skip
-        if name in ("map", "plane"):
+        if name in ("map", "plane", "search"):
             p.add_argument("--seeds", type=int_in(1, 1000), default=4,
                            help="the first N trials of the chosen set (4)")  # fmt: skip
         _common(p)
@@ -292,8 +334,8 @@ def parse_args(argv):
 
 
 COMMANDS = {"run": cmd_run, "report": cmd_report, "check": cmd_check, "plane": cmd_plane,
-            "gaits": cmd_gaits,
-            "screen": lambda a: cmd_screen(a) and 0, "map": cmd_map}  # fmt: skip
+            "gaits": cmd_gaits, "screen": lambda a: cmd_screen(a) and 0, "map": cmd_map,
+            "search": cmd_search}  # fmt: skip
 
 
 @interruptible(PROG)

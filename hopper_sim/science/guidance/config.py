@@ -10,7 +10,7 @@ from hopper_sim.common.paper import NEAR_M, PAPER_SIGMAS, TRIAL_DURATION_S
 from hopper_sim.common.param_spec import ParameterError
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "guidance.yaml"
-SECTIONS = ("bearings", "near_m", "trials", "statements", "box")
+SECTIONS = ("bearings", "near_m", "trials", "statements", "box", "search")
 
 
 def load_config(path: Path | None = None) -> dict:
