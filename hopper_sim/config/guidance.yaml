@@ -38,6 +38,10 @@ statements:
     turn_min_deg: 10.0         # within a trial: it turns each way by at least this (its largest
                                #   rise above a running minimum, and fall below a running maximum)
     both_ways_min_share: 0.5   # ... in at least this share of the trials
+  slow_turns:                  # Sec. 3.2 and Fig. 8a: the slow gait "changes its direction"
+    duration_s: 60.0           # the slow attractor held (asm_node.yaml), fitted from 10 s; its
+                               # heading turns at least config/calibration.yaml's
+                               # slow_min_turn_rad_s (2 deg/s, Fig. 8a's arrows 50 s apart)
   fast_straight:               # Sec. 3.2 and Fig. 8b: the fast gait "keeps its direction"
     duration_s: 60.0           # the fast attractor held (asm_node.yaml), fitted from 10 s
     radius_min_m: 2.83         # turn radius: twice the start distance ("well above" it)
@@ -60,9 +64,10 @@ box:
 
 # The guided body's search (hopper-guidance search, science/guidance/search.py), on the
 # tuning trials only. Stage 1, seconds a body: CMA-ES over the box above on Sec. 3.2's
-# statements under the goal search's gate (config/goal_search.yaml statements) and the fast
-# gait's straightness (statements.fast_straight); a body passes when both hold. Stage 2,
-# minutes a body: both arms on the passing bodies of lowest cost, all goals.
+# statements under the goal search's gate (config/goal_search.yaml statements), the slow
+# gait's turning (statements.slow_turns: the tumble) and the fast gait's straightness
+# (statements.fast_straight: the run); a body passes when all three hold. Stage 2, minutes
+# a body: both arms on the passing bodies of lowest cost, all goals.
 search:
   seed: 0                      # the optimiser's
   start:                       # the guided body of the map (docs/guidance.md), which breaks
@@ -75,7 +80,7 @@ search:
   optimizer:
     population: 8
     sigma0: 0.25               # unit-cube lengths
-  straight_weight: 3.0         # cost of the straightness's shortfall (a fraction of its radius)
+  straight_weight: 3.0         # cost of the turning's and straightness's shortfalls (fractions)
   bonus: 0.5                   # less up to this for the fast run's speed, full at:
   speed_full_mm_s: 11.3        # the start distance in half a trial (1.414 m / 125 s)
   statements_weight: 0.25      # plus this x the statements penalty / the gate (nearer Sec. 3.2)

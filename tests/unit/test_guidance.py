@@ -191,10 +191,11 @@ def test_every_verb_parses_and_runs_a_command():
 
 
 # ------------------------------------------------------------------- the body search
-def _body_row(statements=1.0, radius=5.0, speed=20.0, error=None):
+def _body_row(statements=1.0, radius=5.0, speed=20.0, slow_rate=-3.0, error=None):
     if error:
         return {"error": error}
-    return {"statements": statements, "fast_radius_m": radius, "fast_speed_mm_s": speed}
+    return {"statements": statements, "fast_radius_m": radius, "fast_speed_mm_s": speed,
+            "slow_rate_deg_s": slow_rate}  # fmt: skip
 
 
 def test_search_cost_orders_what_the_body_statements_say():
@@ -206,11 +207,14 @@ def test_search_cost_orders_what_the_body_statements_say():
     assert passes(good, cfg, gate)
     assert not passes(_body_row(statements=2.5), cfg, gate)  # Sec. 3.2 above the gate
     assert not passes(_body_row(radius=1.0), cfg, gate)  # the fast gait circles
+    assert not passes(_body_row(slow_rate=0.5), cfg, gate)  # the slow gait hardly turns
+    assert passes(_body_row(slow_rate=2.5), cfg, gate)  # either way
     assert not passes(_body_row(error="unstable"), cfg, gate)
     assert cost(_body_row(error="x"), cfg, gate) == REFUSED
     # more excess, more shortfall, less speed, or nearer the gate: each costs more
     assert cost(good, cfg, gate) < cost(_body_row(statements=2.5), cfg, gate)
     assert cost(good, cfg, gate) < cost(_body_row(radius=1.0), cfg, gate)
+    assert cost(good, cfg, gate) < cost(_body_row(slow_rate=1.0), cfg, gate)
     assert cost(good, cfg, gate) < cost(_body_row(speed=2.0), cfg, gate)
     assert cost(_body_row(statements=0.5), cfg, gate) < cost(good, cfg, gate)
 

@@ -3,8 +3,9 @@
 1. **Bodies** (seconds a body): CMA-ES over ``config/guidance.yaml``'s ``box`` on what a
    body must show before its goal approach is worth scoring: Sec. 3.2's statements under
    the goal search's gate (``config/goal_search.yaml`` ``statements``: barely moving at
-   10 rad/s, slow and fast attractors, ``goal.evaluate.statements_task``) and the fast
-   gait's straightness (``statements.fast_straight``), a fast run's speed a bonus.
+   10 rad/s, slow and fast attractors, ``goal.evaluate.statements_task``), and a run and
+   tumble: the slow gait turning (``statements.slow_turns``) and the fast gait straight
+   (``statements.fast_straight``), a fast run's speed a bonus.
 2. **Guidance** (minutes a body): both arms on the best bodies that pass, the feedback's
    advantage over its control on all goals (``sweeps.measure_many``).
 
@@ -18,6 +19,7 @@ writes a body as the graph runs it.
 from __future__ import annotations
 
 import json
+import math
 import pickle
 from pathlib import Path
 
@@ -25,32 +27,46 @@ import numpy as np
 
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.science.box import Box, save_state
+from hopper_sim.science.calibration.statements import load_config as calibration_config
 from hopper_sim.science.goal.candidates import candidate_id
 from hopper_sim.science.goal.candidates import load_config as goal_search_config
 from hopper_sim.science.goal.evaluate import statements_task
 from hopper_sim.science.goal.store import TrialStore, run_tasks
 from hopper_sim.science.guidance.screen import bodies
-from hopper_sim.science.guidance.statements import fast_straight
+from hopper_sim.science.guidance.statements import fast_straight, slow_turns
 
 REFUSED = 100.0  # the cost of a body the model refuses or that cannot stand
 
 
+def slow_rate_min_deg_s() -> float:
+    """The slow gait's least turn rate (deg/s): the calibration's ``slow_min_turn_rad_s``
+    (config/calibration.yaml, from Fig. 8a's arrows)."""
+    return math.degrees(calibration_config()["targets"]["slow_min_turn_rad_s"])
+
+
 def body_task(params: RobotParams, gate_cfg: dict, cfg: dict, asm: dict) -> dict:
-    """Stage 1 on one body (a worker task, ~10 s of one core): Sec. 3.2's statements
-    penalty (``gate_cfg``: the goal search's config) and the fast gait's straightness."""
+    """Stage 1 on one body (a worker task, ~5 s of one core): Sec. 3.2's statements
+    penalty (``gate_cfg``: the goal search's config), the slow gait's turning and the
+    fast gait's straightness."""
+    st = cfg["statements"]
     return {**statements_task(params, gate_cfg),
-            **fast_straight(params, cfg["statements"]["fast_straight"], asm)}  # fmt: skip
+            **slow_turns(params, st["slow_turns"], asm, slow_rate_min_deg_s()),
+            **fast_straight(params, st["fast_straight"], asm)}  # fmt: skip
 
 
 def passes(r: dict, cfg: dict, gate: float) -> bool:
-    """Whether a body's stage-1 row holds both: statements within ``gate``, straight."""
+    """Whether a body's stage-1 row holds all three: statements within ``gate``, the
+    slow gait turning, the fast gait straight."""
     radius_min = cfg["statements"]["fast_straight"]["radius_min_m"]
-    return not r.get("error") and r["statements"] <= gate and r["fast_radius_m"] >= radius_min
+    return (not r.get("error") and r["statements"] <= gate
+            and abs(r["slow_rate_deg_s"]) >= slow_rate_min_deg_s()
+            and r["fast_radius_m"] >= radius_min)  # fmt: skip
 
 
 def cost(r: dict, cfg: dict, gate: float) -> float:
     """Stage 1's cost of a body row (minimised): the statements' excess over ``gate``,
-    the straightness's shortfall (a fraction of its radius, weighted), less a bonus up to
+    the shortfalls of the slow gait's turning and the fast gait's straightness (each a
+    fraction of its threshold, weighted), less a bonus up to
     ``bonus`` for the fast run's speed (up to ``speed_full_mm_s``: a run that covers the
     start distance within a trial), plus the statements within the gate, weighted (of
     two passing bodies, the one nearer Sec. 3.2's words costs less)."""
@@ -60,6 +76,7 @@ def cost(r: dict, cfg: dict, gate: float) -> float:
     radius_min = cfg["statements"]["fast_straight"]["radius_min_m"]
     excess = max(0.0, r["statements"] - gate)
     short = max(0.0, 1.0 - min(r["fast_radius_m"], 1e3) / radius_min)
+    short += max(0.0, 1.0 - abs(r["slow_rate_deg_s"]) / slow_rate_min_deg_s())
     bonus = s["bonus"] * min(1.0, r["fast_speed_mm_s"] / s["speed_full_mm_s"])
     within = s["statements_weight"] * min(r["statements"], gate) / gate  # nearer Sec. 3.2
     return excess + s["straight_weight"] * short - bonus + within

@@ -5,6 +5,8 @@ the body's screen before a guidance measurement.
 - ``slow_wander`` (Fig. 8a): at sigma 50 omega stays in the first well and "the robot
   explores ... while changing its directions randomly": the net heading change spreads
   across trials, and within a trial the heading turns both ways.
+- ``slow_turns`` (Sec. 3.2, Fig. 8a): the slow gait "changes its direction": held at the
+  slow attractor, its heading turns at least the calibration's rate (2 deg/s).
 - ``fast_straight`` (Sec. 3.2, Fig. 8b): the fast gait "keeps its direction": held at the
   fast attractor, its turn radius is well above the start distance.
 - ``starts_8b`` (Fig. 8b): at sigma 100 some trials reach the second well, clearly away
@@ -72,6 +74,17 @@ def fast_straight(params: RobotParams, st: dict, asm: dict) -> dict:
         "fast_radius_m": radius,
         "fast_straight_holds": bool(radius >= st["radius_min_m"]),
     }
+
+
+def slow_turns(params: RobotParams, st: dict, asm: dict, rate_min_deg_s: float) -> dict:
+    """The slow attractor held ``st['duration_s']`` s: its heading rate (deg/s), speed
+    (mm/s) and whether the heading turns at least ``rate_min_deg_s`` either way (the
+    tumble of a run and tumble: time in the slow gait turns the next run's heading)."""
+    slow = float(asm_params(**asm)["attractors_rad_s"][0])
+    g = gait_line(constant_run(params, slow, st["duration_s"]), 10.0)
+    rate = float(g["rate_deg_s"])
+    return {"slow_rate_deg_s": rate, "slow_speed_mm_s": g["speed_mm_s"],
+            "slow_turns_holds": bool(abs(rate) >= rate_min_deg_s)}  # fmt: skip
 
 
 def screen_task(params: RobotParams, cfg: dict, asm: dict | None = None) -> dict:
