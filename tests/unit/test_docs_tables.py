@@ -89,5 +89,7 @@ def test_the_noise_sweeps_figures_are_stated_on_one_page():
     texts = {p.relative_to(REPO).as_posix(): p.read_text() for p in pages}
     figures = sweep_figures()
     assert len(figures) == 14, figures  # seven sigmas, two figures each
-    where = {f: sorted(name for name, text in texts.items() if f in text) for f in figures}
-    assert all(w == ["docs/experiments.md"] for w in where.values()), where
+    # each stated there once: as often as the sweep has it (1.412 +- 0.000 at four sigmas)
+    where = {f: sorted(name for name, text in texts.items() for _ in range(text.count(f)))
+             for f in figures}  # fmt: skip
+    assert all(w == ["docs/experiments.md"] * figures.count(f) for f, w in where.items()), where

@@ -174,7 +174,7 @@ def cmd_map(args) -> int:
     from hopper_sim.common.cells import write_rows
     from hopper_sim.science.goal.store import TrialStore, executor
     from hopper_sim.science.guidance import screen as sc
-    from hopper_sim.science.guidance.sweeps import advantage_line, all_goals_rows, measure_many
+    from hopper_sim.science.guidance.sweeps import bodies_rows, measure_many
 
     trials = trials[: args.seeds]
     found = sc.bodies(body, sc.box_points(cfg, args.bodies))
@@ -183,11 +183,8 @@ def cmd_map(args) -> int:
     with executor(args.jobs, args.dask_scheduler) as pool:
         settings = {r["cid"]: (found[r["cid"]][1], asm) for r in chosen}
         measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
-    out = []
-    for r in chosen:
-        for t in all_goals_rows(store.rows, r["cid"], cfg, sigmas, trials):
-            out.append({**r, **t})
-            print(advantage_line(f"body {r['index']} ({r['cid']})", t))
+    out = bodies_rows(store.rows, chosen, lambda r: f"body {r['index']} ({r['cid']})",
+                      cfg, sigmas, trials)  # fmt: skip
     write_rows(args.out / "map.csv", out)
     print(f"wrote {args.out / 'map.csv'}")
     return 0
@@ -198,7 +195,7 @@ def cmd_search(args) -> int:
     from hopper_sim.common.cells import write_rows
     from hopper_sim.science.goal.store import TrialStore, executor
     from hopper_sim.science.guidance import search as se
-    from hopper_sim.science.guidance.sweeps import advantage_line, all_goals_rows, measure_many
+    from hopper_sim.science.guidance.sweeps import bodies_rows, measure_many
 
     args.out.mkdir(parents=True, exist_ok=True)
     trials = trials[: args.seeds]
@@ -214,11 +211,8 @@ def cmd_search(args) -> int:
         settings = {c: (f[c][1], asm) for c, f in found.items()}
         store = TrialStore(args.out / "trials.jsonl")
         measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
-    out = []
-    for r in picked:
-        for t in all_goals_rows(store.rows, r["cid"], cfg, sigmas, trials):
-            out.append({**r, **t})
-            print(advantage_line(f"body {r['cid']} (cost {r['cost']:.3f})", t))
+    out = bodies_rows(store.rows, picked, lambda r: f"body {r['cid']} (cost {r['cost']:.3f})",
+                      cfg, sigmas, trials)  # fmt: skip
     if out:
         write_rows(args.out / "map.csv", out)
     print(f"wrote {args.out / 'screen.csv'}" + (f" and {args.out / 'map.csv'}" if out else ""))

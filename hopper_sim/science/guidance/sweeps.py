@@ -35,6 +35,17 @@ def all_goals_rows(store_rows: dict, label: str, cfg: dict, sigmas, trials) -> l
     return out
 
 
+def bodies_rows(store_rows: dict, bodies: list[dict], what, cfg: dict, sigmas, trials) -> list:
+    """Each body row of ``bodies`` (its ``cid`` the setting's label) joined with its
+    all-goals rows, each said as a line (``what(body)``: how the line names it)."""
+    out = []
+    for b in bodies:
+        for t in all_goals_rows(store_rows, b["cid"], cfg, sigmas, trials):
+            out.append({**b, **t})
+            print(advantage_line(what(b), t), flush=True)
+    return out
+
+
 def advantage_line(what: str, r: dict) -> str:
     """One all-goals row as a line: the advantage and both arms' average distance."""
     return (f"{what}, sigma {r['sigma']:g}: advantage {r['advantage_m']:+.3f} +- "
