@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -168,6 +169,8 @@ def test_closest_puts_passing_bodies_first_and_refused_last():
         (["run", "--out", "X", "--trials", "held"], "invalid choice"),
         (["map", "--out", "X", "--top", "0"], "--top"),
         (["run", "--out", "X", "--params", "/nonexistent.yaml"], "nonexistent"),
+        (["wander", "--out", "X", "--search", "/nonexistent/dir"], "no search here"),
+        (["wander", "--out", "X", "--search", "Y", "--noise-gains", "11"], "--noise-gains"),
     ],
 )
 def test_cli_refuses_bad_input_in_one_line(tmp_path, argv, says):
@@ -261,6 +264,41 @@ def test_search_resumes_without_running_a_body_again(tmp_path, monkeypatch):
     rows = s.rows()
     assert len(rows) == 12 and {r["generation"] for r in rows} == {0, 1, 2}
     assert all(r["cost"] == se.cost(r, cfg, s.gate) for r in rows)
+
+
+def test_wander_measures_each_body_at_each_gain_once(monkeypatch):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from hopper_sim.body.robot_params import load_robot_params
+    from hopper_sim.science.goal.store import TrialStore
+    from hopper_sim.science.guidance import screen as sc
+
+    ran = []
+
+    def fake_task(_params, _cfg, asm):  # the wander without physics: more gain, more spread
+        ran.append(asm["noise_gain"])
+        g = asm["noise_gain"]
+        return {"slow_spread_deg": 10.0 * g, "slow_both_ways_share": 0.0,
+                "slow_wander_holds": g >= 3.0, "slow_switches_median": 0.0}  # fmt: skip
+
+    monkeypatch.setattr(sc, "wander_task", fake_task)
+    base = load_robot_params()
+    found = {"a": ({}, base), "b": ({}, base)}
+    store = TrialStore(Path("/nonexistent/never-written.jsonl"))
+    store.put = lambda row: store.rows.__setitem__(
+        (row["cid"], row["kind"], row["sigma"], row["seed"]), row
+    )
+    with ThreadPoolExecutor(2) as pool:
+        rows = sc.wander(pool, store, found, load_config(), {"k": 1.0}, [1.3, 3.0])
+        again = sc.wander(pool, store, found, load_config(), {"k": 1.0}, [1.3, 3.0])
+    assert sorted(ran) == [1.3, 1.3, 3.0, 3.0]  # once a body and gain: stored, not rerun
+    assert rows == again and [(r["cid"], r["noise_gain"]) for r in rows] == [
+        ("a", 1.3),
+        ("a", 3.0),
+        ("b", 1.3),
+        ("b", 3.0),
+    ]
+    assert [r["slow_wander_holds"] for r in rows] == [False, True, False, True]
 
 
 def test_the_trial_sets_never_share_a_number():

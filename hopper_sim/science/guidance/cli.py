@@ -32,6 +32,10 @@ own absence, with the goal at bearings all around the start (docs/guidance.md).
 ``hopper-guidance map --out DIR [--bodies 64] [--top 8] [--sigmas 150] [--seeds 4]``
     Both arms on the TOP screened bodies nearest to passing (passing first), on the first
     SEEDS tuning trials: ``DIR/map.csv``, the feedback's advantage over the box.
+``hopper-guidance wander --out DIR --search SEARCH [--top 10] [--noise-gains 1.3,1.7,3,5]``
+    Fig. 8a's wander of the TOP bodies a search passed (its ``screen.csv`` order: the
+    lowest cost first) at each noise gain, past the edges of Fig. 8's band 1.3-1.7:
+    ``DIR/wander.csv``, and per gain how many bodies hold it.
 ``hopper-guidance search --out DIR [--generations 10] [--top 6] [--sigmas 150] [--seeds 4]``
     Stage 1, CMA-ES over the box on Sec. 3.2's statements (the goal search's gate) and
     the fast gait's straightness (``search``, seconds a body: ``DIR/screen.csv``); stage 2,
@@ -52,19 +56,12 @@ from hopper_sim.common.cli import (
 )
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.launch.workers import interruptible
+from hopper_sim.science.guidance.box_cli import cmd_map, cmd_screen, cmd_search, cmd_wander
+from hopper_sim.science.guidance.cli_setting import progress as _progress
+from hopper_sim.science.guidance.cli_setting import setting as _setting
 
 PROG = "hopper-guidance"
 TRIAL_SETS = ("tuning", "check", "first_check")  # config/guidance.yaml ``trials``
-
-
-def _setting(args):
-    from hopper_sim.science.guidance.config import load_config
-    from hopper_sim.science.reading import reading
-
-    cfg = load_config(args.config)
-    sigmas = args.sigmas or [float(s) for s in cfg["sigmas"]]
-    trials = [int(t) for t in cfg["trials"][args.trials]]
-    return cfg, sigmas, trials, reading(args.params)
 
 
 def cmd_run(args) -> int:
@@ -138,87 +135,6 @@ def cmd_report(args) -> int:
     return 0
 
 
-def _progress(every: int = 10):
-    n = [0]
-
-    def tick(_kind):
-        n[0] += 1
-        if n[0] % every == 0:
-            print(f"  {n[0]} tasks done", flush=True)
-
-    return tick
-
-
-def cmd_screen(args, log=print) -> list[dict]:
-    cfg, _s, _t, (_label, base, _goal, asm) = _setting(args)
-    from hopper_sim.common.cells import write_rows
-    from hopper_sim.science.goal.store import TrialStore, executor
-    from hopper_sim.science.guidance import screen as sc
-
-    found = sc.bodies(base, sc.box_points(cfg, args.bodies))
-    args.out.mkdir(parents=True, exist_ok=True)
-    store = TrialStore(args.out / "screen.jsonl")
-    with executor(args.jobs, args.dask_scheduler) as pool:
-        rows = sc.screen(pool, store, found, cfg, asm, _progress())
-    write_rows(args.out / "screen.csv", rows)
-    n = len(rows)
-    for key in ("slow_wander_holds", "fast_straight_holds"):
-        log(f"{key[:-6]}: {sum(bool(r.get(key)) for r in rows)} of {n} bodies")
-    log(f"both: {len(sc.passing(rows))} of {n} bodies; wrote {args.out / 'screen.csv'}")
-    return rows
-
-
-def cmd_map(args) -> int:
-    rows = cmd_screen(args)
-    cfg, sigmas, trials, (_label, body, goal, asm) = _setting(args)
-    from hopper_sim.common.cells import write_rows
-    from hopper_sim.science.goal.store import TrialStore, executor
-    from hopper_sim.science.guidance import screen as sc
-    from hopper_sim.science.guidance.sweeps import bodies_rows, measure_many
-
-    trials = trials[: args.seeds]
-    found = sc.bodies(body, sc.box_points(cfg, args.bodies))
-    chosen = sc.closest(rows, cfg, args.top)
-    store = TrialStore(args.out / "trials.jsonl")
-    with executor(args.jobs, args.dask_scheduler) as pool:
-        settings = {r["cid"]: (found[r["cid"]][1], asm) for r in chosen}
-        measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
-    out = bodies_rows(store.rows, chosen, lambda r: f"body {r['index']} ({r['cid']})",
-                      cfg, sigmas, trials)  # fmt: skip
-    write_rows(args.out / "map.csv", out)
-    print(f"wrote {args.out / 'map.csv'}")
-    return 0
-
-
-def cmd_search(args) -> int:
-    cfg, sigmas, trials, (_label, base, goal, asm) = _setting(args)
-    from hopper_sim.common.cells import write_rows
-    from hopper_sim.science.goal.store import TrialStore, executor
-    from hopper_sim.science.guidance import search as se
-    from hopper_sim.science.guidance.sweeps import bodies_rows, measure_many
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    trials = trials[: args.seeds]
-    with executor(args.jobs, args.dask_scheduler) as pool:
-        s = se.BodySearch(cfg, base, asm, args.out)
-        s.run(args.generations, pool)
-        rows = s.rows()
-        write_rows(args.out / "screen.csv", rows)
-        picked = se.chosen(rows, args.top, s.box, float(cfg["search"]["apart"]))
-        print(f"{sum(r['passes'] for r in rows)} of {len(rows)} bodies pass; measuring "
-              f"{len(picked)}", flush=True)  # fmt: skip
-        found = {r["cid"]: se.bodies(base, [{k: r[k] for k in s.box.names}]) for r in picked}
-        settings = {c: (f[c][1], asm) for c, f in found.items()}
-        store = TrialStore(args.out / "trials.jsonl")
-        measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
-    out = bodies_rows(store.rows, picked, lambda r: f"body {r['cid']} (cost {r['cost']:.3f})",
-                      cfg, sigmas, trials)  # fmt: skip
-    if out:
-        write_rows(args.out / "map.csv", out)
-    print(f"wrote {args.out / 'screen.csv'}" + (f" and {args.out / 'map.csv'}" if out else ""))
-    return 0
-
-
 VERBS = {
     "run": "run both arms on the core loop, then report",
     "report": "report the stored trials",
@@ -228,6 +144,7 @@ VERBS = {
     "screen": "the body statements over the box",
     "map": "the screen, then both arms on the bodies nearest to passing",
     "search": "CMA-ES on the body statements, then both arms on the best that pass",
+    "wander": "Fig. 8a's wander of a search's best bodies at noise gains past the band",
 }
 
 
@@ -307,13 +224,19 @@ def parse_args(argv):
         if name == "search":
             p.add_argument("--generations", type=int_in(0, 1000), default=10,
                            help="CMA-ES generations in all, a resume included (10)")  # fmt: skip
-        if name in ("run", "screen", "map", "plane", "search"):
+        if name == "wander":
+            p.add_argument("--search", type=Path, required=True,
+                           help="a hopper-guidance search's directory")  # fmt: skip
+            p.add_argument("--noise-gains", type=number_grid(0.0, 10.0),
+                           default=[1.3, 1.7, 3.0, 5.0],
+                           help="Eq. 12's noise gains (1.3,1.7,3,5; band 1.3-1.7)")  # fmt: skip
+        if name in ("run", "screen", "map", "plane", "search", "wander"):
             p.add_argument("--dask-scheduler", metavar="ADDRESS",
                            help="run the tasks on a Dask cluster instead")  # fmt: skip
         if name in ("screen", "map"):
             p.add_argument("--bodies", type=int_in(1, 4096), default=64,
                            help="the first N points of the box's Sobol sequence (64)")  # fmt: skip
-        if name in ("map", "search"):
+        if name in ("map", "search", "wander"):
             least = 0 if name == "search" else 1  # 0: the search's first stage alone
             p.add_argument("--top", type=int_in(least, 512), default=8,
                            help="bodies measured, the nearest to passing (8)")  # fmt: skip
@@ -329,7 +252,7 @@ def parse_args(argv):
 
 COMMANDS = {"run": cmd_run, "report": cmd_report, "check": cmd_check, "plane": cmd_plane,
             "gaits": cmd_gaits, "screen": lambda a: cmd_screen(a) and 0, "map": cmd_map,
-            "search": cmd_search}  # fmt: skip
+            "search": cmd_search, "wander": cmd_wander}  # fmt: skip
 
 
 @interruptible(PROG)

@@ -15,7 +15,7 @@ from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.science.box import Box
 from hopper_sim.science.goal.candidates import candidate_body, candidate_id
 from hopper_sim.science.goal.store import TrialStore, run_tasks
-from hopper_sim.science.guidance.statements import screen_task
+from hopper_sim.science.guidance.statements import screen_task, wander_task
 
 SOBOL_SEED = 0
 
@@ -76,3 +76,20 @@ def closest(rows: list[dict], cfg: dict, n: int) -> list[dict]:
         return sum(min(1.0, max(0.0, x)) for x in parts)
 
     return sorted(rows, key=shortfall)[:n]
+
+
+def wander(pool, store: TrialStore, found: dict, cfg: dict, asm: dict, gains, progress=None):
+    """Fig. 8a's wander (``statements.wander_task``) of each body of ``found`` at each
+    noise gain of ``gains`` (Eq. 12's unit, ``asm_node.yaml`` ``noise_gain``): past the
+    edges of Fig. 8's band, whether more noise in omega makes any body's heading wander.
+    The rows: a body and gain each, its id, the gain and the statement's figures."""
+    tasks = {(c, f"wander_g{g:g}", None, None): (wander_task, (p, cfg, {**asm, "noise_gain": g}))
+             for c, (_x, p) in found.items() for g in gains}  # fmt: skip
+    run_tasks(pool, tasks, store, progress)
+    rows = []
+    for c in found:
+        for g in gains:
+            r = store.rows[(c, f"wander_g{g:g}", None, None)]
+            keep = {k: v for k, v in r.items() if k not in ("cid", "kind", "sigma", "seed")}
+            rows.append({"cid": c, "noise_gain": g, **keep})
+    return rows

@@ -95,6 +95,15 @@ def screen_task(params: RobotParams, cfg: dict, asm: dict | None = None) -> dict
     return {**slow_wander(runs, sw), **fast_straight(params, st["fast_straight"], asm or {})}
 
 
+def wander_task(params: RobotParams, cfg: dict, asm: dict) -> dict:
+    """Fig. 8a's wander of one body (a worker task: ~17 s of one core), with the runs'
+    median switches (0: omega stayed in the first well, as Fig. 8a's sigma 50 has it)."""
+    sw = cfg["statements"]["slow_wander"]
+    runs = [slow_trial(params, sw, trial_seed(sw["sigma"], t), asm) for t in sw["trials"]]
+    return {**slow_wander(runs, sw),
+            "slow_switches_median": float(np.median([r["switches"] for r in runs]))}  # fmt: skip
+
+
 def starts_8b(switches: list[int], st: dict) -> dict:
     """The share of trials at sigma ``st['sigma']`` that reached the second well (a switch
     at least) and whether it lies in ``st['share']``."""
