@@ -314,3 +314,16 @@ def test_the_trial_sets_never_share_a_number():
     for i, a in enumerate(names):
         for b in names[i + 1 :]:
             assert not set(sets[a]) & set(sets[b]), (a, b)
+
+
+@pytest.mark.parametrize("asked, runs", [("tuning", "check"), ("check", "check"),
+                                         ("first_check", "first_check")])  # fmt: skip
+def test_the_check_runs_held_out_trials_only(tmp_path, monkeypatch, asked, runs):
+    from hopper_sim.science.guidance import cli, graph
+
+    seen = {}
+    monkeypatch.setattr(graph, "run_check", lambda *a: seen.setdefault("trials", a[8]))
+    monkeypatch.setattr(cli, "cmd_report", lambda _args: 0)
+    args = cli.parse_args(["check", "--out", str(tmp_path / "c"), "--trials", asked])
+    assert cli.cmd_check(args) == 0
+    assert seen["trials"] == [int(t) for t in load_config()["trials"][runs]]

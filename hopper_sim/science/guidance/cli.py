@@ -12,7 +12,8 @@ own absence, with the goal at bearings all around the start (docs/guidance.md).
     ``DIR/polar.png`` (the average distance per goal bearing, both arms) and
     ``DIR/fig9_guidance.png`` (Fig. 9 over the bearings, both arms).
 ``hopper-guidance check --out DIR [--params FILE] [--sigmas ...] [--jobs 2]``
-    The held-out check (the config's ``check`` trials, fixed before any run) through the
+    The held-out check (the config's ``check`` trials, fixed before any run; with
+    ``--trials first_check``, the check those trials made, run again) through the
     node graph, each trial a composed graph recording a bag (in ``--runs``, default
     ``./bags/guidance_check_<setting>``), each bag scored (``graph``) into DIR; then the
     report, in DIR. Resumable as a campaign is.
@@ -86,7 +87,9 @@ def cmd_run(args) -> int:
 def cmd_check(args) -> int:
     import yaml
 
-    args.trials = "check"
+    # the held-out trials: a new check's, or first_check's to run that used check again
+    # (the same trials, the same figures): never the tuning trials through the graph
+    args.trials = "first_check" if args.trials == "first_check" else "check"
     cfg, sigmas, trials, (label, _body, goal, asm) = _setting(args)
     p = (yaml.safe_load(args.params.read_text()) if args.params else None) or {}
     model = (p.get("sim") or {}).get("model_file")
@@ -158,7 +161,7 @@ def _common(p) -> None:
                    help="noise levels (default: the config's, Sec. 4.2's four)")  # fmt: skip
     p.add_argument("--trials", choices=TRIAL_SETS, default="tuning",
                    help="the config's trial numbers: tuning, or the held-out check "
-                   "(default: tuning; check always runs the check's)")  # fmt: skip
+                   "(default: tuning; check runs the check's, or first_check's)")  # fmt: skip
 
 
 def cmd_plane(args) -> int:
