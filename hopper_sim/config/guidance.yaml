@@ -85,3 +85,5 @@ search:
   speed_full_mm_s: 11.3        # the start distance in half a trial (1.414 m / 125 s)
   statements_weight: 0.25      # plus this x the statements penalty / the gate (nearer Sec. 3.2)
   apart: 0.1                   # stage 2's bodies at least this far apart (unit-cube length)
+  slow_speed_max_mm_s: null    # null: any slow speed Sec. 3.2 allows (1-10 mm/s); a value: the
+                               # slow gait also no faster than this (a tumble nearly in place)

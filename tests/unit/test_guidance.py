@@ -194,11 +194,26 @@ def test_every_verb_parses_and_runs_a_command():
 
 
 # ------------------------------------------------------------------- the body search
-def _body_row(statements=1.0, radius=5.0, speed=20.0, slow_rate=-3.0, error=None):
+def _body_row(statements=1.0, radius=5.0, speed=20.0, slow_rate=-3.0, slow_speed=5.0,
+              error=None):  # fmt: skip
     if error:
         return {"error": error}
     return {"statements": statements, "fast_radius_m": radius, "fast_speed_mm_s": speed,
-            "slow_rate_deg_s": slow_rate}  # fmt: skip
+            "slow_rate_deg_s": slow_rate, "slow_speed_mm_s": slow_speed}  # fmt: skip
+
+
+def test_search_can_ask_for_a_slow_gait_nearly_still():
+    from hopper_sim.science.guidance.search import cost, passes
+
+    cfg = load_config()
+    assert cfg["search"]["slow_speed_max_mm_s"] is None  # by default, Sec. 3.2's band alone
+    assert passes(_body_row(slow_speed=8.0), cfg, 2.0)
+    before = cost(_body_row(slow_speed=8.0), cfg, 2.0)
+    cfg["search"]["slow_speed_max_mm_s"] = 3.0
+    assert not passes(_body_row(slow_speed=8.0), cfg, 2.0)
+    assert passes(_body_row(slow_speed=2.5), cfg, 2.0)
+    assert cost(_body_row(slow_speed=8.0), cfg, 2.0) > before
+    assert cost(_body_row(slow_speed=2.5), cfg, 2.0) == before
 
 
 def test_search_cost_orders_what_the_body_statements_say():

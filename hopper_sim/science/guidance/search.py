@@ -56,17 +56,21 @@ def body_task(params: RobotParams, gate_cfg: dict, cfg: dict, asm: dict) -> dict
 
 def passes(r: dict, cfg: dict, gate: float) -> bool:
     """Whether a body's stage-1 row holds all three: statements within ``gate``, the
-    slow gait turning, the fast gait straight."""
+    slow gait turning, the fast gait straight (and, where the config's
+    ``slow_speed_max_mm_s`` is set, the slow gait no faster than it)."""
     radius_min = cfg["statements"]["fast_straight"]["radius_min_m"]
+    still = cfg["search"].get("slow_speed_max_mm_s")
     return (not r.get("error") and r["statements"] <= gate
             and abs(r["slow_rate_deg_s"]) >= slow_rate_min_deg_s()
-            and r["fast_radius_m"] >= radius_min)  # fmt: skip
+            and r["fast_radius_m"] >= radius_min
+            and (still is None or r["slow_speed_mm_s"] <= still))  # fmt: skip
 
 
 def cost(r: dict, cfg: dict, gate: float) -> float:
     """Stage 1's cost of a body row (minimised): the statements' excess over ``gate``,
     the shortfalls of the slow gait's turning and the fast gait's straightness (each a
-    fraction of its threshold, weighted), less a bonus up to
+    fraction of its threshold, weighted; the slow gait's excess speed over
+    ``slow_speed_max_mm_s`` too, where set), less a bonus up to
     ``bonus`` for the fast run's speed (up to ``speed_full_mm_s``: a run that covers the
     start distance within a trial), plus the statements within the gate, weighted (of
     two passing bodies, the one nearer Sec. 3.2's words costs less)."""
@@ -77,6 +81,8 @@ def cost(r: dict, cfg: dict, gate: float) -> float:
     excess = max(0.0, r["statements"] - gate)
     short = max(0.0, 1.0 - min(r["fast_radius_m"], 1e3) / radius_min)
     short += max(0.0, 1.0 - abs(r["slow_rate_deg_s"]) / slow_rate_min_deg_s())
+    if s.get("slow_speed_max_mm_s") is not None:  # a slow gait nearly still, where asked
+        short += max(0.0, r["slow_speed_mm_s"] / s["slow_speed_max_mm_s"] - 1.0)
     bonus = s["bonus"] * min(1.0, r["fast_speed_mm_s"] / s["speed_full_mm_s"])
     within = s["statements_weight"] * min(r["statements"], gate) / gate  # nearer Sec. 3.2
     return excess + s["straight_weight"] * short - bonus + within
