@@ -98,6 +98,9 @@ def cmd_wander(args) -> int:
     write_rows(args.out / "wander.csv", rows)
     for g in args.noise_gains:
         at = [r for r in rows if r["noise_gain"] == g and not r.get("error")]
+        if not at:
+            print(f"noise gain {g:g}: no body stood")
+            continue
         spread = sorted(r["slow_spread_deg"] for r in at)
         print(f"noise gain {g:g}: wander holds for {sum(r['slow_wander_holds'] for r in at)} "
               f"of {len(at)} bodies; spread {spread[0]:.1f}-{spread[-1]:.1f} deg, both ways "
