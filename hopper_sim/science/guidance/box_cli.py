@@ -89,6 +89,8 @@ def cmd_wander(args) -> int:
 
     s = se.BodySearch(cfg, base, asm, args.search)
     picked = se.chosen(s.rows(), args.top, s.box, float(cfg["search"]["apart"]))
+    if not picked:
+        raise ParameterError(f"{args.search}: no body of the search passes")
     found = {r["cid"]: se.bodies(base, [{k: r[k] for k in s.box.names}])[r["cid"]]
              for r in picked}  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
