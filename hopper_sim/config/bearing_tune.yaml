@@ -15,7 +15,7 @@ settings:
 sigmas: [100.0, 150.0, 200.0]        # the paper's grid where the robot moves (50: barely)
 # trial_seed(sigma, t) of these t: never 0-19, the held-out campaign's (goal_search.yaml)
 tuning_trials: [1000, 1001, 1002, 1003, 1004, 1005, 1006, 1007]
-duration_s: 250.0                    # Sec. 4.1
+# A trial lasts common/paper.py's TRIAL_DURATION_S (Sec. 4.1) unless given here as duration_s:.
 # The choice, by this rule alone: the (setting, sigma) of the lowest average distance
 # over its tuning trials; a tie (within 1 mm) goes to the lower minimum distance. The
 # check: that setting's noise sweep on the held-out seeds (the paper's four sigmas, 20

@@ -32,7 +32,7 @@ seeds:
   tuning_trials: [1000, 1001, 1002, 1003]
   held_out_trials: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
 sigmas: [50.0, 100.0, 150.0, 200.0, 250.0, 300.0, 400.0]  # Sec. 4.2's four and past them
-duration_s: 250.0                              # Sec. 4.1
+# A trial lasts common/paper.py's TRIAL_DURATION_S (Sec. 4.1) unless given here as duration_s:.
 
 # Sec. 3.2's statements as constraints, scored on the nominal body by the calibration's
 # penalties (config/calibration.yaml's targets, without its turning targets: the outcome

@@ -9,7 +9,7 @@
 # what is compared. Switches: passes between the attractors' basins (TrialMetrics').
 ladder:
   distance_m: 1.4142135623730951   # Sec. 4.1: start (0, 0), goal (1, 1)
-  duration_s: 250.0                # Sec. 4.1
+  # a trial: common/paper.py's TRIAL_DURATION_S (Sec. 4.1) unless given here as duration_s:
   trials: [3000, 3001, 3002, 3003, 3004, 3005, 3006, 3007, 3008, 3009,
            3010, 3011, 3012, 3013, 3014, 3015, 3016, 3017, 3018, 3019]  # trial_seed(sigma, t);
                                    # 20 a sigma as Fig. 9's points; apart from the goal search's

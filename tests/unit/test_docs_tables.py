@@ -93,3 +93,24 @@ def test_the_noise_sweeps_figures_are_stated_on_one_page():
     where = {f: sorted(name for name, text in texts.items() for _ in range(text.count(f)))
              for f in figures}  # fmt: skip
     assert all(w == ["docs/experiments.md"] * figures.count(f) for f, w in where.items()), where
+
+
+def test_a_trials_duration_is_the_papers_once():
+    """250 s (Sec. 4.1) is ``common.paper.TRIAL_DURATION_S``; the simulator node's YAML
+    (its parameters' one source) holds the same, and no science config restates it."""
+    import yaml
+
+    from hopper_sim.common.paper import TRIAL_DURATION_S
+    from hopper_sim.science.bearing.tune import load_config as bearing_config
+    from hopper_sim.science.goal.candidates import load_config as goal_config
+    from hopper_sim.science.noise.ladder import load_config as ladder_config
+
+    configs = REPO / "hopper_sim" / "config"
+    sim = yaml.safe_load((configs / "sim_node.yaml").read_text())
+    assert sim["hopper_sim"]["ros__parameters"]["duration_s"] == TRIAL_DURATION_S
+    for name, section in (("goal_search.yaml", None), ("bearing_tune.yaml", None),
+                          ("noise_scale.yaml", "ladder")):  # fmt: skip
+        raw = yaml.safe_load((configs / name).read_text())
+        assert "duration_s" not in (raw[section] if section else raw), name
+    assert goal_config()["duration_s"] == bearing_config()["duration_s"] == TRIAL_DURATION_S
+    assert ladder_config()["ladder"]["duration_s"] == TRIAL_DURATION_S

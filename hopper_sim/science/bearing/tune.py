@@ -17,6 +17,7 @@ import yaml
 
 from hopper_sim.body.robot_params import load_robot_params
 from hopper_sim.common import contract
+from hopper_sim.common.paper import TRIAL_DURATION_S
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.goal.evaluate import trial_task
@@ -36,6 +37,7 @@ def load_config(path: Path | None = None) -> dict:
     from hopper_sim.science.goal.candidates import load_config as goal_config
 
     cfg = yaml.safe_load(Path(path or CONFIG).read_text())
+    cfg.setdefault("duration_s", TRIAL_DURATION_S)  # the paper's, unless it names one
     for s in cfg["settings"]:
         asm_params(**setting_overrides(s))
     held_out = goal_config()["seeds"]["held_out_trials"]

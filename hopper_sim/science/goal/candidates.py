@@ -17,6 +17,7 @@ from hopper_asm.asm import NoiseModel
 from hopper_sim.body.robot_params import RobotParams
 from hopper_sim.common.cells import cell
 from hopper_sim.common.paper import PAPER_SIGMAS as SIGMAS
+from hopper_sim.common.paper import TRIAL_DURATION_S
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.seeds import trial_seed
 from hopper_sim.science.calibration.body import body, variant
@@ -37,10 +38,11 @@ SCREENED = {"facing": 0.0}  # the calibration's reading of the start for a scree
 
 def load_config(path: Path | None = None) -> dict:
     """The goal search's YAML (default ``config/goal_search.yaml``); its ``sigmas`` the
-    paper's (``goal_score.SIGMAS``) where it names none."""
+    paper's (``common.paper``) where it names none, and its trial's ``duration_s``."""
     with open(path or CONFIG) as f:
         cfg = yaml.safe_load(f)
     cfg.setdefault("sigmas", list(SIGMAS))
+    cfg.setdefault("duration_s", TRIAL_DURATION_S)
     return cfg
 
 

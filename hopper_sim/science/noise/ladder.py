@@ -32,6 +32,7 @@ import yaml
 
 from hopper_asm.asm import Asm
 from hopper_asm.asm_params import asm_config
+from hopper_sim.common.paper import TRIAL_DURATION_S
 from hopper_sim.common.param_spec import ParameterError
 from hopper_sim.common.seeds import trial_seed
 
@@ -53,6 +54,7 @@ def load_config(path: Path | None = None) -> dict:
     lad = cfg.get("ladder") if isinstance(cfg, dict) else None
     if not isinstance(lad, dict):
         raise ParameterError(f"{path or CONFIG}: no 'ladder' mapping")
+    lad.setdefault("duration_s", TRIAL_DURATION_S)  # the paper's, unless it names one
     missing = [k for k in LADDER_KEYS if k not in lad]
     if missing:
         raise ParameterError(f"{path or CONFIG}: its ladder has no {', '.join(missing)}")
