@@ -48,6 +48,14 @@ def asm_params(**overrides) -> dict:
     return role_params("asm", ASM_SPECS, overrides)
 
 
+def control_overrides(asm: dict | None, start_distance_m: float) -> dict:
+    """The control of a trial whose ASM has overrides ``asm``: the same ASM and noise with
+    A held at k / d0 (activity ``constant``; d0 = ``start_distance_m``, the goal's distance
+    from the start, m): no sensing, the paper's A at the start."""
+    k = asm_params(**(asm or {}))["k"]
+    return {**(asm or {}), "activity": "constant", "constant_a": k / start_distance_m}
+
+
 def asm_config(**overrides) -> AsmConfig:
     """An ``AsmConfig`` from config/asm_node.yaml with ``overrides`` (parameter names)."""
     return AsmConfig.from_params(asm_params(**overrides))

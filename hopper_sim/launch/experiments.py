@@ -84,20 +84,19 @@ def characterize_jobs(
 
 
 def control_of(job: Job) -> Job:
-    """``job``'s control: the same ASM, noise seed and body with A held at k / d0 (activity
-    ``constant``; k the job's, d0 the start's distance from its goal): no sensing, the
-    paper's A at the start (docs/guidance.md)."""
+    """``job``'s control: the same noise seed and body, its ASM the control of the job's
+    (``asm_params.control_overrides``: A held at k / d0, d0 the start's distance from its
+    goal; docs/guidance.md)."""
     import math
 
-    from hopper_asm.asm_params import asm_params
+    from hopper_asm.asm_params import control_overrides
     from hopper_sim.nodes.sim_params import sim_params
 
-    sim, asm = job.overrides.get("sim", {}), job.overrides.get("asm", {})
+    sim = job.overrides.get("sim", {})
     goal = sim_params(**{k: v for k, v in sim.items() if k.startswith("goal_")})
     d0 = math.hypot(goal["goal_x_m"], goal["goal_y_m"])
-    k = asm_params(**{n: v for n, v in asm.items() if n not in ("activity", "constant_a")})["k"]
     overrides = {role: dict(v) for role, v in job.overrides.items()}
-    overrides["asm"].update(activity="constant", constant_a=k / d0)
+    overrides["asm"] = control_overrides(job.overrides.get("asm"), d0)
     name = job.name.replace("_trial", "_control_trial", 1)
     return Job(name, job.controller, overrides, {**job.labels, CONTROL: "1"})
 

@@ -65,12 +65,11 @@ def probe_tasks(bodies: dict, cfg: dict) -> dict[tuple, tuple]:
 
 
 def control_asm(asm: dict | None, goal: tuple) -> dict:
-    """The control of a sweep's trial: the same ASM and noise with A held at k / d0, d0
-    the goal's distance from the start (activity ``constant``, no sensing)."""
-    from hopper_asm.asm_params import asm_params
+    """The control of a sweep's trial with its goal at ``goal`` (m, from the start):
+    ``asm_params.control_overrides``."""
+    from hopper_asm.asm_params import control_overrides
 
-    k = asm_params(**(asm or {}))["k"]
-    return {**(asm or {}), "activity": "constant", "constant_a": k / math.hypot(*goal)}
+    return control_overrides(asm, math.hypot(*goal))
 
 
 def sweep_tasks(row: dict, body: RobotParams, cfg: dict, trials) -> dict[tuple, tuple]:
