@@ -66,8 +66,7 @@ def cmd_search(args) -> int:
         picked = se.chosen(rows, args.top, s.box, float(cfg["search"]["apart"]))
         print(f"{sum(r['passes'] for r in rows)} of {len(rows)} bodies pass; measuring "
               f"{len(picked)}", flush=True)  # fmt: skip
-        found = {r["cid"]: se.bodies(base, [{k: r[k] for k in s.box.names}]) for r in picked}
-        settings = {c: (f[c][1], asm) for c, f in found.items()}
+        settings = {c: (p, asm) for c, (_x, p) in s.bodies_of(picked).items()}
         store = TrialStore(args.out / "trials.jsonl")
         measure_many(pool, store, settings, goal, cfg, sigmas, trials, _progress())
     out = bodies_rows(store.rows, picked, lambda r: f"body {r['cid']} (cost {r['cost']:.3f})",
@@ -91,8 +90,7 @@ def cmd_wander(args) -> int:
     picked = se.chosen(s.rows(), args.top, s.box, float(cfg["search"]["apart"]))
     if not picked:
         raise ParameterError(f"{args.search}: no body of the search passes")
-    found = {r["cid"]: se.bodies(base, [{k: r[k] for k in s.box.names}])[r["cid"]]
-             for r in picked}  # fmt: skip
+    found = s.bodies_of(picked)
     args.out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(args.out / "wander.jsonl")
     with executor(args.jobs, args.dask_scheduler) as pool:

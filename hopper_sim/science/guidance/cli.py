@@ -72,15 +72,8 @@ def cmd_run(args) -> int:
 
     args.out.mkdir(parents=True, exist_ok=True)
     store = TrialStore(args.out / "trials.jsonl")
-    n = [0]
-
-    def progress(_kind):
-        n[0] += 1
-        if n[0] % 10 == 0:
-            print(f"  {n[0]} trials done", flush=True)
-
     with executor(args.jobs, args.dask_scheduler) as pool:
-        measure(pool, store, label, body, goal, asm, cfg, sigmas, trials, progress)
+        measure(pool, store, label, body, goal, asm, cfg, sigmas, trials, _progress(what="trials"))
     return cmd_report(args)
 
 

@@ -15,13 +15,13 @@ def setting(args):
     return cfg, sigmas, trials, reading(args.params)
 
 
-def progress(every: int = 10):
-    """A task counter that prints every ``every`` tasks."""
+def progress(every: int = 10, what: str = "tasks"):
+    """A counter of ended tasks that prints every ``every`` of them (``what``: their name)."""
     n = [0]
 
     def tick(_kind):
         n[0] += 1
         if n[0] % every == 0:
-            print(f"  {n[0]} tasks done", flush=True)
+            print(f"  {n[0]} {what} done", flush=True)
 
     return tick

@@ -112,6 +112,10 @@ class BodySearch:
         state = {"cma": self.cma, "generation": self.generation, "pending": self.pending}
         save_state(self.state_path, state)
 
+    def bodies_of(self, rows: list[dict]) -> dict[str, tuple[dict, RobotParams]]:
+        """``{cid: (values, body)}`` of ``rows`` (``rows()``'s): their bodies to run."""
+        return bodies(self.base, [{k: r[k] for k in self.box.names} for r in rows])
+
     def rows(self) -> list[dict]:
         """Every body evaluated, in the order asked: its values, figures and cost."""
         path, out = self.out / "candidates.jsonl", []
