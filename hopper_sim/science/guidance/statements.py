@@ -87,19 +87,24 @@ def slow_turns(params: RobotParams, st: dict, asm: dict, rate_min_deg_s: float) 
             "slow_turns_holds": bool(abs(rate) >= rate_min_deg_s)}  # fmt: skip
 
 
+def slow_runs(params: RobotParams, sw: dict, asm: dict) -> list[dict]:
+    """``slow_trial`` of each of Fig. 8a's trials (``sw``: ``statements.slow_wander``)."""
+    return [slow_trial(params, sw, trial_seed(sw["sigma"], t), asm) for t in sw["trials"]]
+
+
 def screen_task(params: RobotParams, cfg: dict, asm: dict | None = None) -> dict:
     """Both body statements of one body (a worker task: ~20 s of one core)."""
     st = cfg["statements"]
-    sw = st["slow_wander"]
-    runs = [slow_trial(params, sw, trial_seed(sw["sigma"], t), asm or {}) for t in sw["trials"]]
-    return {**slow_wander(runs, sw), **fast_straight(params, st["fast_straight"], asm or {})}
+    runs = slow_runs(params, st["slow_wander"], asm or {})
+    return {**slow_wander(runs, st["slow_wander"]),
+            **fast_straight(params, st["fast_straight"], asm or {})}  # fmt: skip
 
 
 def wander_task(params: RobotParams, cfg: dict, asm: dict) -> dict:
     """Fig. 8a's wander of one body (a worker task: ~17 s of one core), with the runs'
     median switches (0: omega stayed in the first well, as Fig. 8a's sigma 50 has it)."""
     sw = cfg["statements"]["slow_wander"]
-    runs = [slow_trial(params, sw, trial_seed(sw["sigma"], t), asm) for t in sw["trials"]]
+    runs = slow_runs(params, sw, asm)
     return {**slow_wander(runs, sw),
             "slow_switches_median": float(np.median([r["switches"] for r in runs]))}  # fmt: skip
 
