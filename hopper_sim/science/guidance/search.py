@@ -18,6 +18,7 @@ writes a body as the graph runs it.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import pickle
@@ -38,6 +39,7 @@ from hopper_sim.science.guidance.statements import fast_straight, slow_turns
 REFUSED = 100.0  # the cost of a body the model refuses or that cannot stand
 
 
+@functools.cache  # read once a process: every row's cost and pass ask it
 def slow_rate_min_deg_s() -> float:
     """The slow gait's least turn rate (deg/s): the calibration's ``slow_min_turn_rad_s``
     (config/calibration.yaml, from Fig. 8a's arrows)."""
