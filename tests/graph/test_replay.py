@@ -227,13 +227,15 @@ def test_a_long_replay_streams_in_bounded_memory(bag_s, graph, ros, tmp_path):
     while proc.returncode() is None:
         try:
             rss = rss_bytes(proc.pid)
-        except (OSError, AttributeError):  # ended between the poll and the read
+        except (OSError, AttributeError):  # exiting (its memory gone) or gone: no sample
             break
         if len(got) <= counts[GOAL] // 10:
             early = max(early, rss)
         else:
             late = max(late, rss)
         time.sleep(0.05)
+    # a process whose memory is let go may not have exited yet: wait for its exit code
+    wait_for(lambda: proc.returncode() is not None, 60, "the replay to exit")
     assert proc.returncode() == 0, proc.log_tail()
     assert published(proc.log_tail()) == (sum(counts.values()), len(counts))
     assert early and late, (early, late)
